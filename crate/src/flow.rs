@@ -1,0 +1,451 @@
+//! HandFlow: a whole clip as overlapping Fourier windows, sampled continuously at any t.
+//!
+//! Per handedness, frames with that hand form a *track*; gaps longer than
+//! [`FitOptions::max_gap`] split it into *segments* (short gaps are bridged by the fit). A segment
+//! is covered by windows of `(window − 1) × stride` frames (17 samples at stride 3 = 48 frames,
+//! 1.6 s at 30 fps, as in the authors' training). Window starts are spread evenly with a hop
+//! between half and one window length, so at most two windows overlap at any t.
+//!
+//! Windows are blended with weights `sin²(πτ)` (τ the window's clip time), held at 1 in the outer
+//! half of the first and last window, and normalised. Every weight is continuous with zero slope
+//! at the window edges, so sampled joints are C¹ across seams; outside a segment only its first
+//! or last window is used, which is the Fourier extrapolation (allowed for
+//! [`HandFlow::extrapolation`] seconds).
+//!
+//! The LPF fit of a window is [`fit_wls`] over *every* frame inside it, weighted by the
+//! estimator's score (missing frames weigh 0). The bone palette of a hand at t comes from the
+//! sampled joints ([`crate::skeleton::bone_transforms`], with the track's hand scale), and the
+//! optional per-vertex displacement coefficients (shape flow) are added after skinning.
+
+use crate::error::{Error, Result};
+use crate::fourier::{fit_wls, Basis, FourierFlow, DEFAULT_HARMONICS, MAX_HARMONICS};
+use crate::joints_json::{HandObservation, JointSequence};
+use crate::skeleton::{bone_transforms, estimate_scale, BoneTransform, NUM_BONES, NUM_JOINTS};
+use crate::skinning::skin;
+use crate::template::{HandTemplate, Handedness};
+use glam::Vec3;
+
+/// Format version of the HandFlow JSON written by this build.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Options of a fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Harmonics N (6).
+    pub harmonics: usize,
+    /// Samples per window T (17).
+    pub window: usize,
+    /// Source frames between window samples (3).
+    pub stride: usize,
+    /// Ridge of the least-squares fit, see [`fit_wls`] (1e-5).
+    pub ridge: f64,
+    /// Longest gap in seconds that is bridged inside one segment (0.5).
+    pub max_gap: f64,
+    /// How far past a segment's ends sampling may extrapolate, seconds (0.25).
+    pub extrapolation: f64,
+    /// Observations with a lower score are ignored (0.0).
+    pub min_score: f32,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions { harmonics: DEFAULT_HARMONICS, window: 17, stride: 3, ridge: 1e-5, max_gap: 0.5, extrapolation: 0.25, min_score: 0.0 }
+    }
+}
+
+impl FitOptions {
+    fn validate(&self) -> Result<()> {
+        if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
+            return Err(Error::Argument(format!("harmonics must be 1..={MAX_HARMONICS}, got {}", self.harmonics)));
+        }
+        if self.window < 2 || self.stride == 0 || self.window * self.stride > 100_000 {
+            return Err(Error::Argument(format!("window {} × stride {} is not usable", self.window, self.stride)));
+        }
+        for (name, v) in [("ridge", self.ridge), ("max_gap", self.max_gap), ("extrapolation", self.extrapolation)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::Argument(format!("{name} must be finite and ≥ 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One window: coefficients valid for clip time τ = (t − t0) / span.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Window {
+    /// Start time, seconds.
+    pub t0: f64,
+    /// Length, seconds (> 0).
+    pub span: f64,
+    /// Mean estimator score of the frames inside.
+    pub score: f32,
+    /// Fourier coefficients of the 21 joints.
+    pub joints: FourierFlow,
+    /// Optional per-vertex displacement coefficients (shape flow), one point per template vertex.
+    pub vertices: Option<FourierFlow>,
+}
+
+impl Window {
+    /// The window's clip time of `t`.
+    #[must_use]
+    pub fn tau(&self, t: f64) -> f64 {
+        (t - self.t0) / self.span
+    }
+}
+
+/// A run of frames with one hand and no long gap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// First frame time with the hand.
+    pub t_start: f64,
+    /// Last frame time with the hand.
+    pub t_end: f64,
+    /// Windows, by start time.
+    pub windows: Vec<Window>,
+}
+
+/// One hand over the clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    /// Which hand.
+    pub handedness: Handedness,
+    /// Hand scale relative to the template (median bone-length ratio).
+    pub scale: f32,
+    /// Segments, by time.
+    pub segments: Vec<Segment>,
+}
+
+/// Weights of at most two windows at a time (the GPU path's limit, which the layout respects).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Blend {
+    /// Window indices in the segment.
+    pub windows: [usize; 2],
+    /// Their normalised weights (the second is 0 when one window is used).
+    pub weights: [f32; 2],
+}
+
+/// A sampled hand.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandSample {
+    /// Time it was sampled at, seconds.
+    pub time: f64,
+    /// Index of the track.
+    pub track: usize,
+    /// Segment within the track.
+    pub segment: usize,
+    /// Window blend at t.
+    pub blend: Blend,
+    /// Joints at t.
+    pub observation: HandObservation,
+}
+
+/// The whole clip's representation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandFlow {
+    /// "lpf" (and later "learned").
+    pub method: String,
+    /// Frame rate of the source clip.
+    pub fps: f64,
+    /// Number of source frames.
+    pub frame_count: usize,
+    /// The Fourier basis of every window.
+    pub basis: Basis,
+    /// Window samples T and stride used (recorded for reproducibility).
+    pub window: usize,
+    /// Stride between window samples, in source frames.
+    pub stride: usize,
+    /// Seconds of allowed extrapolation past each segment.
+    pub extrapolation: f64,
+    /// Tracks.
+    pub tracks: Vec<Track>,
+}
+
+fn window_weight(index: usize, count: usize, tau: f64) -> f64 {
+    let inside = if tau > 0.0 && tau < 1.0 { (std::f64::consts::PI * tau).sin().powi(2) } else { 0.0 };
+    if (index == 0 && tau <= 0.5) || (index + 1 == count && tau >= 0.5) {
+        1.0
+    } else {
+        inside
+    }
+}
+
+/// Evenly spread window starts (in frames, relative) over `len` frames with window length `l`.
+fn window_starts(len: f64, l: f64) -> Vec<f64> {
+    if len <= l {
+        return vec![0.0];
+    }
+    let extra = ((len - l) / l).ceil().max(1.0) as usize;
+    let hop = (len - l) / extra as f64;
+    (0..=extra).map(|i| i as f64 * hop).collect()
+}
+
+impl HandFlow {
+    /// Fits the LPF flow (weighted least squares per window) to a clip of per-frame joints.
+    pub fn fit_lpf(seq: &JointSequence, opts: &FitOptions) -> Result<Self> {
+        opts.validate()?;
+        let basis = Basis::new(opts.harmonics);
+        let mut tracks = Vec::new();
+        let mut best = 0usize;
+        for side in [Handedness::Left, Handedness::Right] {
+            let present: Vec<(usize, &HandObservation)> = seq
+                .frames
+                .iter()
+                .enumerate()
+                .filter_map(|(f, hands)| hands.iter().find(|h| h.handedness == side && h.score >= opts.min_score).map(|h| (f, h)))
+                .collect();
+            best = best.max(present.len());
+            if present.len() < 2 {
+                continue;
+            }
+            let canonical = *HandTemplate::builtin(side).joints();
+            let mut scales: Vec<f32> = present.iter().map(|(_, h)| estimate_scale(&canonical, &h.joints)).collect();
+            scales.sort_by(f32::total_cmp);
+            let scale = scales[scales.len() / 2];
+            let max_gap_frames = (opts.max_gap * seq.fps).max(1.0);
+            let mut runs: Vec<Vec<(usize, &HandObservation)>> = vec![vec![present[0]]];
+            for w in present.windows(2) {
+                if (w[1].0 - w[0].0) as f64 > max_gap_frames {
+                    runs.push(Vec::new());
+                }
+                runs.last_mut().expect("non-empty").push(w[1]);
+            }
+            let mut segments = Vec::new();
+            for run in runs.iter().filter(|r| r.len() >= 2) {
+                segments.push(Self::fit_segment(seq.fps, run, basis, opts)?);
+            }
+            if !segments.is_empty() {
+                tracks.push(Track { handedness: side, scale, segments });
+            }
+        }
+        if tracks.is_empty() {
+            return Err(Error::TooFewFrames { found: best, needed: 2 });
+        }
+        Ok(HandFlow {
+            method: "lpf".into(),
+            fps: seq.fps,
+            frame_count: seq.frames.len(),
+            basis,
+            window: opts.window,
+            stride: opts.stride,
+            extrapolation: opts.extrapolation,
+            tracks,
+        })
+    }
+
+    fn fit_segment(fps: f64, run: &[(usize, &HandObservation)], basis: Basis, opts: &FitOptions) -> Result<Segment> {
+        let (fa, fb) = (run[0].0, run[run.len() - 1].0);
+        let len = (fb - fa) as f64;
+        let l = ((opts.window - 1) * opts.stride) as f64;
+        let mut windows = Vec::new();
+        for start in window_starts(len, l) {
+            let span_frames = l.min(len).max(1.0);
+            let (s, e) = (fa as f64 + start, fa as f64 + start + span_frames);
+            let mut taus = Vec::new();
+            let mut samples = Vec::new();
+            let mut weights = Vec::new();
+            for (f, h) in run.iter().filter(|(f, _)| (*f as f64) >= s - 1e-9 && (*f as f64) <= e + 1e-9) {
+                taus.push(((*f as f64 - s) / span_frames) as f32);
+                samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
+                weights.push(h.score.max(1e-3));
+            }
+            let joints = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
+            let score = weights.iter().sum::<f32>() / (span_frames as f32 + 1.0);
+            windows.push(Window { t0: s / fps, span: span_frames / fps, score, joints, vertices: None });
+        }
+        Ok(Segment { t_start: fa as f64 / fps, t_end: fb as f64 / fps, windows })
+    }
+
+    /// First time any hand is present.
+    #[must_use]
+    pub fn start_time(&self) -> f64 {
+        self.tracks.iter().flat_map(|t| t.segments.first()).map(|s| s.t_start).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Last time any hand is present.
+    #[must_use]
+    pub fn end_time(&self) -> f64 {
+        self.tracks.iter().flat_map(|t| t.segments.last()).map(|s| s.t_end).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Clip duration (last source frame time).
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.frame_count.saturating_sub(1) as f64 / self.fps
+    }
+
+    /// Window blend of `track` at `t`, if the track is present (or extrapolable) then.
+    #[must_use]
+    pub fn blend_at(&self, track: usize, t: f64) -> Option<(usize, Blend)> {
+        let tr = self.tracks.get(track)?;
+        let seg_i = tr.segments.iter().position(|s| t >= s.t_start - self.extrapolation && t <= s.t_end + self.extrapolation)?;
+        let seg = &tr.segments[seg_i];
+        let n = seg.windows.len();
+        let mut picks: Vec<(usize, f64)> = seg
+            .windows
+            .iter()
+            .enumerate()
+            .map(|(i, w)| (i, window_weight(i, n, w.tau(t))))
+            .filter(|&(_, w)| w > 0.0)
+            .collect();
+        picks.sort_by(|a, b| b.1.total_cmp(&a.1));
+        picks.truncate(2);
+        let total: f64 = picks.iter().map(|p| p.1).sum();
+        if total <= 0.0 {
+            return None;
+        }
+        let mut blend = Blend { windows: [picks[0].0; 2], weights: [1.0, 0.0] };
+        for (k, &(i, w)) in picks.iter().enumerate() {
+            blend.windows[k] = i;
+            blend.weights[k] = (w / total) as f32;
+        }
+        Some((seg_i, blend))
+    }
+
+    /// Joints of `track` at `t` (blended windows), if present then.
+    #[must_use]
+    pub fn sample_track(&self, track: usize, t: f64) -> Option<HandSample> {
+        let (segment, blend) = self.blend_at(track, t)?;
+        let tr = &self.tracks[track];
+        let seg = &tr.segments[segment];
+        let mut joints = [Vec3::ZERO; NUM_JOINTS];
+        let mut score = 0.0;
+        for k in 0..2 {
+            let w = blend.weights[k];
+            if w == 0.0 {
+                continue;
+            }
+            let win = &seg.windows[blend.windows[k]];
+            let tau = win.tau(t);
+            for (j, out) in joints.iter_mut().enumerate() {
+                *out += Vec3::from(win.joints.position(j, tau)) * w;
+            }
+            score += win.score * w;
+        }
+        Some(HandSample { time: t, track, segment, blend, observation: HandObservation { handedness: tr.handedness, score, joints } })
+    }
+
+    /// All hands present at `t`.
+    #[must_use]
+    pub fn sample(&self, t: f64) -> Vec<HandSample> {
+        (0..self.tracks.len()).filter_map(|i| self.sample_track(i, t)).collect()
+    }
+
+    /// Bone palette (canonical → posed) of a sampled hand.
+    pub fn bones(&self, hand: &HandSample) -> Result<[BoneTransform; NUM_BONES]> {
+        let tr = &self.tracks[hand.track];
+        let canonical = HandTemplate::builtin(tr.handedness);
+        bone_transforms(canonical.joints(), &hand.observation.joints, tr.scale)
+    }
+
+    /// Skinned vertex positions (and normals) of a sampled hand, plus shape-flow displacement.
+    pub fn mesh(&self, template: &HandTemplate, hand: &HandSample, positions: &mut [f32], normals: Option<&mut [f32]>) -> Result<()> {
+        let tr = &self.tracks[hand.track];
+        if template.side() != tr.handedness {
+            return Err(Error::Argument(format!("a {} template for a {} hand", template.side().as_str(), tr.handedness.as_str())));
+        }
+        let v = template.vertex_count();
+        if positions.len() != 3 * v || normals.as_ref().is_some_and(|n| n.len() != 3 * v) {
+            return Err(Error::Argument(format!("output buffers must hold 3 × {v} floats")));
+        }
+        let bones = bone_transforms(template.joints(), &hand.observation.joints, tr.scale)?;
+        skin(template, &bones, positions, normals);
+        let seg = &tr.segments[hand.segment];
+        let mut disp = vec![0.0f32; 3 * v];
+        for k in 0..2 {
+            let win = &seg.windows[hand.blend.windows[k]];
+            let (w, Some(vf)) = (hand.blend.weights[k], win.vertices.as_ref()) else { continue };
+            if w == 0.0 {
+                continue;
+            }
+            if vf.points() != v {
+                return Err(Error::Argument(format!("shape flow has {} points, the template {v} vertices", vf.points())));
+            }
+            vf.positions_into(win.tau(hand.time), &mut disp);
+            for (p, d) in positions.iter_mut().zip(&disp) {
+                *p += w * d;
+            }
+        }
+        Ok(())
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{synthesize, SynthOptions};
+
+    fn clip(seconds: f64, noise: bool) -> JointSequence {
+        let o = SynthOptions { seconds, fps: 30.0, seed: 3, two_hands: true, noise, ..SynthOptions::default() };
+        synthesize(&o).observed
+    }
+
+    crate::core_test!(window_seams_are_continuous, {
+        let flow = HandFlow::fit_lpf(&clip(6.0, true), &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks.len(), 2);
+        for (ti, tr) in flow.tracks.iter().enumerate() {
+            let seg = &tr.segments[0];
+            assert!(seg.windows.len() >= 3, "{} windows", seg.windows.len());
+            // around every window edge the sampled joints move continuously: the step across
+            // an edge over 1 µs is tiny compared with the motion over a frame
+            for w in &seg.windows {
+                for edge in [w.t0, w.t0 + w.span] {
+                    if edge <= seg.t_start || edge >= seg.t_end {
+                        continue;
+                    }
+                    let h = 1e-6;
+                    let a = flow.sample_track(ti, edge - h).unwrap().observation.joints;
+                    let b = flow.sample_track(ti, edge + h).unwrap().observation.joints;
+                    for j in 0..NUM_JOINTS {
+                        assert!((a[j] - b[j]).length() < 1e-5, "jump of {} m at t = {edge}", (a[j] - b[j]).length());
+                    }
+                }
+            }
+        }
+    });
+
+    crate::core_test!(lpf_fit_tracks_noise_free_motion, {
+        let o = SynthOptions { seconds: 4.0, fps: 30.0, seed: 9, noise: false, ..SynthOptions::default() };
+        let s = synthesize(&o);
+        let flow = HandFlow::fit_lpf(&s.observed, &FitOptions { stride: 1, ..FitOptions::default() }).unwrap();
+        let mut worst = 0.0f32;
+        for (f, truth) in s.truth.frames.iter().enumerate() {
+            let got = flow.sample_track(0, f as f64 / 30.0).unwrap().observation.joints;
+            for j in 0..NUM_JOINTS {
+                worst = worst.max((got[j] - truth[0].joints[j]).length());
+            }
+        }
+        assert!(worst < 3e-3, "worst joint error {worst} m");
+    });
+
+    crate::core_test!(extrapolation_is_bounded_and_then_absent, {
+        let flow = HandFlow::fit_lpf(&clip(3.0, false), &FitOptions::default()).unwrap();
+        let end = flow.end_time();
+        let last = flow.sample_track(0, end).unwrap().observation.joints;
+        let ahead = flow.sample_track(0, end + 0.1).unwrap().observation.joints;
+        assert!((last[0] - ahead[0]).length() < 0.05);
+        assert!(flow.sample_track(0, end + 1.0).is_none());
+    });
+
+    crate::core_test!(too_few_frames_is_an_error, {
+        let mut s = clip(1.0, false);
+        s.frames.truncate(1);
+        assert!(matches!(HandFlow::fit_lpf(&s, &FitOptions::default()), Err(Error::TooFewFrames { found: 1, .. })));
+        s.frames[0].clear();
+        assert!(matches!(HandFlow::fit_lpf(&s, &FitOptions::default()), Err(Error::TooFewFrames { found: 0, .. })));
+    });
+
+    crate::core_test!(long_gaps_split_segments_and_short_ones_are_bridged, {
+        let mut s = clip(4.0, false);
+        for f in 30..36 {
+            s.frames[f].clear(); // 0.2 s: bridged
+        }
+        for f in 60..90 {
+            s.frames[f].clear(); // 1 s: split
+        }
+        let flow = HandFlow::fit_lpf(&s, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks[0].segments.len(), 2);
+        assert!(flow.sample_track(0, 33.0 / 30.0).is_some());
+        assert!(flow.sample_track(0, 75.0 / 30.0).is_none());
+    });
+}
