@@ -197,7 +197,7 @@ impl HandFlow {
             if present.len() < 2 {
                 continue;
             }
-            let canonical = *HandTemplate::builtin(side).joints();
+            let canonical = *HandTemplate::builtin_ref(side).joints();
             let mut scales: Vec<f32> = present.iter().map(|(_, h)| estimate_scale(&canonical, &h.joints)).collect();
             scales.sort_by(f32::total_cmp);
             let scale = scales[scales.len() / 2];
@@ -333,7 +333,7 @@ impl HandFlow {
     /// Bone palette (canonical → posed) of a sampled hand.
     pub fn bones(&self, hand: &HandSample) -> Result<[BoneTransform; NUM_BONES]> {
         let tr = &self.tracks[hand.track];
-        let canonical = HandTemplate::builtin(tr.handedness);
+        let canonical = HandTemplate::builtin_ref(tr.handedness);
         bone_transforms(canonical.joints(), &hand.observation.joints, tr.scale)
     }
 

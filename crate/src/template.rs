@@ -107,10 +107,17 @@ impl HandTemplate {
     /// The shipped template for either hand.
     #[must_use]
     pub fn builtin(side: Handedness) -> Self {
-        let right = Self::builtin_right();
+        Self::builtin_ref(side).clone()
+    }
+
+    /// The shipped template for either hand, parsed once and kept.
+    #[must_use]
+    pub fn builtin_ref(side: Handedness) -> &'static Self {
+        static RIGHT: std::sync::OnceLock<HandTemplate> = std::sync::OnceLock::new();
+        static LEFT: std::sync::OnceLock<HandTemplate> = std::sync::OnceLock::new();
         match side {
-            Handedness::Right => right,
-            Handedness::Left => right.mirrored(),
+            Handedness::Right => RIGHT.get_or_init(Self::builtin_right),
+            Handedness::Left => LEFT.get_or_init(|| Self::builtin_ref(Handedness::Right).mirrored()),
         }
     }
 

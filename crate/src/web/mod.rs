@@ -1,0 +1,220 @@
+//! The wasm-bindgen API: a thin layer over the core and the WebGL2 renderer.
+//!
+//! JS names are camelCase. Every fallible call returns `Result<_, JsError>`, so a bad input is a
+//! JS `Error` with the core's message; nothing here panics on input (the panic hook only helps
+//! diagnose bugs).
+//!
+//! ```js
+//! import init, { HandFlow, Renderer } from './pkg/fourier_hand_flow.js';
+//! await init();
+//! const flow = HandFlow.fitJoints(await (await fetch('sample/joints.json')).text());
+//! const renderer = new Renderer(canvas);
+//! renderer.setFlow(flow);
+//! renderer.draw(0.5);
+//! ```
+
+pub mod gl;
+
+use crate::flow::{FitOptions, HandFlow};
+use crate::joints_json::{frame_json, JointSequence};
+use crate::template::{HandTemplate, Handedness};
+use js_sys::Float32Array;
+use wasm_bindgen::prelude::*;
+
+#[wasm_bindgen(start)]
+fn start() {
+    console_error_panic_hook::set_once();
+}
+
+fn js(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// Number of vertices of the canonical template.
+#[wasm_bindgen(js_name = templateVertexCount)]
+#[must_use]
+pub fn template_vertex_count() -> usize {
+    HandTemplate::builtin_ref(Handedness::Right).vertex_count()
+}
+
+/// Triangles of the template (`3 × F` vertex indices) for a hand side ("left" or "right").
+#[wasm_bindgen(js_name = templateTriangles)]
+pub fn template_triangles(side: &str) -> Result<Vec<u32>, JsError> {
+    let side = parse_side(side)?;
+    Ok(HandTemplate::builtin_ref(side).triangles().iter().flatten().copied().collect())
+}
+
+/// Texture coordinates of the template (`2 × V` floats).
+#[wasm_bindgen(js_name = templateUvs)]
+#[must_use]
+pub fn template_uvs() -> Vec<f32> {
+    HandTemplate::builtin_ref(Handedness::Right).uvs().iter().flatten().copied().collect()
+}
+
+fn parse_side(side: &str) -> Result<Handedness, JsError> {
+    match side {
+        "left" => Ok(Handedness::Left),
+        "right" => Ok(Handedness::Right),
+        other => Err(JsError::new(&format!("hand side must be \"left\" or \"right\", got {other:?}"))),
+    }
+}
+
+/// A fitted 4D hand: sample joints and meshes at any time t (seconds).
+#[wasm_bindgen(js_name = HandFlow)]
+pub struct JsHandFlow {
+    inner: HandFlow,
+}
+
+#[wasm_bindgen(js_class = HandFlow)]
+impl JsHandFlow {
+    /// Fits the LPF flow to a per-frame joints JSON document.
+    #[wasm_bindgen(js_name = fitJoints)]
+    pub fn fit_joints(joints_json: &str, stride: Option<usize>, harmonics: Option<usize>) -> Result<JsHandFlow, JsError> {
+        let seq = JointSequence::from_json(joints_json).map_err(js)?;
+        let d = FitOptions::default();
+        let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), ..d };
+        Ok(JsHandFlow { inner: HandFlow::fit_lpf(&seq, &opts).map_err(js)? })
+    }
+
+    /// Reads a HandFlow JSON document.
+    #[wasm_bindgen(js_name = fromJson)]
+    pub fn from_json(text: &str) -> Result<JsHandFlow, JsError> {
+        Ok(JsHandFlow { inner: HandFlow::from_json(text).map_err(js)? })
+    }
+
+    /// Writes the HandFlow JSON document.
+    #[wasm_bindgen(js_name = toJson)]
+    #[must_use]
+    pub fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// First time a hand is present (s).
+    #[wasm_bindgen(getter, js_name = startTime)]
+    #[must_use]
+    pub fn start_time(&self) -> f64 {
+        self.inner.start_time()
+    }
+
+    /// Last time a hand is present (s).
+    #[wasm_bindgen(getter, js_name = endTime)]
+    #[must_use]
+    pub fn end_time(&self) -> f64 {
+        self.inner.end_time()
+    }
+
+    /// Clip duration (s).
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    /// Method that produced the flow ("lpf").
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn method(&self) -> String {
+        self.inner.method.clone()
+    }
+
+    /// Number of tracked hands.
+    #[wasm_bindgen(getter, js_name = trackCount)]
+    #[must_use]
+    pub fn track_count(&self) -> usize {
+        self.inner.tracks.len()
+    }
+
+    /// "left" or "right".
+    #[wasm_bindgen(js_name = trackHandedness)]
+    pub fn track_handedness(&self, track: usize) -> Result<String, JsError> {
+        self.inner
+            .tracks
+            .get(track)
+            .map(|t| t.handedness.as_str().to_string())
+            .ok_or_else(|| JsError::new(&format!("no track {track} (the flow has {})", self.inner.tracks.len())))
+    }
+
+    /// The hands at t as a per-frame JSON object (`{"hands": [...]}`).
+    #[wasm_bindgen(js_name = sampleJoints)]
+    #[must_use]
+    pub fn sample_joints(&self, t: f64) -> String {
+        let hands: Vec<_> = self.inner.sample(t).into_iter().map(|h| h.observation).collect();
+        frame_json(&hands)
+    }
+
+    /// The 21 joints (63 floats) of a track at t; empty when that hand is absent then.
+    #[wasm_bindgen(js_name = jointPositions)]
+    #[must_use]
+    pub fn joint_positions(&self, t: f64, track: usize) -> Float32Array {
+        match self.inner.sample_track(track, t) {
+            Some(h) => Float32Array::from(bytemuck::cast_slice::<_, f32>(&h.observation.joints)),
+            None => Float32Array::new_with_length(0),
+        }
+    }
+
+    /// Skinned vertex positions (3 × V floats, CPU path) of a track at t; empty when absent.
+    #[wasm_bindgen(js_name = meshPositions)]
+    pub fn mesh_positions(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let Some(h) = self.inner.sample_track(track, t) else { return Ok(Float32Array::new_with_length(0)) };
+        let tmpl = HandTemplate::builtin_ref(h.observation.handedness);
+        let mut p = vec![0.0; 3 * tmpl.vertex_count()];
+        self.inner.mesh(tmpl, &h, &mut p, None).map_err(js)?;
+        Ok(Float32Array::from(&p[..]))
+    }
+
+    /// Unit vertex normals (3 × V floats) of a track at t; empty when absent.
+    #[wasm_bindgen(js_name = meshNormals)]
+    pub fn mesh_normals(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let Some(h) = self.inner.sample_track(track, t) else { return Ok(Float32Array::new_with_length(0)) };
+        let tmpl = HandTemplate::builtin_ref(h.observation.handedness);
+        let mut p = vec![0.0; 3 * tmpl.vertex_count()];
+        let mut n = vec![0.0; 3 * tmpl.vertex_count()];
+        self.inner.mesh(tmpl, &h, &mut p, Some(&mut n)).map_err(js)?;
+        Ok(Float32Array::from(&n[..]))
+    }
+}
+
+/// WebGL2 renderer of a HandFlow on a canvas.
+#[wasm_bindgen(js_name = Renderer)]
+pub struct JsRenderer {
+    inner: gl::Renderer,
+}
+
+#[wasm_bindgen(js_class = Renderer)]
+impl JsRenderer {
+    /// Creates a renderer; throws when the canvas has no WebGL2.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvas: &web_sys::HtmlCanvasElement) -> Result<JsRenderer, JsError> {
+        Ok(JsRenderer { inner: gl::Renderer::new(canvas).map_err(js)? })
+    }
+
+    /// Shows this flow (a copy is kept; the JS object may be freed).
+    #[wasm_bindgen(js_name = setFlow)]
+    pub fn set_flow(&mut self, flow: &JsHandFlow) -> Result<(), JsError> {
+        self.inner.set_flow(flow.inner.clone()).map_err(js)
+    }
+
+    /// Orbit camera: yaw, pitch (radians), distance (metres).
+    #[wasm_bindgen(js_name = setView)]
+    pub fn set_view(&mut self, yaw: f32, pitch: f32, distance: f32) {
+        self.inner.set_view(yaw, pitch, distance);
+    }
+
+    /// Joints and bones drawn over the mesh.
+    #[wasm_bindgen(setter, js_name = showJoints)]
+    pub fn set_show_joints(&mut self, on: bool) {
+        self.inner.show_joints = on;
+    }
+
+    /// Draws the hands at t; returns how many were drawn.
+    pub fn draw(&mut self, t: f64) -> Result<usize, JsError> {
+        self.inner.draw(t).map_err(js)
+    }
+
+    /// The GPU path's vertex positions of a track at t (transform feedback), 3 × V floats.
+    #[wasm_bindgen(js_name = capturePositions)]
+    pub fn capture_positions(&mut self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let v = self.inner.capture_positions(t, track).map_err(js)?;
+        Ok(Float32Array::from(&v[..]))
+    }
+}

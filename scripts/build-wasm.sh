@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web).
+#   WASM_PROFILE=<cargo profile>  overrides the profile (default: wasm-dev if Cargo.toml has it,
+#                                 else release)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+export PATH="$HOME/.cargo/bin:$PATH"
+
+profile="${WASM_PROFILE:-}"
+if [ -z "$profile" ]; then
+  if grep -q '^\[profile\.wasm-dev\]' Cargo.toml; then profile=wasm-dev; else profile=release; fi
+fi
+case "$profile" in
+  dev) profile_dir=debug ;;
+  *) profile_dir="$profile" ;;
+esac
+target_dir="${CARGO_TARGET_DIR:-target}"
+wasm="$target_dir/wasm32-unknown-unknown/$profile_dir/fourier_hand_flow.wasm"
+
+echo "[build-wasm] cargo build --lib --target wasm32-unknown-unknown --profile $profile (simd128)"
+RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock \
+  cargo build --lib --target wasm32-unknown-unknown --profile "$profile" -p fourier-hand-flow
+
+echo "[build-wasm] wasm-bindgen --target web --out-dir www/pkg $wasm"
+tmp="$(mktemp -d www/.pkg.XXXXXX)"
+trap 'rm -rf "$tmp"' EXIT
+wasm-bindgen --target web --out-dir "$tmp" "$wasm"
+rm -rf www/pkg
+chmod 755 "$tmp"
+mv "$tmp" www/pkg
+trap - EXIT
+echo "[build-wasm] wrote www/pkg ($(du -h www/pkg/fourier_hand_flow_bg.wasm | cut -f1) wasm)"

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Installs what the build and the tests need, idempotently: the wasm32 rust target,
+# wasm-bindgen-cli (pinned to the crate's wasm-bindgen), Debian chromium, and npm packages.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+WASM_BINDGEN_VERSION=0.2.130
+export PATH="$HOME/.cargo/bin:$PATH"
+
+as_root() {
+  if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
+}
+
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "[setup] cargo not found: install Rust (https://rustup.rs) first" >&2
+  exit 1
+fi
+
+if rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown; then
+  echo "[setup] rust target wasm32-unknown-unknown: present"
+else
+  echo "[setup] rustup target add wasm32-unknown-unknown"
+  rustup target add wasm32-unknown-unknown
+fi
+
+have_bindgen="$(wasm-bindgen --version 2>/dev/null | awk '{print $2}' || true)"
+if [ "$have_bindgen" = "$WASM_BINDGEN_VERSION" ] && command -v wasm-bindgen-test-runner >/dev/null 2>&1; then
+  echo "[setup] wasm-bindgen-cli $WASM_BINDGEN_VERSION: present"
+else
+  echo "[setup] cargo install wasm-bindgen-cli --version $WASM_BINDGEN_VERSION (found: ${have_bindgen:-none})"
+  flock /tmp/cargo.lock cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION" --force
+fi
+
+if [ -x /usr/bin/chromium ]; then
+  echo "[setup] chromium: present at /usr/bin/chromium"
+else
+  echo "[setup] apt-get install -y chromium chromium-driver"
+  as_root apt-get update
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver
+fi
+
+if [ -d node_modules/playwright-core ]; then
+  echo "[setup] node_modules/playwright-core: present"
+elif [ -f package-lock.json ]; then
+  echo "[setup] npm ci"
+  npm ci --no-audit --no-fund
+else
+  echo "[setup] npm install"
+  npm install --no-audit --no-fund
+fi
+
+echo "[setup] tools ready"

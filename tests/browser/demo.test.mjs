@@ -1,0 +1,284 @@
+// The demo page in headless Chromium (SwiftShader WebGL2): it loads, plays, renders hands,
+// reacts to its controls, and the GPU vertex path matches the CPU mesh.
+// Needs www/pkg (scripts/build-wasm.sh), www/sample/joints.json and /usr/bin/chromium.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { serve } from '../../scripts/serve.mjs';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const results = path.join(repo, 'test-results');
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const ARGS = [
+  '--headless',
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+];
+
+let server;
+let browser;
+let page;
+let url;
+const problems = []; // console errors, page errors, failed requests
+
+before(async () => {
+  fs.mkdirSync(results, { recursive: true });
+  server = await serve(0).ready;
+  url = `http://127.0.0.1:${server.address().port}/`;
+  browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
+  page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
+  page.on('console', (m) => {
+    if (m.type() === 'error') problems.push(`console.error: ${m.text()}`);
+    if (process.env.FHF_VERBOSE || m.type() === 'error' || m.type() === 'warning') console.log(`# [page ${m.type()}] ${m.text()}`);
+  });
+  page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
+  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
+  page.on('response', (r) => {
+    if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`);
+  });
+  await page.goto(url);
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
+  const status = await page.evaluate(() => ({
+    state: document.body.dataset.state,
+    error: document.getElementById('error-text')?.textContent,
+  }));
+  if (status.state !== 'ready') {
+    await page.screenshot({ path: path.join(results, 'demo-error.png') });
+    throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
+  }
+});
+
+after(async () => {
+  await browser?.close();
+  await new Promise((r) => (server ? server.close(r) : r()));
+});
+
+test('the demo loads, plays and renders two hands', { timeout: 120_000 }, async () => {
+  assert.deepEqual(problems, [], 'no console errors, page errors or failed requests while loading');
+  assert.equal(await page.isVisible('#loading'), false, 'the loading indicator is gone');
+  assert.equal(await page.isVisible('#error'), false, 'no error shown');
+
+  const info = await page.evaluate(() => {
+    const { flow } = window.__fhf;
+    return { start: flow.startTime, end: flow.endTime, tracks: flow.trackCount, t: window.__fhf.state.t };
+  });
+  assert.equal(info.tracks, 2);
+  assert.ok(info.end > info.start);
+
+  // play for a while: time advances and the HUD follows
+  await page.click('#play');
+  await page.waitForTimeout(1500);
+  const playing = await page.evaluate(() => ({
+    t: window.__fhf.state.t,
+    playing: window.__fhf.state.playing,
+    hud: document.getElementById('hud-t').textContent,
+    scrub: Number(document.getElementById('scrubber').value),
+    fps: document.getElementById('hud-fps').textContent,
+    label: document.getElementById('play').getAttribute('aria-label'),
+  }));
+  assert.equal(playing.playing, true);
+  assert.equal(playing.label, 'Pause');
+  assert.ok(playing.t > info.t + 0.2, `t went from ${info.t} to ${playing.t} in 1.5 s of playback`);
+  assert.ok(Math.abs(playing.scrub - playing.t) < 0.5, `scrubber ${playing.scrub} follows t ${playing.t}`);
+  assert.notEqual(playing.hud, info.t.toFixed(3));
+  console.log(`# playing: t ${playing.t.toFixed(3)} s, fps ${playing.fps}`);
+  await page.click('#play');
+  const paused = await page.evaluate(() => window.__fhf.state.t);
+  await page.waitForTimeout(300);
+  assert.equal(await page.evaluate(() => window.__fhf.state.t), paused, 'paused: time stands still');
+
+  // two times: hands drawn, and different images
+  const t1 = info.start + 0.25 * (info.end - info.start);
+  const t2 = info.start + 0.6 * (info.end - info.start);
+  const shot = await page.evaluate(
+    ([a, b]) => {
+      const f = window.__fhf;
+      const s1 = f.snapshot(a);
+      const s2 = f.snapshot(b);
+      const strip = ({ pixels, ...rest }) => rest;
+      return { s1: strip(s1), s2: strip(s2), diff: f.imageDifference(s1, s2) };
+    },
+    [t1, t2],
+  );
+  const pixels = shot.s1.width * shot.s1.height;
+  console.log(
+    `# canvas ${shot.s1.width}×${shot.s1.height}: ${shot.s1.foreground} / ${shot.s2.foreground} hand pixels at t ${t1.toFixed(2)} / ${t2.toFixed(2)} s; ` +
+      `${(100 * shot.diff).toFixed(2)} % of pixels differ`,
+  );
+  for (const s of [shot.s1, shot.s2]) {
+    assert.equal(s.hands, 2, `two hands drawn at t ${s.t}`);
+    assert.ok(s.foreground > 0.005 * pixels, `${s.foreground} foreground pixels of ${pixels} at t ${s.t}`);
+    assert.ok(s.foreground < 0.8 * pixels, `${s.foreground} foreground pixels of ${pixels}: nothing but hand?`);
+  }
+  assert.notEqual(shot.s1.hash, shot.s2.hash);
+  assert.ok(shot.diff > 0.001, `only ${shot.diff} of the pixels changed between t ${t1} and ${t2}`);
+
+  // the same, as the user sees it (composited screenshots of the canvas)
+  await page.evaluate((t) => window.__fhf.setTime(t), t1);
+  await page.waitForTimeout(100);
+  const png1 = await page.locator('#view').screenshot();
+  await page.evaluate((t) => window.__fhf.setTime(t), t2);
+  await page.waitForTimeout(100);
+  const png2 = await page.locator('#view').screenshot();
+  assert.ok(!png1.equals(png2), 'canvas screenshots at two times differ');
+  await page.screenshot({ path: path.join(results, 'demo.png') });
+  assert.deepEqual(problems, []);
+});
+
+test('the scrubber, speed and camera controls work', { timeout: 60_000 }, async () => {
+  const { start, end } = await page.evaluate(() => ({ start: window.__fhf.flow.startTime, end: window.__fhf.flow.endTime }));
+  const box = await page.locator('#scrubber').boundingBox();
+  await page.mouse.click(box.x + box.width * 0.75, box.y + box.height / 2);
+  await page.waitForTimeout(100);
+  const t = await page.evaluate(() => window.__fhf.state.t);
+  const want = start + 0.75 * (end - start);
+  assert.ok(Math.abs(t - want) < 0.05 * (end - start), `scrubbed to ${t}, expected about ${want}`);
+  await page.waitForTimeout(150);
+  assert.equal(await page.textContent('#time-now'), `${t.toFixed(3)} s`);
+
+  await page.locator('#speed').fill('0.5');
+  assert.equal(await page.textContent('#speed-value'), '0.50×');
+  assert.equal(await page.evaluate(() => window.__fhf.state.speed), 0.5);
+  await page.locator('#speed').fill('2');
+  assert.equal(await page.textContent('#speed-value'), '2.00×');
+  await page.click('#play');
+  await page.waitForTimeout(1000);
+  await page.click('#play');
+  const played = await page.evaluate(() => window.__fhf.state.t);
+  const span = end - start;
+  const advanced = (((played - t) % span) + span) % span; // time loops
+  assert.ok(advanced > 0.6, `at 2× speed, 1 s of playback moved t by only ${advanced} s`);
+  await page.locator('#speed').fill('1');
+
+  // orbit by drag and zoom by wheel change the view and the picture
+  const before = await page.evaluate(() => ({ ...window.__fhf.state.view, hash: window.__fhf.pixelStats().hash }));
+  const c = await page.locator('#view').boundingBox();
+  await page.mouse.move(c.x + c.width / 2, c.y + c.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(c.x + c.width / 2 + 120, c.y + c.height / 2 + 40, { steps: 6 });
+  await page.mouse.up();
+  await page.mouse.wheel(0, 200);
+  await page.waitForTimeout(100);
+  const afterView = await page.evaluate(() => ({ ...window.__fhf.state.view, hash: window.__fhf.pixelStats().hash }));
+  assert.notEqual(afterView.yaw, before.yaw, 'drag orbits (yaw)');
+  assert.notEqual(afterView.pitch, before.pitch, 'drag orbits (pitch)');
+  assert.ok(afterView.distance > before.distance, 'wheel down zooms out');
+  assert.notEqual(afterView.hash, before.hash, 'the picture changes with the view');
+  await page.click('#reset-view');
+  assert.deepEqual(
+    await page.evaluate(() => ({ ...window.__fhf.state.view })),
+    { yaw: before.yaw, pitch: before.pitch, distance: before.distance },
+  );
+  assert.deepEqual(problems, []);
+});
+
+test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { timeout: 300_000 }, async () => {
+  const r = await page.evaluate(() => {
+    const { wasm, HandFlow, renderer, flow } = window.__fhf;
+    const V = wasm.templateVertexCount();
+    const doc = JSON.parse(flow.toJson());
+    const per = 2 * doc.harmonics + 1;
+    let seed = 12345;
+    const rand = () => {
+      seed = (Math.imul(seed, 1664525) + 1013904223) >>> 0;
+      return seed / 2 ** 32;
+    };
+    let windows = 0;
+    for (const tr of doc.tracks) {
+      for (const seg of tr.segments) {
+        for (const w of seg.windows) {
+          w.vertices = Array.from({ length: V * 3 * per }, () => (2 * rand() - 1) * 1e-3);
+          windows++;
+        }
+      }
+    }
+    const shaped = HandFlow.fromJson(JSON.stringify(doc));
+    const compare = (f, label) => {
+      renderer.setFlow(f);
+      let max = 0;
+      let shape = 0;
+      let cases = 0;
+      const a = f.startTime;
+      const b = f.endTime;
+      const ts = [a, a + 0.013, ...Array.from({ length: 9 }, (_, i) => a + ((b - a) * (i + 0.5)) / 9 + 0.0071 * i), b];
+      for (const t of ts) {
+        for (let track = 0; track < f.trackCount; track++) {
+          const cpu = f.meshPositions(t, track);
+          if (cpu.length === 0) continue;
+          const gpu = renderer.capturePositions(t, track);
+          if (gpu.length !== cpu.length) throw new Error(`${label}: GPU gave ${gpu.length} floats, CPU ${cpu.length} (t ${t}, track ${track})`);
+          const plain = flow.meshPositions(t, track);
+          for (let i = 0; i < cpu.length; i++) {
+            if (!Number.isFinite(gpu[i])) throw new Error(`${label}: non-finite GPU position at t ${t}, track ${track}`);
+            max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
+            shape = Math.max(shape, Math.abs(cpu[i] - plain[i]));
+          }
+          cases++;
+        }
+      }
+      return { max, shape, cases };
+    };
+    try {
+      const plain = compare(flow, 'plain');
+      const withShape = compare(shaped, 'shape flow');
+      return { V, windows, plain, withShape };
+    } finally {
+      renderer.setFlow(flow); // restore the original
+      shaped.free();
+      window.__fhf.draw();
+    }
+  });
+  console.log(
+    `# GPU vs CPU over ${r.plain.cases} cases: max |Δ| ${r.plain.max.toExponential(2)} m without shape flow, ` +
+      `${r.withShape.max.toExponential(2)} m with random ±1 mm coefficients on ${r.windows} windows ` +
+      `(the shape flow itself moves vertices by up to ${(r.withShape.shape * 1000).toFixed(2)} mm)`,
+  );
+  assert.ok(r.plain.cases >= 10 && r.withShape.cases >= 10, 'compared enough hands');
+  assert.ok(r.withShape.shape > 1e-3, `the shape flow should visibly move vertices, moved ${r.withShape.shape} m`);
+  assert.ok(r.plain.max < 1e-4, `GPU vs CPU without shape flow: ${r.plain.max} m`);
+  assert.ok(r.withShape.max < 1e-4, `GPU vs CPU with shape flow: ${r.withShape.max} m`);
+
+  // the original flow is back
+  const restored = await page.evaluate(() => {
+    const { renderer, flow } = window.__fhf;
+    const t = (flow.startTime + flow.endTime) / 2;
+    const gpu = renderer.capturePositions(t, 0);
+    const cpu = flow.meshPositions(t, 0);
+    let max = 0;
+    for (let i = 0; i < cpu.length; i++) max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
+    return max;
+  });
+  assert.ok(restored < 1e-4, `after restoring: ${restored} m`);
+  assert.deepEqual(problems, []);
+});
+
+test('a bad joints file shows an error in the page and keeps the demo running', { timeout: 60_000 }, async () => {
+  await page.setInputFiles('#file', { name: 'broken.json', mimeType: 'application/json', buffer: Buffer.from('{"fps": 30, "frames": [') });
+  await page.waitForSelector('#error', { state: 'visible' });
+  const text = await page.textContent('#error-text');
+  assert.match(text, /broken\.json: .*malformed/i);
+  assert.equal(await page.evaluate(() => document.body.dataset.state), 'ready');
+  await page.click('#error-dismiss');
+  assert.equal(await page.isVisible('#error'), false);
+  assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 2, 'still drawing the sample');
+  // the only problem logged is the reported error itself
+  assert.ok(problems.length <= 1 && problems.every((p) => /broken\.json/.test(p)), problems.join('\n'));
+  problems.length = 0;
+
+  // a good file replaces the flow
+  const one = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+  one.frames = one.frames.map((f) => ({ hands: f.hands.filter((h) => h.handedness === 'right') }));
+  await page.setInputFiles('#file', { name: 'right.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(one)) });
+  await page.waitForFunction(() => window.__fhf.flow.trackCount === 1);
+  assert.equal(await page.textContent('#source-name'), 'right.json');
+  assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 1);
+  assert.deepEqual(problems, []);
+});
