@@ -4,4 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 flock /tmp/cargo.lock cargo run --quiet --bin fhf -- synth --seconds 8 --fps 30 --seed 1 --two-hands \
-  --out www/sample/joints.json --truth www/sample/truth.json
+  --out www/sample/joints.json

@@ -38,22 +38,40 @@ pub struct JointSequence {
     pub frames: Vec<Vec<HandObservation>>,
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Deserialize)]
 struct RawDoc {
     fps: f64,
     frames: Vec<RawFrame>,
 }
 
-/// The JSON shape of one frame (also what `fhf sample --what joints` prints).
-#[derive(Serialize, Deserialize)]
-pub struct RawFrame {
+#[derive(Deserialize)]
+struct RawFrame {
     hands: Vec<RawHand>,
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize)]
+struct OutDoc {
+    fps: f64,
+    frames: Vec<OutFrame>,
+}
+
+/// The JSON shape of one frame (also what `fhf sample --what joints` prints).
+#[derive(Serialize)]
+pub struct OutFrame {
+    hands: Vec<OutHand>,
+}
+
+#[derive(Serialize)]
+struct OutHand {
+    handedness: &'static str,
+    score: f32,
+    joints: Vec<[f32; 3]>,
+}
+
+#[derive(Deserialize)]
 struct RawHand {
     handedness: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     score: Option<f64>,
     joints: Vec<Vec<f64>>,
 }
@@ -118,7 +136,7 @@ impl JointSequence {
     /// Serialises to the documented JSON.
     #[must_use]
     pub fn to_json(&self) -> String {
-        let raw = RawDoc { fps: self.fps, frames: self.frames.iter().map(|h| frame_of(h)).collect() };
+        let raw = OutDoc { fps: self.fps, frames: self.frames.iter().map(|h| frame_of(h)).collect() };
         serde_json::to_string(&raw).expect("plain data serialises")
     }
 
@@ -131,15 +149,11 @@ impl JointSequence {
 
 /// The JSON frame object for a set of hands.
 #[must_use]
-pub fn frame_of(hands: &[HandObservation]) -> RawFrame {
-    RawFrame {
+pub fn frame_of(hands: &[HandObservation]) -> OutFrame {
+    OutFrame {
         hands: hands
             .iter()
-            .map(|h| RawHand {
-                handedness: h.handedness.as_str().into(),
-                score: Some(f64::from(h.score)),
-                joints: h.joints.iter().map(|j| j.to_array().iter().map(|&x| f64::from(x)).collect()).collect(),
-            })
+            .map(|h| OutHand { handedness: h.handedness.as_str(), score: h.score, joints: h.joints.iter().map(|j| j.to_array()).collect() })
             .collect(),
     }
 }
