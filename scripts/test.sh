@@ -28,9 +28,9 @@ if [ ! -f www/sample/joints.json ]; then
 fi
 
 stage "node --test tests/node/"
-node --test tests/node/
+node --test tests/node/*.test.mjs
 
 stage "node --test tests/browser/"
-node --test tests/browser/
+node --test tests/browser/*.test.mjs
 
 stage "all passed"

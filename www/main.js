@@ -27,7 +27,7 @@ const ui = {
   hudHands: $('hud-hands'),
 };
 
-const DEFAULT_VIEW = Object.freeze({ yaw: 0, pitch: 0, distance: 0.55 });
+const DEFAULT_VIEW = Object.freeze({ yaw: 0, pitch: 0, distance: 0.45 });
 const state = {
   flow: null,
   renderer: null,

@@ -37,7 +37,12 @@ before(async () => {
   page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   page.on('console', (m) => {
     if (m.type() === 'error') problems.push(`console.error: ${m.text()}`);
-    if (process.env.FHF_VERBOSE || m.type() === 'error' || m.type() === 'warning') console.log(`# [page ${m.type()}] ${m.text()}`);
+    // WebGL reports misuse (wrong texture data type, bad enum...) as warnings: those are bugs too
+    if (m.type() === 'warning' && /WebGL: (INVALID_|CONTEXT_LOST)|GL_INVALID/.test(m.text())) problems.push(`WebGL: ${m.text()}`);
+    const noise = /GPU stall due to ReadPixels/.test(m.text()); // SwiftShader's note on readPixels
+    if (process.env.FHF_VERBOSE || ((m.type() === 'error' || m.type() === 'warning') && !noise)) {
+      console.log(`# [page ${m.type()}] ${m.text()}`);
+    }
   });
   page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
   page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
