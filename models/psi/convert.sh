@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Rebuilds the estimator Ψ's ONNX models from MediaPipe's Apache-2.0 hand models.
+#
+# Source: npm @mediapipe/hands 0.4.1675469240. hand_landmark_{full,lite}.tflite are files of the
+# package; palm_detection_{full,lite}.tflite are packed in hands_solution_packed_assets.data at
+# bytes [11, 2341291) and [2341291, 4326731) (handedness.txt is [0, 11)). Each tflite is converted
+# with tf2onnx (opset 17, NHWC kept, fp16 weights become fp32) in a venv this script makes, then
+# MANIFEST entries (sha256, input/output shapes) are written by manifest.py.
+# Run: bash models/psi/convert.sh   (needs the npm and PyPI registries; ~5 min)
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+version=0.4.1675469240
+venv="${FHF_CONVERT_VENV:-$here/../.venv-convert}"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+if [ ! -x "$venv/bin/python" ]; then
+  echo "[psi] creating venv $venv (tf2onnx, tensorflow-cpu, onnx, onnxruntime)"
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q tf2onnx tensorflow-cpu onnx onnxruntime
+fi
+echo "[psi] fetching @mediapipe/hands@$version from the npm registry"
+(cd "$work" && npm pack --silent "@mediapipe/hands@$version" >/dev/null && tar xzf ./*.tgz)
+pkg="$work/package"
+cp "$pkg/hand_landmark_full.tflite" "$pkg/hand_landmark_lite.tflite" "$work/"
+head -c 2341291 "$pkg/hands_solution_packed_assets.data" | tail -c +12 > "$work/palm_detection_full.tflite"
+tail -c +2341292 "$pkg/hands_solution_packed_assets.data" | head -c $((4326731 - 2341291)) > "$work/palm_detection_lite.tflite"
+head -c 11 "$pkg/hands_solution_packed_assets.data" > "$here/handedness.txt"
+for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
+  echo "[psi] converting $m.tflite → $m.onnx"
+  "$venv/bin/python" -m tf2onnx.convert --tflite "$work/$m.tflite" --output "$here/$m.onnx" --opset 17 >"$work/$m.log" 2>&1 \
+    || { cat "$work/$m.log"; exit 1; }
+done
+cp /usr/share/common-licenses/Apache-2.0 "$here/LICENSE-mediapipe-Apache-2.0.txt"
+"$venv/bin/python" "$here/manifest.py" "$pkg" "$work" "$version"
