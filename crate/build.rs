@@ -1,9 +1,16 @@
-//! Copies the template asset into OUT_DIR so the crate builds even before the asset exists
-//! (the converter that makes it, `fhf convert-template`, lives in this crate).
+//! Points the crate at the template asset, so the crate builds even before the asset exists
+//! (the converter that makes it, `fhf convert-template`, lives in this crate): when
+//! `models/template/hand_template.fhft` is missing an empty stand-in is embedded and
+//! `HandTemplate::builtin_right` says to run `models/template/convert.sh`.
 fn main() {
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/template/hand_template.fhft");
     println!("cargo:rerun-if-changed={}", src.display());
-    let out = std::path::Path::new(&std::env::var("OUT_DIR").unwrap()).join("hand_template.fhft");
-    let bytes = std::fs::read(&src).unwrap_or_default();
-    std::fs::write(out, bytes).unwrap();
+    let path = if src.exists() {
+        src.canonicalize().expect("asset path resolves")
+    } else {
+        let stand_in = std::path::Path::new(&std::env::var("OUT_DIR").unwrap()).join("missing_template.fhft");
+        std::fs::write(&stand_in, b"").unwrap();
+        stand_in
+    };
+    println!("cargo:rustc-env=FHF_TEMPLATE_PATH={}", path.display());
 }

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need, idempotently: the wasm32 rust target,
 # wasm-bindgen-cli (pinned to the crate's wasm-bindgen), Debian chromium, and npm packages.
+#   --wasm   only what building the wasm needs (the rust target and wasm-bindgen-cli)
 set -euo pipefail
+only_wasm=false
+[ "${1:-}" = "--wasm" ] && only_wasm=true
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 WASM_BINDGEN_VERSION=0.2.130
@@ -29,6 +32,11 @@ if [ "$have_bindgen" = "$WASM_BINDGEN_VERSION" ] && command -v wasm-bindgen-test
 else
   echo "[setup] cargo install wasm-bindgen-cli --version $WASM_BINDGEN_VERSION (found: ${have_bindgen:-none})"
   flock /tmp/cargo.lock cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION" --force
+fi
+
+if $only_wasm; then
+  echo "[setup] wasm tools ready"
+  exit 0
 fi
 
 if [ -x /usr/bin/chromium ]; then

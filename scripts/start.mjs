@@ -45,11 +45,13 @@ function run(cmd, args) {
 
 const sources = newest(['crate/src', 'crate/Cargo.toml', 'crate/build.rs', 'Cargo.toml', 'Cargo.lock', 'models/template']);
 const built = fs.existsSync(wasm) && fs.existsSync(glue) ? fs.statSync(wasm).mtimeMs : 0;
-if (!built) {
-  console.log('[start] www/pkg is missing: building the wasm core');
-  run('bash', ['scripts/build-wasm.sh']);
-} else if (built < sources.time) {
-  console.log(`[start] www/pkg is older than ${path.relative(repo, sources.file)}: rebuilding the wasm core`);
+if (!built || built < sources.time) {
+  console.log(
+    built
+      ? `[start] www/pkg is older than ${path.relative(repo, sources.file)}: rebuilding the wasm core`
+      : '[start] www/pkg is missing: building the wasm core',
+  );
+  run('bash', ['scripts/ensure-tools.sh', '--wasm']);
   run('bash', ['scripts/build-wasm.sh']);
 } else {
   console.log('[start] www/pkg is up to date');
@@ -58,8 +60,7 @@ if (!built) {
 if (!fs.existsSync(sample)) {
   console.log('[start] www/sample/joints.json is missing: synthesising it');
   fs.mkdirSync(path.dirname(sample), { recursive: true });
-  run('flock', ['/tmp/cargo.lock', 'cargo', 'run', '--bin', 'fhf', '--', 'synth', '--seconds', '8', '--fps', '30',
-    '--seed', '1', '--two-hands', '--out', 'www/sample/joints.json']);
+  run('bash', ['scripts/make-sample.sh']);
 }
 
 const port = Number(process.env.PORT ?? 8080);

@@ -24,13 +24,19 @@ bash scripts/build-wasm.sh
 if [ ! -f www/sample/joints.json ]; then
   stage "synthesise www/sample/joints.json"
   mkdir -p www/sample
-  flock /tmp/cargo.lock cargo run --bin fhf -- synth --seconds 8 --fps 30 --seed 1 --two-hands --out www/sample/joints.json
+  bash scripts/make-sample.sh
 fi
 
-stage "node --test tests/node/"
-node --test tests/node/*.test.mjs
+# both JS suites run even when the first fails, so one run shows every failure
+failed=()
+stage "node --test tests/node/ (wasm API in Node)"
+node --test tests/node/*.test.mjs || failed+=("tests/node")
 
-stage "node --test tests/browser/"
-node --test tests/browser/*.test.mjs
+stage "node --test tests/browser/ (demo page in headless Chromium)"
+node --test tests/browser/*.test.mjs || failed+=("tests/browser")
 
+if [ "${#failed[@]}" -gt 0 ]; then
+  stage "FAILED: ${failed[*]}"
+  exit 1
+fi
 stage "all passed"

@@ -19,6 +19,7 @@ const ui = {
   speed: $('speed'),
   speedValue: $('speed-value'),
   resetView: $('reset-view'),
+  showJoints: $('show-joints'),
   file: $('file'),
   sourceName: $('source-name'),
   hudT: $('hud-t'),
@@ -118,12 +119,18 @@ function resizeCanvas() {
   if (ui.canvas.width !== w || ui.canvas.height !== h) {
     ui.canvas.width = w;
     ui.canvas.height = h;
-    state.dirty = true;
+    applyView();
   }
 }
 
+/** The renderer's field of view is vertical: back off on tall (portrait) canvases. */
+function fitDistance(distance) {
+  const aspect = ui.canvas.clientWidth / Math.max(1, ui.canvas.clientHeight);
+  return distance * Math.max(1, 1.4 / Math.max(aspect, 0.1));
+}
+
 function applyView() {
-  state.renderer?.setView(state.view.yaw, state.view.pitch, state.view.distance);
+  state.renderer?.setView(state.view.yaw, state.view.pitch, fitDistance(state.view.distance));
   state.dirty = true;
 }
 
@@ -281,6 +288,10 @@ function bindControls() {
     applyView();
   };
   ui.canvas.addEventListener('dblclick', resetView);
+  ui.showJoints.addEventListener('change', () => {
+    if (state.renderer) state.renderer.showJoints = ui.showJoints.checked;
+    state.dirty = true;
+  });
   ui.resetView.addEventListener('click', resetView);
 
   window.addEventListener('keydown', (e) => {
@@ -426,6 +437,7 @@ async function main() {
     throw new Error(`WebGL2 renderer unavailable: ${e instanceof Error ? e.message : e}`);
   }
   state.renderer = renderer;
+  renderer.showJoints = ui.showJoints.checked;
   window.__fhf.renderer = renderer;
   applyView();
   useFlow(flow, 'sample/joints.json');

@@ -174,7 +174,9 @@ fn window_starts(len: f64, l: f64) -> Vec<f64> {
     if len <= l {
         return vec![0.0];
     }
-    let extra = ((len - l) / l).ceil().max(1.0) as usize;
+    // hop = (len − l) / extra with extra = ⌊(len − l)/l⌋ + 1: strictly below l (so every t lies
+    // inside some window) and at least l/2 once len ≥ 2l (so at most two windows overlap)
+    let extra = ((len - l) / l).floor() as usize + 1;
     let hop = (len - l) / extra as f64;
     (0..=extra).map(|i| i as f64 * hop).collect()
 }
@@ -380,8 +382,27 @@ mod tests {
         synthesize(&o).observed
     }
 
+    crate::core_test!(window_layout_covers_every_time_with_at_most_two_windows, {
+        for frames in [2usize, 30, 48, 49, 60, 96, 97, 240, 241, 500, 1000] {
+            let len = (frames - 1) as f64;
+            let l = 48.0;
+            let starts = window_starts(len, l);
+            for k in 0..=(len as usize * 4) {
+                let f = k as f64 / 4.0;
+                let inside = starts.iter().filter(|&&s| f > s && f < s + l.min(len)).count();
+                let at_edge = starts.iter().any(|&s| f == s || f == s + l.min(len));
+                assert!(inside <= 2, "{frames} frames: {inside} windows at {f}");
+                assert!(inside >= 1 || (at_edge && (f == 0.0 || f == len)), "{frames} frames: no window inside at {f}");
+            }
+        }
+    });
+
     crate::core_test!(window_seams_are_continuous, {
-        let flow = HandFlow::fit_lpf(&clip(6.0, true), &FitOptions::default()).unwrap();
+        // 8 s at 30 fps = 240 frame intervals, a multiple of the 48-frame window
+        let flow = HandFlow::fit_lpf(&clip(8.0, true), &FitOptions::default()).unwrap();
+        for f in 0..flow.frame_count {
+            assert_eq!(flow.sample(f as f64 / 30.0).len(), 2, "both hands at frame {f}");
+        }
         assert_eq!(flow.tracks.len(), 2);
         for (ti, tr) in flow.tracks.iter().enumerate() {
             let seg = &tr.segments[0];

@@ -30,7 +30,7 @@ pub const MAGIC: &[u8; 4] = b"FHFT";
 pub const VERSION: u32 = 1;
 
 // Empty until `models/template/convert.sh` has made the asset (see build.rs).
-static BUILTIN: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/hand_template.fhft"));
+static BUILTIN: &[u8] = include_bytes!(env!("FHF_TEMPLATE_PATH"));
 
 /// Which hand.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]

@@ -1,7 +1,7 @@
 // The demo page in headless Chromium (SwiftShader WebGL2): it loads, plays, renders hands,
 // reacts to its controls, and the GPU vertex path matches the CPU mesh.
 // Needs www/pkg (scripts/build-wasm.sh), www/sample/joints.json and /usr/bin/chromium.
-import { test, before, after } from 'node:test';
+import { test, before, after, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -27,7 +27,8 @@ let server;
 let browser;
 let page;
 let url;
-const problems = []; // console errors, page errors, failed requests
+const problems = []; // console errors, WebGL errors, page errors, failed requests (of the running test)
+let loadProblems = []; // ... while the page loaded
 
 before(async () => {
   fs.mkdirSync(results, { recursive: true });
@@ -59,6 +60,11 @@ before(async () => {
     await page.screenshot({ path: path.join(results, 'demo-error.png') });
     throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
   }
+  loadProblems = problems.splice(0);
+});
+
+beforeEach(() => {
+  problems.length = 0;
 });
 
 after(async () => {
@@ -67,7 +73,7 @@ after(async () => {
 });
 
 test('the demo loads, plays and renders two hands', { timeout: 120_000 }, async () => {
-  assert.deepEqual(problems, [], 'no console errors, page errors or failed requests while loading');
+  assert.deepEqual(loadProblems, [], 'no console errors, page errors or failed requests while loading');
   assert.equal(await page.isVisible('#loading'), false, 'the loading indicator is gone');
   assert.equal(await page.isVisible('#error'), false, 'no error shown');
 
@@ -182,6 +188,14 @@ test('the scrubber, speed and camera controls work', { timeout: 60_000 }, async 
     await page.evaluate(() => ({ ...window.__fhf.state.view })),
     { yaw: before.yaw, pitch: before.pitch, distance: before.distance },
   );
+
+  // the joints overlay can be switched off and on
+  const withJoints = await page.evaluate(() => window.__fhf.pixelStats());
+  await page.uncheck('#show-joints');
+  const withoutJoints = await page.evaluate(() => window.__fhf.pixelStats());
+  await page.check('#show-joints');
+  assert.notEqual(withoutJoints.hash, withJoints.hash, 'the joints overlay changes the picture');
+  assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hash), withJoints.hash);
   assert.deepEqual(problems, []);
 });
 

@@ -53,6 +53,7 @@ test('sampleJoints at frame times stays close to the input joints', () => {
   let sum = 0;
   let count = 0;
   let worst = 0;
+  const missing = [];
   sample.frames.forEach((frame, f) => {
     const t = f / sample.fps;
     const got = JSON.parse(flow.sampleJoints(t));
@@ -60,7 +61,10 @@ test('sampleJoints at frame times stays close to the input joints', () => {
     for (const hand of frame.hands) {
       const side = hand.handedness.toLowerCase();
       const mine = got.hands.find((h) => h.handedness === side);
-      assert.ok(mine, `frame ${f}: no ${side} hand sampled`);
+      if (!mine) {
+        missing.push(`${side} at frame ${f} (t ${t})`);
+        continue;
+      }
       assert.equal(mine.joints.length, NUM_JOINTS);
       assert.ok(mine.score >= 0 && mine.score <= 1, `score ${mine.score}`);
       for (let j = 0; j < NUM_JOINTS; j++) {
@@ -75,6 +79,7 @@ test('sampleJoints at frame times stays close to the input joints', () => {
   console.log(`# sampleJoints vs input: mean ${(mean * 1000).toFixed(2)} mm, worst ${(worst * 1000).toFixed(2)} mm over ${count} joints`);
   assert.ok(count > 0);
   assert.ok(mean < 0.02, `mean joint distance ${mean} m`);
+  assert.deepEqual(missing, [], 'every input hand is sampled at its frame time');
 });
 
 test('jointPositions agrees with sampleJoints', () => {
@@ -96,17 +101,33 @@ test('jointPositions agrees with sampleJoints', () => {
 });
 
 test('sampling is continuous in t', () => {
+  // every 1 ms over the clip, and around every window seam
+  const doc = JSON.parse(flow.toJson());
+  const seams = doc.tracks.flatMap((tr) => tr.segments.flatMap((s) => s.windows.flatMap((w) => [w.t0, w.t0 + w.span])));
+  const ts = [
+    ...times(flow.startTime, flow.endTime - 1e-4, Math.round((flow.endTime - flow.startTime) * 1000)),
+    ...seams.flatMap((e) => [e - 1e-4, e - 5e-5, e - 1e-9, e, e + 1e-9]),
+  ].filter((t) => t >= flow.startTime && t + 1e-4 <= flow.endTime);
   let worst = 0;
-  for (const t of times(flow.startTime, flow.endTime - 1e-4, 401)) {
+  let at = null;
+  const vanished = [];
+  for (const t of ts) {
     for (let track = 0; track < flow.trackCount; track++) {
       const a = flow.jointPositions(t, track);
       const b = flow.jointPositions(t + 1e-4, track);
-      if (a.length === 0 || b.length === 0) continue;
-      for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+      if (!a.length || !b.length) {
+        vanished.push(`track ${track} at t ${a.length ? t + 1e-4 : t}`);
+        continue;
+      }
+      for (let i = 0; i < a.length; i++) {
+        const d = Math.abs(a[i] - b[i]);
+        if (d > worst) [worst, at] = [d, { t, track }];
+      }
     }
   }
-  console.log(`# largest coordinate step over 0.1 ms: ${(worst * 1000).toFixed(4)} mm`);
-  assert.ok(worst < 1e-3, `step of ${worst} m over 1e-4 s`);
+  console.log(`# largest coordinate step over 0.1 ms: ${(worst * 1000).toFixed(4)} mm (t ${at?.t.toFixed(5)}, track ${at?.track})`);
+  assert.ok(worst < 1e-3, `step of ${worst} m over 1e-4 s at t ${at?.t}, track ${at?.track}`);
+  assert.deepEqual(vanished, [], 'no hand vanishes inside the clip');
 });
 
 test('meshPositions gives a finite skinned mesh around the joints', () => {

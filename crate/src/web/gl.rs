@@ -44,6 +44,9 @@ pub enum GlError {
     /// A GL object could not be created (context lost?).
     #[error("could not create a WebGL {0} (is the context lost?)")]
     Resource(&'static str),
+    /// A texture upload was refused.
+    #[error("texture upload failed: {0}")]
+    Upload(String),
     /// The flow does not fit the renderer.
     #[error(transparent)]
     Core(#[from] crate::error::Error),
@@ -273,7 +276,7 @@ impl Renderer {
     }
 
     /// Makes sure the windows of `hand`'s blend are in the texture; returns their slots.
-    fn ensure_slots(&mut self, hand: &HandSample) -> [i32; 2] {
+    fn ensure_slots(&mut self, hand: &HandSample) -> Result<[i32; 2], GlError> {
         let flow = self.flow.as_ref().expect("set");
         let seg = &flow.tracks[hand.track].segments[hand.segment];
         let want: Vec<(usize, usize)> = (0..2).map(|k| (hand.segment, hand.blend.windows[k])).collect();
@@ -300,7 +303,9 @@ impl Renderer {
             }
             let gl = &self.gl;
             gl.bind_texture(Gl::TEXTURE_2D, Some(&gpu.texture));
-            let _ = gl.tex_sub_image_2d_with_i32_and_i32_and_u32_and_type_and_opt_u8_array(
+            // WebGL wants a Float32Array for FLOAT data (a Uint8Array view is refused)
+            let view = js_sys::Float32Array::from(&data[..]);
+            gl.tex_sub_image_2d_with_i32_and_i32_and_u32_and_type_and_opt_array_buffer_view(
                 Gl::TEXTURE_2D,
                 0,
                 0,
@@ -309,12 +314,13 @@ impl Renderer {
                 self.rows_per_slot as i32,
                 Gl::RGBA,
                 Gl::FLOAT,
-                Some(bytemuck::cast_slice(&data)),
-            );
+                Some(&view),
+            )
+            .map_err(|e| GlError::Upload(format!("{e:?}")))?;
             self.tracks[hand.track].slots[s] = Some(want[k]);
             slots[k] = s as i32;
         }
-        slots
+        Ok(slots)
     }
 
     /// Sets the hand program's per-hand uniforms; returns the mesh to draw.
@@ -336,7 +342,7 @@ impl Renderer {
         }
         let side = side_index(flow.tracks[hand.track].handedness);
         let harmonics = flow.basis.harmonics() as i32;
-        let slots = if any_shape { self.ensure_slots(hand) } else { [0, 1] };
+        let slots = if any_shape { self.ensure_slots(hand)? } else { [0, 1] };
         let gl = &self.gl;
         gl.use_program(Some(prog));
         gl.uniform_matrix4fv_with_f32_array(self.loc(prog, "u_bones").as_ref(), false, &palette);
