@@ -26,6 +26,8 @@ pub mod flow;
 pub mod flow_json;
 pub mod fourier;
 pub mod joints_json;
+#[cfg(feature = "psi")]
+pub mod psi;
 pub mod skeleton;
 pub mod skinning;
 pub mod synth;

@@ -84,6 +84,8 @@ pub struct Renderer {
     yaw: f32,
     pitch: f32,
     distance: f32,
+    /// `Some(hfov)`: draw through the estimator's camera (overlay on the video), else orbit.
+    overlay_hfov: Option<f32>,
     /// Draw the joints and bones over the mesh.
     pub show_joints: bool,
 }
@@ -193,6 +195,7 @@ impl Renderer {
             yaw: 0.0,
             pitch: 0.0,
             distance: 0.5,
+            overlay_hfov: None,
             show_joints: true,
         })
     }
@@ -255,14 +258,30 @@ impl Renderer {
     /// Orbit camera: yaw and pitch (radians) around the hands' centre, distance in metres.
     pub fn set_view(&mut self, yaw: f32, pitch: f32, distance: f32) {
         if yaw.is_finite() && pitch.is_finite() && distance.is_finite() {
+            self.overlay_hfov = None;
             self.yaw = yaw;
             self.pitch = pitch.clamp(-1.5, 1.5);
             self.distance = distance.clamp(0.05, 5.0);
         }
     }
 
+    /// Draws through a pinhole camera at the origin (x right, y down, z forward) with this
+    /// horizontal field of view, on a transparent background: the mesh lands on the video the
+    /// estimator saw (same intrinsics as `psi::camera`). `set_view` returns to the orbit view.
+    pub fn set_camera_overlay(&mut self, hfov_deg: f32) {
+        if hfov_deg.is_finite() && hfov_deg > 1.0 && hfov_deg < 179.0 {
+            self.overlay_hfov = Some(hfov_deg);
+        }
+    }
+
     fn camera(&self) -> (Mat4, Vec3) {
         let (w, h) = (self.gl.drawing_buffer_width().max(1), self.gl.drawing_buffer_height().max(1));
+        if let Some(hfov) = self.overlay_hfov {
+            let aspect = w as f32 / h as f32;
+            let vfov = 2.0 * ((hfov.to_radians() / 2.0).tan() / aspect).atan();
+            let flip = Mat4::from_diagonal(glam::Vec4::new(1.0, -1.0, -1.0, 1.0));
+            return (glam::camera::rh::proj::opengl::perspective(vfov, aspect, 0.01, 20.0) * flip, Vec3::ZERO);
+        }
         let rot = glam::Quat::from_rotation_y(self.yaw) * glam::Quat::from_rotation_x(self.pitch);
         // camera frame: x right, y down, z forward; the default eye is the camera's side
         let eye = self.target + rot * Vec3::new(0.0, 0.0, -self.distance);
@@ -364,7 +383,11 @@ impl Renderer {
         let (vp, eye) = self.camera();
         let gl = self.gl.clone();
         gl.viewport(0, 0, gl.drawing_buffer_width(), gl.drawing_buffer_height());
-        gl.clear_color(0.07, 0.08, 0.11, 1.0);
+        if self.overlay_hfov.is_some() {
+            gl.clear_color(0.0, 0.0, 0.0, 0.0);
+        } else {
+            gl.clear_color(0.07, 0.08, 0.11, 1.0);
+        }
         gl.clear(Gl::COLOR_BUFFER_BIT | Gl::DEPTH_BUFFER_BIT);
         gl.enable(Gl::DEPTH_TEST);
         let Some(flow) = self.flow.as_ref() else { return Ok(0) };

@@ -174,6 +174,64 @@ impl JsHandFlow {
     }
 }
 
+/// Ψ: MediaPipe's palm + landmark models in tract, with tracking across frames.
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_name = HandTracker)]
+pub struct JsHandTracker {
+    inner: crate::psi::HandTracker,
+}
+
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_class = HandTracker)]
+impl JsHandTracker {
+    /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
+    /// on every frame (photos); `mirrored` says the frames are a selfie view.
+    #[wasm_bindgen(constructor)]
+    pub fn new(palm: &[u8], landmark: &[u8], static_mode: Option<bool>, mirrored: Option<bool>, max_hands: Option<usize>) -> Result<JsHandTracker, JsError> {
+        let d = crate::psi::TrackerOptions::default();
+        let opts = crate::psi::TrackerOptions {
+            static_mode: static_mode.unwrap_or(false),
+            mirrored: mirrored.unwrap_or(false),
+            max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
+            ..d
+        };
+        Ok(JsHandTracker { inner: crate::psi::HandTracker::from_bytes(palm, landmark, opts).map_err(js)? })
+    }
+
+    /// Processes one RGBA frame (e.g. `ImageData.data`); returns JSON
+    /// `{"hands": [{"handedness", "score", "handedness_score", "image_landmarks", "joints"}]}`.
+    #[wasm_bindgen(js_name = processRgba)]
+    pub fn process_rgba(&mut self, width: u32, height: u32, rgba: &[u8]) -> Result<String, JsError> {
+        let hands = self.inner.process_rgba(width, height, rgba).map_err(js)?;
+        let hands: Vec<_> = hands
+            .iter()
+            .map(|h| {
+                serde_json::json!({
+                    "handedness": h.handedness.as_str(),
+                    "score": h.score,
+                    "handedness_score": h.handedness_score,
+                    "image_landmarks": h.image_landmarks,
+                    "joints": h.joints.iter().map(|j| j.to_array()).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        Ok(serde_json::json!({ "hands": hands }).to_string())
+    }
+
+    /// Model runs of the last frame: `[palm runs, landmark runs]`.
+    #[wasm_bindgen(js_name = lastRuns)]
+    #[must_use]
+    pub fn last_runs(&self) -> Vec<u32> {
+        let t = self.inner.last_timing();
+        vec![t.palm_runs, t.landmark_runs]
+    }
+
+    /// Forgets tracked hands (after a seek or a new video).
+    pub fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
 /// WebGL2 renderer of a HandFlow on a canvas.
 #[wasm_bindgen(js_name = Renderer)]
 pub struct JsRenderer {
@@ -198,6 +256,13 @@ impl JsRenderer {
     #[wasm_bindgen(js_name = setView)]
     pub fn set_view(&mut self, yaw: f32, pitch: f32, distance: f32) {
         self.inner.set_view(yaw, pitch, distance);
+    }
+
+    /// Draws through the estimator's pinhole camera (horizontal field of view in degrees, 60 by
+    /// default) on a transparent background, for overlaying the video; `setView` leaves it.
+    #[wasm_bindgen(js_name = setCameraOverlay)]
+    pub fn set_camera_overlay(&mut self, hfov_deg: Option<f32>) {
+        self.inner.set_camera_overlay(hfov_deg.unwrap_or(60.0));
     }
 
     /// Joints and bones drawn over the mesh.

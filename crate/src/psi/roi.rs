@@ -1,0 +1,237 @@
+//! Regions of interest: rotated rectangles around a hand, their crops and the way back.
+//!
+//! All in image pixels (OpenCV convention: pixel `i` has its centre at `i`). Rules as MediaPipe's
+//! hand graphs have them:
+//! * from a palm: rotation that brings keypoint 0 (wrist) → 2 (middle MCP) to 90°, shift y by
+//!   −0.5 box heights, square on the long side, scale 2.6;
+//! * from landmarks (tracking): rotation from the wrist to the mean of the middle MCP and the
+//!   index/ring MCP midpoint, the rotated bounding box of 12 palm-side landmarks, shift y by −0.1,
+//!   square on the long side, scale 2.0.
+//!
+//! A crop maps output pixel `(u, v)` of an `S × S` tensor to `c + R(θ)·((u/S − ½)·w, (v/S − ½)·h)`
+//! with bilinear sampling (imageproc); outside the image the border is replicated for landmark crops
+//! and black for the palm letterbox, as MediaPipe's `ImageToTensorCalculator` does.
+
+use image::{Rgb, Rgb32FImage};
+use imageproc::geometric_transformations::{warp_into_with, Border as ImBorder, Interpolation};
+
+/// A rotated rectangle in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RotatedRect {
+    /// Centre x.
+    pub cx: f32,
+    /// Centre y.
+    pub cy: f32,
+    /// Width.
+    pub w: f32,
+    /// Height.
+    pub h: f32,
+    /// Rotation in radians (clockwise in the image, y down).
+    pub rotation: f32,
+}
+
+/// Wraps an angle into [−π, π).
+#[must_use]
+pub fn normalize_radians(a: f32) -> f32 {
+    use std::f32::consts::PI;
+    a - 2.0 * PI * ((a + PI) / (2.0 * PI)).floor()
+}
+
+fn rotation_to_vertical(x0: f32, y0: f32, x1: f32, y1: f32) -> f32 {
+    normalize_radians(std::f32::consts::FRAC_PI_2 - (-(y1 - y0)).atan2(x1 - x0))
+}
+
+impl RotatedRect {
+    /// Shifts (in units of the rect's size, along its rotated axes), squares on the long side and
+    /// scales, as MediaPipe's `RectTransformationCalculator`.
+    #[must_use]
+    pub fn transformed(self, scale: f32, shift_x: f32, shift_y: f32) -> Self {
+        let (s, c) = self.rotation.sin_cos();
+        let dx = self.w * shift_x * c - self.h * shift_y * s;
+        let dy = self.w * shift_x * s + self.h * shift_y * c;
+        let side = self.w.max(self.h);
+        RotatedRect { cx: self.cx + dx, cy: self.cy + dy, w: side * scale, h: side * scale, rotation: self.rotation }
+    }
+
+    /// Maps a point of the unit square of the rect (0..1 in both) to image pixels.
+    #[inline]
+    #[must_use]
+    pub fn to_image(&self, a: f32, b: f32) -> [f32; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let (x, y) = ((a - 0.5) * self.w, (b - 0.5) * self.h);
+        [self.cx + c * x - s * y, self.cy + s * x + c * y]
+    }
+
+    /// Intersection over union of the axis-aligned bounding boxes (used to merge ROIs).
+    #[must_use]
+    pub fn bbox_iou(&self, o: &RotatedRect) -> f32 {
+        let bb = |r: &RotatedRect| {
+            let pts = [r.to_image(0.0, 0.0), r.to_image(1.0, 0.0), r.to_image(0.0, 1.0), r.to_image(1.0, 1.0)];
+            let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+            for p in pts {
+                x0 = x0.min(p[0]);
+                y0 = y0.min(p[1]);
+                x1 = x1.max(p[0]);
+                y1 = y1.max(p[1]);
+            }
+            (x0, y0, x1, y1)
+        };
+        let (a, b) = (bb(self), bb(o));
+        let iw = (a.2.min(b.2) - a.0.max(b.0)).max(0.0);
+        let ih = (a.3.min(b.3) - a.1.max(b.1)).max(0.0);
+        let inter = iw * ih;
+        let union = (a.2 - a.0) * (a.3 - a.1) + (b.2 - b.0) * (b.3 - b.1) - inter;
+        if union > 0.0 {
+            inter / union
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The landmark ROI from a palm detection given in image-normalised coordinates.
+#[must_use]
+pub fn rect_from_palm(cx: f32, cy: f32, w: f32, h: f32, keypoints: &[[f32; 2]; 7], width: u32, height: u32) -> RotatedRect {
+    let (fw, fh) = (width as f32, height as f32);
+    let rotation = rotation_to_vertical(keypoints[0][0] * fw, keypoints[0][1] * fh, keypoints[2][0] * fw, keypoints[2][1] * fh);
+    RotatedRect { cx: cx * fw, cy: cy * fh, w: w * fw, h: h * fh, rotation }.transformed(2.6, 0.0, -0.5)
+}
+
+/// Landmarks used for the tracking ROI: wrist, thumb CMC/MCP/IP, and the MCP and PIP of each finger.
+const TRACKING_SUBSET: [usize; 12] = [0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18];
+
+/// The next frame's ROI from this frame's landmarks (pixels).
+#[must_use]
+pub fn rect_from_landmarks(lm: &[[f32; 3]; 21]) -> RotatedRect {
+    let (x0, y0) = (lm[0][0], lm[0][1]);
+    let x1 = ((lm[5][0] + lm[13][0]) / 2.0 + lm[9][0]) / 2.0;
+    let y1 = ((lm[5][1] + lm[13][1]) / 2.0 + lm[9][1]) / 2.0;
+    let rotation = rotation_to_vertical(x0, y0, x1, y1);
+    let (mut ax0, mut ay0, mut ax1, mut ay1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for &i in &TRACKING_SUBSET {
+        ax0 = ax0.min(lm[i][0]);
+        ax1 = ax1.max(lm[i][0]);
+        ay0 = ay0.min(lm[i][1]);
+        ay1 = ay1.max(lm[i][1]);
+    }
+    let (acx, acy) = ((ax0 + ax1) / 2.0, (ay0 + ay1) / 2.0);
+    let (s, c) = (-rotation).sin_cos();
+    let (mut px0, mut py0, mut px1, mut py1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for &i in &TRACKING_SUBSET {
+        let (x, y) = (lm[i][0] - acx, lm[i][1] - acy);
+        let (px, py) = (x * c - y * s, x * s + y * c);
+        px0 = px0.min(px);
+        px1 = px1.max(px);
+        py0 = py0.min(py);
+        py1 = py1.max(py);
+    }
+    let (pcx, pcy) = ((px0 + px1) / 2.0, (py0 + py1) / 2.0);
+    let (s, c) = rotation.sin_cos();
+    RotatedRect { cx: pcx * c - pcy * s + acx, cy: pcx * s + pcy * c + acy, w: px1 - px0, h: py1 - py0, rotation }
+        .transformed(2.0, 0.0, -0.1)
+}
+
+/// Border handling of a crop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Border {
+    /// Replicate the edge pixels (landmark crops).
+    Replicate,
+    /// Black (the palm letterbox).
+    Zero,
+}
+
+/// Crops `rect` out of `image` (RGB in [0, 1]) into an `size × size` RGB tensor in [0, 1]
+/// (NHWC, batch 1).
+///
+/// Interpolation is done in f32 at source positions quantised to 1/32 pixel and the result
+/// rounded to 8-bit levels, as OpenCV's `warpAffine` on 8-bit images (MediaPipe's CPU path) does.
+/// The landmark model is that sensitive: on the test photos the largest landmark distance to
+/// mediapipe is 1.45 px this way, 3.6 px without the 1/32 quantisation, 2.6 px without rounding
+/// and 4.7 px with the truncating 8-bit blend of imageproc on u8 images.
+#[must_use]
+pub fn crop(image: &Rgb32FImage, rect: &RotatedRect, size: u32, border: Border) -> Vec<f32> {
+    let s = size as f32;
+    let (sin, cos) = rect.rotation.sin_cos();
+    let mut out = Rgb32FImage::new(size, size);
+    let extend = match border {
+        Border::Replicate => ImBorder::Replicate,
+        Border::Zero => ImBorder::Constant(Rgb([0.0, 0.0, 0.0])),
+    };
+    warp_into_with(
+        image,
+        |u, v| {
+            let (x, y) = ((u / s - 0.5) * rect.w, (v / s - 0.5) * rect.h);
+            // OpenCV quantises source positions to 1/32 pixel (INTER_TAB_SIZE); so do we
+            let q = |p: f32| (p * 32.0).round() / 32.0;
+            (q(rect.cx + cos * x - sin * y), q(rect.cy + sin * x + cos * y))
+        },
+        Interpolation::Bilinear,
+        extend,
+        &mut out,
+    );
+    out.into_raw().into_iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) / 255.0).collect()
+}
+
+/// The square that letterboxes the whole image (palm detection input).
+#[must_use]
+pub fn letterbox_rect(width: u32, height: u32) -> RotatedRect {
+    let side = width.max(height) as f32;
+    RotatedRect { cx: width as f32 / 2.0, cy: height as f32 / 2.0, w: side, h: side, rotation: 0.0 }
+}
+
+/// Landmarks from crop pixels (`size` units) to image pixels; z scaled like x.
+#[must_use]
+pub fn project_landmarks(raw: &[f32], rect: &RotatedRect, size: f32) -> [[f32; 3]; 21] {
+    std::array::from_fn(|i| {
+        let p = rect.to_image(raw[3 * i] / size, raw[3 * i + 1] / size);
+        [p[0], p[1], raw[3 * i + 2] / size * rect.w]
+    })
+}
+
+/// World landmarks (metres, crop orientation) rotated into image orientation.
+#[must_use]
+pub fn rotate_world(raw: &[f32], rotation: f32) -> [[f32; 3]; 21] {
+    let (s, c) = rotation.sin_cos();
+    std::array::from_fn(|i| {
+        let (x, y) = (raw[3 * i], raw[3 * i + 1]);
+        [c * x - s * y, s * x + c * y, raw[3 * i + 2]]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    crate::core_test!(unrotated_crop_of_the_whole_image_is_a_resize, {
+        let img = Rgb32FImage::from_fn(64, 64, |x, y| Rgb([(x * 4) as f32 / 255.0, (y * 4) as f32 / 255.0, 0.0]));
+        let rect = RotatedRect { cx: 32.0, cy: 32.0, w: 64.0, h: 64.0, rotation: 0.0 };
+        let t = crop(&img, &rect, 64, Border::Replicate);
+        assert_eq!(t.len(), 64 * 64 * 3);
+        assert!((t[(10 * 64 + 20) * 3] - 80.0 / 255.0).abs() < 1e-6);
+        assert!((t[(10 * 64 + 20) * 3 + 1] - 40.0 / 255.0).abs() < 1e-6);
+    });
+
+    crate::core_test!(projection_inverts_the_crop_mapping, {
+        let rect = RotatedRect { cx: 100.0, cy: 80.0, w: 60.0, h: 60.0, rotation: 0.7 };
+        let raw: Vec<f32> = (0..63).map(|i| (i * 7 % 224) as f32).collect();
+        let p = project_landmarks(&raw, &rect, 224.0);
+        let q = rect.to_image(raw[0] / 224.0, raw[1] / 224.0);
+        assert_eq!([p[0][0], p[0][1]], q);
+        // the rect centre maps to itself and 90° rotations swap the axes
+        assert_eq!(rect.to_image(0.5, 0.5), [100.0, 80.0]);
+        assert!((normalize_radians(3.0 * std::f32::consts::PI) + std::f32::consts::PI).abs() < 1e-5);
+    });
+
+    crate::core_test!(landmark_rect_is_upright_for_an_upright_hand, {
+        // a hand pointing up (fingers at smaller y): rotation 0
+        let mut lm = [[0.0f32; 3]; 21];
+        for (i, p) in lm.iter_mut().enumerate() {
+            let finger = if i == 0 { 2.0 } else { ((i - 1) / 4) as f32 };
+            *p = [100.0 + 10.0 * finger, 200.0 - 8.0 * (((i + 3) % 4) as f32 + 1.0) * (i > 0) as u8 as f32, 0.0];
+        }
+        lm[0] = [120.0, 220.0, 0.0];
+        let r = rect_from_landmarks(&lm);
+        assert!(r.rotation.abs() < 0.3, "{}", r.rotation);
+        assert!(r.w > 0.0 && (r.w - r.h).abs() < 1e-3);
+    });
+}

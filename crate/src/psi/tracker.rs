@@ -1,0 +1,222 @@
+//! The per-frame estimator Ψ with MediaPipe's tracking: palm detection → rotated ROI → 21
+//! landmarks, and the next frame's ROI from this frame's landmarks.
+//!
+//! Palm detection runs only while fewer than `max_hands` hands are tracked (or on every frame in
+//! static mode); new palms overlapping a tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
+//! whose presence falls below `min_presence` is lost and its ROI forgotten.
+
+use super::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
+use super::models::OnnxModel;
+use super::palm::{anchors, decode, weighted_nms, PALM_INPUT};
+use super::roi::{crop, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect};
+use super::PsiError;
+use crate::template::Handedness;
+use glam::Vec3;
+use image::{Rgb32FImage, RgbImage};
+
+/// Landmark model input side.
+pub const LANDMARK_INPUT: usize = 224;
+
+/// Which MediaPipe model pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelVariant {
+    /// The full models (more accurate).
+    Full,
+    /// The lite models (faster).
+    Lite,
+}
+
+/// Options of the tracker.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerOptions {
+    /// Most hands tracked at once (2).
+    pub max_hands: usize,
+    /// Palm score threshold (0.5).
+    pub min_detection: f32,
+    /// Hand presence threshold to keep tracking (0.5).
+    pub min_presence: f32,
+    /// Detect palms on every frame (photos) instead of tracking (video).
+    pub static_mode: bool,
+    /// The input is mirrored (a selfie view). MediaPipe's handedness assumes mirrored input; for
+    /// raw camera frames (the default) its label is swapped to give the real hand.
+    pub mirrored: bool,
+    /// Camera intrinsics; `None` = 60° horizontal field of view, centred principal point.
+    pub intrinsics: Option<Intrinsics>,
+}
+
+impl Default for TrackerOptions {
+    fn default() -> Self {
+        TrackerOptions { max_hands: 2, min_detection: 0.5, min_presence: 0.5, static_mode: false, mirrored: false, intrinsics: None }
+    }
+}
+
+/// One hand in one frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandLandmarks {
+    /// 21 image landmarks: x, y in pixels, z relative depth in pixels (MediaPipe's scale).
+    pub image_landmarks: [[f32; 3]; 21],
+    /// 21 world landmarks in metres around the hand centre, image orientation.
+    pub world: [[f32; 3]; 21],
+    /// 21 joints in metres in the camera frame (x right, y down, z forward).
+    pub joints: [Vec3; 21],
+    /// The real hand (see [`TrackerOptions::mirrored`]).
+    pub handedness: Handedness,
+    /// Confidence of the handedness in [0.5, 1].
+    pub handedness_score: f32,
+    /// Hand presence score in [0, 1].
+    pub score: f32,
+    /// The ROI the landmarks were found in.
+    pub roi: RotatedRect,
+}
+
+/// Time spent in the models during the last frame, milliseconds (for read-outs and benchmarks).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTiming {
+    /// Palm model runs.
+    pub palm_runs: u32,
+    /// Landmark model runs.
+    pub landmark_runs: u32,
+}
+
+/// Ψ: palm detection + landmarks with tracking across frames.
+pub struct HandTracker {
+    palm: OnnxModel,
+    landmark: OnnxModel,
+    anchors: Vec<[f32; 2]>,
+    opts: TrackerOptions,
+    tracked: Vec<RotatedRect>,
+    last: FrameTiming,
+}
+
+impl HandTracker {
+    /// A tracker from the ONNX bytes of a palm and a landmark model.
+    pub fn from_bytes(palm: &[u8], landmark: &[u8], opts: TrackerOptions) -> Result<Self, PsiError> {
+        let palm = OnnxModel::from_bytes("palm detection", palm, PALM_INPUT, 2)?;
+        let landmark = OnnxModel::from_bytes("hand landmark", landmark, LANDMARK_INPUT, 4)?;
+        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), last: FrameTiming::default() })
+    }
+
+    /// Options in force.
+    #[must_use]
+    pub fn options(&self) -> &TrackerOptions {
+        &self.opts
+    }
+
+    /// Changes options (tracking state is kept).
+    pub fn set_options(&mut self, opts: TrackerOptions) {
+        self.opts = opts;
+    }
+
+    /// Forgets tracked hands (e.g. after a seek).
+    pub fn reset(&mut self) {
+        self.tracked.clear();
+    }
+
+    /// Model runs of the last frame.
+    #[must_use]
+    pub fn last_timing(&self) -> FrameTiming {
+        self.last
+    }
+
+    /// Runs the palm model on the whole image; ROIs for the landmark model, best first.
+    pub fn detect_palms(&self, image: &Rgb32FImage) -> Result<Vec<RotatedRect>, PsiError> {
+        let (w, h) = image.dimensions();
+        let lb = letterbox_rect(w, h);
+        let input = crop(image, &lb, PALM_INPUT as u32, Border::Zero);
+        let out = self.palm.run(input)?;
+        let dets = weighted_nms(decode(&out[0], &out[1], &self.anchors, self.opts.min_detection), 0.3);
+        // letterbox-normalised → image-normalised
+        let side = lb.w;
+        let (ox, oy) = ((side - w as f32) / 2.0, (side - h as f32) / 2.0);
+        let to_img = |x: f32, y: f32| [(x * side - ox) / w as f32, (y * side - oy) / h as f32];
+        Ok(dets
+            .iter()
+            .map(|d| {
+                let c = to_img(d.cx, d.cy);
+                let kp = d.keypoints.map(|k| to_img(k[0], k[1]));
+                rect_from_palm(c[0], c[1], d.w * side / w as f32, d.h * side / h as f32, &kp, w, h)
+            })
+            .collect())
+    }
+
+    /// Runs the landmark model in one ROI.
+    pub fn landmarks_in(&self, image: &Rgb32FImage, roi: &RotatedRect) -> Result<HandLandmarks, PsiError> {
+        let input = crop(image, roi, LANDMARK_INPUT as u32, Border::Replicate);
+        let out = self.landmark.run(input)?;
+        let image_landmarks = project_landmarks(&out[0], roi, LANDMARK_INPUT as f32);
+        let world = rotate_world(&out[3], roi.rotation);
+        let p_left_label = out[2][0];
+        // MediaPipe's label is for mirrored input; raw camera frames swap it
+        let label_left = p_left_label > 0.5;
+        let handedness = if label_left != self.opts.mirrored { Handedness::Right } else { Handedness::Left };
+        let (w, h) = image.dimensions();
+        let k = self.opts.intrinsics.unwrap_or_else(|| Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG));
+        let joints = place_in_camera(&world, &image_landmarks, &k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5));
+        Ok(HandLandmarks {
+            image_landmarks,
+            world,
+            joints,
+            handedness,
+            handedness_score: p_left_label.max(1.0 - p_left_label),
+            score: out[1][0],
+            roi: *roi,
+        })
+    }
+
+    /// Processes one frame (tracking across calls unless in static mode).
+    pub fn process(&mut self, image: &RgbImage) -> Result<Vec<HandLandmarks>, PsiError> {
+        let (w, h) = image.dimensions();
+        if w < 8 || h < 8 {
+            return Err(PsiError::Input(format!("{w}×{h} is too small an image")));
+        }
+        let image = &image::DynamicImage::ImageRgb8(image.clone()).into_rgb32f();
+        let mut timing = FrameTiming::default();
+        let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
+        if rois.len() < self.opts.max_hands {
+            timing.palm_runs += 1;
+            for r in self.detect_palms(image)? {
+                if rois.len() >= self.opts.max_hands {
+                    break;
+                }
+                if rois.iter().all(|t| t.bbox_iou(&r) <= 0.5) {
+                    rois.push(r);
+                }
+            }
+        }
+        let mut hands: Vec<HandLandmarks> = Vec::new();
+        for roi in &rois {
+            timing.landmark_runs += 1;
+            let hand = self.landmarks_in(image, roi)?;
+            if hand.score < self.opts.min_presence {
+                continue;
+            }
+            let next = rect_from_landmarks(&hand.image_landmarks);
+            // two ROIs that converged on one hand: keep the more confident
+            if let Some(i) = hands.iter().position(|o| rect_from_landmarks(&o.image_landmarks).bbox_iou(&next) > 0.5) {
+                if hands[i].score < hand.score {
+                    hands[i] = hand;
+                }
+                continue;
+            }
+            hands.push(hand);
+        }
+        self.tracked = hands.iter().map(|h| rect_from_landmarks(&h.image_landmarks)).collect();
+        self.last = timing;
+        Ok(hands)
+    }
+
+    /// Processes an RGBA buffer (ImageData, a decoded video frame).
+    pub fn process_rgba(&mut self, width: u32, height: u32, rgba: &[u8]) -> Result<Vec<HandLandmarks>, PsiError> {
+        self.process(&rgba_to_rgb(width, height, rgba)?)
+    }
+}
+
+/// Validates an RGBA buffer and drops its alpha.
+pub fn rgba_to_rgb(width: u32, height: u32, rgba: &[u8]) -> Result<RgbImage, PsiError> {
+    let want = (width as usize) * (height as usize) * 4;
+    if width == 0 || height == 0 || rgba.len() != want {
+        return Err(PsiError::Input(format!("an RGBA buffer of {width}×{height} needs {want} bytes, got {}", rgba.len())));
+    }
+    let img = image::RgbaImage::from_raw(width, height, rgba.to_vec()).ok_or_else(|| PsiError::Input("bad RGBA buffer".into()))?;
+    Ok(image::DynamicImage::ImageRgba8(img).to_rgb8())
+}

@@ -1,0 +1,38 @@
+// Test media made at test time with ffmpeg from the real hand photo tests/data/photos/halfcurl.jpg
+// (480×640): nothing binary is committed. Files go to test-results/fixtures/.
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+export const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+export const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
+const dir = path.join(repo, 'test-results', 'fixtures');
+
+function ffmpeg(args, out) {
+  fs.mkdirSync(dir, { recursive: true });
+  const file = path.join(dir, out);
+  execFileSync('ffmpeg', ['-hide_banner', '-loglevel', 'error', '-y', ...args, file], { stdio: ['ignore', 'inherit', 'inherit'] });
+  return file;
+}
+
+/** A slow zoom and pan over the photo: `frames` frames at `fps`. */
+function zoomPan(frames, fps, zoom = 0.12) {
+  const n = frames - 1;
+  return `zoompan=z='1+${zoom}*on/${n}':x='(iw-iw/zoom)*on/${n}':y='(ih-ih/zoom)/2':d=${frames}:s=480x640:fps=${fps},format=yuv420p`;
+}
+
+/** Y4M for Chromium's fake camera (--use-file-for-fake-video-capture): 3 s at 15 fps, 480×640. */
+export function webcamClip() {
+  return ffmpeg(['-i', PHOTO, '-vf', zoomPan(45, 15), '-frames:v', '45', '-f', 'yuv4mpegpipe'], 'webcam.y4m');
+}
+
+/** A short VP8 WebM (plays in Chromium without proprietary codecs): `frames` frames at `fps`. */
+export function uploadClip(frames = 8, fps = 8) {
+  return ffmpeg(['-i', PHOTO, '-vf', zoomPan(frames, fps, 0.08), '-frames:v', String(frames), '-c:v', 'libvpx', '-b:v', '2M', '-deadline', 'good', '-auto-alt-ref', '0'], `upload-${frames}f-${fps}fps.webm`);
+}
+
+/** A uniform gray PNG: no hand in it. */
+export function grayImage() {
+  return ffmpeg(['-f', 'lavfi', '-i', 'color=c=gray:s=320x240:d=1', '-frames:v', '1'], 'gray.png');
+}
