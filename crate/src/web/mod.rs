@@ -232,6 +232,31 @@ impl JsHandTracker {
     }
 }
 
+/// One ONNX model in tract, for benchmarks and diagnostics: runs on a constant input.
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_name = ModelBench)]
+pub struct JsModelBench {
+    model: crate::psi::models::OnnxModel,
+    input: Vec<f32>,
+}
+
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_class = ModelBench)]
+impl JsModelBench {
+    /// Loads a model with one `[1, side, side, 3]` input and `outputs` outputs.
+    #[wasm_bindgen(constructor)]
+    pub fn new(bytes: &[u8], side: usize, outputs: usize) -> Result<JsModelBench, JsError> {
+        let model = crate::psi::models::OnnxModel::from_bytes("bench", bytes, side, outputs).map_err(js)?;
+        Ok(JsModelBench { model, input: vec![0.5; side * side * 3] })
+    }
+
+    /// Runs once; returns the first output's first value (so the work cannot be skipped).
+    pub fn run(&self) -> Result<f32, JsError> {
+        let out = self.model.run(self.input.clone()).map_err(js)?;
+        Ok(out.first().and_then(|o| o.first()).copied().unwrap_or(0.0))
+    }
+}
+
 /// WebGL2 renderer of a HandFlow on a canvas.
 #[wasm_bindgen(js_name = Renderer)]
 pub struct JsRenderer {

@@ -1,0 +1,28 @@
+"""onnxruntime (PyPI, CPU, 1 intra-op thread) on the same ONNX files: median ms per model.
+Prints one JSON object. Run by bench/run.sh."""
+import json
+import pathlib
+import sys
+import time
+
+import numpy as np
+import onnxruntime as ort
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+RUNS = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+out = {"version": ort.__version__}
+opts = ort.SessionOptions()
+opts.intra_op_num_threads = 1
+opts.inter_op_num_threads = 1
+for name, side in [("palm_detection_full", 192), ("palm_detection_lite", 192), ("hand_landmark_full", 224), ("hand_landmark_lite", 224)]:
+    s = ort.InferenceSession(str(ROOT / "models" / "psi" / f"{name}.onnx"), opts, providers=["CPUExecutionProvider"])
+    x = np.full((1, side, side, 3), 0.5, np.float32)
+    feed = {s.get_inputs()[0].name: x}
+    s.run(None, feed)
+    t = []
+    for _ in range(RUNS):
+        t0 = time.perf_counter()
+        s.run(None, feed)
+        t.append((time.perf_counter() - t0) * 1e3)
+    out[f"model/{name}"] = float(np.median(t))
+print(json.dumps(out))

@@ -1,0 +1,36 @@
+"""Formats bench/run.sh's measurements as BENCHMARKS.md (medians and ratios)."""
+import json
+import pathlib
+import platform
+import subprocess
+import sys
+
+d = pathlib.Path(sys.argv[1])
+command = sys.argv[2]
+nat = json.loads((d / "native.json").read_text().strip().splitlines()[-1])
+ort = json.loads((d / "ort.json").read_text())
+wasm = json.loads((d / "wasm.json").read_text().strip().splitlines()[-1])
+size = int((d / "wasm_bytes").read_text())
+gz = int((d / "wasm_gz_bytes").read_text())
+cpu = subprocess.run(["sh", "-c", "grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"], capture_output=True, text=True).stdout.strip()
+node = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
+
+print("# Benchmarks\n")
+print(f"Produced by `{command}` on {cpu} ({subprocess.run(['nproc'], capture_output=True, text=True).stdout.strip()} cores), "
+      f"Node {node}, onnxruntime {ort['version']}, onnxruntime-web {wasm['ort_web_version']}. Medians in ms over the runs; "
+      "every engine single-threaded, same ONNX files (models/psi). tract wasm is built with +simd128 (profile `wasm`).\n")
+print("## Ψ models\n")
+print("| model | tract native | onnxruntime | tract wasm (Node) | onnxruntime-web (Node) | tract-wasm / ort-web | tract native / onnxruntime |")
+print("|---|---:|---:|---:|---:|---:|---:|")
+for m in ["palm_detection_full", "palm_detection_lite", "hand_landmark_full", "hand_landmark_lite"]:
+    a, b, c, e = nat[f"model/{m}"], ort[f"model/{m}"], wasm[f"tract_wasm/model/{m}"], wasm[f"ort_web/model/{m}"]
+    print(f"| {m} | {a:.2f} | {b:.2f} | {c:.2f} | {e:.2f} | {c / e:.2f}× | {a / b:.2f}× |")
+print("\n## Ψ per frame (photo 480×640, one hand)\n")
+print("Detection frame = letterbox + palm model + NMS + ROI crop + landmark model (static mode); tracking frame = "
+      "ROI from the previous landmarks + crop + landmark model (no palm model).\n")
+print("| frame | tract native | tract wasm (Node) |")
+print("|---|---:|---:|")
+for v in ["full", "lite"]:
+    for k in ["track", "detect"]:
+        print(f"| {k} ({v}) | {nat[f'frame/{k}_{v}']:.2f} | {wasm[f'tract_wasm/frame/{k}_{v}']:.2f} |")
+print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")

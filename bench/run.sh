@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Benchmarks Ψ side by side in one run and writes BENCHMARKS.md:
+#   tract native (cargo bench --bench psi), tract wasm+simd128 in Node, onnxruntime (PyPI, 1 thread),
+#   onnxruntime-web (npm, wasm backend, 1 thread), all on models/psi/*.onnx.
+# Run from the repository root: bash bench/run.sh [RUNS]   (default 30 runs per measurement)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+export PATH="$HOME/.cargo/bin:$PATH"
+runs="${1:-30}"
+out="$(mktemp -d)"
+venv="${FHF_BENCH_VENV:-models/.venv-bench}"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "[bench] creating venv $venv (onnxruntime, numpy)"
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q onnxruntime numpy
+fi
+[ -d node_modules/onnxruntime-web ] || npm install --no-audit --no-fund
+echo "[bench] building the release wasm (profile wasm)"
+WASM_PROFILE=wasm bash scripts/build-wasm.sh
+echo "[bench] tract native"
+FHF_BENCH_RUNS="$runs" flock /tmp/cargo.lock cargo bench --quiet --bench psi > "$out/native.json"
+echo "[bench] onnxruntime (Python)"
+"$venv/bin/python" bench/ort_bench.py "$runs" > "$out/ort.json"
+echo "[bench] tract wasm + onnxruntime-web (Node)"
+node bench/wasm_bench.mjs "$runs" > "$out/wasm.json"
+ls -l www/pkg/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
+gzip -9 -c www/pkg/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
+python3 bench/report.py "$out" "bash bench/run.sh $runs" > BENCHMARKS.md
+echo "[bench] wrote BENCHMARKS.md"
+cat BENCHMARKS.md
