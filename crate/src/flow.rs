@@ -160,6 +160,60 @@ pub struct HandFlow {
     pub tracks: Vec<Track>,
 }
 
+/// What a learned joint-flow network needs for one window, and the LPF fit it refines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowData {
+    /// First frame (may be fractional for evenly spread windows).
+    pub start: f64,
+    /// Window length in frames.
+    pub span: f64,
+    /// `T × 21 × 3` joints at the window's T sample times (zeros where no hand).
+    pub samples: Vec<f32>,
+    /// `T` confidences (0 where no hand).
+    pub weights: Vec<f32>,
+    /// The LPF fit over every frame in the window.
+    pub init: FourierFlow,
+    /// Mean confidence over the window.
+    pub score: f32,
+}
+
+/// Inputs of one window starting at frame `start` and `span` frames long, from the frames of a
+/// run (frame index, observation). The LPF fit uses every frame inside; the T samples are the
+/// frames nearest to `start + k·span/(T−1)`.
+pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, basis: Basis, opts: &FitOptions) -> Result<WindowData> {
+    let end = start + span;
+    let mut taus = Vec::new();
+    let mut samples = Vec::new();
+    let mut weights = Vec::new();
+    for (f, h) in run.iter().filter(|(f, _)| (*f as f64) >= start - 1e-9 && (*f as f64) <= end + 1e-9) {
+        taus.push(((*f as f64 - start) / span) as f32);
+        samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
+        weights.push(h.score.max(1e-3));
+    }
+    let init = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
+    let score = weights.iter().sum::<f32>() / (span as f32 + 1.0);
+    let t = opts.window;
+    let mut s17 = vec![0.0f32; t * NUM_JOINTS * 3];
+    let mut w17 = vec![0.0f32; t];
+    for k in 0..t {
+        let want = (start + k as f64 * span / (t - 1) as f64).round() as usize;
+        if let Ok(i) = run.binary_search_by_key(&want, |(f, _)| *f) {
+            let h = run[i].1;
+            w17[k] = h.score;
+            for (j, p) in h.joints.iter().enumerate() {
+                s17[(k * NUM_JOINTS + j) * 3..(k * NUM_JOINTS + j) * 3 + 3].copy_from_slice(&p.to_array());
+            }
+        }
+    }
+    Ok(WindowData { start, span, samples: s17, weights: w17, init, score })
+}
+
+/// A learned refinement of a window's joint flow (the joint flow network).
+pub trait WindowRefiner {
+    /// Final joint coefficients from the window's samples, weights and LPF fit.
+    fn refine(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> Result<FourierFlow>;
+}
+
 fn window_weight(index: usize, count: usize, tau: f64) -> f64 {
     let inside = if tau > 0.0 && tau < 1.0 { (std::f64::consts::PI * tau).sin().powi(2) } else { 0.0 };
     if (index == 0 && tau <= 0.5) || (index + 1 == count && tau >= 0.5) {
@@ -169,8 +223,8 @@ fn window_weight(index: usize, count: usize, tau: f64) -> f64 {
     }
 }
 
-/// Evenly spread window starts (in frames, relative) over `len` frames with window length `l`.
-fn window_starts(len: f64, l: f64) -> Vec<f64> {
+/// Evenly spread window starts (frames from the first) over `len` frames with window length `l`.
+pub fn window_starts(len: f64, l: f64) -> Vec<f64> {
     if len <= l {
         return vec![0.0];
     }
@@ -184,6 +238,12 @@ fn window_starts(len: f64, l: f64) -> Vec<f64> {
 impl HandFlow {
     /// Fits the LPF flow (weighted least squares per window) to a clip of per-frame joints.
     pub fn fit_lpf(seq: &JointSequence, opts: &FitOptions) -> Result<Self> {
+        Self::fit(seq, opts, None)
+    }
+
+    /// Fits the flow; with a refiner (the learned joint flow network) every full-length window's
+    /// LPF fit is refined by it and the method is "learned".
+    pub fn fit(seq: &JointSequence, opts: &FitOptions, refiner: Option<&dyn WindowRefiner>) -> Result<Self> {
         opts.validate()?;
         let basis = Basis::new(opts.harmonics);
         let mut tracks = Vec::new();
@@ -213,7 +273,7 @@ impl HandFlow {
             }
             let mut segments = Vec::new();
             for run in runs.iter().filter(|r| r.len() >= 2) {
-                segments.push(Self::fit_segment(seq.fps, run, basis, opts)?);
+                segments.push(Self::fit_segment(seq.fps, run, basis, opts, refiner)?);
             }
             if !segments.is_empty() {
                 tracks.push(Track { handedness: side, scale, segments });
@@ -223,7 +283,7 @@ impl HandFlow {
             return Err(Error::TooFewFrames { found: best, needed: 2 });
         }
         Ok(HandFlow {
-            method: "lpf".into(),
+            method: if refiner.is_some() { "learned" } else { "lpf" }.into(),
             fps: seq.fps,
             frame_count: seq.frames.len(),
             basis,
@@ -234,25 +294,26 @@ impl HandFlow {
         })
     }
 
-    fn fit_segment(fps: f64, run: &[(usize, &HandObservation)], basis: Basis, opts: &FitOptions) -> Result<Segment> {
+    fn fit_segment(
+        fps: f64,
+        run: &[(usize, &HandObservation)],
+        basis: Basis,
+        opts: &FitOptions,
+        refiner: Option<&dyn WindowRefiner>,
+    ) -> Result<Segment> {
         let (fa, fb) = (run[0].0, run[run.len() - 1].0);
         let len = (fb - fa) as f64;
         let l = ((opts.window - 1) * opts.stride) as f64;
         let mut windows = Vec::new();
         for start in window_starts(len, l) {
             let span_frames = l.min(len).max(1.0);
-            let (s, e) = (fa as f64 + start, fa as f64 + start + span_frames);
-            let mut taus = Vec::new();
-            let mut samples = Vec::new();
-            let mut weights = Vec::new();
-            for (f, h) in run.iter().filter(|(f, _)| (*f as f64) >= s - 1e-9 && (*f as f64) <= e + 1e-9) {
-                taus.push(((*f as f64 - s) / span_frames) as f32);
-                samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
-                weights.push(h.score.max(1e-3));
+            let data = window_data(run, fa as f64 + start, span_frames, basis, opts)?;
+            let mut joints = data.init.clone();
+            // the network is trained on full-length windows; shorter segments keep the LPF fit
+            if let (Some(r), true) = (refiner, span_frames >= l) {
+                joints = r.refine(&data.samples, &data.weights, &data.init)?;
             }
-            let joints = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
-            let score = weights.iter().sum::<f32>() / (span_frames as f32 + 1.0);
-            windows.push(Window { t0: s / fps, span: span_frames / fps, score, joints, vertices: None });
+            windows.push(Window { t0: data.start / fps, span: span_frames / fps, score: data.score, joints, vertices: None });
         }
         Ok(Segment { t_start: fa as f64 / fps, t_end: fb as f64 / fps, windows })
     }

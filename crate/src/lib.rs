@@ -21,10 +21,14 @@
 //! Layers: the math (`fourier`, `skeleton`, `skinning`, `flow`) knows nothing of the web; the
 //! WebGL2 renderer and the wasm-bindgen API live in `web` (wasm32 only); the CLI is `src/bin/fhf.rs`.
 
+#[cfg(all(feature = "psi", not(target_arch = "wasm32")))]
+pub mod dataset;
 pub mod error;
 pub mod flow;
 pub mod flow_json;
 pub mod fourier;
+#[cfg(feature = "psi")]
+pub mod joint_flow;
 pub mod joints_json;
 #[cfg(feature = "psi")]
 pub mod psi;

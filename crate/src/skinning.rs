@@ -25,13 +25,26 @@ pub fn blended(template: &HandTemplate, bones: &[BoneTransform; NUM_BONES], v: u
 }
 
 /// Skinned positions (`3 × V` floats) and, if `normals` is given, unit normals (`3 × V`).
-pub fn skin(template: &HandTemplate, bones: &[BoneTransform; NUM_BONES], positions: &mut [f32], mut normals: Option<&mut [f32]>) {
+pub fn skin(template: &HandTemplate, bones: &[BoneTransform; NUM_BONES], positions: &mut [f32], normals: Option<&mut [f32]>) {
+    skin_from(template, template.positions(), template.normals(), bones, positions, normals);
+}
+
+/// Like [`skin`] but from other canonical positions and normals with the template's weights
+/// (a hand of another identity).
+pub fn skin_from(
+    template: &HandTemplate,
+    canonical: &[[f32; 3]],
+    canonical_normals: &[[f32; 3]],
+    bones: &[BoneTransform; NUM_BONES],
+    positions: &mut [f32],
+    mut normals: Option<&mut [f32]>,
+) {
     for v in 0..template.vertex_count() {
         let m = blended(template, bones, v);
-        let p = m.transform_point(Vec3::from(template.positions()[v]));
+        let p = m.transform_point(Vec3::from(canonical[v]));
         positions[3 * v..3 * v + 3].copy_from_slice(&p.to_array());
         if let Some(n) = normals.as_deref_mut() {
-            let nn = (m.linear * Vec3::from(template.normals()[v])).normalize_or_zero();
+            let nn = (m.linear * Vec3::from(canonical_normals[v])).normalize_or_zero();
             n[3 * v..3 * v + 3].copy_from_slice(&nn.to_array());
         }
     }

@@ -30,11 +30,15 @@ struct Cli {
     cmd: Cmd,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Method {
+    /// The joint flow network refines each window's fit (models/joint_flow/joint_flow.onnx).
+    Learned,
     /// Weighted least-squares Fourier fit per window (low-pass filter baseline).
     Lpf,
 }
+
+const DEFAULT_JOINT_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/joint_flow/joint_flow.onnx");
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Model {
@@ -64,8 +68,11 @@ enum Cmd {
         joints: PathBuf,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, value_enum, default_value = "lpf")]
+        #[arg(long, value_enum, default_value = "learned")]
         method: Method,
+        /// The joint flow network (ONNX) for --method learned.
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
         /// Source frames between the 17 samples of a window.
         #[arg(long, default_value_t = 3)]
         stride: usize,
@@ -136,6 +143,59 @@ enum Cmd {
         #[arg(long)]
         mirrored: bool,
     },
+    /// Render synthetic sequences, run Ψ on them and fit the noise model of Ψ to its errors.
+    #[cfg(feature = "psi")]
+    PsiNoise {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 24)]
+        sequences: u64,
+        #[arg(long, default_value_t = 90)]
+        frames: usize,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        /// Also save every 15th rendered frame (PNG) with Ψ's landmarks here.
+        #[arg(long)]
+        save_frames: Option<PathBuf>,
+    },
+    /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
+    #[cfg(feature = "psi")]
+    Dataset {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 300)]
+        sequences: u64,
+        #[arg(long, default_value_t = 0)]
+        seed_base: u64,
+        #[arg(long, default_value_t = 180)]
+        frames: usize,
+        /// The noise model of Ψ (from `fhf psi-noise`).
+        #[arg(long)]
+        noise: PathBuf,
+        /// Extra dropout rate (robustness).
+        #[arg(long, default_value_t = 0.1)]
+        dropout: f32,
+    },
+    /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences.
+    #[cfg(feature = "psi")]
+    Eval {
+        #[arg(long)]
+        noise: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+        #[arg(long, default_value_t = 40)]
+        sequences: u64,
+        #[arg(long, default_value_t = 180)]
+        frames: usize,
+        /// Comma-separated extra dropout rates.
+        #[arg(long, default_value = "0,0.1,0.3")]
+        dropout: String,
+        /// Also evaluate LPF with N = 4 and 8 harmonics.
+        #[arg(long)]
+        ablations: bool,
+    },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {
         #[arg(long)]
@@ -196,9 +256,19 @@ fn mesh_output(flow: &HandFlow, t: f64, format: Format) -> AnyResult<String> {
 
 fn run(cli: Cli) -> AnyResult<()> {
     match cli.cmd {
-        Cmd::Fit { joints, out, method: Method::Lpf, stride, harmonics } => {
+        Cmd::Fit { joints, out, method, joint_flow, stride, harmonics } => {
             let seq = JointSequence::from_json(&read(&joints)?)?;
-            let flow = HandFlow::fit_lpf(&seq, &FitOptions { stride, harmonics, ..FitOptions::default() })?;
+            let opts = FitOptions { stride, harmonics, ..FitOptions::default() };
+            let flow = if method == Method::Learned {
+                if stride != 3 || harmonics != 6 || opts.window != 17 {
+                    return Err("--method learned is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
+                }
+                let bytes = std::fs::read(&joint_flow).map_err(|e| format!("cannot read {}: {e}", joint_flow.display()))?;
+                let net = fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, opts.window, harmonics)?;
+                HandFlow::fit(&seq, &opts, Some(&net))?
+            } else {
+                HandFlow::fit_lpf(&seq, &opts)?
+            };
             write(&out, flow.to_json().as_bytes())?;
             let windows: usize = flow.tracks.iter().flat_map(|t| &t.segments).map(|s| s.windows.len()).sum();
             eprintln!("fitted {} track(s), {windows} window(s) over {:.2} s → {}", flow.tracks.len(), flow.duration(), out.display());
@@ -247,6 +317,27 @@ fn run(cli: Cli) -> AnyResult<()> {
             let with_hand = seq.frames.iter().filter(|f| !f.is_empty()).count();
             write(&out, seq.to_json().as_bytes())?;
             eprintln!("tracked {} frames ({with_hand} with a hand) → {}", seq.frames.len(), out.display());
+        }
+        #[cfg(feature = "psi")]
+        Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
+            let mut tracker = psi_cli::tracker(&models, model, false, false)?;
+            let noise = learn_cli::psi_noise(&mut tracker, sequences, frames, save_frames.as_deref())?;
+            write(&out, (serde_json::to_string_pretty(&noise)? + "\n").as_bytes())?;
+            eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
+        }
+        #[cfg(feature = "psi")]
+        Cmd::Dataset { out, sequences, seed_base, frames, noise, dropout } => {
+            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
+            let n = learn_cli::dataset(&out, seed_base, sequences, frames, &noise, dropout)?;
+            eprintln!("{n} windows from {sequences} sequences → {}", out.display());
+        }
+        #[cfg(feature = "psi")]
+        Cmd::Eval { noise, joint_flow, sequences, frames, dropout, ablations } => {
+            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
+            let bytes = std::fs::read(&joint_flow).map_err(|e| format!("cannot read {}: {e}", joint_flow.display()))?;
+            let net = fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, 17, 6)?;
+            let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
+            print!("{}", learn_cli::eval_table(&noise, &net, sequences, frames, &rates, ablations)?);
         }
         Cmd::ConvertTemplate { glb, out } => {
             let bytes = std::fs::read(&glb).map_err(|e| format!("cannot read {}: {e}", glb.display()))?;
@@ -357,6 +448,109 @@ mod psi_cli {
             return Err(format!("{} has no decodable frames", video.display()).into());
         }
         Ok(JointSequence { fps, frames })
+    }
+}
+
+#[cfg(feature = "psi")]
+mod learn_cli {
+    //! Data set, noise model and evaluation plumbing for the joint flow network.
+    use super::AnyResult;
+    use fourier_hand_flow::dataset::noise::NoiseModel;
+    use fourier_hand_flow::dataset::{evaluate, make_sequence, observe, WindowWriter, TEST_SEED_BASE};
+    use fourier_hand_flow::flow::WindowRefiner;
+    use fourier_hand_flow::psi::HandTracker;
+    use fourier_hand_flow::skeleton::Joints;
+    use fourier_hand_flow::FitOptions;
+    use std::fmt::Write as _;
+    use std::path::Path;
+
+    pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Option<&Path>) -> AnyResult<NoiseModel> {
+        if let Some(dir) = save {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut pairs: Vec<Vec<(Joints, Option<Joints>)>> = Vec::new();
+        for s in 0..sequences {
+            // seeds of their own, apart from training and test
+            let seq = make_sequence(2_000_000 + s, frames, 30.0, 0.0);
+            t.reset();
+            let (side, truth) = &seq.truth()[0];
+            let mut run = Vec::new();
+            for f in 0..frames {
+                let img = seq.render(f);
+                let hands = t.process(&img)?;
+                // Ψ's handedness can be wrong on renders: take the detection nearest the hand
+                let best = hands.iter().min_by(|a, b| {
+                    let d = |h: &fourier_hand_flow::psi::HandLandmarks| (h.joints[9] - truth[f][9]).length();
+                    d(a).total_cmp(&d(b))
+                });
+                run.push((truth[f], best.filter(|h| (h.joints[9] - truth[f][9]).length() < 0.25).map(|h| h.joints)));
+                if let (Some(dir), true) = (save, f % 15 == 0) {
+                    let mut img = img.clone();
+                    for h in &hands {
+                        for p in &h.image_landmarks {
+                            let (x, y) = (p[0].round() as i64, p[1].round() as i64);
+                            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)] {
+                                if let Some(px) = img.get_pixel_mut_checked((x + dx).max(0) as u32, (y + dy).max(0) as u32) {
+                                    *px = image::Rgb([0, 255, 0]);
+                                }
+                            }
+                        }
+                    }
+                    img.save(dir.join(format!("seq{s:03}_f{f:03}_{}.png", side.as_str())))?;
+                }
+            }
+            pairs.push(run);
+            eprint!("\rsequence {}/{sequences}", s + 1);
+        }
+        eprintln!();
+        let n: usize = pairs.iter().map(Vec::len).sum();
+        NoiseModel::fit(&pairs, format!("fitted by `fhf psi-noise` to Ψ (MediaPipe models in tract) on {n} rendered frames of {sequences} synthetic sequences"))
+            .ok_or_else(|| "Ψ detected no hand in any rendered frame; no noise model can be fitted".into())
+    }
+
+    pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32) -> AnyResult<usize> {
+        if seed_base + sequences > TEST_SEED_BASE {
+            return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
+        }
+        let opts = FitOptions::default();
+        let mut w = WindowWriter::create(out)?;
+        for s in seed_base..seed_base + sequences {
+            let seq = make_sequence(s, frames, 30.0, 0.3);
+            let rate = dropout * (s % 3) as f32 / 2.0; // 0, dropout/2, dropout
+            let obs = observe(&seq, noise, s, rate);
+            w.add(&obs, &seq.truth(), &opts, 8)?;
+            eprint!("\rsequence {}/{sequences}: {} windows", s - seed_base + 1, w.count());
+        }
+        eprintln!();
+        let n = w.finish()?;
+        let meta = serde_json::json!({
+            "count": n, "T": opts.window, "J": 21, "harmonics": opts.harmonics, "stride": opts.stride,
+            "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": 30, "dropout": dropout,
+            "noise_model": noise.source, "made_by": "fhf dataset",
+        });
+        std::fs::write(out.join("meta.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
+        Ok(n)
+    }
+
+    pub fn eval_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, rates: &[f32], ablations: bool) -> AnyResult<String> {
+        let mut s = String::new();
+        writeln!(s, "| dropout | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | coverage |")?;
+        writeln!(s, "|---:|---|---:|---:|---:|---:|")?;
+        let seeds = || TEST_SEED_BASE..TEST_SEED_BASE + sequences;
+        for &r in rates {
+            let [raw, lpf, lrn] = evaluate(seeds(), frames, noise, r, &FitOptions::default(), Some(net))?;
+            for (name, e) in [("raw Ψ", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+                writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm(), 100.0 * e.coverage())?;
+            }
+            if ablations {
+                for n in [4usize, 8] {
+                    let o = FitOptions { harmonics: n, ..FitOptions::default() };
+                    let [_, lpf, _] = evaluate(seeds(), frames, noise, r, &o, None)?;
+                    writeln!(s, "| {:.0} % | LPF (N = {n}) | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm(), lpf.accel_mm(), 100.0 * lpf.coverage())?;
+                }
+            }
+        }
+        Ok(s)
     }
 }
 

@@ -1,0 +1,271 @@
+//! The synthetic 4D hand data set: motion, identity, rendered frames, Ψ-like observations,
+//! training windows and the evaluation of raw / LPF / learned joint flow.
+//!
+//! Everything is deterministic from a seed. Sequences from seeds below [`TEST_SEED_BASE`] are for
+//! training and validation; the evaluation uses seeds from it upward, never seen in training.
+
+pub mod hand;
+pub mod motion;
+pub mod noise;
+pub mod render;
+
+use crate::flow::{window_data, FitOptions, HandFlow, WindowRefiner};
+use crate::fourier::Basis;
+use crate::joints_json::{HandObservation, JointSequence};
+use crate::psi::camera::{Intrinsics, DEFAULT_HFOV_DEG};
+use crate::skeleton::{Joints, NUM_JOINTS};
+use crate::template::{HandTemplate, Handedness};
+use glam::Vec3;
+use hand::{PosedHand, SyntheticHand};
+use motion::{HandMotion, Identity};
+use noise::NoiseModel;
+use render::{render, Look};
+use std::io::Write;
+use std::path::Path;
+
+/// Seeds at or above this are the held-out test set.
+pub const TEST_SEED_BASE: u64 = 1_000_000;
+/// Rendered frame size.
+pub const FRAME_SIZE: (u32, u32) = (384, 288);
+
+/// One synthetic sequence: ground truth per hand per frame, and how it looks.
+pub struct Sequence {
+    /// Frames per second.
+    pub fps: f64,
+    /// Per hand: side and posed ground truth per frame.
+    pub hands: Vec<(Handedness, Vec<PosedHand>)>,
+    /// Lighting and colours.
+    pub look: Look,
+}
+
+/// Makes sequence `seed`: one or two hands (two with probability `two_hands`), `frames` frames.
+#[must_use]
+pub fn make_sequence(seed: u64, frames: usize, fps: f64, two_hands: f32) -> Sequence {
+    let mut rng = fastrand::Rng::with_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let two = rng.f32() < two_hands;
+    let seconds = frames as f32 / fps as f32;
+    let mut sides = vec![Handedness::Right];
+    if two {
+        sides.push(Handedness::Left);
+    } else if rng.bool() {
+        sides[0] = Handedness::Left;
+    }
+    let mut hands = Vec::new();
+    for &side in &sides {
+        let id = Identity::random(&mut rng);
+        let hand = SyntheticHand::new(&id, side);
+        let sign = if side == Handedness::Right { 1.0 } else { -1.0 };
+        let x = if two { sign * (0.07 + 0.05 * rng.f32()) } else { 0.12 * (rng.f32() - 0.5) };
+        let base = Vec3::new(x, 0.02 + 0.08 * rng.f32(), 0.35 + 0.25 * rng.f32());
+        let m = HandMotion::random(&mut rng, seconds, base);
+        let posed = (0..frames).map(|f| hand.pose(&m, (f as f64 / fps) as f32)).collect();
+        hands.push((side, posed));
+    }
+    let look = Look::random(&mut rng, hands.len());
+    Sequence { fps, hands, look }
+}
+
+impl Sequence {
+    /// Renders frame `f` with the estimator's default camera.
+    #[must_use]
+    pub fn render(&self, f: usize) -> image::RgbImage {
+        let (w, h) = FRAME_SIZE;
+        let k = Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG);
+        let tris = HandTemplate::builtin_ref(Handedness::Right).triangles();
+        let parts: Vec<(&[f32], &[f32])> = self.hands.iter().map(|(_, p)| (&p[f].vertices[..], &p[f].normals[..])).collect();
+        render(&k, w, h, &parts, tris, &self.look)
+    }
+
+    /// Ground-truth joints per hand per frame.
+    #[must_use]
+    pub fn truth(&self) -> Vec<(Handedness, Vec<Joints>)> {
+        self.hands.iter().map(|(s, p)| (*s, p.iter().map(|h| h.joints).collect())).collect()
+    }
+}
+
+/// Observations of a sequence through the noise model as a per-frame joints clip.
+#[must_use]
+pub fn observe(seq: &Sequence, noise: &NoiseModel, seed: u64, extra_dropout: f32) -> JointSequence {
+    let mut rng = fastrand::Rng::with_seed(seed ^ 0x0B5E_4E);
+    let frames = seq.hands[0].1.len();
+    let mut out: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
+    for (side, truth) in seq.truth() {
+        for (f, o) in noise.apply(&mut rng, &truth, extra_dropout).into_iter().enumerate() {
+            if let Some((joints, score)) = o {
+                out[f].push(HandObservation { handedness: side, score, joints });
+            }
+        }
+    }
+    JointSequence { fps: seq.fps, frames: out }
+}
+
+/// Training windows written as raw little-endian f32 files (see models/joint_flow/README.md).
+pub struct WindowWriter {
+    files: [std::io::BufWriter<std::fs::File>; 4],
+    count: usize,
+}
+
+impl WindowWriter {
+    /// Creates the files in `dir`.
+    pub fn create(dir: &Path) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let f = |n: &str| Ok::<_, std::io::Error>(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?));
+        Ok(WindowWriter { files: [f("joints.f32")?, f("weights.f32")?, f("init.f32")?, f("truth.f32")?], count: 0 })
+    }
+
+    fn put(&mut self, i: usize, xs: &[f32]) -> std::io::Result<()> {
+        let bytes: Vec<u8> = xs.iter().flat_map(|x| x.to_le_bytes()).collect();
+        self.files[i].write_all(&bytes)
+    }
+
+    /// Adds every window (start every `hop` frames) of every hand of an observed sequence.
+    pub fn add(&mut self, obs: &JointSequence, truth: &[(Handedness, Vec<Joints>)], opts: &FitOptions, hop: usize) -> crate::Result<()> {
+        let basis = Basis::new(opts.harmonics);
+        let span = (opts.window - 1) * opts.stride;
+        for (side, gt) in truth {
+            let run: Vec<(usize, &HandObservation)> =
+                obs.frames.iter().enumerate().filter_map(|(f, h)| h.iter().find(|o| o.handedness == *side).map(|o| (f, o))).collect();
+            let mut start = 0;
+            while start + span < gt.len() {
+                let inside = run.iter().filter(|(f, _)| *f >= start && *f <= start + span).count();
+                if inside >= span / 3 {
+                    let d = window_data(&run, start as f64, span as f64, basis, opts)?;
+                    let t: Vec<f32> = (0..opts.window).flat_map(|k| gt[start + k * opts.stride].iter().flat_map(|p| p.to_array())).collect();
+                    let io = |e: std::io::Error| crate::Error::Argument(format!("cannot write the data set: {e}"));
+                    self.put(0, &d.samples).map_err(io)?;
+                    self.put(1, &d.weights).map_err(io)?;
+                    self.put(2, d.init.coeffs()).map_err(io)?;
+                    self.put(3, &t).map_err(io)?;
+                    self.count += 1;
+                }
+                start += hop;
+            }
+        }
+        Ok(())
+    }
+
+    /// Windows written so far.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Flushes the files.
+    pub fn finish(mut self) -> std::io::Result<usize> {
+        for f in &mut self.files {
+            f.flush()?;
+        }
+        Ok(self.count)
+    }
+}
+
+/// Errors of one method over a set of sequences.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Errors {
+    /// Sum of root-relative joint errors (joint 9), metres.
+    rel: f64,
+    /// Sum of absolute joint errors, metres.
+    abs: f64,
+    /// Number of joint samples.
+    n: usize,
+    /// Sum of acceleration errors, metres per frame².
+    acc: f64,
+    /// Number of acceleration samples.
+    n_acc: usize,
+    /// Frames with ground truth but no prediction.
+    missing: usize,
+}
+
+impl Errors {
+    /// Root-relative MPJPE, mm.
+    #[must_use]
+    pub fn mpjpe_rel_mm(&self) -> f64 {
+        1e3 * self.rel / self.n.max(1) as f64
+    }
+    /// Absolute MPJPE, mm.
+    #[must_use]
+    pub fn mpjpe_abs_mm(&self) -> f64 {
+        1e3 * self.abs / self.n.max(1) as f64
+    }
+    /// Acceleration error, mm/frame².
+    #[must_use]
+    pub fn accel_mm(&self) -> f64 {
+        1e3 * self.acc / self.n_acc.max(1) as f64
+    }
+    /// Fraction of ground-truth frames with a prediction.
+    #[must_use]
+    pub fn coverage(&self) -> f64 {
+        let frames = self.n / NUM_JOINTS;
+        frames as f64 / (frames + self.missing).max(1) as f64
+    }
+
+    /// Adds one hand's predictions (None = no prediction at that frame).
+    pub fn add(&mut self, pred: &[Option<Joints>], truth: &[Joints]) {
+        for (f, (p, t)) in pred.iter().zip(truth).enumerate() {
+            let Some(p) = p else {
+                self.missing += 1;
+                continue;
+            };
+            for j in 0..NUM_JOINTS {
+                self.abs += f64::from((p[j] - t[j]).length());
+                self.rel += f64::from(((p[j] - p[9]) - (t[j] - t[9])).length());
+            }
+            self.n += NUM_JOINTS;
+            if f >= 1 && f + 1 < pred.len() {
+                if let (Some(a), Some(c)) = (&pred[f - 1], &pred[f + 1]) {
+                    for j in 0..NUM_JOINTS {
+                        let ap = a[j] - 2.0 * p[j] + c[j];
+                        let at = truth[f - 1][j] - 2.0 * t[j] + truth[f + 1][j];
+                        self.acc += f64::from((ap - at).length());
+                        self.n_acc += 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Predictions of a fitted flow at every frame, per hand side.
+#[must_use]
+pub fn flow_predictions(flow: &HandFlow, side: Handedness, frames: usize) -> Vec<Option<Joints>> {
+    let Some(track) = flow.tracks.iter().position(|t| t.handedness == side) else { return vec![None; frames] };
+    (0..frames).map(|f| flow.sample_track(track, f as f64 / flow.fps).map(|h| h.observation.joints)).collect()
+}
+
+/// Raw per-frame observations, per hand side.
+#[must_use]
+pub fn raw_predictions(obs: &JointSequence, side: Handedness) -> Vec<Option<Joints>> {
+    obs.frames.iter().map(|h| h.iter().find(|o| o.handedness == side).map(|o| o.joints)).collect()
+}
+
+/// Evaluates raw, LPF and (if given) learned joint flow on test sequences.
+pub fn evaluate(
+    seeds: impl Iterator<Item = u64>,
+    frames: usize,
+    noise: &NoiseModel,
+    extra_dropout: f32,
+    opts: &FitOptions,
+    learned: Option<&dyn WindowRefiner>,
+) -> crate::Result<[Errors; 3]> {
+    let mut out: [Errors; 3] = Default::default();
+    for seed in seeds {
+        let seq = make_sequence(seed, frames, 30.0, 0.3);
+        let obs = observe(&seq, noise, seed, extra_dropout);
+        let truth = seq.truth();
+        let lpf = HandFlow::fit_lpf(&obs, opts).ok();
+        let lrn = match learned {
+            Some(r) => HandFlow::fit(&obs, opts, Some(r)).ok(),
+            None => None,
+        };
+        for (side, gt) in &truth {
+            out[0].add(&raw_predictions(&obs, *side), gt);
+            if let Some(f) = &lpf {
+                out[1].add(&flow_predictions(f, *side, frames), gt);
+            }
+            if let Some(f) = &lrn {
+                out[2].add(&flow_predictions(f, *side, frames), gt);
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,172 @@
+//! A statistical model of the estimator Ψ's errors, fitted to real Ψ outputs on rendered frames
+//! and used to make training inputs where Ψ does not detect the hand or more data is wanted.
+//!
+//! Errors are decomposed into a per-sequence bias (mostly depth: a monocular estimator cannot tell
+//! a small near hand from a large far one), a per-frame whole-hand offset, per-joint jitter,
+//! outliers (a finger far off in one frame) and dropouts (runs of frames without a detection).
+
+use crate::skeleton::{Joints, NUM_JOINTS};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Ψ's error statistics (metres unless stated).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoiseModel {
+    /// Where the numbers come from.
+    pub source: String,
+    /// Frames with a detection / frames rendered.
+    pub detection_rate: f32,
+    /// Per-sequence bias, standard deviation in x, y, z.
+    pub sequence_bias: [f32; 3],
+    /// Per-frame whole-hand offset, standard deviation in x, y, z.
+    pub frame_offset: [f32; 3],
+    /// Per-joint jitter in the image plane (x, y), standard deviation.
+    pub jitter_xy: [f32; NUM_JOINTS],
+    /// Per-joint jitter in depth, standard deviation.
+    pub jitter_z: [f32; NUM_JOINTS],
+    /// Probability that a frame has an outlier finger.
+    pub outlier_rate: f32,
+    /// RMS size of an outlier.
+    pub outlier_size: f32,
+    /// Probability that a frame starts a dropout.
+    pub dropout_start: f32,
+    /// Mean dropout length in frames.
+    pub dropout_length: f32,
+}
+
+impl NoiseModel {
+    /// A generic model used until one is fitted (typical of monocular hand estimators).
+    #[must_use]
+    pub fn default_model() -> Self {
+        NoiseModel {
+            source: "generic prior (not fitted)".into(),
+            detection_rate: 1.0,
+            sequence_bias: [0.005, 0.005, 0.03],
+            frame_offset: [0.002, 0.002, 0.01],
+            jitter_xy: [0.003; NUM_JOINTS],
+            jitter_z: [0.006; NUM_JOINTS],
+            outlier_rate: 0.02,
+            outlier_size: 0.03,
+            dropout_start: 0.01,
+            dropout_length: 4.0,
+        }
+    }
+
+    /// Fits the model to pairs of (ground truth, Ψ) per sequence; `None` marks a frame without a
+    /// detection. Needs at least one detection.
+    #[must_use]
+    pub fn fit(sequences: &[Vec<(Joints, Option<Joints>)>], source: String) -> Option<Self> {
+        let mut frames = 0usize;
+        let mut detected = 0usize;
+        let mut bias = Vec::new();
+        let mut offs = Vec::new();
+        let mut res: Vec<Vec<Vec3>> = vec![Vec::new(); NUM_JOINTS];
+        let (mut starts, mut runs, mut run_len, mut in_run) = (0usize, 0usize, 0usize, false);
+        for seq in sequences {
+            let mut seq_offsets = Vec::new();
+            for (gt, psi) in seq {
+                frames += 1;
+                match psi {
+                    Some(p) => {
+                        detected += 1;
+                        in_run = false;
+                        let o = (0..NUM_JOINTS).map(|j| p[j] - gt[j]).sum::<Vec3>() / NUM_JOINTS as f32;
+                        seq_offsets.push(o);
+                        for j in 0..NUM_JOINTS {
+                            res[j].push(p[j] - gt[j] - o);
+                        }
+                    }
+                    None => {
+                        if !in_run {
+                            starts += 1;
+                            runs += 1;
+                            in_run = true;
+                        }
+                        run_len += 1;
+                    }
+                }
+            }
+            in_run = false;
+            if !seq_offsets.is_empty() {
+                let b = seq_offsets.iter().sum::<Vec3>() / seq_offsets.len() as f32;
+                bias.push(b);
+                offs.extend(seq_offsets.iter().map(|o| *o - b));
+            }
+        }
+        if detected == 0 {
+            return None;
+        }
+        let rms = |v: &[Vec3], f: fn(Vec3) -> f32| (v.iter().map(|x| f(*x).powi(2)).sum::<f32>() / v.len().max(1) as f32).sqrt();
+        let axes = |v: &[Vec3]| [rms(v, |x| x.x), rms(v, |x| x.y), rms(v, |x| x.z)];
+        // outliers: residuals beyond 4 cm, counted per frame
+        let mut outliers = Vec::new();
+        let per_frame = res[0].len();
+        let mut outlier_frames = 0;
+        for i in 0..per_frame {
+            let big: Vec<f32> = (0..NUM_JOINTS).map(|j| res[j][i].length()).filter(|&l| l > 0.04).collect();
+            if !big.is_empty() {
+                outlier_frames += 1;
+                outliers.extend(big);
+            }
+        }
+        let robust = |v: &[Vec3], f: fn(Vec3) -> f32| {
+            let kept: Vec<Vec3> = v.iter().copied().filter(|x| x.length() <= 0.04).collect();
+            rms(&kept, f)
+        };
+        Some(NoiseModel {
+            source,
+            detection_rate: detected as f32 / frames as f32,
+            sequence_bias: axes(&bias),
+            frame_offset: axes(&offs),
+            jitter_xy: std::array::from_fn(|j| robust(&res[j], |x| (0.5 * (x.x * x.x + x.y * x.y)).sqrt())),
+            jitter_z: std::array::from_fn(|j| robust(&res[j], |x| x.z)),
+            outlier_rate: outlier_frames as f32 / per_frame.max(1) as f32,
+            outlier_size: if outliers.is_empty() { 0.03 } else { (outliers.iter().map(|x| x * x).sum::<f32>() / outliers.len() as f32).sqrt() },
+            dropout_start: starts as f32 / frames as f32,
+            dropout_length: if runs == 0 { 1.0 } else { run_len as f32 / runs as f32 },
+        })
+    }
+
+    /// Noisy observations of a ground-truth sequence: `None` where Ψ would miss the hand, else
+    /// (joints, score). `extra_dropout` adds dropouts (for robustness evaluation).
+    pub fn apply(&self, rng: &mut fastrand::Rng, truth: &[Joints], extra_dropout: f32) -> Vec<Option<(Joints, f32)>> {
+        let g = |rng: &mut fastrand::Rng| {
+            let (u, v) = (rng.f32().max(1e-7), rng.f32());
+            (-2.0 * u.ln()).sqrt() * (std::f32::consts::TAU * v).cos()
+        };
+        let v3 = |rng: &mut fastrand::Rng, s: [f32; 3]| Vec3::new(g(rng) * s[0], g(rng) * s[1], g(rng) * s[2]);
+        let bias = v3(rng, self.sequence_bias);
+        let mut dropout_left = 0usize;
+        let start = (self.dropout_start + extra_dropout / self.dropout_length.max(1.0)).min(0.9);
+        truth
+            .iter()
+            .map(|gt| {
+                if dropout_left > 0 {
+                    dropout_left -= 1;
+                    return None;
+                }
+                if rng.f32() < start {
+                    let len = (-(self.dropout_length.max(1.0)) * rng.f32().max(1e-6).ln()).round().max(1.0) as usize;
+                    dropout_left = len - 1;
+                    return None;
+                }
+                let off = bias + v3(rng, self.frame_offset);
+                let mut j = *gt;
+                for (k, p) in j.iter_mut().enumerate() {
+                    let s = self.jitter_xy[k];
+                    *p += off + Vec3::new(g(rng) * s, g(rng) * s, g(rng) * self.jitter_z[k]);
+                }
+                let mut score = 0.85 + 0.15 * rng.f32();
+                if rng.f32() < self.outlier_rate {
+                    let f = rng.usize(0..5);
+                    let d = v3(rng, [self.outlier_size; 3]);
+                    for k in 0..4 {
+                        j[1 + 4 * f + k] += d * (k as f32 + 1.0) / 4.0;
+                    }
+                    score *= 0.8;
+                }
+                Some((j, score))
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,60 @@
+//! The learned joint flow network in tract: refines a window's LPF coefficients from its 17
+//! samples (graph convolution over the skeleton, temporal convolution, MLP), as the paper's
+//! joint flow network does. Trained by `models/joint_flow/train.py`; ONNX inputs `joints`
+//! [1, 17, 21, 3], `weights` [1, 17], `init` [1, 21, 39]; output `coeffs` [1, 21, 39].
+//! This and `psi::models` are the only modules that use tract.
+
+use crate::error::{Error, Result};
+use crate::flow::WindowRefiner;
+use crate::fourier::FourierFlow;
+use crate::skeleton::NUM_JOINTS;
+use std::io::Cursor;
+use std::sync::Arc;
+use tract_onnx::prelude::*;
+
+/// The joint flow network.
+pub struct JointFlowNet {
+    plan: Arc<TypedRunnableModel>,
+    window: usize,
+    per_point: usize,
+}
+
+impl std::fmt::Debug for JointFlowNet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "JointFlowNet(T = {}, {} coefficients per joint)", self.window, self.per_point)
+    }
+}
+
+impl JointFlowNet {
+    /// Loads the network from ONNX bytes for windows of `window` samples and `harmonics` N.
+    pub fn from_bytes(bytes: &[u8], window: usize, harmonics: usize) -> Result<Self> {
+        let err = |e: TractError| Error::Argument(format!("cannot load the joint flow network: {e:#}"));
+        let per_point = 3 * (2 * harmonics + 1);
+        let model = tract_onnx::onnx()
+            .model_for_read(&mut Cursor::new(bytes))
+            .map_err(err)?
+            .with_input_fact(0, f32::fact([1, window, NUM_JOINTS, 3]).into())
+            .map_err(err)?
+            .with_input_fact(1, f32::fact([1, window]).into())
+            .map_err(err)?
+            .with_input_fact(2, f32::fact([1, NUM_JOINTS, per_point]).into())
+            .map_err(err)?;
+        let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
+        Ok(JointFlowNet { plan, window, per_point })
+    }
+}
+
+impl WindowRefiner for JointFlowNet {
+    fn refine(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
+        if samples.len() != self.window * NUM_JOINTS * 3 || weights.len() != self.window || init.coeffs().len() != NUM_JOINTS * self.per_point {
+            return Err(Error::Argument("joint flow network inputs of the wrong size".into()));
+        }
+        let err = |e: TractError| Error::Fit(format!("joint flow network failed: {e:#}"));
+        let j = Tensor::from_shape(&[1, self.window, NUM_JOINTS, 3], samples).map_err(err)?;
+        let w = Tensor::from_shape(&[1, self.window], weights).map_err(err)?;
+        let c = Tensor::from_shape(&[1, NUM_JOINTS, self.per_point], init.coeffs()).map_err(err)?;
+        let out = self.plan.run(tvec!(j.into_tvalue(), w.into_tvalue(), c.into_tvalue())).map_err(err)?;
+        let coeffs: Vec<f32> = out[0].to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect();
+        FourierFlow::from_coeffs(init.basis(), coeffs)
+    }
+}
