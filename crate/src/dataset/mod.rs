@@ -269,3 +269,45 @@ pub fn evaluate(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::{bone_child, bone_parent, NUM_BONES};
+
+    #[test]
+    fn sequences_are_deterministic_and_keep_identity_bone_lengths() {
+        let (a, b) = (make_sequence(7, 20, 30.0, 1.0), make_sequence(7, 20, 30.0, 1.0));
+        assert_eq!(a.hands.len(), 2);
+        assert_eq!(a.hands[0].1[5].joints, b.hands[0].1[5].joints);
+        for (_, frames) in &a.hands {
+            let len = |j: &Joints, bone: usize| (j[bone_child(bone)] - j[bone_parent(bone)]).length();
+            for bone in 0..NUM_BONES {
+                let l0 = len(&frames[0].joints, bone);
+                assert!(frames.iter().all(|f| (len(&f.joints, bone) - l0).abs() < 1e-5), "rigid bones over time");
+            }
+            assert!(frames.iter().all(|f| f.joints.iter().all(|p| p.z > 0.2)), "in front of the camera");
+        }
+    }
+
+    #[test]
+    fn rendered_frames_show_the_hand() {
+        let seq = make_sequence(3, 2, 30.0, 0.0);
+        let img = seq.render(0);
+        let (w, h) = FRAME_SIZE;
+        let k = Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG);
+        let p = k.project(seq.hands[0].1[0].joints[9]);
+        let px = img.get_pixel(p[0] as u32, p[1] as u32).0;
+        let skin = seq.look.skin[0];
+        // the middle MCP projects onto skin (shaded: each channel below the albedo, red ≥ blue)
+        assert!(px[0] as f32 <= skin[0] * 255.0 + 40.0 && px[0] >= px[2], "{px:?}");
+    }
+
+    #[test]
+    fn evaluation_ranks_lpf_above_raw_on_noisy_joints() {
+        let noise = NoiseModel::default_model();
+        let [raw, lpf, _] = evaluate(TEST_SEED_BASE..TEST_SEED_BASE + 3, 120, &noise, 0.0, &FitOptions::default(), None).unwrap();
+        assert!(lpf.accel_mm() < raw.accel_mm() * 0.5, "{} vs {}", lpf.accel_mm(), raw.accel_mm());
+        assert!(lpf.coverage() > 0.95);
+    }
+}

@@ -59,6 +59,23 @@ fn parse_side(side: &str) -> Result<Handedness, JsError> {
     }
 }
 
+/// The learned joint flow network (ONNX bytes of models/joint_flow/joint_flow.onnx).
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_name = JointFlow)]
+pub struct JsJointFlow {
+    inner: crate::joint_flow::JointFlowNet,
+}
+
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_class = JointFlow)]
+impl JsJointFlow {
+    /// Loads the network; throws on corrupt bytes.
+    #[wasm_bindgen(constructor)]
+    pub fn new(onnx: &[u8]) -> Result<JsJointFlow, JsError> {
+        Ok(JsJointFlow { inner: crate::joint_flow::JointFlowNet::from_bytes(onnx, 17, 6).map_err(js)? })
+    }
+}
+
 /// A fitted 4D hand: sample joints and meshes at any time t (seconds).
 #[wasm_bindgen(js_name = HandFlow)]
 pub struct JsHandFlow {
@@ -74,6 +91,14 @@ impl JsHandFlow {
         let d = FitOptions::default();
         let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), ..d };
         Ok(JsHandFlow { inner: HandFlow::fit_lpf(&seq, &opts).map_err(js)? })
+    }
+
+    /// Fits the learned joint flow: every full-length window's LPF fit refined by the network.
+    #[cfg(feature = "psi")]
+    #[wasm_bindgen(js_name = fitLearned)]
+    pub fn fit_learned(joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
+        let seq = JointSequence::from_json(joints_json).map_err(js)?;
+        Ok(JsHandFlow { inner: HandFlow::fit(&seq, &FitOptions::default(), Some(&net.inner)).map_err(js)? })
     }
 
     /// Reads a HandFlow JSON document.
