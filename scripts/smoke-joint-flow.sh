@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# CI smoke test of the joint flow network's whole path: a tiny synthetic data set from the Rust
+# generator, a few training steps in PyTorch (--smoke), ONNX export, and `fhf fit --method learned`
+# loading that ONNX in tract and fitting the demo clip with it.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+export PATH="$HOME/.cargo/bin:$PATH"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+bash models/joint_flow/setup_venv.sh
+flock /tmp/cargo.lock cargo build --quiet --bin fhf
+fhf=target/debug/fhf
+"$fhf" dataset --out "$tmp/train" --sequences 6 --frames 120 --noise models/joint_flow/noise_model.json
+"$fhf" dataset --out "$tmp/val" --sequences 2 --frames 120 --seed-base 900000 --noise models/joint_flow/noise_model.json
+models/.venv-train/bin/python models/joint_flow/train.py --smoke --data "$tmp/train" --val "$tmp/val" --out "$tmp/net" --threads 2
+"$fhf" fit --method learned --joint-flow "$tmp/net/joint_flow.onnx" --joints www/sample/joints.json --out "$tmp/flow.json"
+grep -q '"method":"learned"' "$tmp/flow.json"
+echo "[smoke] joint flow: generate → train → export → tract: ok"
