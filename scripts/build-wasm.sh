@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web).
+# Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web), and copies
+# the ONNX models of the hand estimator Ψ (models/psi/*.onnx) into www/pkg/models/ so the page
+# fetches them package-relatively.
 #   WASM_PROFILE=<cargo profile>  overrides the profile (default: wasm-dev if Cargo.toml has it,
 #                                 else release)
 set -euo pipefail
@@ -25,8 +27,18 @@ echo "[build-wasm] wasm-bindgen --target web --out-dir www/pkg $wasm"
 tmp="$(mktemp -d www/.pkg.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 wasm-bindgen --target web --out-dir "$tmp" "$wasm"
+mkdir -p "$tmp/models"
+for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
+  if [ ! -f "models/psi/$m.onnx" ]; then
+    echo "[build-wasm] models/psi/$m.onnx is missing (models/psi/convert.sh makes it)" >&2
+    exit 1
+  fi
+  cp "models/psi/$m.onnx" "$tmp/models/"
+done
+cp models/psi/LICENSE-mediapipe-Apache-2.0.txt "$tmp/models/"
+chmod 755 "$tmp/models"
 rm -rf www/pkg
 chmod 755 "$tmp"
 mv "$tmp" www/pkg
 trap - EXIT
-echo "[build-wasm] wrote www/pkg ($(du -h www/pkg/fourier_hand_flow_bg.wasm | cut -f1) wasm)"
+echo "[build-wasm] wrote www/pkg ($(du -h www/pkg/fourier_hand_flow_bg.wasm | cut -f1) wasm, $(du -sh www/pkg/models | cut -f1) models)"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need, idempotently: the wasm32 rust target,
-# wasm-bindgen-cli (pinned to the crate's wasm-bindgen), Debian chromium, and npm packages.
+# wasm-bindgen-cli (pinned to the crate's wasm-bindgen), Debian chromium and ffmpeg, and npm packages.
 #   --wasm   only what building the wasm needs (the rust target and wasm-bindgen-cli)
 set -euo pipefail
 only_wasm=false
@@ -45,6 +45,16 @@ else
   echo "[setup] apt-get install -y chromium chromium-driver"
   as_root apt-get update
   as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver
+fi
+
+# ffmpeg makes the tests' media (fake-webcam clip, upload video) and decodes the photos for the
+# Node tests of the hand estimator
+if command -v ffmpeg >/dev/null 2>&1 && command -v ffprobe >/dev/null 2>&1; then
+  echo "[setup] ffmpeg: present at $(command -v ffmpeg)"
+else
+  echo "[setup] apt-get install -y ffmpeg"
+  as_root apt-get update
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y ffmpeg
 fi
 
 if [ -d node_modules/playwright-core ]; then

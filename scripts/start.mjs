@@ -1,5 +1,6 @@
-// npm start: builds the wasm core if www/pkg is missing or older than the crate sources,
-// makes the sample clip if it is missing, then serves www/ on 127.0.0.1:$PORT (default 8080).
+// npm start: builds the wasm core (and copies the Ψ models) if www/pkg is missing or older than
+// the crate sources or the models, makes the sample clip if it is missing, then serves www/ on
+// 127.0.0.1:$PORT (default 8080).
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -43,8 +44,9 @@ function run(cmd, args) {
   }
 }
 
-const sources = newest(['crate/src', 'crate/Cargo.toml', 'crate/build.rs', 'Cargo.toml', 'Cargo.lock', 'models/template']);
-const built = fs.existsSync(wasm) && fs.existsSync(glue) ? fs.statSync(wasm).mtimeMs : 0;
+const models = path.join(repo, 'www/pkg/models/hand_landmark_lite.onnx'); // copied by build-wasm.sh
+const sources = newest(['crate/src', 'crate/Cargo.toml', 'crate/build.rs', 'Cargo.toml', 'Cargo.lock', 'models/template', 'models/psi']);
+const built = fs.existsSync(wasm) && fs.existsSync(glue) && fs.existsSync(models) ? fs.statSync(wasm).mtimeMs : 0;
 if (!built || built < sources.time) {
   console.log(
     built

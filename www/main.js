@@ -1,8 +1,11 @@
-// Fourier Hand Flow demo: loads the wasm core, fits the bundled per-frame joints clip into a
-// HandFlow and plays it with the WebGL2 renderer. Exposes window.__fhf for tests and debugging.
+// Fourier Hand Flow demo: loads the wasm core, fits per-frame joints into a HandFlow and plays it
+// with the WebGL2 renderer. Sources: the bundled synthetic clip (or a joints JSON you open), the
+// webcam (the hand estimator Ψ on every frame, the last ~2 s refitted live and drawn over the
+// video) and uploads (a video decoded frame by frame, or a set of photos, tracked, fitted, played
+// back over the video and in the free 3D view). Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
 
-const { HandFlow, Renderer } = wasm;
+const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
 const ui = {
   canvas: $('view'),
@@ -12,6 +15,9 @@ const ui = {
   error: $('error'),
   errorText: $('error-text'),
   errorDismiss: $('error-dismiss'),
+  notice: $('notice'),
+  noticeText: $('notice-text'),
+  noticeDismiss: $('notice-dismiss'),
   play: $('play'),
   scrubber: $('scrubber'),
   timeNow: $('time-now'),
@@ -22,17 +28,66 @@ const ui = {
   showJoints: $('show-joints'),
   file: $('file'),
   sourceName: $('source-name'),
+  sources: [...document.querySelectorAll('input[name="source"]')],
+  model: $('model'),
   hudT: $('hud-t'),
   hudFps: $('hud-fps'),
   hudDraw: $('hud-draw'),
   hudHands: $('hud-hands'),
+  // the video pane
+  media: $('media'),
+  mediaFrame: $('media-frame'),
+  mediaStatus: $('media-status'),
+  mediaEmpty: $('media-empty'),
+  mediaFile: $('media-file'),
+  video: $('video'),
+  still: $('still'),
+  overlayMesh: $('overlay-mesh'),
+  overlay2d: $('overlay-2d'),
+  showLandmarks: $('show-landmarks'),
+  showMesh: $('show-mesh'),
+  hudModelMs: $('hud-model-ms'),
+  hudModelFps: $('hud-model-fps'),
+  hudModelHands: $('hud-model-hands'),
+  hudFitMs: $('hud-fit-ms'),
+  task: $('task'),
+  taskText: $('task-text'),
+  taskProgress: $('task-progress'),
+  taskBar: $('task-bar'),
+  taskCancel: $('task-cancel'),
 };
+
+/** Horizontal field of view the estimator assumes (psi::camera) and the overlay draws with. */
+const HFOV_DEG = 60;
+/** Seconds of webcam frames refitted on every frame. */
+const LIVE_SECONDS = 2;
+/** Frames are scaled down to this longest side before Ψ (the camera model is scale-free). */
+const MAX_SIDE = 1280;
+/**
+ * A set of photos is a clip of one photo per second: fitted as a 30 fps clip with each photo held
+ * for 30 frames, so that the flow matches each photo's pose while it is shown (a single photo, or
+ * photos of different hands, fit too) and moves smoothly from one photo to the next.
+ */
+const IMAGE_FPS = 1;
+const IMAGE_HOLD = 30;
+/** Video frame rate when the browser cannot tell (no requestVideoFrameCallback). */
+const FALLBACK_FPS = 30;
+/** MediaPipe's hand connections. */
+const BONES = [
+  [0, 1], [1, 2], [2, 3], [3, 4], [0, 5], [5, 6], [6, 7], [7, 8], [5, 9], [9, 10], [10, 11], [11, 12],
+  [9, 13], [13, 14], [14, 15], [15, 16], [13, 17], [17, 18], [18, 19], [19, 20], [0, 17],
+];
+const HAND_COLOURS = { right: '#f0a35e', left: '#6fb7ff' };
 
 const DEFAULT_VIEW = Object.freeze({ yaw: 0, pitch: 0, distance: 0.45 });
 const state = {
   flow: null,
   renderer: null,
+  /** Renderer of the mesh over the video (camera overlay mode). */
+  overlay: null,
   t: 0,
+  /** Time range of the scrubber and the playback loop. */
+  range: { start: 0, end: 0 },
   playing: false,
   speed: 1,
   view: { ...DEFAULT_VIEW },
@@ -41,7 +96,66 @@ const state = {
   frameTimes: [],
   drawMs: 0,
   hands: 0,
+  /** 'sample' | 'webcam' | 'upload' */
+  source: 'sample',
+  /** Bumped on every source change: async work of an older session stops. */
+  session: 0,
+  /** The joints document shown as "Sample": the bundled clip or the last opened file. */
+  joints: null,
+  /** Size (px) of the frames in the video pane. */
+  mediaSize: { w: 0, h: 0 },
+  notice: '',
+  live: newLive(),
+  upload: newUpload(),
+  models: {},
 };
+
+function newLive() {
+  return {
+    status: 'idle', // idle | starting | running | denied | error | ended
+    running: false,
+    stream: null,
+    tracker: null,
+    variant: null,
+    buffer: [], // { time (s), hands }
+    frames: 0,
+    framesWithHands: 0,
+    maxHands: 0,
+    last: null, // { width, height, hands, runs }
+    lastWithHands: null,
+    modelMs: 0,
+    fps: 0,
+    fitMs: 0,
+    fitError: null,
+    flowOk: false,
+    t: 0,
+    error: null,
+    hasRvfc: false,
+    framesSeen: 0,
+    framesDone: 0,
+    lastStep: 0,
+  };
+}
+
+function newUpload() {
+  return {
+    status: 'idle', // idle | models | reading | tracking | fitting | done | no-hands | cancelled | error
+    kind: null, // 'video' | 'images'
+    name: '',
+    files: null,
+    done: 0,
+    total: 0,
+    fps: 0,
+    handFrames: 0,
+    modelMs: 0,
+    variant: null,
+    result: null,
+    url: null,
+    cancel: false,
+    error: null,
+    shownStill: -1,
+  };
+}
 
 // ---------------------------------------------------------------------------------------------
 // status: loading / ready / error
@@ -52,14 +166,16 @@ function setState(s) {
 
 function progress(text, fraction) {
   ui.loadingText.textContent = text;
-  ui.loadingBar.style.width = `${Math.round(Math.max(0, Math.min(1, fraction)) * 100)}%`;
+  ui.loadingBar.style.width = `${Math.round(clamp01(fraction) * 100)}%`;
 }
+
+const clamp01 = (x) => Math.max(0, Math.min(1, x));
+const messageOf = (e) => (e instanceof Error ? e.message : String(e));
 
 /** Shows an error in the page. `fatal` errors leave the page in state "error". */
 function showError(err, { fatal = true } = {}) {
-  const message = err instanceof Error ? err.message : String(err);
   console.error(err);
-  ui.errorText.textContent = message;
+  ui.errorText.textContent = messageOf(err);
   ui.error.hidden = false;
   ui.errorDismiss.hidden = fatal;
   ui.loading.hidden = true;
@@ -70,6 +186,19 @@ ui.errorDismiss.addEventListener('click', () => {
   ui.error.hidden = true;
 });
 
+/** A message over the stage that does not block it (camera denied, no hands found...). */
+function notify(message) {
+  state.notice = message;
+  ui.noticeText.textContent = message;
+  ui.notice.hidden = false;
+}
+
+function clearNotice() {
+  state.notice = '';
+  ui.notice.hidden = true;
+}
+ui.noticeDismiss.addEventListener('click', clearNotice);
+
 window.addEventListener('error', (e) => {
   if (document.body.dataset.state === 'loading') showError(e.error ?? e.message);
 });
@@ -77,37 +206,48 @@ window.addEventListener('unhandledrejection', (e) => {
   if (document.body.dataset.state === 'loading') showError(e.reason);
 });
 
-/** fetch() that reports download progress; resolves to an ArrayBuffer. */
-async function fetchWithProgress(url, onProgress) {
+/** Starts a fetch; throws with the URL and status on HTTP errors. */
+async function fetchOk(url) {
   const res = await fetch(url);
   if (!res.ok) throw new Error(`could not load ${url}: HTTP ${res.status} ${res.statusText}`);
+  return res;
+}
+
+/** Reads a response body, reporting `onBytes(received, total)` (total 0 when unknown). */
+async function readBody(res, onBytes = () => {}) {
   const total = Number(res.headers.get('Content-Length')) || 0;
-  if (!res.body || !total) return res.arrayBuffer();
+  if (!res.body) {
+    const all = new Uint8Array(await res.arrayBuffer());
+    onBytes(all.length, all.length);
+    return all;
+  }
   const reader = res.body.getReader();
-  const out = new Uint8Array(total);
+  let out = new Uint8Array(total || 1 << 20);
   let got = 0;
-  const chunks = [];
   for (;;) {
     const { done, value } = await reader.read();
     if (done) break;
-    if (got + value.length <= total) out.set(value, got);
-    else chunks.push(value);
+    if (got + value.length > out.length) {
+      // no or a wrong Content-Length: grow
+      const bigger = new Uint8Array(Math.max(2 * out.length, got + value.length));
+      bigger.set(out.subarray(0, got));
+      out = bigger;
+    }
+    out.set(value, got);
     got += value.length;
-    onProgress(Math.min(1, got / total));
+    onBytes(got, total);
   }
-  if (!chunks.length && got === total) return out.buffer;
-  // the server lied about the length: fall back to concatenating
-  const all = new Uint8Array(got);
-  all.set(out.subarray(0, Math.min(got, total)));
-  let at = Math.min(got, total);
-  for (const c of chunks) {
-    all.set(c, at);
-    at += c.length;
-  }
-  return all.buffer;
+  return got === out.length ? out : out.slice(0, got);
+}
+
+/** fetch() that reports download progress (a fraction); resolves to an ArrayBuffer. */
+async function fetchWithProgress(url, onProgress) {
+  const bytes = await readBody(await fetchOk(url), (got, total) => total && onProgress(Math.min(1, got / total)));
+  return bytes.buffer;
 }
 
 const nextFrame = () => new Promise((r) => requestAnimationFrame(() => r()));
+const mb = (bytes) => (bytes / 1e6).toFixed(1);
 
 // ---------------------------------------------------------------------------------------------
 // flow and renderer
@@ -134,32 +274,65 @@ function applyView() {
   state.dirty = true;
 }
 
-/** Replaces the shown flow (frees the previous one). */
-function useFlow(flow, name) {
+/** Replaces the shown flow (frees the previous one). `range` is the scrubber's time range. */
+function useFlow(flow, name, range = { start: flow.startTime, end: flow.endTime }) {
   const old = state.flow;
   state.renderer.setFlow(flow);
   state.flow = flow;
   if (window.__fhf) window.__fhf.flow = flow;
   if (old && old !== flow) old.free();
-  ui.scrubber.min = String(flow.startTime);
-  ui.scrubber.max = String(flow.endTime);
-  ui.scrubber.step = String(Math.max(1e-4, (flow.endTime - flow.startTime) / 10000));
-  ui.timeEnd.textContent = `/ ${flow.endTime.toFixed(3)} s`;
-  ui.sourceName.textContent = name;
+  state.range = { ...range };
+  ui.scrubber.min = String(range.start);
+  ui.scrubber.max = String(range.end);
+  ui.scrubber.step = String(Math.max(1e-4, (range.end - range.start) / 10000));
+  ui.timeEnd.textContent = `/ ${range.end.toFixed(3)} s`;
+  if (name !== undefined) ui.sourceName.textContent = name;
   ui.sourceName.title = `${flow.trackCount} track(s): ${Array.from({ length: flow.trackCount }, (_, i) => flow.trackHandedness(i)).join(', ')}`;
-  setTime(flow.startTime);
+  setTime(range.start);
+  ui.scrubber.value = String(state.t);
 }
 
-function setTime(t) {
-  const f = state.flow;
-  if (!f) return;
-  const a = f.startTime;
-  const b = f.endTime;
+/** Frees the shown flow and clears the 3D view (and the mesh overlay). */
+function dropFlow() {
+  if (state.flow) state.flow.free();
+  state.flow = null;
+  if (window.__fhf) window.__fhf.flow = null;
+  clearCanvases();
+}
+
+/** The scrubber and time read-outs without a clip. */
+function resetScrubber() {
+  state.t = 0;
+  state.range = { start: 0, end: 0 };
+  ui.scrubber.min = '0';
+  ui.scrubber.max = '1';
+  ui.scrubber.value = '0';
+  ui.timeNow.textContent = '– s';
+  ui.timeEnd.textContent = '/ – s';
+  ui.hudT.textContent = '–';
+}
+
+/** Draws no hand: far outside any clip the renderers only clear. */
+function clearCanvases() {
+  try {
+    resizeCanvas();
+    state.renderer?.draw(-1e9);
+    state.overlay?.draw(-1e9);
+  } catch (e) {
+    console.warn(e);
+  }
+  state.hands = 0;
+}
+
+function setTime(t, { fromVideo = false } = {}) {
+  if (!state.flow) return;
+  const { start: a, end: b } = state.range;
   const span = b - a;
   if (!(span > 0)) t = a;
   else if (t > b || t < a) t = a + ((((t - a) % span) + span) % span); // loop
   state.t = t;
   state.dirty = true;
+  if (!fromVideo && isUploadVideo() && (!state.playing || scrubbing)) seekVideoTo(t);
 }
 
 function draw() {
@@ -169,6 +342,7 @@ function draw() {
   state.hands = state.renderer.draw(state.t);
   state.drawMs = performance.now() - t0;
   state.dirty = false;
+  if (state.source === 'upload' && state.upload.result) drawUploadFrame();
   return state.hands;
 }
 
@@ -176,20 +350,38 @@ function draw() {
 // playback loop
 
 function setPlaying(on) {
-  state.playing = on && !!state.flow;
+  state.playing = on && !!state.flow && state.source !== 'webcam' && !ui.play.disabled;
   ui.play.classList.toggle('playing', state.playing);
   ui.play.setAttribute('aria-label', state.playing ? 'Pause' : 'Play');
   ui.play.title = state.playing ? 'Pause (space)' : 'Play (space)';
   state.lastFrame = null;
   state.frameTimes.length = 0;
+  if (isUploadVideo()) {
+    const v = ui.video;
+    if (state.playing) {
+      v.playbackRate = state.speed;
+      v.loop = true;
+      if (v.currentTime >= state.range.end) v.currentTime = 0;
+      v.play().catch(() => {});
+    } else {
+      v.pause();
+      seekVideoTo(state.t);
+    }
+  }
+}
+
+function setControlsEnabled(on) {
+  ui.play.disabled = !on;
+  ui.scrubber.disabled = !on;
+  if (!on) setPlaying(false);
 }
 
 let hudUpdated = 0;
 function updateHud(now) {
   if (now - hudUpdated < 100) return;
   hudUpdated = now;
-  ui.hudT.textContent = state.t.toFixed(3);
-  ui.timeNow.textContent = `${state.t.toFixed(3)} s`;
+  ui.hudT.textContent = state.flow ? state.t.toFixed(3) : '–';
+  ui.timeNow.textContent = state.flow && state.source !== 'webcam' ? `${state.t.toFixed(3)} s` : '– s';
   const ft = state.frameTimes;
   if (state.playing && ft.length >= 2) {
     const fps = (1000 * (ft.length - 1)) / (ft[ft.length - 1] - ft[0]);
@@ -199,14 +391,50 @@ function updateHud(now) {
   }
   ui.hudDraw.textContent = state.drawMs.toFixed(2);
   ui.hudHands.textContent = String(state.hands);
+  if (state.source === 'webcam') {
+    const l = state.live;
+    ui.hudModelMs.textContent = l.frames ? l.modelMs.toFixed(0) : '–';
+    ui.hudModelFps.textContent = l.fps ? l.fps.toFixed(1) : '–';
+    ui.hudModelHands.textContent = l.last ? String(l.last.hands.length) : '–';
+    ui.hudFitMs.textContent = l.flowOk ? l.fitMs.toFixed(1) : '–';
+  } else if (state.source === 'upload') {
+    const u = state.upload;
+    const i = u.result ? frameIndex(state.t) : -1;
+    ui.hudModelMs.textContent = u.modelMs ? u.modelMs.toFixed(0) : '–';
+    ui.hudModelFps.textContent = u.fps ? String(u.fps) : '–';
+    ui.hudModelHands.textContent = i >= 0 ? String(u.result.hands[i].length) : '–';
+    ui.hudFitMs.textContent = u.fitMs ? u.fitMs.toFixed(1) : '–';
+  }
+}
+
+/** Updates the read-outs now (during work that blocks the animation frames). */
+function refreshHud() {
+  hudUpdated = 0;
+  updateHud(performance.now());
 }
 
 let scrubbing = false;
 function frame(now) {
   requestAnimationFrame(frame);
-  if (!state.flow) return;
+  if (state.source === 'webcam') {
+    liveTick(now);
+    updateHud(now);
+    return;
+  }
+  if (!state.flow) {
+    updateHud(now);
+    return;
+  }
   if (state.playing && !scrubbing) {
-    if (state.lastFrame !== null) {
+    if (isUploadVideo()) {
+      // the video is the clock: the mesh is drawn at the frame on screen
+      const v = ui.video;
+      if (v.paused) {
+        v.playbackRate = state.speed;
+        v.play().catch(() => {});
+      }
+      setTime(Math.min(v.currentTime, state.range.end), { fromVideo: true });
+    } else if (state.lastFrame !== null) {
       const dt = Math.min(0.25, (now - state.lastFrame) / 1000); // tab switches do not jump
       setTime(state.t + dt * state.speed);
     }
@@ -214,6 +442,8 @@ function frame(now) {
     state.frameTimes.push(now);
     while (state.frameTimes.length > 60) state.frameTimes.shift();
     ui.scrubber.value = String(state.t);
+  } else if (isUploadVideo() && !ui.video.paused) {
+    ui.video.pause();
   }
   if (state.dirty) {
     try {
@@ -224,6 +454,798 @@ function frame(now) {
     }
   }
   updateHud(now);
+}
+
+// ---------------------------------------------------------------------------------------------
+// sources
+
+/** Switches the source; `files` (upload) are tracked right away. */
+async function selectSource(source, { files = null } = {}) {
+  for (const r of ui.sources) r.checked = r.value === source;
+  const session = ++state.session;
+  stopWebcam();
+  if (['models', 'reading', 'tracking', 'fitting'].includes(state.upload.status)) {
+    // an upload still in progress is abandoned (its loop sees the new session and stops)
+    state.upload.status = 'idle';
+    state.upload.result = null;
+  }
+  setPlaying(false);
+  ui.video.pause();
+  clearNotice();
+  taskHide();
+  state.source = source;
+  document.body.dataset.source = source;
+  ui.media.hidden = source === 'sample';
+  ui.mediaStatus.hidden = true;
+  ui.mediaEmpty.hidden = true;
+  ui.mediaFrame.hidden = true;
+  ui.mediaFrame.classList.remove('mirrored');
+  clear2d();
+  if (source === 'sample') {
+    showJointsDoc();
+    return;
+  }
+  dropFlow();
+  ensureOverlay();
+  setControlsEnabled(false);
+  resetScrubber();
+  if (source === 'webcam') {
+    await startWebcam(session);
+  } else if (files) {
+    await trackFiles(files, session);
+  } else if (state.upload.result) {
+    ui.sourceName.textContent = state.upload.name;
+    await showUploadResult(session);
+  } else {
+    ui.sourceName.textContent = 'no file yet';
+    ui.mediaEmpty.hidden = false;
+  }
+}
+
+/** "Sample": the bundled clip, or the joints file opened last. */
+function showJointsDoc() {
+  const { text, name } = state.joints;
+  useFlow(HandFlow.fitJoints(text), name);
+  setControlsEnabled(true);
+  applyView();
+  draw();
+}
+
+/** Which model pair a source uses: auto = lite live, full for uploads. */
+function modelVariant(source) {
+  const v = ui.model.value;
+  return v === 'full' || v === 'lite' ? v : source === 'webcam' ? 'lite' : 'full';
+}
+
+function ensureOverlay() {
+  if (state.overlay) return state.overlay;
+  try {
+    state.overlay = new Renderer(ui.overlayMesh);
+    state.overlay.showJoints = false;
+    state.overlay.setCameraOverlay(HFOV_DEG);
+    if (window.__fhf) window.__fhf.overlay = state.overlay;
+  } catch (e) {
+    notify(`The mesh overlay is unavailable: ${messageOf(e)}`);
+  }
+  return state.overlay;
+}
+
+/** Sizes the video pane's frame (and its overlay canvases) to the frames' aspect ratio. */
+function layoutMedia() {
+  const { w, h } = state.mediaSize;
+  if (!w || !h) return;
+  const cw = ui.media.clientWidth;
+  const ch = ui.media.clientHeight;
+  if (!cw || !ch) return;
+  const s = Math.min(cw / w, ch / h);
+  const fw = Math.max(1, Math.floor(w * s));
+  const fh = Math.max(1, Math.floor(h * s));
+  ui.mediaFrame.style.width = `${fw}px`;
+  ui.mediaFrame.style.height = `${fh}px`;
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  const bw = Math.max(1, Math.round(fw * dpr));
+  const bh = Math.max(1, Math.round(fh * dpr));
+  for (const c of [ui.overlayMesh, ui.overlay2d, ui.still]) {
+    if (c.width !== bw || c.height !== bh) {
+      c.width = bw;
+      c.height = bh;
+    }
+  }
+  state.upload.shownStill = -1;
+  state.dirty = true;
+  if (state.source === 'webcam') redrawLive();
+}
+
+function setMediaSize(w, h) {
+  if (state.mediaSize.w !== w || state.mediaSize.h !== h) {
+    state.mediaSize = { w, h };
+    layoutMedia();
+  }
+}
+
+function clear2d() {
+  const c = ui.overlay2d;
+  c.getContext('2d').clearRect(0, 0, c.width, c.height);
+}
+
+/** The 21 image landmarks and bones of each hand (pixel coordinates of a w × h frame). */
+function drawLandmarks(hands, w, h) {
+  const c = ui.overlay2d;
+  const g = c.getContext('2d');
+  g.clearRect(0, 0, c.width, c.height);
+  if (!ui.showLandmarks.checked || !hands?.length || !w || !h) return;
+  const sx = c.width / w;
+  const sy = c.height / h;
+  const lw = Math.max(1.5, c.width / 300);
+  g.lineCap = 'round';
+  for (const hand of hands) {
+    const p = hand.image_landmarks;
+    const colour = HAND_COLOURS[hand.handedness] ?? '#fff';
+    g.lineWidth = lw;
+    g.strokeStyle = colour;
+    g.beginPath();
+    for (const [a, b] of BONES) {
+      g.moveTo(p[a][0] * sx, p[a][1] * sy);
+      g.lineTo(p[b][0] * sx, p[b][1] * sy);
+    }
+    g.stroke();
+    g.fillStyle = '#ffffff';
+    for (const q of p) {
+      g.beginPath();
+      g.arc(q[0] * sx, q[1] * sy, lw * 1.4, 0, 2 * Math.PI);
+      g.fill();
+      g.stroke();
+    }
+  }
+}
+
+const grabCanvas = document.createElement('canvas');
+const grabCtx = grabCanvas.getContext('2d', { willReadFrequently: true });
+
+/** RGBA pixels of a video / image, scaled down to MAX_SIDE. */
+function grabFrame(source, sw, sh) {
+  const s = Math.min(1, MAX_SIDE / Math.max(sw, sh));
+  const w = Math.max(8, Math.round(sw * s));
+  const h = Math.max(8, Math.round(sh * s));
+  if (grabCanvas.width !== w || grabCanvas.height !== h) {
+    grabCanvas.width = w;
+    grabCanvas.height = h;
+  }
+  grabCtx.drawImage(source, 0, 0, w, h);
+  return { w, h, data: grabCtx.getImageData(0, 0, w, h).data };
+}
+
+/** The frames' hands in per-frame joints JSON form. */
+const jointsFrame = (hands) => ({ hands: hands.map((h) => ({ handedness: h.handedness, score: h.score, joints: h.joints })) });
+
+// ---------------------------------------------------------------------------------------------
+// Ψ models and trackers
+
+const modelBytes = new Map(); // file name → Uint8Array
+const trackers = new Map(); // `${variant}:${static}` → HandTracker
+
+function taskShow(text, fraction, { cancel = false } = {}) {
+  const pct = Math.round(clamp01(fraction) * 100);
+  ui.task.hidden = false;
+  ui.taskText.textContent = text;
+  ui.taskBar.style.width = `${pct}%`;
+  ui.taskProgress.setAttribute('aria-valuenow', String(pct));
+  ui.taskCancel.hidden = !cancel;
+}
+
+function taskHide() {
+  ui.task.hidden = true;
+}
+
+class Cancelled extends Error {}
+
+/** Downloads a model pair (cached), streaming both files and counting their bytes. */
+async function loadModels(variant, report) {
+  const files = [`palm_detection_${variant}.onnx`, `hand_landmark_${variant}.onnx`];
+  const missing = files.filter((f) => !modelBytes.has(f));
+  if (missing.length) {
+    const info = (state.models[variant] = { received: 0, total: 0, done: false });
+    report(`Downloading the ${variant} hand models…`, 0);
+    const responses = await Promise.all(missing.map((f) => fetchOk(new URL(`./pkg/models/${f}`, import.meta.url))));
+    const totals = responses.map((r) => Number(r.headers.get('Content-Length')) || 0);
+    const got = missing.map(() => 0);
+    info.total = totals.reduce((a, b) => a + b, 0);
+    const counted = () => {
+      info.received = got.reduce((a, b) => a + b, 0);
+      const of = info.total ? ` / ${mb(info.total)}` : '';
+      report(`Downloading the ${variant} hand models… ${mb(info.received)}${of} MB`, info.total ? info.received / info.total : 0);
+    };
+    const bodies = await Promise.all(responses.map((r, i) => readBody(r, (n) => ((got[i] = n), counted()))));
+    missing.forEach((f, i) => modelBytes.set(f, bodies[i]));
+    info.done = true;
+  }
+  return files.map((f) => modelBytes.get(f));
+}
+
+/**
+ * A tracker for this model pair and mode (cached; one model pair is kept in memory).
+ * `report(text, fraction)` shows the download progress while the caller still wants it.
+ */
+async function getTracker(variant, staticMode, session, report) {
+  const key = `${variant}:${staticMode}`;
+  if (trackers.has(key)) return trackers.get(key);
+  if (!HandTracker) throw new Error('this build of the wasm core has no hand estimator (HandTracker): rebuild it with scripts/build-wasm.sh');
+  const [palm, landmark] = await loadModels(variant, report);
+  if (session !== state.session) throw new Cancelled();
+  report(`Preparing the ${variant} hand models…`, 1);
+  await nextFrame();
+  await nextFrame();
+  if (session !== state.session) throw new Cancelled();
+  const t0 = performance.now();
+  const tracker = new HandTracker(palm, landmark, staticMode, false, 2);
+  state.models[`${key}:loadMs`] = performance.now() - t0;
+  for (const [k, tr] of trackers) {
+    if (!k.startsWith(`${variant}:`)) {
+      tr.free();
+      trackers.delete(k);
+    }
+  }
+  trackers.set(key, tracker);
+  return tracker;
+}
+
+// ---------------------------------------------------------------------------------------------
+// webcam
+
+function cameraMessage(e) {
+  const name = e?.name ?? '';
+  if (name === 'NotAllowedError' || name === 'SecurityError' || name === 'PermissionDeniedError') {
+    return 'Camera access was denied. Allow the camera for this page (the camera icon in the address bar), then choose Webcam again — or use Sample or Upload.';
+  }
+  if (name === 'NotFoundError' || name === 'DevicesNotFoundError' || name === 'OverconstrainedError') {
+    return 'No camera was found. Connect one and choose Webcam again — or use Sample or Upload.';
+  }
+  if (name === 'NotReadableError' || name === 'TrackStartError' || name === 'AbortError') {
+    return 'The camera could not be started: another application may be using it. Close it and choose Webcam again — or use Sample or Upload.';
+  }
+  return `The webcam could not be started: ${messageOf(e)}`;
+}
+
+async function startWebcam(session) {
+  const live = (state.live = newLive());
+  live.status = 'starting';
+  ui.sourceName.textContent = 'webcam';
+  ui.still.hidden = true;
+  ui.video.hidden = false;
+  ui.mediaFrame.classList.add('mirrored'); // a selfie view; the frames given to Ψ stay raw
+  if (!navigator.mediaDevices?.getUserMedia) {
+    failWebcam('This browser gives the page no camera (getUserMedia needs https or localhost) — use Sample or Upload.', 'error');
+    return;
+  }
+  const variant = modelVariant('webcam');
+  live.variant = variant;
+  const trackerP = getTracker(variant, false, session, (text, f) => {
+    if (session === state.session && live.status === 'starting') taskShow(text, f);
+  });
+  trackerP.catch(() => {}); // awaited below
+  try {
+    taskShow('Asking for the camera…', 0);
+    const stream = await navigator.mediaDevices.getUserMedia({
+      video: { width: { ideal: 640 }, height: { ideal: 480 }, facingMode: 'user' },
+      audio: false,
+    });
+    if (session !== state.session) {
+      stream.getTracks().forEach((t) => t.stop());
+      return;
+    }
+    live.stream = stream;
+    live.onEnded = () => cameraLost(session);
+    for (const track of stream.getVideoTracks()) track.addEventListener('ended', live.onEnded);
+    const v = ui.video;
+    v.removeAttribute('src');
+    v.srcObject = stream;
+    v.muted = true;
+    await v.play();
+    if (!v.videoWidth) await once(v, 'resize', 3000);
+    if (session !== state.session) return;
+    setMediaSize(v.videoWidth, v.videoHeight);
+    ui.mediaFrame.hidden = false;
+    layoutMedia();
+    const tracker = await trackerP;
+    if (session !== state.session) return;
+    taskHide();
+    tracker.reset();
+    live.tracker = tracker;
+    live.running = true;
+    live.status = 'running';
+    live.hasRvfc = 'requestVideoFrameCallback' in v;
+    if (live.hasRvfc) {
+      const onFrame = () => {
+        if (session !== state.session || !live.running) return;
+        live.framesSeen++;
+        v.requestVideoFrameCallback(onFrame);
+      };
+      v.requestVideoFrameCallback(onFrame);
+    }
+  } catch (e) {
+    if (session !== state.session || e instanceof Cancelled) return;
+    const isCamera = e instanceof DOMException || e?.name === 'OverconstrainedError';
+    failWebcam(isCamera ? cameraMessage(e) : `The webcam could not be started: ${messageOf(e)}`, e?.name === 'NotAllowedError' ? 'denied' : 'error');
+  }
+}
+
+/** Resolves on `event` (or after `ms`). */
+function once(target, event, ms) {
+  return new Promise((resolve) => {
+    const done = () => {
+      clearTimeout(timer);
+      target.removeEventListener(event, done);
+      resolve();
+    };
+    const timer = setTimeout(done, ms);
+    target.addEventListener(event, done);
+  });
+}
+
+function failWebcam(message, status) {
+  stopWebcam();
+  state.live.status = status;
+  state.live.error = message;
+  taskHide();
+  ui.mediaFrame.hidden = true;
+  ui.mediaStatus.textContent = 'No camera.';
+  ui.mediaStatus.hidden = false;
+  clearCanvases();
+  notify(message);
+}
+
+function cameraLost(session) {
+  if (session !== state.session || state.source !== 'webcam') return;
+  failWebcam('The camera stopped: it was disconnected, or the system or another application took it. Choose Webcam to try again — or use Sample or Upload.', 'ended');
+}
+
+function stopWebcam() {
+  const live = state.live;
+  live.running = false;
+  if (live.stream) {
+    for (const track of live.stream.getTracks()) {
+      if (live.onEnded) track.removeEventListener('ended', live.onEnded);
+      track.stop();
+    }
+    live.stream = null;
+  }
+  if (ui.video.srcObject) {
+    ui.video.pause();
+    ui.video.srcObject = null;
+  }
+}
+
+/** Called every animation frame in webcam mode: runs Ψ on a new camera frame. */
+function liveTick(now) {
+  const live = state.live;
+  if (!live.running) return;
+  const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
+  if (!fresh && now - live.lastStep < 250) return; // no new frame (rVFC) yet
+  const track = live.stream?.getVideoTracks()[0];
+  if (!track || track.readyState === 'ended') {
+    cameraLost(state.session);
+    return;
+  }
+  const v = ui.video;
+  if (v.readyState < 2 || !v.videoWidth) return;
+  live.framesDone = live.framesSeen;
+  live.lastStep = now;
+  try {
+    liveStep(v);
+  } catch (e) {
+    failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
+  }
+}
+
+function liveStep(v) {
+  const live = state.live;
+  const { w, h, data } = grabFrame(v, v.videoWidth, v.videoHeight);
+  setMediaSize(w, h);
+  const t0 = performance.now();
+  const { hands } = JSON.parse(live.tracker.processRgba(w, h, data));
+  const now = performance.now();
+  live.modelMs = now - t0;
+  const runs = live.tracker.lastRuns();
+  live.last = { width: w, height: h, hands, runs: [runs[0], runs[1]], modelMs: live.modelMs };
+  live.frames++;
+  live.maxHands = Math.max(live.maxHands, hands.length);
+  if (hands.length) {
+    live.framesWithHands++;
+    live.lastWithHands = live.last;
+  }
+  const time = now / 1000;
+  live.buffer.push({ time, hands });
+  while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
+  refitLive();
+  redrawLive();
+}
+
+/** Fits the last ~2 s of frames (at their measured rate); the newest frame is at `live.t`. */
+function refitLive() {
+  const live = state.live;
+  const buf = live.buffer;
+  const n = buf.length;
+  const span = n >= 2 ? buf[n - 1].time - buf[0].time : 0;
+  live.fps = span > 0 ? (n - 1) / span : 0;
+  live.flowOk = false;
+  if (!(live.fps > 0) || !buf.some((f) => f.hands.length)) {
+    if (state.flow) dropFlow();
+    return;
+  }
+  const doc = { fps: live.fps, frames: buf.map((f) => jointsFrame(f.hands)) };
+  const t0 = performance.now();
+  let flow;
+  try {
+    flow = HandFlow.fitJoints(JSON.stringify(doc));
+  } catch (e) {
+    live.fitError = messageOf(e); // e.g. a hand seen in one frame only
+    if (state.flow) dropFlow();
+    return;
+  }
+  live.fitMs = performance.now() - t0;
+  live.fitError = null;
+  const old = state.flow;
+  state.renderer.setFlow(flow);
+  state.overlay?.setFlow(flow);
+  state.flow = flow;
+  if (window.__fhf) window.__fhf.flow = flow;
+  if (old) old.free();
+  live.t = (n - 1) / live.fps; // == flow.endTime while the hand is in view
+  state.t = live.t;
+  live.flowOk = true;
+}
+
+function redrawLive() {
+  const live = state.live;
+  if (live.last) drawLandmarks(live.last.hands, live.last.width, live.last.height);
+  if (!live.flowOk || !state.flow) {
+    clearCanvases();
+    return;
+  }
+  resizeCanvas();
+  const t0 = performance.now();
+  state.hands = state.renderer.draw(live.t);
+  state.drawMs = performance.now() - t0;
+  state.overlay?.draw(live.t);
+}
+
+// ---------------------------------------------------------------------------------------------
+// uploads: a video, or a set of images
+
+const isVideo = (f) => f.type.startsWith('video/') || /\.(mp4|m4v|webm|mkv|mov|ogv|avi)$/i.test(f.name);
+const isImage = (f) => f.type.startsWith('image/') || /\.(jpe?g|png|webp|gif|bmp|avif)$/i.test(f.name);
+const isJson = (f) => /json/.test(f.type) || /\.json$/i.test(f.name);
+const isUploadVideo = () => state.source === 'upload' && state.upload.result?.kind === 'video';
+
+async function trackFiles(fileList, session) {
+  const files = [...fileList];
+  const videos = files.filter(isVideo);
+  const images = files.filter((f) => !isVideo(f) && isImage(f));
+  const old = state.upload;
+  if (old.url) URL.revokeObjectURL(old.url);
+  old.result?.stills?.forEach((s) => s.bitmap.close?.());
+  const up = (state.upload = newUpload());
+  up.files = files;
+  if (videos.length > 1 || (videos.length && images.length)) {
+    up.status = 'error';
+    ui.mediaEmpty.hidden = false;
+    notify('Choose one video, or any number of images (not both at once).');
+    return;
+  }
+  if (!videos.length && !images.length) {
+    up.status = 'error';
+    ui.mediaEmpty.hidden = false;
+    notify(`${files.map((f) => f.name).join(', ') || 'That'}: not a video or an image.`);
+    return;
+  }
+  up.kind = videos.length ? 'video' : 'images';
+  up.name = videos.length ? videos[0].name : images.length === 1 ? images[0].name : `${images.length} images`;
+  up.variant = modelVariant('upload');
+  ui.sourceName.textContent = up.name;
+  try {
+    up.status = 'models';
+    const tracker = await getTracker(up.variant, up.kind === 'images', session, (text, f) => session === state.session && taskShow(text, f));
+    if (session !== state.session) return;
+    up.result = up.kind === 'video' ? await trackVideo(videos[0], tracker, session) : await trackImages(images, tracker, session);
+    if (session !== state.session) return;
+    await showUploadResult(session);
+  } catch (e) {
+    if (session !== state.session || e instanceof Cancelled) return;
+    up.status = 'error';
+    up.error = messageOf(e);
+    taskHide();
+    if (!up.result) ui.mediaEmpty.hidden = false;
+    notify(`${up.name}: ${up.error}`);
+  }
+}
+
+function seekVideoTo(t) {
+  const v = ui.video;
+  if (v.readyState >= 1 && Math.abs(v.currentTime - t) > 1e-3) v.currentTime = t;
+}
+
+/** Seeks and waits until the frame is there. */
+function seekAndWait(v, t) {
+  return new Promise((resolve, reject) => {
+    const done = () => {
+      cleanup();
+      resolve();
+    };
+    const fail = () => {
+      cleanup();
+      reject(new Error(`the video cannot be decoded at ${t.toFixed(3)} s`));
+    };
+    const timer = setTimeout(fail, 15000);
+    const cleanup = () => {
+      clearTimeout(timer);
+      v.removeEventListener('seeked', done);
+      v.removeEventListener('error', fail);
+    };
+    v.addEventListener('seeked', done);
+    v.addEventListener('error', fail);
+    v.currentTime = t;
+  });
+}
+
+/** The video's frame rate: the shortest gap between presented frames while it plays muted. */
+async function estimateFps(v) {
+  if (!('requestVideoFrameCallback' in v)) return null;
+  const times = [];
+  await new Promise((resolve) => {
+    let handle = 0;
+    let finished = false;
+    const finish = () => {
+      if (finished) return;
+      finished = true;
+      clearTimeout(timer);
+      v.cancelVideoFrameCallback(handle);
+      v.removeEventListener('ended', finish);
+      v.pause();
+      resolve();
+    };
+    const onFrame = (_now, md) => {
+      times.push(md.mediaTime);
+      if (times.length >= 13) finish();
+      else handle = v.requestVideoFrameCallback(onFrame);
+    };
+    const timer = setTimeout(finish, 2000);
+    v.addEventListener('ended', finish);
+    handle = v.requestVideoFrameCallback(onFrame);
+    v.playbackRate = 1;
+    v.play().catch(finish);
+  });
+  let gap = Infinity;
+  for (let i = 1; i < times.length; i++) {
+    const d = times[i] - times[i - 1];
+    if (d > 1e-3) gap = Math.min(gap, d);
+  }
+  const fps = 1 / gap;
+  if (!(fps >= 1 && fps <= 240)) return null;
+  return Math.abs(fps - Math.round(fps)) < 0.02 ? Math.round(fps) : Math.round(fps * 1000) / 1000;
+}
+
+async function trackVideo(file, tracker, session) {
+  const up = state.upload;
+  const v = ui.video;
+  up.status = 'reading';
+  taskShow(`Reading ${file.name}…`, 0);
+  ui.still.hidden = true;
+  ui.video.hidden = false;
+  up.url = URL.createObjectURL(file);
+  v.pause();
+  v.srcObject = null;
+  v.muted = true;
+  v.loop = false;
+  await new Promise((resolve, reject) => {
+    const ok = () => {
+      v.removeEventListener('error', bad);
+      resolve();
+    };
+    const bad = () => {
+      v.removeEventListener('loadeddata', ok);
+      reject(new Error(`the browser cannot play this video (${v.error?.message || 'unsupported format or codec'})`));
+    };
+    const timer = setTimeout(() => {
+      v.removeEventListener('loadeddata', ok);
+      v.removeEventListener('error', bad);
+      reject(new Error('the video did not load within 30 s'));
+    }, 30_000);
+    v.addEventListener('loadeddata', () => clearTimeout(timer), { once: true });
+    v.addEventListener('error', () => clearTimeout(timer), { once: true });
+    v.addEventListener('loadeddata', ok, { once: true });
+    v.addEventListener('error', bad, { once: true });
+    v.src = up.url;
+  });
+  if (session !== state.session) return null;
+  if (!v.videoWidth) throw new Error('the file has no video track');
+  let duration = v.duration;
+  if (!Number.isFinite(duration)) {
+    // e.g. MediaRecorder WebM without a duration: seek to the end to learn it
+    await seekAndWait(v, 1e9);
+    duration = v.duration;
+    if (!Number.isFinite(duration)) duration = v.currentTime;
+  }
+  setMediaSize(v.videoWidth, v.videoHeight);
+  ui.mediaFrame.hidden = false;
+  layoutMedia();
+  const measured = await estimateFps(v);
+  if (session !== state.session) return null;
+  const fps = Math.min(60, measured ?? FALLBACK_FPS);
+  const total = Math.max(1, Math.floor(duration * fps + 1e-3));
+  up.fps = fps;
+  up.fpsMeasured = measured;
+  up.total = total;
+  up.status = 'tracking';
+  tracker.reset();
+  const hands = [];
+  let size = null;
+  for (let i = 0; i < total; i++) {
+    if (session !== state.session) return null;
+    if (up.cancel) break;
+    // the middle of frame i: the frame whose timestamp is i / fps
+    await seekAndWait(v, Math.min((i + 0.5) / fps, Math.max(0, duration - 1e-3)));
+    if (session !== state.session) return null;
+    const { w, h, data } = grabFrame(v, v.videoWidth, v.videoHeight);
+    size = { w, h };
+    const t0 = performance.now();
+    const found = JSON.parse(tracker.processRgba(w, h, data)).hands;
+    up.modelMs = performance.now() - t0;
+    hands.push(found);
+    if (found.length) up.handFrames++;
+    up.done = i + 1;
+    drawLandmarks(found, w, h);
+    taskShow(`Tracking hands: frame ${i + 1} / ${total} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms/frame`, (i + 1) / total, { cancel: true });
+    refreshHud();
+  }
+  return { kind: 'video', fps, hold: 1, hands, width: size?.w ?? v.videoWidth, height: size?.h ?? v.videoHeight, duration, cancelled: up.cancel };
+}
+
+async function trackImages(files, tracker, session) {
+  const up = state.upload;
+  up.status = 'tracking';
+  up.total = files.length;
+  up.fps = IMAGE_FPS;
+  ui.video.hidden = true;
+  ui.still.hidden = false;
+  ui.mediaFrame.hidden = false;
+  const stills = [];
+  const hands = [];
+  const skipped = [];
+  for (let i = 0; i < files.length; i++) {
+    if (session !== state.session) return null;
+    if (up.cancel) break;
+    taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model`, i / files.length, { cancel: true });
+    let bitmap;
+    try {
+      bitmap = await createImageBitmap(files[i], { imageOrientation: 'from-image' });
+    } catch {
+      skipped.push(files[i].name);
+      up.done = i + 1;
+      continue;
+    }
+    if (session !== state.session) return null;
+    const { w, h, data } = grabFrame(bitmap, bitmap.width, bitmap.height);
+    const t0 = performance.now();
+    const found = JSON.parse(tracker.processRgba(w, h, data)).hands;
+    up.modelMs = performance.now() - t0;
+    const still = { bitmap, width: w, height: h, name: files[i].name };
+    stills.push(still);
+    hands.push(found);
+    if (found.length) up.handFrames++;
+    up.done = i + 1;
+    setMediaSize(w, h);
+    paintStill(still);
+    drawLandmarks(found, w, h);
+    taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms`, (i + 1) / files.length, { cancel: true });
+    refreshHud();
+    await nextFrame();
+  }
+  if (skipped.length) notify(`Not decodable as images, skipped: ${skipped.join(', ')}`);
+  if (!stills.length && !up.cancel) throw new Error('none of the files could be decoded as an image');
+  return { kind: 'images', fps: IMAGE_FPS, hold: IMAGE_HOLD, hands, stills, skipped, cancelled: up.cancel };
+}
+
+function paintStill(still) {
+  const c = ui.still;
+  const g = c.getContext('2d');
+  g.drawImage(still.bitmap, 0, 0, c.width, c.height);
+}
+
+/** Fits the tracked upload and shows it (also when coming back to Upload). */
+async function showUploadResult(session) {
+  const up = state.upload;
+  const r = up.result;
+  if (!r.hands.length) {
+    // cancelled before the first frame
+    up.status = 'cancelled';
+    up.result = null;
+    taskHide();
+    ui.mediaFrame.hidden = true;
+    ui.mediaEmpty.hidden = false;
+    notify(`Stopped before any ${r.kind === 'video' ? 'frame' : 'image'} of ${up.name} was tracked.`);
+    return;
+  }
+  ui.mediaEmpty.hidden = true;
+  ui.mediaFrame.hidden = false;
+  ui.video.hidden = r.kind !== 'video';
+  ui.still.hidden = r.kind === 'video';
+  if (r.kind === 'video') {
+    if (!ui.video.src && up.url) ui.video.src = up.url;
+    setMediaSize(r.width, r.height);
+  } else {
+    setMediaSize(r.stills[0].width, r.stills[0].height);
+  }
+  layoutMedia();
+  const what = r.kind === 'video' ? `${r.hands.length} frames` : `${r.hands.length} image${r.hands.length === 1 ? '' : 's'}`;
+  if (!up.handFrames) {
+    up.status = 'no-hands';
+    taskHide();
+    clearCanvases();
+    if (r.kind === 'video') seekVideoTo(0);
+    else paintStill(r.stills[0]);
+    clear2d();
+    notify(`No hands found in ${up.name} (${what}, ${up.variant} model). Try a brighter, closer, less occluded hand, or the other model.`);
+    return;
+  }
+  up.status = 'fitting';
+  taskShow(`Fitting Fourier windows to ${what}…`, 1);
+  await nextFrame();
+  if (session !== state.session) return;
+  // the joints clip: each tracked frame (photo) held for r.hold frames at r.fps · r.hold
+  const fitFps = r.fps * r.hold;
+  let frames = r.hands.flatMap((hands) => Array(r.hold).fill(jointsFrame(hands)));
+  if (frames.length === 1) frames = [frames[0], frames[0]]; // a one-frame video
+  const t0 = performance.now();
+  let flow;
+  try {
+    flow = HandFlow.fitJoints(JSON.stringify({ fps: fitFps, frames }));
+  } catch (e) {
+    // e.g. each hand in one frame only: show the tracked frames without a flow
+    up.status = 'error';
+    up.error = messageOf(e);
+    taskHide();
+    clearCanvases();
+    if (r.kind === 'video') seekVideoTo(0);
+    else paintStill(r.stills[0]);
+    drawLandmarks(r.hands[0], r.kind === 'video' ? r.width : r.stills[0].width, r.kind === 'video' ? r.height : r.stills[0].height);
+    notify(`${up.name}: hands were found (${up.handFrames} of ${what}) but no flow could be fitted: ${up.error}`);
+    return;
+  }
+  up.fitMs = performance.now() - t0;
+  state.overlay?.setFlow(flow);
+  useFlow(flow, up.name, { start: 0, end: (frames.length - 1) / fitFps });
+  up.status = 'done';
+  taskHide();
+  setControlsEnabled(true);
+  if (r.cancelled) notify(`Stopped after ${r.hands.length} of ${up.total} ${r.kind === 'video' ? 'frames' : 'images'}: showing those.`);
+  applyView();
+  draw();
+}
+
+/** Index of the tracked frame shown at t. */
+function frameIndex(t) {
+  const r = state.upload.result;
+  if (!r) return -1;
+  return Math.max(0, Math.min(r.hands.length - 1, Math.floor(t * r.fps + 1e-6)));
+}
+
+/** The upload at state.t: the photo (for images), the detected landmarks and the mesh overlay. */
+function drawUploadFrame() {
+  const up = state.upload;
+  const r = up.result;
+  const i = frameIndex(state.t);
+  if (r.kind === 'images') {
+    const still = r.stills[i];
+    setMediaSize(still.width, still.height);
+    if (up.shownStill !== i) {
+      paintStill(still);
+      up.shownStill = i;
+    }
+    drawLandmarks(r.hands[i], still.width, still.height);
+  } else {
+    drawLandmarks(r.hands[i], r.width, r.height);
+  }
+  state.overlay?.draw(state.t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -247,6 +1269,7 @@ function bindControls() {
   const showSpeed = () => {
     state.speed = Number(ui.speed.value);
     ui.speedValue.textContent = `${state.speed.toFixed(2)}×`;
+    if (isUploadVideo()) ui.video.playbackRate = state.speed;
   };
   ui.speed.addEventListener('input', showSpeed);
   showSpeed();
@@ -295,27 +1318,65 @@ function bindControls() {
   ui.resetView.addEventListener('click', resetView);
 
   window.addEventListener('keydown', (e) => {
-    if (e.target instanceof HTMLButtonElement || (e.target instanceof HTMLInputElement && e.target.type !== 'range')) return;
+    if (e.target instanceof HTMLButtonElement || e.target instanceof HTMLSelectElement) return;
+    if (e.target instanceof HTMLInputElement && e.target.type !== 'range') return;
     if (e.code === 'Space') {
       e.preventDefault();
       setPlaying(!state.playing);
-    } else if ((e.code === 'ArrowLeft' || e.code === 'ArrowRight') && e.target !== ui.scrubber && state.flow) {
+    } else if ((e.code === 'ArrowLeft' || e.code === 'ArrowRight') && e.target !== ui.scrubber && state.flow && !ui.scrubber.disabled) {
       e.preventDefault();
       setPlaying(false);
-      setTime(state.t + (e.code === 'ArrowRight' ? 1 : -1) / 30);
+      const fps = state.source === 'upload' && state.upload.result ? state.upload.result.fps : 30; // a frame, or a photo
+      setTime(state.t + (e.code === 'ArrowRight' ? 1 : -1) / fps);
       ui.scrubber.value = String(state.t);
       hudUpdated = 0;
     }
   });
 
+  // sources: click (not change) so that choosing Webcam again retries a failed camera
+  for (const radio of ui.sources) {
+    radio.addEventListener('click', () => {
+      const again = radio.value === state.source;
+      if (!again || (radio.value === 'webcam' && !state.live.running)) selectSource(radio.value);
+    });
+  }
+  ui.model.addEventListener('change', () => {
+    if (state.source === 'webcam') selectSource('webcam');
+    else if (state.source === 'upload' && state.upload.files) selectSource('upload', { files: state.upload.files });
+  });
+  ui.mediaFile.addEventListener('change', () => {
+    const files = [...(ui.mediaFile.files ?? [])];
+    ui.mediaFile.value = '';
+    if (files.length) selectSource('upload', { files });
+  });
+  ui.taskCancel.addEventListener('click', () => {
+    state.upload.cancel = true;
+  });
+  ui.showLandmarks.addEventListener('change', () => {
+    state.dirty = true;
+    if (state.source === 'webcam') redrawLive();
+    if (!ui.showLandmarks.checked) clear2d();
+  });
+  ui.showMesh.addEventListener('change', () => {
+    ui.overlayMesh.style.visibility = ui.showMesh.checked ? '' : 'hidden';
+  });
+
   // your own clip: file picker or drop
   const openText = (text, name) => {
+    let flow;
     try {
-      const flow = HandFlow.fitJoints(text);
-      useFlow(flow, name);
-      ui.error.hidden = true;
+      flow = HandFlow.fitJoints(text);
     } catch (e) {
-      showError(new Error(`${name}: ${e instanceof Error ? e.message : e}`), { fatal: false });
+      showError(new Error(`${name}: ${messageOf(e)}`), { fatal: false });
+      return;
+    }
+    state.joints = { text, name };
+    ui.error.hidden = true;
+    if (state.source === 'sample') {
+      useFlow(flow, name);
+    } else {
+      flow.free();
+      selectSource('sample');
     }
   };
   ui.file.addEventListener('change', async () => {
@@ -332,11 +1393,14 @@ function bindControls() {
   stage.addEventListener('drop', async (e) => {
     e.preventDefault();
     stage.classList.remove('drop');
-    const f = e.dataTransfer?.files?.[0];
-    if (f) openText(await f.text(), f.name);
+    const files = [...(e.dataTransfer?.files ?? [])];
+    if (!files.length) return;
+    if (files.length === 1 && isJson(files[0])) openText(await files[0].text(), files[0].name);
+    else selectSource('upload', { files });
   });
 
   new ResizeObserver(() => (state.dirty = true)).observe(ui.canvas);
+  new ResizeObserver(() => layoutMedia()).observe(ui.media);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -378,6 +1442,55 @@ function imageDifference(a, b) {
   return diff / (a.pixels.length / 4);
 }
 
+/**
+ * The mesh overlay over the video, drawn now: opaque pixels and their bounding box in frame
+ * pixels (the landmarks' coordinates; the CSS mirror of the webcam view is not applied).
+ */
+function overlayStats() {
+  const c = ui.overlayMesh;
+  let hands = 0;
+  if (state.overlay && state.flow) {
+    const t = state.source === 'webcam' ? state.live.t : state.t;
+    hands = state.overlay.draw(t);
+  }
+  const gl = c.getContext('webgl2');
+  if (!gl) return { hands, drawn: 0, width: 0, height: 0, bbox: null };
+  const w = gl.drawingBufferWidth;
+  const h = gl.drawingBufferHeight;
+  const px = new Uint8Array(w * h * 4);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  let drawn = 0;
+  let x0 = Infinity;
+  let y0 = Infinity;
+  let x1 = -Infinity;
+  let y1 = -Infinity;
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      if (px[4 * (y * w + x) + 3] > 16) {
+        drawn++;
+        const yy = h - 1 - y; // readPixels rows go bottom-up
+        if (x < x0) x0 = x;
+        if (x > x1) x1 = x;
+        if (yy < y0) y0 = yy;
+        if (yy > y1) y1 = yy;
+      }
+    }
+  }
+  const sx = state.mediaSize.w / w;
+  const sy = state.mediaSize.h / h;
+  const bbox = drawn ? { x0: x0 * sx, y0: y0 * sy, x1: (x1 + 1) * sx, y1: (y1 + 1) * sy } : null;
+  return { hands, drawn, width: w, height: h, fraction: drawn / (w * h), bbox };
+}
+
+/** Pixels drawn on the 2D landmark canvas. */
+function landmarkCanvasStats() {
+  const c = ui.overlay2d;
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let drawn = 0;
+  for (let i = 3; i < d.length; i += 4) if (d[i] > 16) drawn++;
+  return { width: c.width, height: c.height, drawn };
+}
+
 // ---------------------------------------------------------------------------------------------
 // start
 
@@ -388,9 +1501,22 @@ async function main() {
     wasm,
     HandFlow,
     Renderer,
+    HandTracker,
     flow: null,
     renderer: null,
+    overlay: null,
     state,
+    get source() {
+      return state.source;
+    },
+    get live() {
+      return state.live;
+    },
+    get upload() {
+      return state.upload;
+    },
+    trackers,
+    selectSource: (s, files) => selectSource(s, { files }),
     setTime: (t) => {
       setTime(t);
       ui.scrubber.value = String(state.t);
@@ -409,6 +1535,9 @@ async function main() {
     snapshot,
     pixelStats,
     imageDifference,
+    overlayStats,
+    landmarkCanvasStats,
+    frameIndex,
   };
 
   progress('Loading the wasm core…', 0);
@@ -422,6 +1551,7 @@ async function main() {
     progress(`Loading the sample clip… ${Math.round(f * 100)}%`, 0.6 + 0.25 * f),
   );
   const jointsText = new TextDecoder().decode(jointsBytes);
+  state.joints = { text: jointsText, name: 'sample/joints.json' };
 
   progress('Fitting Fourier windows…', 0.85);
   await nextFrame();
@@ -434,7 +1564,7 @@ async function main() {
   try {
     renderer = new Renderer(ui.canvas);
   } catch (e) {
-    throw new Error(`WebGL2 renderer unavailable: ${e instanceof Error ? e.message : e}`);
+    throw new Error(`WebGL2 renderer unavailable: ${messageOf(e)}`);
   }
   state.renderer = renderer;
   renderer.showJoints = ui.showJoints.checked;

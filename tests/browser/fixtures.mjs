@@ -16,20 +16,25 @@ function ffmpeg(args, out) {
   return file;
 }
 
-/** A slow zoom and pan over the photo: `frames` frames at `fps`. */
-function zoomPan(frames, fps, zoom = 0.12) {
+/** A slow zoom and pan over the photo: `frames` frames at `fps`, `size` (w×h) out. */
+function zoomPan(frames, fps, zoom, size) {
   const n = frames - 1;
-  return `zoompan=z='1+${zoom}*on/${n}':x='(iw-iw/zoom)*on/${n}':y='(ih-ih/zoom)/2':d=${frames}:s=480x640:fps=${fps},format=yuv420p`;
+  return `zoompan=z='1+${zoom}*on/${n}':x='(iw-iw/zoom)*on/${n}':y='(ih-ih/zoom)/2':d=${frames}:s=${size}:fps=${fps},format=yuv420p`;
 }
 
-/** Y4M for Chromium's fake camera (--use-file-for-fake-video-capture): 3 s at 15 fps, 480×640. */
+/**
+ * Y4M for Chromium's fake camera (--use-file-for-fake-video-capture): 3 s at 15 fps, 640×480 like
+ * a webcam (the portrait photo scaled to 360×480 on a gray background, then zoomed and panned).
+ * Chromium loops it.
+ */
 export function webcamClip() {
-  return ffmpeg(['-i', PHOTO, '-vf', zoomPan(45, 15), '-frames:v', '45', '-f', 'yuv4mpegpipe'], 'webcam.y4m');
+  const vf = `scale=360:480,pad=640:480:140:0:color=0x5a5f66,${zoomPan(45, 15, 0.12, '640x480')}`;
+  return ffmpeg(['-i', PHOTO, '-vf', vf, '-frames:v', '45', '-f', 'yuv4mpegpipe'], 'webcam.y4m');
 }
 
 /** A short VP8 WebM (plays in Chromium without proprietary codecs): `frames` frames at `fps`. */
 export function uploadClip(frames = 8, fps = 8) {
-  return ffmpeg(['-i', PHOTO, '-vf', zoomPan(frames, fps, 0.08), '-frames:v', String(frames), '-c:v', 'libvpx', '-b:v', '2M', '-deadline', 'good', '-auto-alt-ref', '0'], `upload-${frames}f-${fps}fps.webm`);
+  return ffmpeg(['-i', PHOTO, '-vf', zoomPan(frames, fps, 0.08, '480x640'), '-frames:v', String(frames), '-c:v', 'libvpx', '-b:v', '2M', '-deadline', 'good', '-auto-alt-ref', '0'], `upload-${frames}f-${fps}fps.webm`);
 }
 
 /** A uniform gray PNG: no hand in it. */
