@@ -23,7 +23,9 @@ fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let runs: usize = std::env::var("FHF_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(30);
+    // `cargo test --all-targets` runs this once as a smoke test; `cargo bench` passes --bench
+    let bench = std::env::args().any(|a| a == "--bench");
+    let runs: usize = if bench { std::env::var("FHF_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(30) } else { 1 };
     let read = |n: &str| std::fs::read(root.join("models/psi").join(n)).unwrap();
     let mut out = serde_json::Map::new();
     for (name, side, outputs) in [

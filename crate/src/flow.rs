@@ -228,11 +228,13 @@ pub fn window_starts(len: f64, l: f64) -> Vec<f64> {
     if len <= l {
         return vec![0.0];
     }
-    // hop = (len − l) / extra with extra = ⌊(len − l)/l⌋ + 1: strictly below l (so every t lies
-    // inside some window) and at least l/2 once len ≥ 2l (so at most two windows overlap)
-    let extra = ((len - l) / l).floor() as usize + 1;
+    // Whole-frame starts, so that a window's T samples fall on frames exactly `stride` apart, as
+    // in training (measured: fractional starts cost the learned flow 5 mm). With
+    // extra = ⌈(len − l)/(l − 1)⌉ the hop is at most l − 1, so rounded starts stay < l apart (every
+    // t lies inside a window), and starts two apart stay ≥ l apart (at most two windows overlap).
+    let extra = ((len - l) / (l - 1.0).max(1.0)).ceil().max(1.0) as usize;
     let hop = (len - l) / extra as f64;
-    (0..=extra).map(|i| i as f64 * hop).collect()
+    (0..=extra).map(|i| (i as f64 * hop).round()).collect()
 }
 
 impl HandFlow {

@@ -1,7 +1,7 @@
 //! `fhf`: the native command line of FourierHandFlow.
 //!
 //! ```text
-//! fhf fit    --joints in.json --out flow.json [--method lpf] [--stride 3] [--harmonics 6]
+//! fhf fit    --joints in.json --out flow.json [--method learned|lpf] [--stride 3] [--harmonics 6]
 //! fhf sample --flow flow.json --t SECONDS [--what joints|mesh] [--format json|obj]
 //! fhf synth  --out joints.json [--seconds 8] [--fps 30] [--seed 1] [--two-hands] [--no-noise] [--truth t.json]
 //! fhf convert-template --glb right.glb --out hand_template.fhft
@@ -259,6 +259,8 @@ fn run(cli: Cli) -> AnyResult<()> {
         Cmd::Fit { joints, out, method, joint_flow, stride, harmonics } => {
             let seq = JointSequence::from_json(&read(&joints)?)?;
             let opts = FitOptions { stride, harmonics, ..FitOptions::default() };
+            // input errors first, whatever the method
+            HandFlow::fit_lpf(&seq, &opts)?;
             let flow = if method == Method::Learned {
                 if stride != 3 || harmonics != 6 || opts.window != 17 {
                     return Err("--method learned is trained for --stride 3 --harmonics 6; use --method lpf for others".into());

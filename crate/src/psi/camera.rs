@@ -5,6 +5,10 @@
 //! We place the world landmarks in the camera frame by the translation `T` that best projects
 //! `Wᵢ + T` onto the image landmarks through pinhole intrinsics: each joint gives two equations
 //! linear in `T` (`fx·(Wx+Tx) = (u−cx)·(Wz+Tz)` and the same for y), solved by least squares.
+//! Each joint is then put on its own image ray at the depth `Wz + Tz`, so the joints reproject
+//! exactly onto the image landmarks (what an AR overlay needs; world and image landmarks of the
+//! model do not agree perfectly, by 17–23 px on average on the 480×640 test photos) while keeping
+//! the world landmarks' depth structure.
 //! Without calibration the intrinsics assume a 60° horizontal field of view (typical of webcams)
 //! and the principal point at the image centre; both can be given.
 
@@ -68,7 +72,10 @@ pub fn place_in_camera(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intri
         return None;
     }
     let t = t.as_vec3();
-    Some(std::array::from_fn(|i| Vec3::from(world[i]) + t))
+    Some(std::array::from_fn(|i| {
+        let z = (world[i][2] + t.z).max(0.01);
+        Vec3::new((image[i][0] - k.cx) / k.fx * z, (image[i][1] - k.cy) / k.fy * z, z)
+    }))
 }
 
 #[cfg(test)]
@@ -88,5 +95,12 @@ mod tests {
         });
         let placed = place_in_camera(&world, &image, &k).unwrap();
         assert!((placed[0] - (Vec3::from(world[0]) + t)).length() < 1e-4);
+        // world landmarks that disagree with the image: joints still reproject exactly
+        let skewed: [[f32; 3]; 21] = std::array::from_fn(|i| [world[i][0] * 1.2, world[i][1] * 0.9, world[i][2]]);
+        let placed = place_in_camera(&skewed, &image, &k).unwrap();
+        for i in 0..21 {
+            let p = k.project(placed[i]);
+            assert!((p[0] - image[i][0]).abs() < 1e-2 && (p[1] - image[i][1]).abs() < 1e-2);
+        }
     });
 }
