@@ -13,10 +13,14 @@ bash scripts/ensure-tools.sh
 stage "cargo test --all-targets (native)"
 flock /tmp/cargo.lock cargo test --all-targets
 
-stage "cargo test --lib --target wasm32-unknown-unknown (core tests under wasm-bindgen-test-runner in Node)"
+stage "joint flow network smoke: synthetic data → PyTorch steps → ONNX → tract"
+bash scripts/smoke-joint-flow.sh
+
+# the core (math) tests under wasm; Ψ's tract path is tested in wasm through the package (tests/node)
+stage "cargo test --lib --no-default-features --target wasm32-unknown-unknown (core tests under wasm-bindgen-test-runner in Node)"
 CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner \
 RUSTFLAGS="-C target-feature=+simd128" \
-  flock /tmp/cargo.lock cargo test --lib --target wasm32-unknown-unknown
+  flock /tmp/cargo.lock cargo test --lib --no-default-features --target wasm32-unknown-unknown
 
 stage "build wasm (www/pkg)"
 bash scripts/build-wasm.sh
