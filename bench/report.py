@@ -34,3 +34,15 @@ for v in ["full", "lite"]:
     for k in ["track", "detect"]:
         print(f"| {k} ({v}) | {nat[f'frame/{k}_{v}']:.2f} | {wasm[f'tract_wasm/frame/{k}_{v}']:.2f} |")
 print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")
+print("\n## Against the targets\n")
+tl = wasm["tract_wasm/frame/track_lite"]
+tf = wasm["tract_wasm/frame/track_full"]
+print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'under' if tl < 33 else 'over'} the 33 ms target), "
+      f"{tf:.1f} ms with the full ones. Of a lite tracking frame, the landmark model is "
+      f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (RGBA → RGB → f32 "
+      "conversion of the whole frame, then the 224² crop), which converting only the ROI's bounding box would cut.")
+for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]:
+    r = wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
+    print(f"- {m}: tract wasm / onnxruntime-web = {r:.2f}× ({'within' if r <= 1.5 else 'beyond'} the 1.5× target).")
+print("- The palm models are where tract's wasm kernels lag onnxruntime-web (not profiled per operator yet); "
+      "they run only on frames where fewer hands are tracked than asked for (max_hands).")

@@ -6,6 +6,19 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 export const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+export const results = path.join(repo, 'test-results');
+/** Debian's Chromium and the flags this closed network needs (no background connections). */
+export const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+export const CHROMIUM_ARGS = [
+  '--headless',
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+];
 export const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
 const dir = path.join(repo, 'test-results', 'fixtures');
 
