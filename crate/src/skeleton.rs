@@ -208,6 +208,19 @@ pub fn joints_from_transforms(canonical: &Joints, t: &[BoneTransform; NUM_BONES]
     j
 }
 
+/// The flexion axis of finger `f` (0 thumb … 4 pinky) and the sign that makes a positive angle
+/// curl the finger towards the palm: the lateral axis of its first jointed bone's frame, signed
+/// by the palm side (the side the thumb tip lies on).
+#[must_use]
+pub fn flexion_axis(canonical: &Joints, frames: &[Mat3; NUM_BONES], f: usize) -> (Vec3, f32) {
+    let n = frames[8].y_axis;
+    let palm_side = if (canonical[4] - canonical[0]).dot(n) >= 0.0 { n } else { -n };
+    let first = 1 + 4 * f;
+    let lateral = frames[first].z_axis;
+    let tip = canonical[4 + 4 * f] - canonical[first];
+    (lateral, if lateral.cross(tip).dot(palm_side) >= 0.0 { 1.0 } else { -1.0 })
+}
+
 /// The joints of bone `b`'s subtree (the joints a rotation at its start moves).
 #[must_use]
 pub fn subtree_joints(b: usize) -> Vec<usize> {

@@ -9,7 +9,7 @@
 //! is deterministic from the seed.
 
 use crate::joints_json::{HandObservation, JointSequence};
-use crate::skeleton::{bone_frames, parent_bone, transforms_from_rotations, Joints, NUM_BONES};
+use crate::skeleton::{bone_frames, flexion_axis, parent_bone, transforms_from_rotations, Joints, NUM_BONES};
 use crate::template::{HandTemplate, Handedness};
 use glam::{Mat3, Quat, Vec3};
 use std::f32::consts::{PI, TAU};
@@ -86,9 +86,6 @@ fn gauss(rng: &mut fastrand::Rng) -> f32 {
 /// Poses the right template: returns its joints in the camera frame.
 fn pose_right(canonical: &Joints, frames: &[Mat3; NUM_BONES], m: &Motion, t: f32) -> Joints {
     let c = canonical;
-    // palm side: the thumb tip lies on it
-    let n = frames[8].y_axis;
-    let palm_side = if (c[4] - c[0]).dot(n) >= 0.0 { n } else { -n };
     let mut local = [Quat::IDENTITY; NUM_BONES];
     // flexion angles (rad) at full curl for the three bones of each finger
     let full = [[0.35, 0.5, 0.8], [1.35, 1.55, 1.05], [1.4, 1.6, 1.05], [1.4, 1.6, 1.05], [1.45, 1.6, 1.0]];
@@ -97,10 +94,7 @@ fn pose_right(canonical: &Joints, frames: &[Mat3; NUM_BONES], m: &Motion, t: f32
         let curl = m.curl(f, t);
         let first = 1 + 4 * f; // first bone with a parent bone in this chain
         let fr = frames[first];
-        // flexion about the lateral axis, signed so that the tip moves to the palm side
-        let tip = c[4 + 4 * f] - c[first];
-        let lateral = fr.z_axis;
-        let sign = if lateral.cross(tip).dot(palm_side) >= 0.0 { 1.0 } else { -1.0 };
+        let (lateral, sign) = flexion_axis(c, frames, f);
         for k in 0..3 {
             let b = first + k;
             let mut q = Quat::from_axis_angle(lateral, sign * full[f][k] * curl);

@@ -9,7 +9,7 @@
 //!
 //! Identity: global hand scale 0.85–1.15, per-bone length ±8 %, per-finger thickness ±15 %.
 
-use crate::skeleton::{bone_frames, parent_bone, Joints, NUM_BONES};
+use crate::skeleton::{bone_frames, flexion_axis, parent_bone, Joints, NUM_BONES};
 use glam::{Mat3, Quat, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -124,9 +124,6 @@ impl HandMotion {
     /// Local bone rotations (about canonical axes) and flexion angles at time t.
     #[must_use]
     pub fn pose(&self, canonical: &Joints, frames: &[Mat3; NUM_BONES], t: f32) -> ([Quat; NUM_BONES], [f32; NUM_BONES]) {
-        let c = canonical;
-        let n = frames[8].y_axis;
-        let palm_side = if (c[4] - c[0]).dot(n) >= 0.0 { n } else { -n };
         let (curls, spread) = self.gesture(t);
         let full = [[0.35, 0.5, 0.8], [1.45, 1.75, 1.15], [1.5, 1.8, 1.15], [1.5, 1.8, 1.15], [1.55, 1.8, 1.1]];
         let spread_max = [0.0, -0.2, 0.0, 0.15, 0.3];
@@ -135,9 +132,7 @@ impl HandMotion {
         for f in 0..5 {
             let first = 1 + 4 * f;
             let fr = frames[first];
-            let tip = c[4 + 4 * f] - c[first];
-            let lateral = fr.z_axis;
-            let sign = if lateral.cross(tip).dot(palm_side) >= 0.0 { 1.0 } else { -1.0 };
+            let (lateral, sign) = flexion_axis(canonical, frames, f);
             for k in 0..3 {
                 let b = first + k;
                 let angle = full[f][k] * curls[f];
