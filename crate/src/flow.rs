@@ -310,11 +310,11 @@ impl HandFlow {
         for start in window_starts(len, l) {
             let span_frames = l.min(len).max(1.0);
             let data = window_data(run, fa as f64 + start, span_frames, basis, opts)?;
-            let mut joints = data.init.clone();
             // the network is trained on full-length windows; shorter segments keep the LPF fit
-            if let (Some(r), true) = (refiner, span_frames >= l) {
-                joints = r.refine(&data.samples, &data.weights, &data.init)?;
-            }
+            let joints = match refiner {
+                Some(r) if span_frames >= l => r.refine(&data.samples, &data.weights, &data.init)?,
+                _ => data.init,
+            };
             windows.push(Window { t0: data.start / fps, span: span_frames / fps, score: data.score, joints, vertices: None });
         }
         Ok(Segment { t_start: fa as f64 / fps, t_end: fb as f64 / fps, windows })

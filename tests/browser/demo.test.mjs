@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
 
 
 let server;
@@ -23,20 +23,7 @@ before(async () => {
   url = `http://127.0.0.1:${server.address().port}/`;
   browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
   page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
-  page.on('console', (m) => {
-    if (m.type() === 'error') problems.push(`console.error: ${m.text()}`);
-    // WebGL reports misuse (wrong texture data type, bad enum...) as warnings: those are bugs too
-    if (m.type() === 'warning' && /WebGL: (INVALID_|CONTEXT_LOST)|GL_INVALID/.test(m.text())) problems.push(`WebGL: ${m.text()}`);
-    const noise = /GPU stall due to ReadPixels/.test(m.text()); // SwiftShader's note on readPixels
-    if (process.env.FHF_VERBOSE || ((m.type() === 'error' || m.type() === 'warning') && !noise)) {
-      console.log(`# [page ${m.type()}] ${m.text()}`);
-    }
-  });
-  page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
-  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
-  page.on('response', (r) => {
-    if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`);
-  });
+  watchPage(page, problems);
   await page.goto(url);
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
   const status = await page.evaluate(() => ({

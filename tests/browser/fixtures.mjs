@@ -54,3 +54,21 @@ export function uploadClip(frames = 8, fps = 8) {
 export function grayImage() {
   return ffmpeg(['-f', 'lavfi', '-i', 'color=c=gray:s=320x240:d=1', '-frames:v', '1'], 'gray.png');
 }
+
+/** Records a page's errors into `problems`: console errors, WebGL misuse warnings (bugs too),
+ * page errors, failed requests and HTTP errors; echoes errors and warnings (all with FHF_VERBOSE). */
+export function watchPage(page, problems) {
+  page.on('console', (m) => {
+    if (m.type() === 'error') problems.push(`console.error: ${m.text()}`);
+    if (m.type() === 'warning' && /WebGL: (INVALID_|CONTEXT_LOST)|GL_INVALID/.test(m.text())) problems.push(`WebGL: ${m.text()}`);
+    const noise = /GPU stall due to ReadPixels/.test(m.text()); // SwiftShader's note on readPixels
+    if (process.env.FHF_VERBOSE || ((m.type() === 'error' || m.type() === 'warning') && !noise)) {
+      console.log(`# [page ${m.type()}] ${m.text()}`);
+    }
+  });
+  page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
+  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
+  page.on('response', (r) => {
+    if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`);
+  });
+}

@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, webcamClip, uploadClip, grayImage } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, uploadClip, grayImage } from './fixtures.mjs';
 
 const photo = (name) => path.join(repo, 'tests/data/photos', name);
 
@@ -43,17 +43,7 @@ after(async () => {
 async function openDemo({ initScript } = {}) {
   const page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   if (initScript) await page.addInitScript(initScript);
-  page.on('console', (m) => {
-    if (m.type() === 'error') problems.push(`console.error: ${m.text()}`);
-    if (m.type() === 'warning' && /WebGL: (INVALID_|CONTEXT_LOST)|GL_INVALID/.test(m.text())) problems.push(`WebGL: ${m.text()}`);
-    const noise = /GPU stall due to ReadPixels/.test(m.text());
-    if (process.env.FHF_VERBOSE || ((m.type() === 'error' || m.type() === 'warning') && !noise)) console.log(`# [page ${m.type()}] ${m.text()}`);
-  });
-  page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
-  page.on('requestfailed', (r) => problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`));
-  page.on('response', (r) => {
-    if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`);
-  });
+  watchPage(page, problems);
   await page.goto(url);
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
   const status = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.getElementById('error-text')?.textContent }));

@@ -169,7 +169,7 @@ impl HandTracker {
         if w < 8 || h < 8 {
             return Err(PsiError::Input(format!("{w}×{h} is too small an image")));
         }
-        let image = &image::DynamicImage::ImageRgb8(image.clone()).into_rgb32f();
+        let image: &Rgb32FImage = &image::buffer::ConvertBuffer::convert(image);
         let mut timing = FrameTiming::default();
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
         if rois.len() < self.opts.max_hands {
