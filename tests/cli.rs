@@ -57,3 +57,41 @@ fn bad_input_is_a_clear_error_and_nonzero_exit() {
     assert_eq!(code, 1);
     assert!(err.contains("cannot read"), "{err}");
 }
+
+#[test]
+fn synth_fit_export_glb() {
+    let (joints, flow, glb) = (tmp("ej.json"), tmp("ef.json"), tmp("e.glb"));
+    let (code, _, err) = fhf(&["synth", "--seconds", "4", "--fps", "60", "--two-hands", "--out", joints.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--method", "lpf", "--out", flow.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = fhf(&["export", "--flow", flow.to_str().unwrap(), "--out", glb.to_str().unwrap(), "--fps", "60"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("exported 2 hand(s), 241 keys"), "{err}");
+    let bytes = std::fs::read(&glb).unwrap();
+    eprintln!("4 s two-hand clip at 60 fps, no shape flow: {} bytes", bytes.len());
+    let g = gltf::Gltf::from_slice(&bytes).expect("a valid glb");
+    assert_eq!((g.meshes().count(), g.skins().count(), g.animations().count()), (2, 2, 1));
+    // per hand: translation, rotation and scale per bone, and the root's presence scale
+    assert_eq!(g.animations().next().unwrap().channels().count(), 2 * (3 * 20 + 1));
+    for m in g.meshes() {
+        let p = m.primitives().next().unwrap();
+        assert_eq!(p.get(&gltf::Semantic::Positions).unwrap().count(), 1360);
+        assert_eq!(p.morph_targets().count(), 0, "LPF flows have no shape flow");
+    }
+    let (code, _, err) = fhf(&["export", "--flow", flow.to_str().unwrap(), "--out", glb.to_str().unwrap(), "--track", "1"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(gltf::Gltf::from_slice(&std::fs::read(&glb).unwrap()).unwrap().meshes().count(), 1);
+    let out = glb.to_str().unwrap();
+    let f = flow.to_str().unwrap();
+    for (args, want) in [
+        (vec!["--flow", f, "--out", out, "--track", "2"], "track 2 does not exist"),
+        (vec!["--flow", f, "--out", out, "--track", "left"], "--track must be"),
+        (vec!["--flow", f, "--out", out, "--fps", "0"], "fps must be"),
+        (vec!["--flow", "/nonexistent.json", "--out", out], "cannot read"),
+    ] {
+        let (code, _, err) = fhf(&[&["export"][..], &args].concat());
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: ") && err.contains(want) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}

@@ -2,7 +2,9 @@
 // with the WebGL2 renderer. Sources: the bundled synthetic clip (or a joints JSON you open), the
 // webcam (the hand estimator Ψ on every frame, the last ~2 s refitted live and drawn over the
 // video) and uploads (a video decoded frame by frame, or a set of photos, tracked, fitted, played
-// back over the video and in the free 3D view). Exposes window.__fhf for tests and debugging.
+// back over the video and in the free 3D view). Texture transfer: a texture on the template's UVs
+// (the bundled UV checker, or an image you load) paints both hands in every view and source.
+// Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
@@ -26,6 +28,8 @@ const ui = {
   speedValue: $('speed-value'),
   resetView: $('reset-view'),
   showJoints: $('show-joints'),
+  texture: $('texture'),
+  textureFile: $('texture-file'),
   file: $('file'),
   sourceName: $('source-name'),
   sources: [...document.querySelectorAll('input[name="source"]')],
@@ -70,6 +74,10 @@ const MAX_SIDE = 1280;
  */
 const IMAGE_FPS = 1;
 const IMAGE_HOLD = 30;
+/** The default texture: a UV checker made by scripts/make-texture.mjs. */
+const DEFAULT_TEXTURE = 'textures/uv-checker.png';
+/** Loaded textures are scaled down to this longest side (and the GPU's MAX_TEXTURE_SIZE). */
+const MAX_TEXTURE_SIDE = 4096;
 /** Video frame rate when the browser cannot tell (no requestVideoFrameCallback). */
 const FALLBACK_FPS = 30;
 /** MediaPipe's hand connections. */
@@ -108,6 +116,8 @@ const state = {
   live: newLive(),
   upload: newUpload(),
   models: {},
+  /** The albedo texture both renderers use: { name, width, height, rgba, decodeMs, uploadMs }. */
+  texture: null,
 };
 
 function newLive() {
@@ -523,6 +533,7 @@ function ensureOverlay() {
     state.overlay = new Renderer(ui.overlayMesh);
     state.overlay.showJoints = false;
     state.overlay.setCameraOverlay(HFOV_DEG);
+    applyTexture(state.overlay);
     if (window.__fhf) window.__fhf.overlay = state.overlay;
   } catch (e) {
     notify(`The mesh overlay is unavailable: ${messageOf(e)}`);
@@ -1249,6 +1260,87 @@ function drawUploadFrame() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// texture transfer: one texture on the template's UVs for both hands, in both renderers
+
+/**
+ * Decodes an image (a Blob or File the browser can decode) to RGBA, rows top first (what
+ * Renderer.setTexture takes: UV (u, v) is pixel (u·width, v·height) from the top-left), scaled
+ * down to fit `maxSide`. Throws a readable error for files that are not images.
+ */
+async function decodeImage(blob, maxSide = MAX_TEXTURE_SIDE) {
+  let bitmap;
+  try {
+    bitmap = await createImageBitmap(blob, { premultiplyAlpha: 'none', colorSpaceConversion: 'none' });
+  } catch (e) {
+    throw new Error(`not an image this browser can decode (${messageOf(e)})`);
+  }
+  try {
+    if (!bitmap.width || !bitmap.height) throw new Error('the image is empty');
+    const k = Math.min(1, maxSide / Math.max(bitmap.width, bitmap.height));
+    const width = Math.max(1, Math.round(bitmap.width * k));
+    const height = Math.max(1, Math.round(bitmap.height * k));
+    let canvas;
+    if (typeof OffscreenCanvas === 'function') {
+      canvas = new OffscreenCanvas(width, height);
+    } else {
+      canvas = document.createElement('canvas');
+      canvas.width = width;
+      canvas.height = height;
+    }
+    const g = canvas.getContext('2d', { willReadFrequently: true });
+    g.drawImage(bitmap, 0, 0, width, height);
+    return { width, height, rgba: g.getImageData(0, 0, width, height).data };
+  } finally {
+    bitmap.close();
+  }
+}
+
+/** Gives a renderer the current texture and the toggle's state. */
+function applyTexture(renderer) {
+  if (!renderer) return;
+  const tex = state.texture;
+  if (tex) renderer.setTexture(tex.width, tex.height, tex.rgba);
+  renderer.setTextureEnabled(ui.texture.checked);
+}
+
+/** Makes a decoded image the texture of both renderers; throws (keeping the old one) if refused. */
+function useTexture(tex) {
+  const t0 = performance.now();
+  state.renderer.setTexture(tex.width, tex.height, tex.rgba); // validates: throws first
+  try {
+    state.overlay?.setTexture(tex.width, tex.height, tex.rgba);
+  } catch (e) {
+    console.warn(e);
+  }
+  state.texture = { ...tex, uploadMs: performance.now() - t0 };
+  ui.texture.title = `${tex.name}: ${tex.width}×${tex.height}`;
+  redrawAll();
+}
+
+/** Redraws what shows the hands now (after a texture change). */
+function redrawAll() {
+  state.dirty = true;
+  if (state.source === 'webcam') redrawLive();
+}
+
+/** Switches the texture on or off for both hands in both views (persists across sources). */
+function setTextureOn(on) {
+  ui.texture.checked = on;
+  state.renderer?.setTextureEnabled(on);
+  state.overlay?.setTextureEnabled(on);
+  redrawAll();
+}
+
+/** Loads an image (URL fetch, or a file the user picked) as the texture; `name` for messages. */
+async function loadTexture(blob, name) {
+  const t0 = performance.now();
+  const maxSide = Math.min(MAX_TEXTURE_SIDE, state.renderer?.maxTextureSize ?? MAX_TEXTURE_SIDE);
+  const img = await decodeImage(blob, maxSide);
+  useTexture({ name, ...img, decodeMs: performance.now() - t0 });
+  return state.texture;
+}
+
+// ---------------------------------------------------------------------------------------------
 // controls
 
 function bindControls() {
@@ -1316,6 +1408,20 @@ function bindControls() {
     state.dirty = true;
   });
   ui.resetView.addEventListener('click', resetView);
+  ui.texture.addEventListener('change', () => setTextureOn(ui.texture.checked));
+  ui.textureFile.addEventListener('change', async () => {
+    const f = ui.textureFile.files?.[0];
+    ui.textureFile.value = '';
+    if (!f) return;
+    try {
+      await loadTexture(f, f.name);
+    } catch (e) {
+      showError(new Error(`${f.name}: could not use it as a texture: ${messageOf(e)}`), { fatal: false });
+      return;
+    }
+    ui.error.hidden = true;
+    setTextureOn(true);
+  });
 
   window.addEventListener('keydown', (e) => {
     if (e.target instanceof HTMLButtonElement || e.target instanceof HTMLSelectElement) return;
@@ -1531,6 +1637,12 @@ async function main() {
       applyView();
     },
     useFlow: (flow, name = 'flow') => useFlow(flow, name),
+    setTextureOn,
+    loadTexture,
+    decodeImage,
+    get texture() {
+      return state.texture;
+    },
     draw,
     snapshot,
     pixelStats,
@@ -1569,6 +1681,13 @@ async function main() {
   state.renderer = renderer;
   renderer.showJoints = ui.showJoints.checked;
   window.__fhf.renderer = renderer;
+  progress('Loading the texture…', 0.97);
+  try {
+    await loadTexture(await (await fetchOk(DEFAULT_TEXTURE)).blob(), DEFAULT_TEXTURE);
+  } catch (e) {
+    notify(`The default texture could not be loaded (${messageOf(e)}); "Load texture…" still works.`);
+  }
+  renderer.setTextureEnabled(ui.texture.checked); // a browser may restore the checkbox on reload
   applyView();
   useFlow(flow, 'sample/joints.json');
   draw();

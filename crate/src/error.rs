@@ -54,6 +54,9 @@ pub enum Error {
     /// An argument to an API call is out of range (track index, option value).
     #[error("invalid argument: {0}")]
     Argument(String),
+    /// A glTF export cannot be written (too large, a bone that is not a similarity).
+    #[error("glTF export failed: {0}")]
+    Export(String),
 }
 
 /// Result alias of the core.

@@ -214,6 +214,94 @@ pub trait WindowRefiner {
     fn refine(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> Result<FourierFlow>;
 }
 
+/// Inputs of the shape flow network for one window: the pose flow of every template vertex at the
+/// window's `T` sample times, in the *right-hand frame* (a left hand is mirrored in x, so that one
+/// network serves both hands on the right template's vertices, which the left one mirrors index
+/// for index).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeInputs {
+    /// Pose-flowed (skinned) vertex positions, `[T, V, 3]`, metres.
+    pub posed: Vec<f32>,
+    /// Their unit normals, `[T, V, 3]`.
+    pub normals: Vec<f32>,
+    /// The window's joint flow at the sample times, `[T, 21, 3]`.
+    pub joints: Vec<f32>,
+    /// The hand was a left one (mirrored into the right-hand frame).
+    pub left: bool,
+    /// Samples per window `T`.
+    pub window: usize,
+    /// Vertices `V`.
+    pub vertices: usize,
+}
+
+impl ShapeInputs {
+    /// Samples the pose flow of one window: joints at τ = k/(T−1), bone transforms with the
+    /// track's hand `scale`, skinned `template` (of the hand's own side), mirrored for left hands.
+    pub fn of_window(template: &HandTemplate, joints: &FourierFlow, scale: f32, window: usize) -> Result<Self> {
+        if joints.points() != NUM_JOINTS || window < 2 {
+            return Err(Error::Argument(format!("shape flow inputs need 21 joint flows and T ≥ 2, got {} and {window}", joints.points())));
+        }
+        let v = template.vertex_count();
+        let left = template.side() == Handedness::Left;
+        let (mut posed, mut normals, mut js) = (vec![0.0f32; window * v * 3], vec![0.0f32; window * v * 3], vec![0.0f32; window * NUM_JOINTS * 3]);
+        for k in 0..window {
+            let tau = k as f64 / (window - 1) as f64;
+            let mut j = [Vec3::ZERO; NUM_JOINTS];
+            for (i, p) in j.iter_mut().enumerate() {
+                *p = Vec3::from(joints.position(i, tau));
+            }
+            let bones = bone_transforms(template.joints(), &j, scale)?;
+            let (p, n) = (&mut posed[k * v * 3..(k + 1) * v * 3], &mut normals[k * v * 3..(k + 1) * v * 3]);
+            skin(template, &bones, p, Some(n));
+            for (i, q) in j.iter().enumerate() {
+                js[(k * NUM_JOINTS + i) * 3..][..3].copy_from_slice(&q.to_array());
+            }
+        }
+        if left {
+            for xs in [&mut posed, &mut normals, &mut js] {
+                xs.iter_mut().step_by(3).for_each(|x| *x = -*x);
+            }
+        }
+        Ok(ShapeInputs { posed, normals, joints: js, left, window, vertices: v })
+    }
+
+    /// Features per query point of the shape flow network: the canonical (right-hand) template
+    /// position and its dense skinning weights over the 20 bones, `[V, 3 + 20]`.
+    #[must_use]
+    pub fn query_descriptors(template: &HandTemplate) -> Vec<f32> {
+        let mut out = vec![0.0f32; template.vertex_count() * QUERY_FEATURES];
+        for (v, q) in out.chunks_exact_mut(QUERY_FEATURES).enumerate() {
+            let p = template.positions()[v];
+            let x = if template.side() == Handedness::Left { -p[0] } else { p[0] };
+            q[..3].copy_from_slice(&[x, p[1], p[2]]);
+            let (idx, w) = (template.bone_indices()[v], template.bone_weights()[v]);
+            for k in 0..4 {
+                q[3 + idx[k] as usize] += w[k];
+            }
+        }
+        out
+    }
+
+    /// Displacement coefficients from the right-hand frame back to the hand's own (camera) frame.
+    pub fn unmirror(&self, mut flow: FourierFlow) -> FourierFlow {
+        if self.left {
+            let per = flow.basis().per_coord();
+            flow.coeffs_mut().chunks_exact_mut(3 * per).for_each(|c| c[..per].iter_mut().for_each(|x| *x = -*x));
+        }
+        flow
+    }
+}
+
+/// Features per shape flow query point ([`ShapeInputs::query_descriptors`]).
+pub const QUERY_FEATURES: usize = 3 + NUM_BONES;
+
+/// A learned per-vertex displacement flow of a window (the shape flow network).
+pub trait WindowShaper {
+    /// Displacement coefficients, one Fourier flow per vertex in the right-hand frame (the caller
+    /// mirrors them back with [`ShapeInputs::unmirror`]).
+    fn shape(&self, inputs: &ShapeInputs) -> Result<FourierFlow>;
+}
+
 fn window_weight(index: usize, count: usize, tau: f64) -> f64 {
     let inside = if tau > 0.0 && tau < 1.0 { (std::f64::consts::PI * tau).sin().powi(2) } else { 0.0 };
     if (index == 0 && tau <= 0.5) || (index + 1 == count && tau >= 0.5) {
@@ -237,6 +325,14 @@ pub fn window_starts(len: f64, l: f64) -> Vec<f64> {
     (0..=extra).map(|i| (i as f64 * hop).round()).collect()
 }
 
+/// The learned stages of a fit and the hand they run for.
+struct Learned<'a> {
+    refiner: Option<&'a dyn WindowRefiner>,
+    shaper: Option<&'a dyn WindowShaper>,
+    side: Handedness,
+    scale: f32,
+}
+
 impl HandFlow {
     /// Fits the LPF flow (weighted least squares per window) to a clip of per-frame joints.
     pub fn fit_lpf(seq: &JointSequence, opts: &FitOptions) -> Result<Self> {
@@ -246,6 +342,12 @@ impl HandFlow {
     /// Fits the flow; with a refiner (the learned joint flow network) every full-length window's
     /// LPF fit is refined by it and the method is "learned".
     pub fn fit(seq: &JointSequence, opts: &FitOptions, refiner: Option<&dyn WindowRefiner>) -> Result<Self> {
+        Self::fit_full(seq, opts, refiner, None)
+    }
+
+    /// The full model: learned joint flow, pose flow, and (with a `shaper`, on windows the joint
+    /// flow network refined) the shape flow network's per-vertex displacement flow.
+    pub fn fit_full(seq: &JointSequence, opts: &FitOptions, refiner: Option<&dyn WindowRefiner>, shaper: Option<&dyn WindowShaper>) -> Result<Self> {
         opts.validate()?;
         let basis = Basis::new(opts.harmonics);
         let mut tracks = Vec::new();
@@ -275,7 +377,8 @@ impl HandFlow {
             }
             let mut segments = Vec::new();
             for run in runs.iter().filter(|r| r.len() >= 2) {
-                segments.push(Self::fit_segment(seq.fps, run, basis, opts, refiner)?);
+                let learned = Learned { refiner, shaper, side, scale };
+                segments.push(Self::fit_segment(seq.fps, run, basis, opts, &learned)?);
             }
             if !segments.is_empty() {
                 tracks.push(Track { handedness: side, scale, segments });
@@ -301,7 +404,7 @@ impl HandFlow {
         run: &[(usize, &HandObservation)],
         basis: Basis,
         opts: &FitOptions,
-        refiner: Option<&dyn WindowRefiner>,
+        learned: &Learned<'_>,
     ) -> Result<Segment> {
         let (fa, fb) = (run[0].0, run[run.len() - 1].0);
         let len = (fb - fa) as f64;
@@ -311,11 +414,21 @@ impl HandFlow {
             let span_frames = l.min(len).max(1.0);
             let data = window_data(run, fa as f64 + start, span_frames, basis, opts)?;
             // the network is trained on full-length windows; shorter segments keep the LPF fit
-            let joints = match refiner {
-                Some(r) if span_frames >= l => r.refine(&data.samples, &data.weights, &data.init)?,
-                _ => data.init,
+            let (joints, vertices) = match learned.refiner {
+                Some(r) if span_frames >= l => {
+                    let joints = r.refine(&data.samples, &data.weights, &data.init)?;
+                    let vertices = match learned.shaper {
+                        Some(s) => {
+                            let inputs = ShapeInputs::of_window(HandTemplate::builtin_ref(learned.side), &joints, learned.scale, opts.window)?;
+                            Some(inputs.unmirror(s.shape(&inputs)?))
+                        }
+                        None => None,
+                    };
+                    (joints, vertices)
+                }
+                _ => (data.init, None),
             };
-            windows.push(Window { t0: data.start / fps, span: span_frames / fps, score: data.score, joints, vertices: None });
+            windows.push(Window { t0: data.start / fps, span: span_frames / fps, score: data.score, joints, vertices });
         }
         Ok(Segment { t_start: fa as f64 / fps, t_end: fb as f64 / fps, windows })
     }
@@ -531,5 +644,64 @@ mod tests {
         assert_eq!(flow.tracks[0].segments.len(), 2);
         assert!(flow.sample_track(0, 33.0 / 30.0).is_some());
         assert!(flow.sample_track(0, 75.0 / 30.0).is_none());
+    });
+
+    /// Identity refiner (keeps the LPF fit) and a constant +x displacement in the right-hand frame.
+    struct Keep;
+    impl WindowRefiner for Keep {
+        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
+            Ok(init.clone())
+        }
+    }
+    struct PushX(f32);
+    impl WindowShaper for PushX {
+        fn shape(&self, inputs: &ShapeInputs) -> Result<FourierFlow> {
+            let b = Basis::new(DEFAULT_HARMONICS);
+            let mut f = FourierFlow::zeros(b, inputs.vertices);
+            f.coeffs_mut().chunks_exact_mut(b.per_point()).for_each(|c| c[0] = self.0);
+            Ok(f)
+        }
+    }
+
+    crate::core_test!(shape_inputs_are_the_pose_flow_in_the_right_hand_frame, {
+        let flow = HandFlow::fit(&clip(4.0, true), &FitOptions::default(), Some(&Keep)).unwrap();
+        for (ti, tr) in flow.tracks.iter().enumerate() {
+            let template = HandTemplate::builtin_ref(tr.handedness);
+            let w = &tr.segments[0].windows[0];
+            let inputs = ShapeInputs::of_window(template, &w.joints, tr.scale, flow.window).unwrap();
+            assert_eq!(inputs.left, tr.handedness == Handedness::Left);
+            let v = template.vertex_count();
+            // the sample at k = 8 is the window's own pose flow at τ = ½ (a single window there)
+            let t = w.t0 + 0.5 * w.span;
+            let hand = flow.sample_track(ti, t).unwrap();
+            assert_eq!(hand.blend.weights[0], 1.0, "one window at the centre of the first");
+            let mut mesh = vec![0.0; 3 * v];
+            flow.mesh(template, &hand, &mut mesh, None).unwrap();
+            let sign = if inputs.left { -1.0 } else { 1.0 };
+            let posed = &inputs.posed[8 * v * 3..9 * v * 3];
+            for (a, b) in posed.chunks_exact(3).zip(mesh.chunks_exact(3)) {
+                assert!((a[0] * sign - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5 && (a[2] - b[2]).abs() < 1e-5);
+            }
+            assert_eq!(ShapeInputs::query_descriptors(template).len(), v * QUERY_FEATURES);
+        }
+    });
+
+    crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {
+        let seq = clip(4.0, true);
+        let opts = FitOptions::default();
+        let pose = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&PushX(0.004))).unwrap();
+        for (ti, tr) in full.tracks.iter().enumerate() {
+            let template = HandTemplate::builtin_ref(tr.handedness);
+            let v = template.vertex_count();
+            let hand = full.sample_track(ti, 1.3).unwrap();
+            let (mut a, mut b) = (vec![0.0; 3 * v], vec![0.0; 3 * v]);
+            full.mesh(template, &hand, &mut a, None).unwrap();
+            pose.mesh(template, &pose.sample_track(ti, 1.3).unwrap(), &mut b, None).unwrap();
+            let want = if tr.handedness == Handedness::Left { -0.004 } else { 0.004 };
+            for (p, q) in a.chunks_exact(3).zip(b.chunks_exact(3)) {
+                assert!((p[0] - q[0] - want).abs() < 1e-6 && (p[1] - q[1]).abs() < 1e-6, "{} vs {}", p[0] - q[0], want);
+            }
+        }
     });
 }

@@ -27,15 +27,20 @@ pub mod error;
 pub mod flow;
 pub mod flow_json;
 pub mod fourier;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod gltf_export;
 #[cfg(feature = "psi")]
 pub mod joint_flow;
 pub mod joints_json;
 #[cfg(feature = "psi")]
 pub mod psi;
+#[cfg(feature = "psi")]
+pub mod shape_flow;
 pub mod skeleton;
 pub mod skinning;
 pub mod synth;
 pub mod template;
+pub mod texture;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod template_convert;
 #[doc(hidden)]

@@ -3,6 +3,7 @@
 //! ```text
 //! fhf fit    --joints in.json --out flow.json [--method learned|lpf] [--stride 3] [--harmonics 6]
 //! fhf sample --flow flow.json --t SECONDS [--what joints|mesh] [--format json|obj]
+//! fhf export --flow flow.json --out hand.glb [--fps 60] [--morph-fps 30] [--track N|all]
 //! fhf synth  --out joints.json [--seconds 8] [--fps 30] [--seed 1] [--two-hands] [--no-noise] [--truth t.json]
 //! fhf convert-template --glb right.glb --out hand_template.fhft
 //! fhf landmarks --image FILE [--model full|lite]
@@ -39,6 +40,7 @@ enum Method {
 }
 
 const DEFAULT_JOINT_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/joint_flow/joint_flow.onnx");
+const DEFAULT_SHAPE_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/shape_flow/shape_flow.onnx");
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Model {
@@ -90,6 +92,22 @@ enum Cmd {
         what: What,
         #[arg(long, value_enum, default_value = "json")]
         format: Format,
+    },
+    /// Write the animated, skinned hand mesh(es) as glTF binary (.glb); glTF time 0 = the flow's start time.
+    Export {
+        #[arg(long)]
+        flow: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Animation keys per second.
+        #[arg(long, default_value_t = 60.0)]
+        fps: f64,
+        /// Morph frames per second for shape flow [default: min(fps, 30)].
+        #[arg(long)]
+        morph_fps: Option<f64>,
+        /// The track index to export, or "all".
+        #[arg(long, default_value = "all")]
+        track: String,
     },
     /// Write a synthetic per-frame joints clip of the template (the demo's sample).
     Synth {
@@ -178,13 +196,40 @@ enum Cmd {
         #[arg(long, default_value_t = 0.1)]
         dropout: f32,
     },
-    /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences.
+    /// Write shape flow training windows: fit with the frozen joint flow network, pose flow of
+    /// every refined window, ground-truth vertices (see models/shape_flow/README.md).
+    #[cfg(feature = "psi")]
+    ShapeDataset {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 300)]
+        sequences: u64,
+        #[arg(long, default_value_t = 0)]
+        seed_base: u64,
+        #[arg(long, default_value_t = 180)]
+        frames: usize,
+        #[arg(long)]
+        noise: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+        /// Extra dropout rate (robustness).
+        #[arg(long, default_value_t = 0.1)]
+        dropout: f32,
+    },
+    /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences; with the shape
+    /// flow network also the meshes (L1-Corr, Chamfer-L1, IoU).
     #[cfg(feature = "psi")]
     Eval {
         #[arg(long)]
         noise: PathBuf,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
+        /// The shape flow network (ONNX); `none` skips the mesh table.
+        #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
+        shape_flow: PathBuf,
+        /// Mesh metrics on every k-th frame.
+        #[arg(long, default_value_t = 6)]
+        mesh_every: usize,
         #[arg(long, default_value_t = 40)]
         sequences: u64,
         #[arg(long, default_value_t = 180)]
@@ -290,6 +335,20 @@ fn run(cli: Cli) -> AnyResult<()> {
             };
             print!("{text}");
         }
+        Cmd::Export { flow, out, fps, morph_fps, track } => {
+            use fourier_hand_flow::gltf_export::{export_glb, ExportOptions};
+            let flow = HandFlow::from_json(&read(&flow)?)?;
+            let tracks = match track.as_str() {
+                "all" => None,
+                n => Some(vec![n.parse::<usize>().map_err(|_| format!("--track must be a track index or \"all\", got {n:?}"))?]),
+            };
+            let e = export_glb(&flow, &ExportOptions { fps, morph_fps, tracks })?;
+            write(&out, &e.glb)?;
+            eprintln!(
+                "exported {} hand(s), {} keys over {:.2} s, morph targets {:?}, {} bytes → {}",
+                e.morph_targets.len(), e.frames, flow.end_time() - flow.start_time(), e.morph_targets, e.glb.len(), out.display()
+            );
+        }
         Cmd::Synth { out, seconds, fps, seed, two_hands, no_noise, truth } => {
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0 && fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
                 return Err("--seconds must be in (0, 3600] and --fps in (0, 1000]".into());
@@ -334,12 +393,22 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("{n} windows from {sequences} sequences → {}", out.display());
         }
         #[cfg(feature = "psi")]
-        Cmd::Eval { noise, joint_flow, sequences, frames, dropout, ablations } => {
+        Cmd::ShapeDataset { out, sequences, seed_base, frames, noise, joint_flow, dropout } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
-            let bytes = std::fs::read(&joint_flow).map_err(|e| format!("cannot read {}: {e}", joint_flow.display()))?;
-            let net = fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, 17, 6)?;
+            let net = learn_cli::joint_flow_net(&joint_flow)?;
+            let n = learn_cli::shape_dataset(&out, seed_base, sequences, frames, &noise, &net, dropout)?;
+            eprintln!("{n} windows from {sequences} sequences → {}", out.display());
+        }
+        #[cfg(feature = "psi")]
+        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, sequences, frames, dropout, ablations } => {
+            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
+            let net = learn_cli::joint_flow_net(&joint_flow)?;
             let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
             print!("{}", learn_cli::eval_table(&noise, &net, sequences, frames, &rates, ablations)?);
+            if shape_flow.as_os_str() != "none" {
+                let shaper = learn_cli::shape_flow_net(&shape_flow)?;
+                print!("\n{}", learn_cli::mesh_table(&noise, &net, &shaper, sequences, frames, mesh_every, &rates)?);
+            }
         }
         Cmd::ConvertTemplate { glb, out } => {
             let bytes = std::fs::read(&glb).map_err(|e| format!("cannot read {}: {e}", glb.display()))?;
@@ -532,6 +601,58 @@ mod learn_cli {
         });
         std::fs::write(out.join("meta.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
         Ok(n)
+    }
+
+    pub fn joint_flow_net(path: &Path) -> AnyResult<fourier_hand_flow::joint_flow::JointFlowNet> {
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Ok(fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, 17, 6)?)
+    }
+
+    pub fn shape_flow_net(path: &Path) -> AnyResult<fourier_hand_flow::shape_flow::ShapeFlowNet> {
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Ok(fourier_hand_flow::shape_flow::ShapeFlowNet::from_bytes(&bytes, 17, 6)?)
+    }
+
+    pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, net: &dyn WindowRefiner, dropout: f32) -> AnyResult<usize> {
+        use fourier_hand_flow::dataset::shape::{ShapeWindowWriter, QUERIES_PER_WINDOW};
+        if seed_base + sequences > TEST_SEED_BASE {
+            return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
+        }
+        let opts = FitOptions::default();
+        let mut w = ShapeWindowWriter::create(out, seed_base)?;
+        for s in seed_base..seed_base + sequences {
+            let seq = make_sequence(s, frames, 30.0, 0.3);
+            let rate = dropout * (s % 3) as f32 / 2.0; // 0, dropout/2, dropout
+            let obs = observe(&seq, noise, s, rate);
+            if let Ok(flow) = fourier_hand_flow::HandFlow::fit(&obs, &opts, Some(net)) {
+                w.add(&seq, &flow)?;
+            }
+            eprint!("\rsequence {}/{sequences}: {} windows", s - seed_base + 1, w.count());
+        }
+        eprintln!();
+        let n = w.finish()?;
+        let meta = serde_json::json!({
+            "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::flow::QUERY_FEATURES,
+            "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
+            "frames": frames, "fps": 30, "dropout": dropout, "noise_model": noise.source, "made_by": "fhf shape-dataset",
+            "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
+        });
+        std::fs::write(out.join("meta.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
+        Ok(n)
+    }
+
+    pub fn mesh_table(noise: &NoiseModel, net: &dyn WindowRefiner, shaper: &dyn fourier_hand_flow::flow::WindowShaper, sequences: u64, frames: usize, every: usize, rates: &[f32]) -> AnyResult<String> {
+        use fourier_hand_flow::dataset::shape::{evaluate_meshes, MESH_METHODS};
+        let mut s = String::new();
+        writeln!(s, "| dropout | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr abs. (mm) | frames |")?;
+        writeln!(s, "|---:|---|---:|---:|---:|---:|---:|")?;
+        for &r in rates {
+            let errs = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + sequences, frames, every, noise, r, net, shaper)?;
+            for (name, e) in MESH_METHODS.iter().zip(&errs) {
+                writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.1} | {:.2} | {} |", 100.0 * r, e.corr_mm(), e.chamfer_mm(), e.iou_percent(), e.corr_abs_mm(), e.frames())?;
+            }
+        }
+        Ok(s)
     }
 
     pub fn eval_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, rates: &[f32], ablations: bool) -> AnyResult<String> {

@@ -5,9 +5,11 @@
 //! training and validation; the evaluation uses seeds from it upward, never seen in training.
 
 pub mod hand;
+pub mod mesh_metrics;
 pub mod motion;
 pub mod noise;
 pub mod render;
+pub mod shape;
 
 use crate::flow::{window_data, FitOptions, HandFlow, WindowRefiner};
 use crate::fourier::Basis;

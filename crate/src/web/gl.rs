@@ -7,7 +7,15 @@
 //! are blended at t) and applies linear blend skinning. No vertex is touched on the CPU, so
 //! playback at any frame rate costs 20 matrices per hand. `capture_positions` reads the same
 //! vertex shader's output back through transform feedback, to check it against the CPU path.
+//!
+//! Texture transfer: the template's UVs (attribute 2, `a_uv`) go to the fragment shader, which
+//! takes its albedo from an RGBA8 texture (`set_texture`, mipmapped, trilinear) when
+//! `set_texture_enabled(true)`, else the skin tone; lighting is the same either way. A texture
+//! painted on the canonical hand therefore moves with every reconstructed hand, at every t and in
+//! every sequence (left hands mirror the template, texture included). UV convention: glTF's
+//! (top-left origin), rows uploaded top first without a flip; see [`super::texture`].
 
+use crate::texture::{self, TextureError};
 use crate::flow::{HandFlow, HandSample};
 use crate::skeleton::{bone_child, bone_parent, NUM_BONES};
 use crate::template::{HandTemplate, Handedness};
@@ -47,6 +55,10 @@ pub enum GlError {
     /// A texture upload was refused.
     #[error("texture upload failed: {0}")]
     Upload(String),
+    /// An albedo texture of the wrong size (zero, over `MAX_TEXTURE_SIZE`, or a byte count that
+    /// is not 4 × width × height).
+    #[error(transparent)]
+    Texture(#[from] TextureError),
     /// The flow does not fit the renderer.
     #[error(transparent)]
     Core(#[from] crate::error::Error),
@@ -86,6 +98,16 @@ pub struct Renderer {
     distance: f32,
     /// `Some(hfov)`: draw through the estimator's camera (overlay on the video), else orbit.
     overlay_hfov: Option<f32>,
+    /// Albedo texture (a 1×1 white one until `set_texture`).
+    albedo: WebGlTexture,
+    /// Size of the albedo texture set by `set_texture` (`None`: none set yet).
+    albedo_size: Option<(u32, u32)>,
+    /// Albedo from the texture (when one is set) instead of the skin tone.
+    texture_enabled: bool,
+    /// The GPU's `MAX_TEXTURE_SIZE`.
+    max_texture_size: u32,
+    /// `TEXTURE_MAX_ANISOTROPY_EXT` to use (1: the extension is missing).
+    anisotropy: f32,
     /// Draw the joints and bones over the mesh.
     pub show_joints: bool,
 }
@@ -144,6 +166,52 @@ fn upload_mesh(gl: &Gl, t: &HandTemplate) -> Result<Mesh, GlError> {
     Ok(Mesh { vao, index_count: idx.len() as i32, vertex_count: t.vertex_count() as i32 })
 }
 
+/// Texture unit of the albedo texture (unit 0 holds the shape-flow coefficients).
+const ALBEDO_UNIT: u32 = 1;
+/// `TEXTURE_MAX_ANISOTROPY_EXT` and `MAX_TEXTURE_MAX_ANISOTROPY_EXT` (EXT_texture_filter_anisotropic).
+const TEXTURE_MAX_ANISOTROPY: u32 = 0x84FE;
+const MAX_TEXTURE_MAX_ANISOTROPY: u32 = 0x84FF;
+
+/// A mipmapped RGBA8 texture from top-row-first pixels (validated by the caller).
+fn albedo_texture(gl: &Gl, width: u32, height: u32, rgba: &[u8], anisotropy: f32) -> Result<WebGlTexture, GlError> {
+    let tex = gl.create_texture().ok_or(GlError::Resource("texture"))?;
+    gl.active_texture(Gl::TEXTURE0 + ALBEDO_UNIT);
+    gl.bind_texture(Gl::TEXTURE_2D, Some(&tex));
+    let levels = texture::mip_levels(width, height) as i32;
+    gl.tex_storage_2d(Gl::TEXTURE_2D, levels, Gl::RGBA8, width as i32, height as i32);
+    // rows top first, as given (glTF UVs: v = 0 is the top row), tightly packed, straight alpha
+    gl.pixel_storei(Gl::UNPACK_FLIP_Y_WEBGL, 0);
+    gl.pixel_storei(Gl::UNPACK_PREMULTIPLY_ALPHA_WEBGL, 0);
+    gl.pixel_storei(Gl::UNPACK_ALIGNMENT, 1);
+    let result = gl.tex_sub_image_2d_with_i32_and_i32_and_u32_and_type_and_opt_u8_array(
+        Gl::TEXTURE_2D,
+        0,
+        0,
+        0,
+        width as i32,
+        height as i32,
+        Gl::RGBA,
+        Gl::UNSIGNED_BYTE,
+        Some(rgba),
+    );
+    gl.pixel_storei(Gl::UNPACK_ALIGNMENT, 4);
+    if let Err(e) = result {
+        gl.delete_texture(Some(&tex));
+        gl.active_texture(Gl::TEXTURE0);
+        return Err(GlError::Upload(format!("{e:?}")));
+    }
+    gl.generate_mipmap(Gl::TEXTURE_2D);
+    gl.tex_parameteri(Gl::TEXTURE_2D, Gl::TEXTURE_MIN_FILTER, Gl::LINEAR_MIPMAP_LINEAR as i32);
+    gl.tex_parameteri(Gl::TEXTURE_2D, Gl::TEXTURE_MAG_FILTER, Gl::LINEAR as i32);
+    gl.tex_parameteri(Gl::TEXTURE_2D, Gl::TEXTURE_WRAP_S, Gl::CLAMP_TO_EDGE as i32);
+    gl.tex_parameteri(Gl::TEXTURE_2D, Gl::TEXTURE_WRAP_T, Gl::CLAMP_TO_EDGE as i32);
+    if anisotropy > 1.0 {
+        gl.tex_parameterf(Gl::TEXTURE_2D, TEXTURE_MAX_ANISOTROPY, anisotropy);
+    }
+    gl.active_texture(Gl::TEXTURE0);
+    Ok(tex)
+}
+
 fn side_index(side: Handedness) -> usize {
     match side {
         Handedness::Left => 0,
@@ -177,6 +245,20 @@ impl Renderer {
         let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
         let feedback_buf = buffer(&gl, Gl::ARRAY_BUFFER, &vec![0u8; v * 12], Gl::DYNAMIC_READ)?;
         gl.bind_buffer(Gl::ARRAY_BUFFER, None);
+        let max_texture_size = gl
+            .get_parameter(Gl::MAX_TEXTURE_SIZE)
+            .ok()
+            .and_then(|v| v.as_f64())
+            .map_or(2048, |v| v as u32); // WebGL2 guarantees at least 2048
+        let anisotropy = match gl.get_extension("EXT_texture_filter_anisotropic") {
+            Ok(Some(_)) => gl
+                .get_parameter(MAX_TEXTURE_MAX_ANISOTROPY)
+                .ok()
+                .and_then(|v| v.as_f64())
+                .map_or(1.0, |m| m.min(8.0) as f32),
+            _ => 1.0,
+        };
+        let albedo = albedo_texture(&gl, 1, 1, &[255; 4], 1.0)?;
         Ok(Renderer {
             gl,
             hand,
@@ -196,6 +278,11 @@ impl Renderer {
             pitch: 0.0,
             distance: 0.5,
             overlay_hfov: None,
+            albedo,
+            albedo_size: None,
+            texture_enabled: false,
+            max_texture_size,
+            anisotropy,
             show_joints: true,
         })
     }
@@ -247,6 +334,49 @@ impl Renderer {
         }
         self.flow = Some(flow);
         Ok(())
+    }
+
+    /// Replaces the albedo texture: `rgba` is `4 × width × height` bytes, rows top first (as in
+    /// `ImageData`); UV (u, v) shows pixel (u·width, v·height) from the top-left (glTF UVs). The
+    /// alpha channel blends the texture over the skin tone. A refused image (zero size, a side
+    /// over `MAX_TEXTURE_SIZE`, a wrong byte count) leaves the current texture in place.
+    pub fn set_texture(&mut self, width: u32, height: u32, rgba: &[u8]) -> Result<(), GlError> {
+        texture::validate(width, height, rgba.len(), self.max_texture_size)?;
+        let tex = albedo_texture(&self.gl, width, height, rgba, self.anisotropy)?;
+        self.gl.delete_texture(Some(&self.albedo));
+        self.albedo = tex;
+        self.albedo_size = Some((width, height));
+        Ok(())
+    }
+
+    /// Albedo from the texture (`true`, once one is set) or the skin tone (`false`, the default).
+    pub fn set_texture_enabled(&mut self, on: bool) {
+        self.texture_enabled = on;
+    }
+
+    /// Whether the texture is switched on (see [`Renderer::set_texture_enabled`]).
+    #[must_use]
+    pub fn texture_enabled(&self) -> bool {
+        self.texture_enabled
+    }
+
+    /// Size of the texture set by [`Renderer::set_texture`], if any.
+    #[must_use]
+    pub fn texture_size(&self) -> Option<(u32, u32)> {
+        self.albedo_size
+    }
+
+    /// The GPU's `MAX_TEXTURE_SIZE` (the largest side `set_texture` takes).
+    #[must_use]
+    pub fn max_texture_size(&self) -> u32 {
+        self.max_texture_size
+    }
+
+    /// The view-projection matrix `draw` uses now (column-major), for mapping world points to
+    /// pixels: clip = M · (x, y, z, 1).
+    #[must_use]
+    pub fn view_projection(&self) -> Mat4 {
+        self.camera().0
     }
 
     /// The flow being drawn.
@@ -401,6 +531,12 @@ impl Renderer {
             gl.uniform3f(self.loc(&prog, "u_eye").as_ref(), eye.x, eye.y, eye.z);
             let color = if side == 1 { [0.93, 0.72, 0.6] } else { [0.85, 0.66, 0.58] };
             gl.uniform3f(self.loc(&prog, "u_color").as_ref(), color[0], color[1], color[2]);
+            gl.active_texture(Gl::TEXTURE0 + ALBEDO_UNIT);
+            gl.bind_texture(Gl::TEXTURE_2D, Some(&self.albedo));
+            gl.active_texture(Gl::TEXTURE0);
+            gl.uniform1i(self.loc(&prog, "u_albedo").as_ref(), ALBEDO_UNIT as i32);
+            let textured = self.texture_enabled && self.albedo_size.is_some();
+            gl.uniform1i(self.loc(&prog, "u_textured").as_ref(), i32::from(textured));
             let mesh = &self.meshes[side];
             gl.bind_vertex_array(Some(&mesh.vao));
             gl.draw_elements_with_i32(Gl::TRIANGLES, mesh.index_count, Gl::UNSIGNED_SHORT, 0);

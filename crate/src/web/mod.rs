@@ -15,6 +15,7 @@
 
 pub mod gl;
 
+
 use crate::flow::{FitOptions, HandFlow};
 use crate::joints_json::{frame_json, JointSequence};
 use crate::template::{HandTemplate, Handedness};
@@ -76,6 +77,24 @@ impl JsJointFlow {
     }
 }
 
+/// The learned shape flow network (ONNX bytes of models/shape_flow/shape_flow.onnx), planned
+/// for the built-in template's vertices.
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_name = ShapeFlow)]
+pub struct JsShapeFlow {
+    inner: crate::shape_flow::ShapeFlowNet,
+}
+
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_class = ShapeFlow)]
+impl JsShapeFlow {
+    /// Loads the network; throws on corrupt bytes.
+    #[wasm_bindgen(constructor)]
+    pub fn new(onnx: &[u8]) -> Result<JsShapeFlow, JsError> {
+        Ok(JsShapeFlow { inner: crate::shape_flow::ShapeFlowNet::from_bytes(onnx, 17, 6).map_err(js)? })
+    }
+}
+
 /// A fitted 4D hand: sample joints and meshes at any time t (seconds).
 #[wasm_bindgen(js_name = HandFlow)]
 pub struct JsHandFlow {
@@ -99,6 +118,21 @@ impl JsHandFlow {
     pub fn fit_learned(joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         Ok(JsHandFlow { inner: HandFlow::fit(&seq, &FitOptions::default(), Some(&net.inner)).map_err(js)? })
+    }
+
+    /// Fits the full model: the learned joint flow, and on every window it refined the shape
+    /// flow network's per-vertex displacement flow (sampled by `meshPositions` and the renderer).
+    #[cfg(feature = "psi")]
+    #[wasm_bindgen(js_name = fitFull)]
+    pub fn fit_full(joints_json: &str, net: &JsJointFlow, shape: &JsShapeFlow) -> Result<JsHandFlow, JsError> {
+        let seq = JointSequence::from_json(joints_json).map_err(js)?;
+        Ok(JsHandFlow { inner: HandFlow::fit_full(&seq, &FitOptions::default(), Some(&net.inner), Some(&shape.inner)).map_err(js)? })
+    }
+
+    /// Whether any window carries shape flow (per-vertex displacement).
+    #[wasm_bindgen(js_name = hasShapeFlow)]
+    pub fn has_shape_flow(&self) -> bool {
+        self.inner.tracks.iter().flat_map(|t| &t.segments).flat_map(|s| &s.windows).any(|w| w.vertices.is_some())
     }
 
     /// Reads a HandFlow JSON document.
@@ -313,6 +347,51 @@ impl JsRenderer {
     #[wasm_bindgen(js_name = setCameraOverlay)]
     pub fn set_camera_overlay(&mut self, hfov_deg: Option<f32>) {
         self.inner.set_camera_overlay(hfov_deg.unwrap_or(60.0));
+    }
+
+    /// Replaces the albedo texture: `rgba` (Uint8Array or `ImageData.data`) holds 4 × width ×
+    /// height bytes, rows top first; UV (u, v) shows pixel (u·width, v·height) from the top-left
+    /// (glTF UVs, no flip). Throws on a zero size, a side over `maxTextureSize` or a wrong byte
+    /// count, keeping the current texture.
+    #[wasm_bindgen(js_name = setTexture)]
+    pub fn set_texture(&mut self, width: u32, height: u32, rgba: &[u8]) -> Result<(), JsError> {
+        self.inner.set_texture(width, height, rgba).map_err(js)
+    }
+
+    /// Albedo from the texture (once one is set) or the skin tone (the default); lighting is the
+    /// same either way. Both hands.
+    #[wasm_bindgen(js_name = setTextureEnabled)]
+    pub fn set_texture_enabled(&mut self, on: bool) {
+        self.inner.set_texture_enabled(on);
+    }
+
+    /// Whether the texture is switched on.
+    #[wasm_bindgen(getter, js_name = textureEnabled)]
+    #[must_use]
+    pub fn texture_enabled(&self) -> bool {
+        self.inner.texture_enabled()
+    }
+
+    /// `[width, height]` of the texture set by `setTexture`; empty before.
+    #[wasm_bindgen(js_name = textureSize)]
+    #[must_use]
+    pub fn texture_size(&self) -> Vec<u32> {
+        self.inner.texture_size().map_or_else(Vec::new, |(w, h)| vec![w, h])
+    }
+
+    /// The GPU's `MAX_TEXTURE_SIZE`: the largest side `setTexture` takes.
+    #[wasm_bindgen(getter, js_name = maxTextureSize)]
+    #[must_use]
+    pub fn max_texture_size(&self) -> u32 {
+        self.inner.max_texture_size()
+    }
+
+    /// The view-projection matrix of the current view and canvas size (16 floats, column-major):
+    /// clip = M · (x, y, z, 1) for a world point (e.g. from `capturePositions`).
+    #[wasm_bindgen(js_name = viewProjection)]
+    #[must_use]
+    pub fn view_projection(&self) -> Float32Array {
+        Float32Array::from(&self.inner.view_projection().to_cols_array()[..])
     }
 
     /// Joints and bones drawn over the mesh.

@@ -1,0 +1,239 @@
+//! Shape flow training windows and the mesh evaluation (L1-Corr, CD, IoU) of raw / LPF / learned
+//! pose flow and the full model (pose + shape flow).
+//!
+//! Mesh metrics are root-aligned ([`ROOT_JOINT`]); the unaligned L1-Corr is reported as well.
+//!
+//! Training windows come from the *fitted* flow, exactly as inference sees them: every full-length
+//! window the frozen joint flow network refined gives the shape flow network's inputs
+//! ([`ShapeInputs::of_window`]) and the ground-truth vertices at the window's sample frames, all
+//! in the right-hand frame. The network is independent per vertex (apart from the per-frame pose
+//! code), so each window stores a random subset of [`QUERIES_PER_WINDOW`] vertices: over the
+//! data set every vertex is seen, at a seventh of the bytes.
+
+use super::mesh_metrics::{chamfer_l1, correspondence_error, surface_samples, volume_iou, Sealer, SURFACE_SAMPLES, VOXEL};
+use super::noise::NoiseModel;
+use super::{make_sequence, observe, raw_predictions, Sequence};
+use crate::flow::{FitOptions, HandFlow, ShapeInputs, WindowRefiner, WindowShaper, QUERY_FEATURES};
+use crate::joints_json::JointSequence;
+use crate::skeleton::{bone_transforms, estimate_scale};
+use crate::skinning::skin;
+use crate::template::{HandTemplate, Handedness};
+use glam::Vec3;
+use std::io::Write;
+
+/// Meshes are compared after aligning the predicted root joint (middle MCP, as the root-relative
+/// MPJPE) with the ground truth's: the camera-depth error of a monocular estimate is the joint
+/// flow's business and is reported there (absolute MPJPE) and as the "abs." L1-Corr column.
+pub const ROOT_JOINT: usize = 9;
+use std::path::Path;
+
+/// Vertices stored per training window.
+pub const QUERIES_PER_WINDOW: usize = 192;
+
+/// Writes `query.f32` [N, S, 23], `posed.f32`/`normals.f32`/`truth.f32` [N, T, S, 3],
+/// `joints.f32` (the joint flow) and `truth_joints.f32` [N, T, 21, 3] and `side.f32` [N] (see
+/// models/shape_flow/README.md).
+pub struct ShapeWindowWriter {
+    files: Vec<std::io::BufWriter<std::fs::File>>,
+    count: usize,
+    query: Vec<f32>,
+    rng: fastrand::Rng,
+}
+
+const FILES: [&str; 7] = ["query.f32", "posed.f32", "normals.f32", "truth.f32", "joints.f32", "side.f32", "truth_joints.f32"];
+
+impl ShapeWindowWriter {
+    /// Creates the files in `dir`.
+    pub fn create(dir: &Path, seed: u64) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let files = FILES.iter().map(|n| Ok(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?))).collect::<std::io::Result<_>>()?;
+        let query = ShapeInputs::query_descriptors(HandTemplate::builtin_ref(Handedness::Right));
+        Ok(ShapeWindowWriter { files, count: 0, query, rng: fastrand::Rng::with_seed(seed) })
+    }
+
+    fn put(&mut self, i: usize, xs: &[f32]) -> crate::Result<()> {
+        let bytes: &[u8] = bytemuck::cast_slice(xs);
+        self.files[i].write_all(bytes).map_err(|e| crate::Error::Argument(format!("cannot write the data set: {e}")))
+    }
+
+    /// Adds every refined (full-length) window of every track of `flow` fitted to sequence `seq`.
+    pub fn add(&mut self, seq: &Sequence, flow: &HandFlow) -> crate::Result<()> {
+        let t = flow.window;
+        let full = ((t - 1) * flow.stride) as f64;
+        let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
+        for track in &flow.tracks {
+            let Some((_, gt)) = seq.hands.iter().find(|(s, _)| *s == track.handedness) else { continue };
+            let template = HandTemplate::builtin_ref(track.handedness);
+            for w in track.segments.iter().flat_map(|s| &s.windows) {
+                let f0 = (w.t0 * flow.fps).round() as usize;
+                if (w.span * flow.fps - full).abs() > 1e-6 || f0 + (t - 1) * flow.stride >= gt.len() {
+                    continue;
+                }
+                let inputs = ShapeInputs::of_window(template, &w.joints, track.scale, t)?;
+                let mut pick: Vec<usize> = (0..v).collect();
+                self.rng.shuffle(&mut pick);
+                pick.truncate(QUERIES_PER_WINDOW);
+                let mirror = if inputs.left { -1.0 } else { 1.0 };
+                let q: Vec<f32> = pick.iter().flat_map(|&i| self.query[i * QUERY_FEATURES..(i + 1) * QUERY_FEATURES].to_vec()).collect();
+                let gather = |xs: &[f32], k: usize| -> Vec<f32> { pick.iter().flat_map(|&i| xs[(k * v + i) * 3..][..3].to_vec()).collect() };
+                let mut posed = Vec::new();
+                let mut normals = Vec::new();
+                let mut truth = Vec::new();
+                let mut truth_joints = Vec::new();
+                for k in 0..t {
+                    truth_joints.extend(gt[f0 + k * flow.stride].joints.iter().flat_map(|p| [mirror * p.x, p.y, p.z]));
+                    posed.extend(gather(&inputs.posed, k));
+                    normals.extend(gather(&inputs.normals, k));
+                    let g = &gt[f0 + k * flow.stride].vertices;
+                    truth.extend(pick.iter().flat_map(|&i| [mirror * g[3 * i], g[3 * i + 1], g[3 * i + 2]]));
+                }
+                self.put(0, &q)?;
+                self.put(1, &posed)?;
+                self.put(2, &normals)?;
+                self.put(3, &truth)?;
+                self.put(4, &inputs.joints)?;
+                self.put(5, &[if inputs.left { 1.0 } else { 0.0 }])?;
+                self.put(6, &truth_joints)?;
+                self.count += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Windows written so far.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Flushes the files.
+    pub fn finish(mut self) -> std::io::Result<usize> {
+        for f in &mut self.files {
+            f.flush()?;
+        }
+        Ok(self.count)
+    }
+}
+
+/// Accumulated mesh errors of one method.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshErrors {
+    corr: f64,
+    corr_abs: f64,
+    cd: f64,
+    iou: f64,
+    n: usize,
+    missing: usize,
+}
+
+impl MeshErrors {
+    /// Mean L1-Corr, mm.
+    #[must_use]
+    pub fn corr_mm(&self) -> f64 {
+        1e3 * self.corr / self.n.max(1) as f64
+    }
+    /// Mean L1-Corr before root alignment, mm.
+    #[must_use]
+    pub fn corr_abs_mm(&self) -> f64 {
+        1e3 * self.corr_abs / self.n.max(1) as f64
+    }
+    /// Mean Chamfer-L1, mm.
+    #[must_use]
+    pub fn chamfer_mm(&self) -> f64 {
+        1e3 * self.cd / self.n.max(1) as f64
+    }
+    /// Mean volumetric IoU, %.
+    #[must_use]
+    pub fn iou_percent(&self) -> f64 {
+        100.0 * self.iou / self.n.max(1) as f64
+    }
+    /// Evaluated frames (hands).
+    #[must_use]
+    pub fn frames(&self) -> usize {
+        self.n
+    }
+    /// Fraction of evaluated ground-truth frames with a prediction.
+    #[must_use]
+    pub fn coverage(&self) -> f64 {
+        self.n as f64 / (self.n + self.missing).max(1) as f64
+    }
+
+    /// Adds one predicted mesh, aligned by `shift` (ground-truth minus predicted root joint).
+    fn add(&mut self, sealer: &Sealer, pred: Option<(&[f32], Vec3)>, truth: &[f32], truth_tris: &[[Vec3; 3]], truth_samples: &[[f32; 3]], seed: u64) {
+        let Some((pred, shift)) = pred else {
+            self.missing += 1;
+            return;
+        };
+        self.corr_abs += correspondence_error(pred, truth);
+        let pred: Vec<f32> = pred.chunks_exact(3).flat_map(|p| (Vec3::from_slice(p) + shift).to_array()).collect();
+        let pred = &pred[..];
+        let tris = sealer.sealed(pred);
+        self.corr += correspondence_error(pred, truth);
+        self.cd += chamfer_l1(&surface_samples(&tris, SURFACE_SAMPLES, seed), truth_samples);
+        self.iou += volume_iou(&tris, truth_tris, VOXEL);
+        self.n += 1;
+    }
+}
+
+/// Method names of [`evaluate_meshes`]' results, in order.
+pub const MESH_METHODS: [&str; 4] = ["per-frame skinned template (raw Ψ joints)", "LPF pose flow", "learned pose flow (w/o shape flow)", "full (learned pose + shape flow)"];
+
+/// The flow's mesh of `side` at frame `f` and its root joint.
+fn flow_mesh(flow: &HandFlow, side: Handedness, f: usize, out: &mut [f32]) -> Option<Vec3> {
+    let track = flow.tracks.iter().position(|t| t.handedness == side)?;
+    let hand = flow.sample_track(track, f as f64 / flow.fps)?;
+    flow.mesh(HandTemplate::builtin_ref(side), &hand, out, None).ok()?;
+    Some(hand.observation.joints[ROOT_JOINT])
+}
+
+/// Evaluates the four methods of [`MESH_METHODS`] on test sequences, every `every`-th frame.
+pub fn evaluate_meshes(
+    seeds: impl Iterator<Item = u64>,
+    frames: usize,
+    every: usize,
+    noise: &NoiseModel,
+    extra_dropout: f32,
+    refiner: &dyn WindowRefiner,
+    shaper: &dyn WindowShaper,
+) -> crate::Result<[MeshErrors; 4]> {
+    let opts = FitOptions::default();
+    let mut out: [MeshErrors; 4] = Default::default();
+    for seed in seeds {
+        let seq = make_sequence(seed, frames, 30.0, 0.3);
+        let obs: JointSequence = observe(&seq, noise, seed, extra_dropout);
+        let lpf = HandFlow::fit_lpf(&obs, &opts).ok();
+        let full = HandFlow::fit_full(&obs, &opts, Some(refiner), Some(shaper)).ok();
+        let pose_only = full.clone().map(|mut f| {
+            f.tracks.iter_mut().flat_map(|t| &mut t.segments).flat_map(|s| &mut s.windows).for_each(|w| w.vertices = None);
+            f
+        });
+        for (side, gt) in &seq.hands {
+            let template = HandTemplate::builtin_ref(*side);
+            let sealer = Sealer::new(template.triangles());
+            let v = template.vertex_count();
+            let raw = raw_predictions(&obs, *side);
+            let mut scales: Vec<f32> = raw.iter().flatten().map(|j| estimate_scale(template.joints(), j)).collect();
+            scales.sort_by(f32::total_cmp);
+            let raw_scale = scales.get(scales.len() / 2).copied().unwrap_or(1.0);
+            let mut buf = vec![0.0f32; 3 * v];
+            for f in (0..frames).step_by(every.max(1)) {
+                let truth = &gt[f].vertices;
+                let truth_tris = sealer.sealed(truth);
+                let sample_seed = seed * 7919 + f as u64;
+                let truth_samples = surface_samples(&truth_tris, SURFACE_SAMPLES, sample_seed ^ 0x5EED);
+                let root = gt[f].joints[ROOT_JOINT];
+                let raw_mesh = raw[f].and_then(|j| {
+                    let bones = bone_transforms(template.joints(), &j, raw_scale).ok()?;
+                    skin(template, &bones, &mut buf, None);
+                    Some((buf.clone(), root - j[ROOT_JOINT]))
+                });
+                let mut mesh_of = |flow: &Option<HandFlow>| flow.as_ref().and_then(|fl| flow_mesh(fl, *side, f, &mut buf).map(|r| (buf.clone(), root - r)));
+                let preds = [raw_mesh, mesh_of(&lpf), mesh_of(&pose_only), mesh_of(&full)];
+                for (e, p) in out.iter_mut().zip(&preds) {
+                    e.add(&sealer, p.as_ref().map(|(m, s)| (&m[..], *s)), truth, &truth_tris, &truth_samples, sample_seed);
+                }
+            }
+        }
+    }
+    Ok(out)
+}

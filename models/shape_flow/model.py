@@ -1,0 +1,113 @@
+"""ShapeFlowNet: the Fourier shape flow network (our re-implementation of the paper's design).
+
+Per query point (a template vertex) and window of T = 17 samples at tau = k / 16, the network predicts
+39 Fourier coefficients of a displacement flow that is added to the pose flow (the LBS-skinned
+template driven by the frozen joint flow). Layout per point x[13], y[13], z[13], each
+[a0, a1..aN, b1..bN] of f(tau) = a0 + sum_n a_n cos(n pi (tau - 1/2)) + b_n sin(n pi (tau - 1/2))
+(crate/src/fourier.rs). Everything is in the right-hand frame (Rust mirrors left hands in x first).
+
+    inputs  query   [V, 23]          canonical position (m) + dense skinning weights over the 20 bones
+            posed   [B, 17, V, 3]    pose-flowed vertex positions (m, camera frame)
+            normals [B, 17, V, 3]    their unit normals
+            joints  [B, 17, 21, 3]   joint flow at the 17 sample times
+            side    [B]              1 = left hand (mirrored), 0 = right
+    output  coeffs  [B, V, 39]       displacement coefficients (m)
+
+Per frame t the query descriptor is the paper's [p, Phi_pose(p, t), pixel-aligned feature, w(p)], with
+the pixel-aligned feature replaced by a pose code (no image encoder here, as in the shipped joint flow
+network "without image features"): an MLP of the window's root-relative joints at t. Descriptor:
+[10 p, w(p), 10 (Phi_pose - c), 10 (Phi_pose - wrist_t), normal, side one-hot, pose code(64)] with
+c = mean wrist position over the window (so positions are in decimetres, window-centred).
+Query encoder: 2 fully-connected layers of 128 + ReLU (the paper). Temporal encoder (the paper's
+table): Conv1d 128->128 (k 3, stride 2) -> 128 (k 3, stride 2) -> 39 (k 3), 17 -> 8 -> 3 -> 1 steps,
+ReLU between. The last layer starts at zero: an untrained network adds no displacement.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+T_FRAMES = 17
+NUM_JOINTS = 21
+NUM_BONES = 20
+QUERY_FEATURES = 3 + NUM_BONES
+SCALE = 10.0  # metres -> decimetres inside the network
+
+
+def fourier_basis(taus: torch.Tensor, harmonics: int) -> torch.Tensor:
+    """Basis values [len(taus), 2N+1] laid out [1, cos(n pi z) n=1..N, sin(n pi z) n=1..N], z = tau - 1/2."""
+    z = taus.to(torch.float64).reshape(-1, 1) - 0.5
+    n = torch.arange(1, harmonics + 1, dtype=torch.float64).reshape(1, -1)
+    ones = torch.ones_like(z)
+    return torch.cat([ones, torch.cos(n * math.pi * z), torch.sin(n * math.pi * z)], dim=1).to(torch.float32)
+
+
+class ShapeFlowNet(nn.Module):
+    def __init__(self, harmonics: int = 6, frames: int = T_FRAMES, hidden: int = 128, pose_code: int = 64,
+                 pose_flow: bool = True):
+        super().__init__()
+        if frames != T_FRAMES:
+            raise ValueError("the temporal encoder is laid out for T = 17 (17 -> 8 -> 3 -> 1)")
+        self.config = {"harmonics": harmonics, "frames": frames, "hidden": hidden, "pose_code": pose_code,
+                       "pose_flow": pose_flow}
+        self.pose_flow = pose_flow
+        self.per_coord = 2 * harmonics + 1
+        self.per_point = 3 * self.per_coord
+        taus = torch.arange(frames, dtype=torch.float64) / (frames - 1)
+        self.register_buffer("basis", fourier_basis(taus, harmonics), persistent=False)  # [T, 2N+1]
+        self.pose = nn.Sequential(nn.Linear(3 * NUM_JOINTS, 128), nn.ReLU(), nn.Linear(128, pose_code), nn.ReLU())
+        # the first query-encoder layer on the concatenated descriptor, split by input so that the
+        # per-vertex, per-frame and per-window parts are projected apart and summed by broadcasting
+        # (the same linear map as Linear(concat), without materialising [B, T, V, 98])
+        self.enc_query = nn.Linear(QUERY_FEATURES, hidden)
+        self.enc_posed = nn.Linear(9, hidden, bias=False)
+        self.enc_side = nn.Linear(2, hidden, bias=False)
+        self.enc_code = nn.Linear(pose_code, hidden, bias=False)
+        self.encoder = nn.Sequential(nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        self.temporal = nn.Sequential(
+            nn.Conv1d(hidden, 128, 3, stride=2), nn.ReLU(),
+            nn.Conv1d(128, 128, 3, stride=2), nn.ReLU(),
+            nn.Conv1d(128, self.per_point, 3),
+        )
+        nn.init.zeros_(self.temporal[-1].weight)
+        nn.init.zeros_(self.temporal[-1].bias)
+
+    def forward(self, query, posed, normals, joints, side):
+        b, t, v, _ = posed.shape
+        c = joints[:, :, 0, :].mean(dim=1)  # [B, 3] window centre
+        wrist = joints[:, :, 0, :]  # [B, T, 3]
+        code = self.pose(((joints - wrist.unsqueeze(2)) * SCALE).reshape(b, t, 3 * NUM_JOINTS))  # [B, T, P]
+        # query [V, 23] (shared, as exported) or [B, V, 23] (training: each window its own queries)
+        q = torch.cat([query[..., :3] * SCALE, query[..., 3:]], dim=-1)
+        q = q[None, None] if q.dim() == 2 else q[:, None]
+        pos_c = (posed - c[:, None, None, :]) * SCALE
+        pos_w = (posed - wrist[:, :, None, :]) * SCALE
+        if not self.pose_flow:
+            pos_c, pos_w, normals = pos_c * 0.0, pos_w * 0.0, normals * 0.0
+        onehot = torch.stack([side, 1.0 - side], dim=-1)  # [B, 2]: [1, 0] left, [0, 1] right (the paper)
+        h = (self.enc_query(q)  # [1 or B, 1, V, H]
+             + self.enc_posed(torch.cat([pos_c, pos_w, normals], dim=-1))  # [B, T, V, H]
+             + self.enc_code(code)[:, :, None, :]  # [B, T, 1, H]
+             + self.enc_side(onehot)[:, None, None, :])  # [B, 1, 1, H]
+        h = self.encoder(h)  # [B, T, V, H]
+        h = h.permute(0, 2, 3, 1).reshape(b * v, h.shape[-1], t)  # [B V, H, T]
+        out = self.temporal(h).reshape(b, v, self.per_point) / SCALE  # metres
+        if not self.pose_flow:
+            # without pose flow the "displacement" is the whole trajectory: add the window centre to a0
+            a0 = torch.zeros(3, self.per_coord, dtype=out.dtype)
+            a0[:, 0] = 1.0
+            out = out + (c[:, :, None] * a0[None]).reshape(b, 1, self.per_point)
+        return out
+
+    def displacements(self, coeffs: torch.Tensor) -> torch.Tensor:
+        """Displacements at the T sample times, [B, T, V, 3], from coefficients [B, V, 39]."""
+        b, v, _ = coeffs.shape
+        c = coeffs.reshape(b, v, 3, self.per_coord)
+        return torch.einsum("bvdm,tm->btvd", c, self.basis)
+
+
+def parameter_count(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
