@@ -25,4 +25,26 @@ for name, side in [("palm_detection_full", 192), ("palm_detection_lite", 192), (
         s.run(None, feed)
         t.append((time.perf_counter() - t0) * 1e3)
     out[f"model/{name}"] = float(np.median(t))
+
+
+def median_run(path, feed):
+    s = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    s.run(None, feed)
+    t = []
+    for _ in range(RUNS):
+        t0 = time.perf_counter()
+        s.run(None, feed)
+        t.append((time.perf_counter() - t0) * 1e3)
+    return float(np.median(t))
+
+
+# the learned networks, one window (T = 17) each; the shape flow over all 1360 template vertices
+V = 1360
+rng = np.random.default_rng(0)
+joints = (rng.standard_normal((1, 17, 21, 3)) * 0.05 + [0, 0, 0.5]).astype(np.float32)
+out["model/joint_flow"] = median_run(ROOT / "models/joint_flow/joint_flow.onnx", {
+    "joints": joints, "weights": np.ones((1, 17), np.float32), "init": np.zeros((1, 21, 39), np.float32)})
+out["model/shape_flow"] = median_run(ROOT / "models/shape_flow/shape_flow.onnx", {
+    "query": rng.random((V, 23), dtype=np.float32), "posed": (rng.standard_normal((1, 17, V, 3)) * 0.05 + [0, 0, 0.5]).astype(np.float32),
+    "normals": rng.standard_normal((1, 17, V, 3)).astype(np.float32), "joints": joints, "side": np.zeros((1,), np.float32)})
 print(json.dumps(out))

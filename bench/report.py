@@ -10,6 +10,7 @@ command = sys.argv[2]
 nat = json.loads((d / "native.json").read_text().strip().splitlines()[-1])
 ort = json.loads((d / "ort.json").read_text())
 wasm = json.loads((d / "wasm.json").read_text().strip().splitlines()[-1])
+flow = json.loads((d / "flow_native.json").read_text().strip().splitlines()[-1])
 size = int((d / "wasm_bytes").read_text())
 gz = int((d / "wasm_gz_bytes").read_text())
 cpu = subprocess.run(["sh", "-c", "grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"], capture_output=True, text=True).stdout.strip()
@@ -33,6 +34,27 @@ print("|---|---:|---:|")
 for v in ["full", "lite"]:
     for k in ["track", "detect"]:
         print(f"| {k} ({v}) | {nat[f'frame/{k}_{v}']:.2f} | {wasm[f'tract_wasm/frame/{k}_{v}']:.2f} |")
+print("\n## Learned flow stages (one window of T = 17 samples; the shape flow over all template vertices)\n")
+print("| stage | tract native | onnxruntime | tract wasm (Node) | onnxruntime-web (Node) | tract-wasm / ort-web |")
+print("|---|---:|---:|---:|---:|---:|")
+print(f"| joint flow network | {flow['window/joint_flow_ms']:.2f} | {ort['model/joint_flow']:.2f} | – | {wasm['ort_web/model/joint_flow']:.2f} | – |")
+sw = wasm["tract_wasm/window/shape_flow"]
+print(f"| shape flow network ({flow['sample/vertices']} vertices) | {flow['window/shape_flow_ms']:.2f} | {ort['model/shape_flow']:.2f} | "
+      f"{sw:.2f} (incl. inputs) | {wasm['ort_web/model/shape_flow']:.2f} | {sw / wasm['ort_web/model/shape_flow']:.2f}× |")
+print(f"| shape flow inputs (pose flow of the window, skinning 17 × {flow['sample/vertices']}) | {flow['window/shape_inputs_ms']:.2f} | – | – | – | – |")
+print(f"\nWhole fits of the demo clip ({flow['clip/seconds']:.1f} s, {flow['clip/windows']} windows):\n")
+print("| fit | tract native | tract wasm (Node) |")
+print("|---|---:|---:|")
+for k in ["lpf", "learned", "full"]:
+    print(f"| {k} | {flow[f'fit/{k}_ms']:.1f} | {wasm[f'tract_wasm/fit/{k}']:.1f} |")
+hop = flow["clip/window_hop_s"]
+print(f"\nA window arrives every {hop:.2f} s of video (hop of the window layout on this clip); reconstructing one "
+      f"(joint + shape flow) in tract-wasm takes {(wasm['tract_wasm/fit/full'] - wasm['tract_wasm/fit/lpf']) / max(flow['clip/windows'], 1) / 1e3:.3f} s "
+      f"= {(wasm['tract_wasm/fit/full'] - wasm['tract_wasm/fit/lpf']) / max(flow['clip/windows'], 1) / 1e3 / hop * 100:.1f} % of that.\n")
+print("## Sampling (CPU path)\n")
+print(f"Skinned mesh with shape flow at an arbitrary t, {flow['sample/vertices']} vertices: native {flow['sample/mesh_cpu_ms'] * 1e3:.0f} µs "
+      f"({flow['sample/vertex_samples_per_s'] / 1e6:.1f} M vertex-samples/s), wasm {wasm['tract_wasm/sample/mesh_cpu'] * 1e3:.0f} µs "
+      f"({flow['sample/vertices'] / wasm['tract_wasm/sample/mesh_cpu'] / 1e3:.1f} M vertex-samples/s).")
 print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")
 print("\n## Against the targets\n")
 tl = wasm["tract_wasm/frame/track_lite"]

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Benchmarks Ψ side by side in one run and writes BENCHMARKS.md:
-#   tract native (cargo bench --bench psi), tract wasm+simd128 in Node, onnxruntime (PyPI, 1 thread),
-#   onnxruntime-web (npm, wasm backend, 1 thread), all on models/psi/*.onnx.
+# Benchmarks Ψ and the learned flow stages side by side in one run and writes BENCHMARKS.md:
+#   tract native (cargo bench --bench psi / --bench flow), tract wasm+simd128 in Node, onnxruntime
+#   (PyPI, 1 thread), onnxruntime-web (npm, wasm backend, 1 thread), on the same ONNX files.
 # Run from the repository root: bash bench/run.sh [RUNS]   (default 30 runs per measurement)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -19,6 +19,8 @@ echo "[bench] building the release wasm (profile wasm)"
 WASM_PROFILE=wasm bash scripts/build-wasm.sh
 echo "[bench] tract native"
 FHF_BENCH_RUNS="$runs" flock /tmp/cargo.lock cargo bench --quiet --bench psi > "$out/native.json"
+echo "[bench] flow stages, tract native"
+FHF_BENCH_RUNS="$runs" flock /tmp/cargo.lock cargo bench --quiet --bench flow > "$out/flow_native.json"
 echo "[bench] onnxruntime (Python)"
 "$venv/bin/python" bench/ort_bench.py "$runs" > "$out/ort.json"
 echo "[bench] tract wasm + onnxruntime-web (Node)"

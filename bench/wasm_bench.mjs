@@ -4,7 +4,7 @@
 import fs from 'node:fs';
 import { execFileSync } from 'node:child_process';
 import * as ort from 'onnxruntime-web';
-import { initSync, ModelBench, HandTracker } from '../www/pkg/fourier_hand_flow.js';
+import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 30);
@@ -53,4 +53,50 @@ for (const v of ['full', 'lite']) {
   det.free();
   tr.free();
 }
+// the learned flow stages in tract-wasm: whole fits of the demo clip; per window = difference / windows
+const clip = fs.readFileSync(root + 'www/sample/joints.json', 'utf8');
+const jf = new JointFlow(fs.readFileSync(root + 'models/joint_flow/joint_flow.onnx'));
+const sf = new ShapeFlow(fs.readFileSync(root + 'models/shape_flow/shape_flow.onnx'));
+const few = Math.max(3, Math.min(runs, 7));
+out['tract_wasm/fit/lpf'] = await time(() => HandFlow.fitJoints(clip).free());
+out['tract_wasm/fit/learned'] = await time(() => HandFlow.fitLearned(clip, jf).free());
+{
+  const t = [];
+  for (let i = 0; i < few; i++) {
+    const t0 = performance.now();
+    HandFlow.fitFull(clip, jf, sf).free();
+    t.push(performance.now() - t0);
+  }
+  out['tract_wasm/fit/full'] = median(t);
+}
+const full = HandFlow.fitFull(clip, jf, sf);
+const flowDoc = JSON.parse(full.toJson());
+let windows = 0;
+for (const tr of flowDoc.tracks) for (const sg of tr.segments) windows += sg.windows.filter((w) => w.vertices).length;
+out['clip/windows_with_shape_flow'] = windows;
+out['clip/seconds'] = full.duration;
+out['tract_wasm/window/shape_flow'] = (out['tract_wasm/fit/full'] - out['tract_wasm/fit/learned']) / Math.max(windows, 1);
+let k = 0;
+out['tract_wasm/sample/mesh_cpu'] = await time(() => { k++; full.meshPositions(0.5 + (k % 97) * 0.0371, 0); });
+out['sample/vertices'] = templateVertexCount();
+// onnxruntime-web on the same two networks, one window each
+const V = templateVertexCount();
+const rnd = (n, s = 1, o = 0) => Float32Array.from({ length: n }, (_, i) => o + s * Math.sin(i * 12.9898) * 0.5);
+const joints = new ort.Tensor('float32', rnd(17 * 21 * 3, 0.1), [1, 17, 21, 3]);
+{
+  const s = await ort.InferenceSession.create(fs.readFileSync(root + 'models/joint_flow/joint_flow.onnx'), { executionProviders: ['wasm'] });
+  const feed = { joints, weights: new ort.Tensor('float32', new Float32Array(17).fill(1), [1, 17]), init: new ort.Tensor('float32', new Float32Array(21 * 39), [1, 21, 39]) };
+  out['ort_web/model/joint_flow'] = await time(() => s.run(feed));
+  await s.release();
+}
+{
+  const s = await ort.InferenceSession.create(fs.readFileSync(root + 'models/shape_flow/shape_flow.onnx'), { executionProviders: ['wasm'] });
+  const feed = {
+    query: new ort.Tensor('float32', rnd(V * 23), [V, 23]), posed: new ort.Tensor('float32', rnd(17 * V * 3, 0.1), [1, 17, V, 3]),
+    normals: new ort.Tensor('float32', rnd(17 * V * 3), [1, 17, V, 3]), joints, side: new ort.Tensor('float32', new Float32Array(1), [1]),
+  };
+  out['ort_web/model/shape_flow'] = await time(() => s.run(feed));
+  await s.release();
+}
+full.free();
 console.log(JSON.stringify(out));

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web), and copies
-# the ONNX models of the hand estimator Ψ (models/psi/*.onnx) into www/pkg/models/ so the page
-# fetches them package-relatively.
+# the ONNX models of the hand estimator Ψ (models/psi/*.onnx) and the joint and shape flow networks
+# into www/pkg/models/ so the page fetches them package-relatively.
 #   WASM_PROFILE=<cargo profile>  overrides the profile (default: wasm-dev if Cargo.toml has it,
 #                                 else release)
 set -euo pipefail
@@ -36,6 +36,14 @@ for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmar
   cp "models/psi/$m.onnx" "$tmp/models/"
 done
 cp models/psi/LICENSE-mediapipe-Apache-2.0.txt "$tmp/models/"
+# the learned joint and shape flow networks (ours, trained by models/*/train.py)
+for m in joint_flow shape_flow; do
+  if [ ! -f "models/$m/$m.onnx" ]; then
+    echo "[build-wasm] models/$m/$m.onnx is missing (models/$m/README.md says how to train it)" >&2
+    exit 1
+  fi
+  cp "models/$m/$m.onnx" "$tmp/models/"
+done
 chmod 755 "$tmp/models"
 rm -rf www/pkg
 chmod 755 "$tmp"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# CI smoke test of the joint flow network's whole path: a tiny synthetic data set from the Rust
-# generator, a few training steps in PyTorch (--smoke), ONNX export, and `fhf fit --method learned`
-# loading that ONNX in tract and fitting the demo clip with it.
+# CI smoke test of the learned networks' whole path, joint flow then shape flow: a tiny synthetic
+# data set from the Rust generator, a few training steps in PyTorch (--smoke), ONNX export, and
+# `fhf fit --method learned|full` loading those ONNX files in tract and fitting the demo clip.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
@@ -16,3 +16,11 @@ models/.venv-train/bin/python models/joint_flow/train.py --smoke --data "$tmp/tr
 "$fhf" fit --method learned --joint-flow "$tmp/net/joint_flow.onnx" --joints www/sample/joints.json --out "$tmp/flow.json"
 grep -q '"method":"learned"' "$tmp/flow.json"
 echo "[smoke] joint flow: generate → train → export → tract: ok"
+# shape flow on the pose flow of the smoke joint flow network (frozen), as in training
+"$fhf" shape-dataset --out "$tmp/strain" --sequences 6 --frames 120 --joint-flow "$tmp/net/joint_flow.onnx" --noise models/joint_flow/noise_model.json
+"$fhf" shape-dataset --out "$tmp/sval" --sequences 2 --frames 120 --seed-base 910000 --joint-flow "$tmp/net/joint_flow.onnx" --noise models/joint_flow/noise_model.json
+models/.venv-train/bin/python models/shape_flow/train.py --smoke --data "$tmp/strain" --val "$tmp/sval" --out "$tmp/snet" --threads 2
+"$fhf" fit --method full --joint-flow "$tmp/net/joint_flow.onnx" --shape-flow "$tmp/snet/shape_flow.onnx" --joints www/sample/joints.json --out "$tmp/full.json"
+grep -q '"method":"full"' "$tmp/full.json"
+grep -q '"vertices":\[' "$tmp/full.json"
+echo "[smoke] shape flow: generate → train → export → tract: ok"

@@ -142,7 +142,7 @@ pub struct HandSample {
 /// The whole clip's representation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandFlow {
-    /// "lpf" (and later "learned").
+    /// "lpf", "learned" (joint flow network) or "full" (joint + shape flow networks).
     pub method: String,
     /// Frame rate of the source clip.
     pub fps: f64,
@@ -388,7 +388,12 @@ impl HandFlow {
             return Err(Error::TooFewFrames { found: best, needed: 2 });
         }
         Ok(HandFlow {
-            method: if refiner.is_some() { "learned" } else { "lpf" }.into(),
+            method: match (refiner, shaper) {
+                (Some(_), Some(_)) => "full",
+                (Some(_), None) => "learned",
+                _ => "lpf",
+            }
+            .into(),
             fps: seq.fps,
             frame_count: seq.frames.len(),
             basis,

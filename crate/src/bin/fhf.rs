@@ -1,7 +1,7 @@
 //! `fhf`: the native command line of FourierHandFlow.
 //!
 //! ```text
-//! fhf fit    --joints in.json --out flow.json [--method learned|lpf] [--stride 3] [--harmonics 6]
+//! fhf fit    --joints in.json --out flow.json [--method full|learned|lpf] [--stride 3] [--harmonics 6]
 //! fhf sample --flow flow.json --t SECONDS [--what joints|mesh] [--format json|obj]
 //! fhf export --flow flow.json --out hand.glb [--fps 60] [--morph-fps 30] [--track N|all]
 //! fhf synth  --out joints.json [--seconds 8] [--fps 30] [--seed 1] [--two-hands] [--no-noise] [--truth t.json]
@@ -33,6 +33,9 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Method {
+    /// The full model: learned joint flow plus the shape flow network's per-vertex displacement
+    /// (models/shape_flow/shape_flow.onnx).
+    Full,
     /// The joint flow network refines each window's fit (models/joint_flow/joint_flow.onnx).
     Learned,
     /// Weighted least-squares Fourier fit per window (low-pass filter baseline).
@@ -70,11 +73,14 @@ enum Cmd {
         joints: PathBuf,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, value_enum, default_value = "learned")]
+        #[arg(long, value_enum, default_value = "full")]
         method: Method,
-        /// The joint flow network (ONNX) for --method learned.
+        /// The joint flow network (ONNX) for --method learned and full.
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
+        /// The shape flow network (ONNX) for --method full.
+        #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
+        shape_flow: PathBuf,
         /// Source frames between the 17 samples of a window.
         #[arg(long, default_value_t = 3)]
         stride: usize,
@@ -230,6 +236,9 @@ enum Cmd {
         /// Mesh metrics on every k-th frame.
         #[arg(long, default_value_t = 6)]
         mesh_every: usize,
+        /// The w/o-pose-flow ablation network (`train.py --no-pose-flow`), if trained.
+        #[arg(long)]
+        shape_flow_without_pose: Option<PathBuf>,
         #[arg(long, default_value_t = 40)]
         sequences: u64,
         #[arg(long, default_value_t = 180)]
@@ -301,20 +310,26 @@ fn mesh_output(flow: &HandFlow, t: f64, format: Format) -> AnyResult<String> {
 
 fn run(cli: Cli) -> AnyResult<()> {
     match cli.cmd {
-        Cmd::Fit { joints, out, method, joint_flow, stride, harmonics } => {
+        Cmd::Fit { joints, out, method, joint_flow, shape_flow, stride, harmonics } => {
             let seq = JointSequence::from_json(&read(&joints)?)?;
             let opts = FitOptions { stride, harmonics, ..FitOptions::default() };
             // input errors first, whatever the method
             HandFlow::fit_lpf(&seq, &opts)?;
-            let flow = if method == Method::Learned {
+            let flow = if method == Method::Lpf {
+                HandFlow::fit_lpf(&seq, &opts)?
+            } else {
                 if stride != 3 || harmonics != 6 || opts.window != 17 {
-                    return Err("--method learned is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
+                    return Err("--method learned/full is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
                 }
                 let bytes = std::fs::read(&joint_flow).map_err(|e| format!("cannot read {}: {e}", joint_flow.display()))?;
                 let net = fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, opts.window, harmonics)?;
-                HandFlow::fit(&seq, &opts, Some(&net))?
-            } else {
-                HandFlow::fit_lpf(&seq, &opts)?
+                if method == Method::Full {
+                    let bytes = std::fs::read(&shape_flow).map_err(|e| format!("cannot read {}: {e}", shape_flow.display()))?;
+                    let shaper = fourier_hand_flow::shape_flow::ShapeFlowNet::from_bytes(&bytes, opts.window, harmonics)?;
+                    HandFlow::fit_full(&seq, &opts, Some(&net), Some(&shaper))?
+                } else {
+                    HandFlow::fit(&seq, &opts, Some(&net))?
+                }
             };
             write(&out, flow.to_json().as_bytes())?;
             let windows: usize = flow.tracks.iter().flat_map(|t| &t.segments).map(|s| s.windows.len()).sum();
@@ -400,14 +415,16 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("{n} windows from {sequences} sequences → {}", out.display());
         }
         #[cfg(feature = "psi")]
-        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, sequences, frames, dropout, ablations } => {
+        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn_cli::joint_flow_net(&joint_flow)?;
             let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
             print!("{}", learn_cli::eval_table(&noise, &net, sequences, frames, &rates, ablations)?);
             if shape_flow.as_os_str() != "none" {
                 let shaper = learn_cli::shape_flow_net(&shape_flow)?;
-                print!("\n{}", learn_cli::mesh_table(&noise, &net, &shaper, sequences, frames, mesh_every, &rates)?);
+                let ablation = shape_flow_without_pose.as_deref().map(learn_cli::shape_flow_net).transpose()?;
+                let ablation = ablation.as_ref().map(|a| a as &dyn fourier_hand_flow::flow::WindowShaper);
+                print!("\n{}", learn_cli::mesh_table(&noise, &net, &shaper, ablation, sequences, frames, mesh_every, &rates)?);
             }
         }
         Cmd::ConvertTemplate { glb, out } => {
@@ -641,14 +658,24 @@ mod learn_cli {
         Ok(n)
     }
 
-    pub fn mesh_table(noise: &NoiseModel, net: &dyn WindowRefiner, shaper: &dyn fourier_hand_flow::flow::WindowShaper, sequences: u64, frames: usize, every: usize, rates: &[f32]) -> AnyResult<String> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn mesh_table(
+        noise: &NoiseModel,
+        net: &dyn WindowRefiner,
+        shaper: &dyn fourier_hand_flow::flow::WindowShaper,
+        ablation: Option<&dyn fourier_hand_flow::flow::WindowShaper>,
+        sequences: u64,
+        frames: usize,
+        every: usize,
+        rates: &[f32],
+    ) -> AnyResult<String> {
         use fourier_hand_flow::dataset::shape::{evaluate_meshes, MESH_METHODS};
         let mut s = String::new();
         writeln!(s, "| dropout | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr abs. (mm) | frames |")?;
         writeln!(s, "|---:|---|---:|---:|---:|---:|---:|")?;
         for &r in rates {
-            let errs = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + sequences, frames, every, noise, r, net, shaper)?;
-            for (name, e) in MESH_METHODS.iter().zip(&errs) {
+            let errs = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + sequences, frames, every, noise, r, net, shaper, ablation)?;
+            for (name, e) in MESH_METHODS.iter().zip(&errs).filter(|(_, e)| e.frames() > 0) {
                 writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.1} | {:.2} | {} |", 100.0 * r, e.corr_mm(), e.chamfer_mm(), e.iou_percent(), e.corr_abs_mm(), e.frames())?;
             }
         }

@@ -176,7 +176,32 @@ impl MeshErrors {
 }
 
 /// Method names of [`evaluate_meshes`]' results, in order.
-pub const MESH_METHODS: [&str; 4] = ["per-frame skinned template (raw Ψ joints)", "LPF pose flow", "learned pose flow (w/o shape flow)", "full (learned pose + shape flow)"];
+pub const MESH_METHODS: [&str; 5] = [
+    "per-frame skinned template (raw Ψ joints)",
+    "LPF pose flow",
+    "learned pose flow (w/o shape flow)",
+    "full (learned pose + shape flow)",
+    "w/o pose flow (shape flow alone, ablation)",
+];
+
+/// The mesh of a flow whose windows' `vertices` are whole trajectories (the w/o-pose-flow
+/// ablation): the blended shape flow alone, no skinning.
+fn shape_only_mesh(flow: &HandFlow, side: Handedness, f: usize, out: &mut [f32]) -> Option<Vec3> {
+    let track = flow.tracks.iter().position(|t| t.handedness == side)?;
+    let hand = flow.sample_track(track, f as f64 / flow.fps)?;
+    let seg = &flow.tracks[track].segments[hand.segment];
+    out.iter_mut().for_each(|x| *x = 0.0);
+    let mut tmp = vec![0.0f32; out.len()];
+    for k in 0..2 {
+        let (w, win) = (hand.blend.weights[k], &seg.windows[hand.blend.windows[k]]);
+        if w == 0.0 {
+            continue;
+        }
+        win.vertices.as_ref()?.positions_into(win.tau(hand.time), &mut tmp);
+        out.iter_mut().zip(&tmp).for_each(|(o, x)| *o += w * x);
+    }
+    Some(hand.observation.joints[ROOT_JOINT])
+}
 
 /// The flow's mesh of `side` at frame `f` and its root joint.
 fn flow_mesh(flow: &HandFlow, side: Handedness, f: usize, out: &mut [f32]) -> Option<Vec3> {
@@ -186,7 +211,9 @@ fn flow_mesh(flow: &HandFlow, side: Handedness, f: usize, out: &mut [f32]) -> Op
     Some(hand.observation.joints[ROOT_JOINT])
 }
 
-/// Evaluates the four methods of [`MESH_METHODS`] on test sequences, every `every`-th frame.
+/// Evaluates the methods of [`MESH_METHODS`] on test sequences, every `every`-th frame (the
+/// ablation only with its network, `without_pose`, trained by `train.py --no-pose-flow`).
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_meshes(
     seeds: impl Iterator<Item = u64>,
     frames: usize,
@@ -195,14 +222,16 @@ pub fn evaluate_meshes(
     extra_dropout: f32,
     refiner: &dyn WindowRefiner,
     shaper: &dyn WindowShaper,
-) -> crate::Result<[MeshErrors; 4]> {
+    without_pose: Option<&dyn WindowShaper>,
+) -> crate::Result<[MeshErrors; 5]> {
     let opts = FitOptions::default();
-    let mut out: [MeshErrors; 4] = Default::default();
+    let mut out: [MeshErrors; 5] = Default::default();
     for seed in seeds {
         let seq = make_sequence(seed, frames, 30.0, 0.3);
         let obs: JointSequence = observe(&seq, noise, seed, extra_dropout);
         let lpf = HandFlow::fit_lpf(&obs, &opts).ok();
         let full = HandFlow::fit_full(&obs, &opts, Some(refiner), Some(shaper)).ok();
+        let ablation = without_pose.and_then(|s| HandFlow::fit_full(&obs, &opts, Some(refiner), Some(s)).ok());
         let pose_only = full.clone().map(|mut f| {
             f.tracks.iter_mut().flat_map(|t| &mut t.segments).flat_map(|s| &mut s.windows).for_each(|w| w.vertices = None);
             f
@@ -227,13 +256,75 @@ pub fn evaluate_meshes(
                     skin(template, &bones, &mut buf, None);
                     Some((buf.clone(), root - j[ROOT_JOINT]))
                 });
+                let abl = ablation.as_ref().and_then(|fl| shape_only_mesh(fl, *side, f, &mut buf).map(|r| (buf.clone(), root - r)));
                 let mut mesh_of = |flow: &Option<HandFlow>| flow.as_ref().and_then(|fl| flow_mesh(fl, *side, f, &mut buf).map(|r| (buf.clone(), root - r)));
-                let preds = [raw_mesh, mesh_of(&lpf), mesh_of(&pose_only), mesh_of(&full)];
-                for (e, p) in out.iter_mut().zip(&preds) {
+                let preds = [raw_mesh, mesh_of(&lpf), mesh_of(&pose_only), mesh_of(&full), abl];
+                for (i, (e, p)) in out.iter_mut().zip(&preds).enumerate() {
+                    if i == 4 && without_pose.is_none() {
+                        continue;
+                    }
                     e.add(&sealer, p.as_ref().map(|(m, s)| (&m[..], *s)), truth, &truth_tris, &truth_samples, sample_seed);
                 }
             }
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::TEST_SEED_BASE;
+    use crate::fourier::{Basis, FourierFlow};
+
+    struct Keep;
+    impl WindowRefiner for Keep {
+        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> crate::Result<FourierFlow> {
+            Ok(init.clone())
+        }
+    }
+    struct Zero;
+    impl WindowShaper for Zero {
+        fn shape(&self, inputs: &ShapeInputs) -> crate::Result<FourierFlow> {
+            Ok(FourierFlow::zeros(Basis::new(6), inputs.vertices))
+        }
+    }
+
+    #[test]
+    fn mesh_evaluation_is_consistent() {
+        let noise = NoiseModel::default_model();
+        let e = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + 2, 90, 15, &noise, 0.0, &Keep, &Zero, None).unwrap();
+        // zero displacement: the full model is the pose flow; Keep = LPF
+        assert_eq!(e[2], e[3]);
+        assert_eq!(e[1], e[2]);
+        assert_eq!(e[4].frames(), 0);
+        for m in &e[..4] {
+            assert!(m.frames() > 0 && m.iou_percent() > 5.0 && m.iou_percent() < 100.0, "{m:?}");
+            assert!(m.chamfer_mm() > 0.1 && m.chamfer_mm() < m.corr_mm() + 1e-9, "CD ≤ L1-Corr: {m:?}");
+        }
+        // the LPF flow beats the noisy per-frame template in correspondence
+        assert!(e[1].corr_mm() < e[0].corr_mm(), "{:?} vs {:?}", e[1], e[0]);
+    }
+
+    #[test]
+    fn writer_stores_the_documented_shapes() {
+        let dir = std::env::temp_dir().join(format!("fhf-shape-{}", std::process::id()));
+        let mut w = ShapeWindowWriter::create(&dir, 1).unwrap();
+        let seq = make_sequence(5, 120, 30.0, 0.0);
+        let obs = observe(&seq, &NoiseModel::default_model(), 5, 0.0);
+        let flow = HandFlow::fit(&obs, &FitOptions::default(), Some(&Keep)).unwrap();
+        w.add(&seq, &flow).unwrap();
+        let n = w.finish().unwrap();
+        assert!(n >= 2, "{n} windows");
+        let len = |f: &str| std::fs::metadata(dir.join(f)).unwrap().len() as usize / 4;
+        let s = QUERIES_PER_WINDOW;
+        assert_eq!(len("query.f32"), n * s * QUERY_FEATURES);
+        for f in ["posed.f32", "normals.f32", "truth.f32"] {
+            assert_eq!(len(f), n * 17 * s * 3, "{f}");
+        }
+        assert_eq!(len("joints.f32"), n * 17 * 21 * 3);
+        assert_eq!(len("truth_joints.f32"), n * 17 * 21 * 3);
+        assert_eq!(len("side.f32"), n);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

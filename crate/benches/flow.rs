@@ -1,0 +1,68 @@
+//! Flow benchmark (native): the learned stages per window (joint flow network, pose-flow inputs of
+//! the shape flow, shape flow network, all in tract), whole fits of the demo clip (LPF, learned,
+//! full), and CPU sampling of the skinned mesh with shape flow (vertex-samples per second).
+//! Prints one JSON object for `bash bench/run.sh`. Run: `cargo bench --bench flow`.
+
+use fourier_hand_flow::flow::{ShapeInputs, WindowRefiner, WindowShaper};
+use fourier_hand_flow::joint_flow::JointFlowNet;
+use fourier_hand_flow::shape_flow::ShapeFlowNet;
+use fourier_hand_flow::{FitOptions, HandFlow, HandTemplate, JointSequence};
+use std::path::Path;
+use std::time::Instant;
+
+fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[runs / 2]
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let bench = std::env::args().any(|a| a == "--bench");
+    let runs: usize = if bench { std::env::var("FHF_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(30) } else { 1 };
+    let opts = FitOptions::default();
+    let jf = JointFlowNet::from_bytes(&std::fs::read(root.join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
+    let sf = ShapeFlowNet::from_bytes(&std::fs::read(root.join("models/shape_flow/shape_flow.onnx")).unwrap(), 17, 6).unwrap();
+    let seq = JointSequence::from_json(&std::fs::read_to_string(root.join("www/sample/joints.json")).unwrap()).unwrap();
+    let mut out = serde_json::Map::new();
+    let lpf = HandFlow::fit_lpf(&seq, &opts).unwrap();
+    let full = HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap();
+    let windows: usize = full.tracks.iter().flat_map(|t| &t.segments).map(|s| s.windows.len()).sum();
+    out.insert("clip/seconds".into(), full.duration().into());
+    out.insert("clip/windows".into(), windows.into());
+    out.insert("clip/window_hop_s".into(), (full.duration() / windows.max(1) as f64).into());
+    // one window's learned stages
+    let tr = &full.tracks[0];
+    let w = &lpf.tracks[0].segments[0].windows[0];
+    let samples = vec![0.0f32; 17 * 21 * 3];
+    let weights = vec![1.0f32; 17];
+    out.insert("window/joint_flow_ms".into(), median_ms(runs, || drop(jf.refine(&samples, &weights, &w.joints).unwrap())).into());
+    let template = HandTemplate::builtin_ref(tr.handedness);
+    out.insert("window/shape_inputs_ms".into(), median_ms(runs, || drop(ShapeInputs::of_window(template, &w.joints, tr.scale, 17).unwrap())).into());
+    let inputs = ShapeInputs::of_window(template, &w.joints, tr.scale, 17).unwrap();
+    out.insert("window/shape_flow_ms".into(), median_ms(runs, || drop(sf.shape(&inputs).unwrap())).into());
+    out.insert("fit/lpf_ms".into(), median_ms(runs, || drop(HandFlow::fit_lpf(&seq, &opts).unwrap())).into());
+    out.insert("fit/learned_ms".into(), median_ms(runs, || drop(HandFlow::fit(&seq, &opts, Some(&jf)).unwrap())).into());
+    out.insert("fit/full_ms".into(), median_ms(runs.min(5).max(1), || drop(HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap())).into());
+    // CPU sampling: one skinned mesh with shape flow at a time between frames
+    let v = template.vertex_count();
+    let mut pos = vec![0.0f32; 3 * v];
+    let mut k = 0u32;
+    let per_mesh = median_ms(runs * 20, || {
+        k += 1;
+        let t = 0.5 + f64::from(k % 97) * 0.0371;
+        let hand = full.sample_track(0, t).unwrap();
+        full.mesh(template, &hand, &mut pos, None).unwrap();
+    });
+    out.insert("sample/mesh_cpu_ms".into(), per_mesh.into());
+    out.insert("sample/vertex_samples_per_s".into(), (v as f64 / (per_mesh * 1e-3)).into());
+    out.insert("sample/vertices".into(), v.into());
+    println!("{}", serde_json::Value::Object(out));
+}
