@@ -1,0 +1,67 @@
+"""Writes the models/MANIFEST.json entry of a trained network from its ONNX file and metrics.json.
+
+    models/.venv-train/bin/python models/learned_manifest.py shape_flow
+
+Keeps every other entry as it is. The entry records the sha256, size, input/output shapes (read from
+the ONNX graph), the training configuration and the validation metrics, so the file is reproducible by
+re-running the recorded command on the recorded data seeds.
+"""
+import hashlib
+import json
+import pathlib
+import sys
+
+import onnx
+
+ROOT = pathlib.Path(__file__).resolve().parent
+WHAT = {
+    "joint_flow": "joint flow network (graph conv + temporal conv + MLP refining each window's LPF Fourier coefficients)",
+    "shape_flow": "shape flow network (per-vertex query encoder + temporal conv to 39 Fourier coefficients of a displacement flow added to the pose flow)",
+}
+DATA = {
+    "shape_flow": "fhf shape-dataset with the frozen joint flow network: data/shape_train = 2000 sequences, seeds 500000..501999; "
+                  "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
+}
+
+
+def dims(value_info):
+    return [d.dim_param if d.dim_param else d.dim_value for d in value_info.type.tensor_type.shape.dim]
+
+
+def main(name: str) -> None:
+    onnx_path = ROOT / name / f"{name}.onnx"
+    metrics = json.loads((ROOT / name / "metrics.json").read_text())
+    graph = onnx.load(str(onnx_path)).graph
+    data = onnx_path.read_bytes()
+    cfg = metrics["config"]
+    cmd = f"models/{name}/train.py --data {cfg['data']} --val {cfg['val']} --out models/{name} --max-minutes {cfg['max_minutes']:g} --threads {cfg['threads']} --seed {cfg['seed']}"
+    entry = {
+        "file": f"{name}/{name}.onnx",
+        "what": WHAT[name],
+        "sha256": hashlib.sha256(data).hexdigest(),
+        "bytes": len(data),
+        "source": {
+            "trained_by": f"models/{name}/train.py (this repository)",
+            "licence": "MIT OR Apache-2.0 (the project's)",
+            "data": DATA.get(name, cfg["data"]),
+            "training_seed": cfg["seed"],
+            "config": cfg,
+            "model_config": metrics["model_config"],
+        },
+        "metrics": {k: metrics[k] for k in metrics if k.startswith("val_")}
+        | {k: metrics[k] for k in ("epochs_run", "best_epoch", "train_seconds", "parameters") if k in metrics},
+        "inputs": [{"name": i.name, "shape": dims(i)} for i in graph.input],
+        "outputs": [{"name": o.name, "shape": dims(o)} for o in graph.output],
+        "made_by": cmd,
+    }
+    path = ROOT / "MANIFEST.json"
+    manifest = json.loads(path.read_text())
+    assets = [a for a in manifest["assets"] if a["file"] != entry["file"]]
+    assets.append(entry)
+    manifest["assets"] = assets
+    path.write_text(json.dumps(manifest, indent=2) + "\n")
+    print(f"{entry['file']}: {entry['bytes']} bytes, sha256 {entry['sha256'][:16]}…")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
