@@ -172,6 +172,28 @@ pub fn crop(image: &Rgb32FImage, rect: &RotatedRect, size: u32, border: Border) 
     out.into_raw().into_iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) / 255.0).collect()
 }
 
+/// [`crop`] with [`Border::Replicate`] straight from an 8-bit frame: only the pixels under the
+/// rect's bounding box (plus the bilinear taps) are converted to f32. The result equals cropping
+/// the whole converted frame: inside the image the patch holds every pixel the warp reads, and
+/// where the rect leaves the image the patch's edge is the image's edge, so replication agrees.
+#[must_use]
+pub fn crop_patch(image: &image::RgbImage, rect: &RotatedRect, size: u32) -> Vec<f32> {
+    let (w, h) = image.dimensions();
+    let pts = [rect.to_image(0.0, 0.0), rect.to_image(1.0, 0.0), rect.to_image(0.0, 1.0), rect.to_image(1.0, 1.0)];
+    let span = |k: usize, n: u32| {
+        let (lo, hi) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[k]), b.max(p[k])));
+        let last = n.saturating_sub(1) as f32;
+        let a = (lo.floor() - 2.0).clamp(0.0, last) as u32;
+        let b = ((hi.ceil() + 3.0).clamp(0.0, n as f32) as u32).max(a + 1);
+        (a, b)
+    };
+    let ((x0, x1), (y0, y1)) = (span(0, w), span(1, h));
+    let patch = image::imageops::crop_imm(image, x0, y0, x1 - x0, y1 - y0).to_image();
+    let patch: Rgb32FImage = image::buffer::ConvertBuffer::convert(&patch);
+    let shifted = RotatedRect { cx: rect.cx - x0 as f32, cy: rect.cy - y0 as f32, ..*rect };
+    crop(&patch, &shifted, size, Border::Replicate)
+}
+
 /// The square that letterboxes the whole image (palm detection input).
 #[must_use]
 pub fn letterbox_rect(width: u32, height: u32) -> RotatedRect {
@@ -209,6 +231,30 @@ mod tests {
         assert_eq!(t.len(), 64 * 64 * 3);
         assert!((t[(10 * 64 + 20) * 3] - 80.0 / 255.0).abs() < 1e-6);
         assert!((t[(10 * 64 + 20) * 3 + 1] - 40.0 / 255.0).abs() < 1e-6);
+    });
+
+    crate::core_test!(patch_crop_equals_the_crop_of_the_whole_frame, {
+        let mut rng = crate::testing::SeededRng::new(11);
+        let img = image::RgbImage::from_fn(120, 90, |x, y| image::Rgb([(x * 2 + y) as u8, (y * 3) as u8, ((x * y) % 251) as u8]));
+        let full: Rgb32FImage = image::buffer::ConvertBuffer::convert(&img);
+        let mut rects = vec![
+            RotatedRect { cx: 60.0, cy: 45.0, w: 40.0, h: 40.0, rotation: 0.0 },
+            RotatedRect { cx: 5.0, cy: 80.0, w: 50.0, h: 50.0, rotation: 0.7 },
+            RotatedRect { cx: -40.0, cy: 20.0, w: 30.0, h: 30.0, rotation: -1.2 },
+            RotatedRect { cx: 118.3, cy: 2.7, w: 200.0, h: 200.0, rotation: 2.9 },
+        ];
+        for _ in 0..20 {
+            let s = rng.range(10.0, 160.0);
+            rects.push(RotatedRect { cx: rng.range(-10.0, 130.0), cy: rng.range(-10.0, 100.0), w: s, h: s, rotation: rng.range(-3.0, 3.0) });
+        }
+        for r in &rects {
+            let (a, b) = (crop(&full, r, 32, Border::Replicate), crop_patch(&img, r, 32));
+            let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+            // equal up to one 8-bit level where a 1/32-pixel position rounds the other way
+            assert!(worst <= 1.0 / 255.0 + 1e-6, "{r:?}: {worst}");
+            let same = a.iter().zip(&b).filter(|(x, y)| x == y).count();
+            assert!(same as f32 >= 0.999 * a.len() as f32, "{r:?}: {same} of {}", a.len());
+        }
     });
 
     crate::core_test!(projection_inverts_the_crop_mapping, {

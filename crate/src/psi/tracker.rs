@@ -8,7 +8,7 @@
 use super::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
 use super::models::OnnxModel;
 use super::palm::{anchors, decode, weighted_nms, PALM_INPUT};
-use super::roi::{crop, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect};
+use super::roi::{crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect};
 use super::PsiError;
 use crate::template::Handedness;
 use glam::Vec3;
@@ -142,6 +142,11 @@ impl HandTracker {
     /// Runs the landmark model in one ROI.
     pub fn landmarks_in(&self, image: &Rgb32FImage, roi: &RotatedRect) -> Result<HandLandmarks, PsiError> {
         let input = crop(image, roi, LANDMARK_INPUT as u32, Border::Replicate);
+        self.landmarks_from_crop(input, roi, image.dimensions())
+    }
+
+    /// The landmark model on an already cropped ROI of a `w × h` frame.
+    fn landmarks_from_crop(&self, input: Vec<f32>, roi: &RotatedRect, (w, h): (u32, u32)) -> Result<HandLandmarks, PsiError> {
         let out = self.landmark.run(input)?;
         let image_landmarks = project_landmarks(&out[0], roi, LANDMARK_INPUT as f32);
         let world = rotate_world(&out[3], roi.rotation);
@@ -149,7 +154,6 @@ impl HandTracker {
         // MediaPipe's label is for mirrored input; raw camera frames swap it
         let label_left = p_left_label > 0.5;
         let handedness = if label_left != self.opts.mirrored { Handedness::Right } else { Handedness::Left };
-        let (w, h) = image.dimensions();
         let k = self.opts.intrinsics.unwrap_or_else(|| Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG));
         let joints = place_in_camera(&world, &image_landmarks, &k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5));
         Ok(HandLandmarks {
@@ -169,12 +173,17 @@ impl HandTracker {
         if w < 8 || h < 8 {
             return Err(PsiError::Input(format!("{w}×{h} is too small an image")));
         }
-        let image: &Rgb32FImage = &image::buffer::ConvertBuffer::convert(image);
+        if u64::from(w) * u64::from(h) > MAX_FRAME_PIXELS {
+            return Err(PsiError::Input(format!("a {w}×{h} frame is too large (at most {MAX_FRAME_PIXELS} pixels): scale it down")));
+        }
         let mut timing = FrameTiming::default();
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
-        if rois.len() < self.opts.max_hands {
+        // the whole frame in f32 only when the palm model needs it; tracking frames convert just the
+        // pixels under each ROI (crop_patch: the same crop, a fraction of the conversion work)
+        let full: Option<Rgb32FImage> = (rois.len() < self.opts.max_hands).then(|| image::buffer::ConvertBuffer::convert(image));
+        if let Some(f32_image) = &full {
             timing.palm_runs += 1;
-            for r in self.detect_palms(image)? {
+            for r in self.detect_palms(f32_image)? {
                 if rois.len() >= self.opts.max_hands {
                     break;
                 }
@@ -186,7 +195,11 @@ impl HandTracker {
         let mut hands: Vec<HandLandmarks> = Vec::new();
         for roi in &rois {
             timing.landmark_runs += 1;
-            let hand = self.landmarks_in(image, roi)?;
+            let input = match &full {
+                Some(f32_image) => crop(f32_image, roi, LANDMARK_INPUT as u32, Border::Replicate),
+                None => crop_patch(image, roi, LANDMARK_INPUT as u32),
+            };
+            let hand = self.landmarks_from_crop(input, roi, (w, h))?;
             if hand.score < self.opts.min_presence {
                 continue;
             }
@@ -211,12 +224,41 @@ impl HandTracker {
     }
 }
 
+/// Largest frame Ψ takes, in pixels (4096 × 4096; a 4K video frame is 8.3 M): the f32 copy of a
+/// frame costs 12 bytes a pixel, and in wasm32 an allocation failure is an abort, not an error.
+pub const MAX_FRAME_PIXELS: u64 = 4096 * 4096;
+
 /// Validates an RGBA buffer and drops its alpha.
 pub fn rgba_to_rgb(width: u32, height: u32, rgba: &[u8]) -> Result<RgbImage, PsiError> {
-    let want = (width as usize) * (height as usize) * 4;
-    if width == 0 || height == 0 || rgba.len() != want {
+    // u64: on wasm32 `width × height × 4` in usize overflows for frames of 2³⁰ pixels and more
+    let pixels = u64::from(width) * u64::from(height);
+    if width == 0 || height == 0 {
+        return Err(PsiError::Input(format!("a {width}×{height} frame is empty")));
+    }
+    if pixels > MAX_FRAME_PIXELS {
+        return Err(PsiError::Input(format!("a {width}×{height} frame is too large ({pixels} pixels, at most {MAX_FRAME_PIXELS}): scale it down")));
+    }
+    let want = pixels * 4;
+    if rgba.len() as u64 != want {
         return Err(PsiError::Input(format!("an RGBA buffer of {width}×{height} needs {want} bytes, got {}", rgba.len())));
     }
     let img = image::RgbaImage::from_raw(width, height, rgba.to_vec()).ok_or_else(|| PsiError::Input("bad RGBA buffer".into()))?;
     Ok(image::DynamicImage::ImageRgba8(img).to_rgb8())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    crate::core_test!(rgba_buffers_of_the_wrong_size_are_errors, {
+        assert_eq!(rgba_to_rgb(2, 2, &[7; 16]).unwrap().dimensions(), (2, 2));
+        for (w, h, n) in [(2, 2, 15), (2, 2, 12), (0, 4, 0), (4, 0, 0), (0, 0, 0)] {
+            assert!(matches!(rgba_to_rgb(w, h, &vec![0; n]), Err(PsiError::Input(_))), "{w}×{h}, {n} bytes");
+        }
+        // 65536 × 16384 × 4 = 2³² wraps to 0 in wasm32's usize: an empty buffer must not pass
+        for (w, h) in [(65_536, 16_384), (u32::MAX, u32::MAX), (4097, 4096)] {
+            let e = rgba_to_rgb(w, h, &[]).unwrap_err().to_string();
+            assert!(e.contains("too large"), "{w}×{h}: {e}");
+        }
+    });
 }
