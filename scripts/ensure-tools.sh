@@ -57,8 +57,8 @@ else
   as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y ffmpeg
 fi
 
-if [ -d node_modules/playwright-core ]; then
-  echo "[setup] node_modules/playwright-core: present"
+if [ -d node_modules/playwright-core ] && [ -d node_modules/wasm-feature-detect ]; then
+  echo "[setup] node_modules (playwright-core, wasm-feature-detect): present"
 elif [ -f package-lock.json ]; then
   echo "[setup] npm ci"
   npm ci --no-audit --no-fund

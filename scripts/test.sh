@@ -13,6 +13,13 @@ bash scripts/ensure-tools.sh
 stage "cargo test --all-targets (native)"
 flock /tmp/cargo.lock cargo test --all-targets
 
+# fuzzing the parsers (scripts/fuzz.sh: nightly + cargo-fuzz, installed when missing): on in CI
+# (.ci/run sets FHF_FUZZ=1, FHF_FUZZ_SECONDS=20), off by default locally
+if [ "${FHF_FUZZ:-0}" = 1 ]; then
+  stage "fuzz the parsers (${FHF_FUZZ_SECONDS:-20} s per target)"
+  bash scripts/fuzz.sh "${FHF_FUZZ_SECONDS:-20}"
+fi
+
 stage "joint flow network smoke: synthetic data → PyTorch steps → ONNX → tract"
 bash scripts/smoke-joint-flow.sh
 
@@ -31,12 +38,16 @@ if [ ! -f www/sample/joints.json ]; then
   bash scripts/make-sample.sh
 fi
 
+# the npm package: the same SIMD build plus the non-SIMD core build (its own target dir, incremental), fast profile
+stage "build the npm package (pkg/: SIMD and non-SIMD wasm, models)"
+WASM_PROFILE=wasm-dev bash scripts/build-package.sh
+
 # both JS suites run even when the first fails, so one run shows every failure
 failed=()
-stage "node --test tests/node/ (wasm API in Node)"
+stage "node --test tests/node/ (wasm API and npm package in Node)"
 node --test tests/node/*.test.mjs || failed+=("tests/node")
 
-stage "node --test tests/browser/ (demo page in headless Chromium)"
+stage "node --test tests/browser/ (demo page and three.js example in headless Chromium)"
 node --test tests/browser/*.test.mjs || failed+=("tests/browser")
 
 if [ "${#failed[@]}" -gt 0 ]; then

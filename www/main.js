@@ -34,6 +34,7 @@ const ui = {
   sourceName: $('source-name'),
   sources: [...document.querySelectorAll('input[name="source"]')],
   model: $('model'),
+  method: $('method'),
   hudT: $('hud-t'),
   hudFps: $('hud-fps'),
   hudDraw: $('hud-draw'),
@@ -118,6 +119,8 @@ const state = {
   models: {},
   /** The albedo texture both renderers use: { name, width, height, rgba, decodeMs, uploadMs }. */
   texture: null,
+  /** How joints become the flow of the sample and uploads: 'raw' | 'lpf' | 'learned' | 'full'. */
+  method: 'lpf',
 };
 
 function newLive() {
@@ -258,6 +261,110 @@ async function fetchWithProgress(url, onProgress) {
 
 const nextFrame = () => new Promise((r) => requestAnimationFrame(() => r()));
 const mb = (bytes) => (bytes / 1e6).toFixed(1);
+
+// ---------------------------------------------------------------------------------------------
+// fitting methods: raw (per-frame joints), LPF, learned (joint flow network), full (+ shape flow)
+
+const nets = new Map(); // 'joint_flow' | 'shape_flow' → JointFlow | ShapeFlow
+const NET_FILES = { joint_flow: 'joint flow network', shape_flow: 'shape flow network' };
+
+/** Loads a learned network from pkg/models/ (once), with the loading overlay's progress bar. */
+async function loadNet(name) {
+  if (nets.has(name)) return nets.get(name);
+  const Net = name === 'joint_flow' ? wasm.JointFlow : wasm.ShapeFlow;
+  if (!Net) throw new Error('this build of the wasm core has no learned networks: rebuild it with scripts/build-wasm.sh');
+  const what = NET_FILES[name];
+  ui.loading.hidden = false;
+  try {
+    progress(`Loading the ${what}…`, 0);
+    let bytes;
+    try {
+      bytes = await fetchWithProgress(new URL(`./pkg/models/${name}.onnx`, import.meta.url), (f) => progress(`Loading the ${what}… ${Math.round(f * 100)}%`, f));
+    } catch (e) {
+      throw new Error(`the ${what} (pkg/models/${name}.onnx) is not available: ${messageOf(e)}`);
+    }
+    progress(`Preparing the ${what}…`, 1);
+    await nextFrame();
+    const net = new Net(new Uint8Array(bytes));
+    nets.set(name, net);
+    return net;
+  } finally {
+    ui.loading.hidden = true;
+  }
+}
+
+/** The networks a method needs, loaded. */
+async function netsFor(method) {
+  if (method === 'learned') return [await loadNet('joint_flow')];
+  if (method === 'full') return [await loadNet('joint_flow'), await loadNet('shape_flow')];
+  return [];
+}
+
+/**
+ * "raw": the per-frame joints themselves, no temporal model. A flow of one constant window per
+ * frame (a₀ = the joints, 1.02 frames long, one frame apart: at most two overlap, as the renderer
+ * needs), on the tracks and hand scales of the LPF fit (which also validates the document).
+ */
+function rawFlow(doc) {
+  const lpf = HandFlow.fitJoints(JSON.stringify(doc));
+  const flowDoc = JSON.parse(lpf.toJson());
+  lpf.free();
+  const per = 2 * flowDoc.harmonics + 1;
+  const fps = doc.fps;
+  for (const track of flowDoc.tracks) {
+    const seen = [];
+    doc.frames.forEach((f, i) => {
+      const mine = f.hands.filter((h) => h.handedness.toLowerCase() === track.handedness);
+      if (!mine.length) return;
+      seen.push([i, mine.reduce((a, b) => ((b.score ?? 1) > (a.score ?? 1) ? b : a))]);
+    });
+    const windows = seen.map(([i, h]) => {
+      const joints = new Array(21 * 3 * per).fill(0);
+      h.joints.forEach((p, j) => p.forEach((v, d) => (joints[(3 * j + d) * per] = v)));
+      return { t0: (i - 0.51) / fps, span: 1.02 / fps, score: h.score ?? 1, joints, vertices: null };
+    });
+    track.segments = [{ t_start: seen[0][0] / fps, t_end: seen[seen.length - 1][0] / fps, windows }];
+  }
+  flowDoc.method = 'raw';
+  flowDoc.extrapolation = 0.5 / fps;
+  return HandFlow.fromJson(JSON.stringify(flowDoc));
+}
+
+/** Fits a joints document ({fps, frames} or its JSON text) with a method (default: the switch's). */
+async function fitJointsDoc(doc, method = state.method) {
+  const text = typeof doc === 'string' ? doc : JSON.stringify(doc);
+  const [joint, shape] = await netsFor(method);
+  if (method === 'raw') {
+    HandFlow.fitJoints(text).free(); // the core's validation and messages first
+    return rawFlow(typeof doc === 'string' ? JSON.parse(doc) : doc);
+  }
+  if (method === 'learned') return HandFlow.fitLearned(text, joint);
+  if (method === 'full') return HandFlow.fitFull(text, joint, shape);
+  return HandFlow.fitJoints(text);
+}
+
+/** The method switch: loads what it needs (a failure keeps the previous method) and refits. */
+async function setMethod(method) {
+  const previous = state.method;
+  if (ui.method.value !== method) ui.method.value = method;
+  try {
+    await netsFor(method);
+  } catch (e) {
+    ui.method.value = previous;
+    showError(new Error(`Method ${method}: ${messageOf(e)}`), { fatal: false });
+    return false;
+  }
+  state.method = method;
+  document.body.dataset.method = method;
+  try {
+    if (state.source === 'sample') await showJointsDoc();
+    else if (state.source === 'upload' && state.upload.result && ['done', 'error'].includes(state.upload.status)) await showUploadResult(state.session);
+  } catch (e) {
+    showError(new Error(`Method ${method}: ${messageOf(e)}`), { fatal: false });
+    return false;
+  }
+  return true;
+}
 
 // ---------------------------------------------------------------------------------------------
 // flow and renderer
@@ -492,7 +599,11 @@ async function selectSource(source, { files = null } = {}) {
   ui.mediaFrame.classList.remove('mirrored');
   clear2d();
   if (source === 'sample') {
-    showJointsDoc();
+    try {
+      await showJointsDoc();
+    } catch (e) {
+      showError(new Error(`${state.joints.name}: ${messageOf(e)}`), { fatal: false });
+    }
     return;
   }
   dropFlow();
@@ -512,10 +623,16 @@ async function selectSource(source, { files = null } = {}) {
   }
 }
 
-/** "Sample": the bundled clip, or the joints file opened last. */
-function showJointsDoc() {
+/** "Sample": the bundled clip, or the joints file opened last, fitted with the chosen method. */
+async function showJointsDoc() {
+  const session = state.session;
   const { text, name } = state.joints;
-  useFlow(HandFlow.fitJoints(text), name);
+  const flow = await fitJointsDoc(text);
+  if (session !== state.session || state.source !== 'sample') {
+    flow.free();
+    return;
+  }
+  useFlow(flow, name);
   setControlsEnabled(true);
   applyView();
   draw();
@@ -1209,7 +1326,11 @@ async function showUploadResult(session) {
   const t0 = performance.now();
   let flow;
   try {
-    flow = HandFlow.fitJoints(JSON.stringify({ fps: fitFps, frames }));
+    flow = await fitJointsDoc({ fps: fitFps, frames });
+    if (session !== state.session) {
+      flow.free();
+      return;
+    }
   } catch (e) {
     // e.g. each hand in one frame only: show the tracked frames without a flow
     up.status = 'error';
@@ -1446,6 +1567,7 @@ function bindControls() {
       if (!again || (radio.value === 'webcam' && !state.live.running)) selectSource(radio.value);
     });
   }
+  ui.method.addEventListener('change', () => setMethod(ui.method.value));
   ui.model.addEventListener('change', () => {
     if (state.source === 'webcam') selectSource('webcam');
     else if (state.source === 'upload' && state.upload.files) selectSource('upload', { files: state.upload.files });
@@ -1468,10 +1590,10 @@ function bindControls() {
   });
 
   // your own clip: file picker or drop
-  const openText = (text, name) => {
+  const openText = async (text, name) => {
     let flow;
     try {
-      flow = HandFlow.fitJoints(text);
+      flow = await fitJointsDoc(text);
     } catch (e) {
       showError(new Error(`${name}: ${messageOf(e)}`), { fatal: false });
       return;
@@ -1623,6 +1745,10 @@ async function main() {
     },
     trackers,
     selectSource: (s, files) => selectSource(s, { files }),
+    setMethod,
+    get method() {
+      return state.method;
+    },
     setTime: (t) => {
       setTime(t);
       ui.scrubber.value = String(state.t);
@@ -1667,7 +1793,9 @@ async function main() {
 
   progress('Fitting Fourier windows…', 0.85);
   await nextFrame();
-  const flow = HandFlow.fitJoints(jointsText);
+  state.method = ui.method.value;
+  document.body.dataset.method = state.method;
+  const flow = await fitJointsDoc(jointsText);
 
   progress('Uploading to the GPU…', 0.95);
   await nextFrame();

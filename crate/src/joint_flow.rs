@@ -2,7 +2,7 @@
 //! samples (graph convolution over the skeleton, temporal convolution, MLP), as the paper's
 //! joint flow network does. Trained by `models/joint_flow/train.py`; ONNX inputs `joints`
 //! [1, 17, 21, 3], `weights` [1, 17], `init` [1, 21, 39]; output `coeffs` [1, 21, 39].
-//! This and `psi::models` are the only modules that use tract.
+//! This, `shape_flow` and `psi::models` are the only modules that use tract.
 
 use crate::error::{Error, Result};
 use crate::flow::WindowRefiner;

@@ -212,7 +212,9 @@ fn flow_mesh(flow: &HandFlow, side: Handedness, f: usize, out: &mut [f32]) -> Op
 }
 
 /// Evaluates the methods of [`MESH_METHODS`] on test sequences, every `every`-th frame (the
-/// ablation only with its network, `without_pose`, trained by `train.py --no-pose-flow`).
+/// ablation only with its network, `without_pose`, trained by `train.py --no-pose-flow`), on the
+/// frames where every evaluated method has a mesh (raw Ψ detected the hand, the flows cover it),
+/// so that the rows compare the same frames.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_meshes(
     seeds: impl Iterator<Item = u64>,
@@ -259,8 +261,15 @@ pub fn evaluate_meshes(
                 let abl = ablation.as_ref().and_then(|fl| shape_only_mesh(fl, *side, f, &mut buf).map(|r| (buf.clone(), root - r)));
                 let mut mesh_of = |flow: &Option<HandFlow>| flow.as_ref().and_then(|fl| flow_mesh(fl, *side, f, &mut buf).map(|r| (buf.clone(), root - r)));
                 let preds = [raw_mesh, mesh_of(&lpf), mesh_of(&pose_only), mesh_of(&full), abl];
+                // the same frames for every method: those all of them predict
+                let active = if without_pose.is_some() { 5 } else { 4 };
+                let all = preds[..active].iter().all(Option::is_some);
                 for (i, (e, p)) in out.iter_mut().zip(&preds).enumerate() {
-                    if i == 4 && without_pose.is_none() {
+                    if i >= active {
+                        continue;
+                    }
+                    if !all {
+                        e.missing += 1;
                         continue;
                     }
                     e.add(&sealer, p.as_ref().map(|(m, s)| (&m[..], *s)), truth, &truth_tris, &truth_samples, sample_seed);

@@ -52,12 +52,98 @@ pub fn template_uvs() -> Vec<f32> {
     HandTemplate::builtin_ref(Handedness::Right).uvs().iter().flatten().copied().collect()
 }
 
+/// Canonical (rest) vertex positions of the template for a hand side (`3 × V` floats, metres):
+/// what `boneMatrices` transforms (the bind pose is the identity).
+#[wasm_bindgen(js_name = templatePositions)]
+pub fn template_positions(side: &str) -> Result<Vec<f32>, JsError> {
+    Ok(HandTemplate::builtin_ref(parse_side(side)?).positions().iter().flatten().copied().collect())
+}
+
+/// Canonical unit vertex normals of the template for a hand side (`3 × V` floats).
+#[wasm_bindgen(js_name = templateNormals)]
+pub fn template_normals(side: &str) -> Result<Vec<f32>, JsError> {
+    Ok(HandTemplate::builtin_ref(parse_side(side)?).normals().iter().flatten().copied().collect())
+}
+
+/// Skinning bone indices (`4 × V`, bones 0..20) of the template; the same for both sides.
+#[wasm_bindgen(js_name = templateSkinIndices)]
+#[must_use]
+pub fn template_skin_indices() -> Vec<u8> {
+    HandTemplate::builtin_ref(Handedness::Right).bone_indices().iter().flatten().copied().collect()
+}
+
+/// Skinning weights (`4 × V`, each vertex's four sum to 1) of the template; the same for both sides.
+#[wasm_bindgen(js_name = templateSkinWeights)]
+#[must_use]
+pub fn template_skin_weights() -> Vec<f32> {
+    HandTemplate::builtin_ref(Handedness::Right).bone_weights().iter().flatten().copied().collect()
+}
+
 fn parse_side(side: &str) -> Result<Handedness, JsError> {
     match side {
         "left" => Ok(Handedness::Left),
         "right" => Ok(Handedness::Right),
         other => Err(JsError::new(&format!("hand side must be \"left\" or \"right\", got {other:?}"))),
     }
+}
+
+/// A hand template asset (`FHFT` bytes, e.g. `models/template/hand_template.fhft`), parsed and
+/// validated as the built-in one is; throws on truncated or corrupt bytes.
+#[wasm_bindgen(js_name = HandTemplate)]
+pub struct JsHandTemplate {
+    inner: HandTemplate,
+}
+
+#[wasm_bindgen(js_class = HandTemplate)]
+impl JsHandTemplate {
+    /// Parses template bytes (a right hand).
+    #[wasm_bindgen(constructor)]
+    pub fn new(bytes: &[u8]) -> Result<JsHandTemplate, JsError> {
+        Ok(JsHandTemplate { inner: HandTemplate::from_bytes(bytes).map_err(js)? })
+    }
+
+    /// The template built into the package, for "left" or "right".
+    pub fn builtin(side: &str) -> Result<JsHandTemplate, JsError> {
+        Ok(JsHandTemplate { inner: HandTemplate::builtin(parse_side(side)?) })
+    }
+
+    /// Number of vertices.
+    #[wasm_bindgen(getter, js_name = vertexCount)]
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.inner.vertex_count()
+    }
+
+    /// Number of triangles.
+    #[wasm_bindgen(getter, js_name = triangleCount)]
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.inner.triangles().len()
+    }
+
+    /// "left" or "right".
+    #[wasm_bindgen(getter)]
+    #[must_use]
+    pub fn side(&self) -> String {
+        self.inner.side().as_str().to_string()
+    }
+
+    /// The asset bytes again (right hands only: the asset stores a right hand).
+    #[wasm_bindgen(js_name = toBytes)]
+    pub fn to_bytes(&self) -> Result<Vec<u8>, JsError> {
+        self.inner.to_bytes().map_err(js)
+    }
+}
+
+/// Refuses ONNX bytes whose model does not have `want` inputs before a network sets its input
+/// facts (tract indexes inputs unchecked there: another model would be a wasm abort).
+#[cfg(feature = "psi")]
+fn check_inputs(what: &'static str, onnx: &[u8], want: usize) -> Result<(), JsError> {
+    let (inputs, _) = crate::psi::models::onnx_io_counts(what, onnx).map_err(js)?;
+    if inputs != want {
+        return Err(JsError::new(&format!("cannot load the {what}: the model has {inputs} input(s), {want} expected (another model?)")));
+    }
+    Ok(())
 }
 
 /// The learned joint flow network (ONNX bytes of models/joint_flow/joint_flow.onnx).
@@ -70,9 +156,10 @@ pub struct JsJointFlow {
 #[cfg(feature = "psi")]
 #[wasm_bindgen(js_class = JointFlow)]
 impl JsJointFlow {
-    /// Loads the network; throws on corrupt bytes.
+    /// Loads the network; throws on corrupt bytes or another model.
     #[wasm_bindgen(constructor)]
     pub fn new(onnx: &[u8]) -> Result<JsJointFlow, JsError> {
+        check_inputs("joint flow network", onnx, 3)?;
         Ok(JsJointFlow { inner: crate::joint_flow::JointFlowNet::from_bytes(onnx, 17, 6).map_err(js)? })
     }
 }
@@ -88,9 +175,10 @@ pub struct JsShapeFlow {
 #[cfg(feature = "psi")]
 #[wasm_bindgen(js_class = ShapeFlow)]
 impl JsShapeFlow {
-    /// Loads the network; throws on corrupt bytes.
+    /// Loads the network; throws on corrupt bytes or another model.
     #[wasm_bindgen(constructor)]
     pub fn new(onnx: &[u8]) -> Result<JsShapeFlow, JsError> {
+        check_inputs("shape flow network", onnx, 5)?;
         Ok(JsShapeFlow { inner: crate::shape_flow::ShapeFlowNet::from_bytes(onnx, 17, 6).map_err(js)? })
     }
 }
@@ -103,12 +191,18 @@ pub struct JsHandFlow {
 
 #[wasm_bindgen(js_class = HandFlow)]
 impl JsHandFlow {
-    /// Fits the LPF flow to a per-frame joints JSON document.
+    /// Fits the LPF flow to a per-frame joints JSON document. Throws on malformed JSON, a wrong
+    /// joint count, a `null` (NaN) or non-finite coordinate (with its frame, hand and joint), an
+    /// fps outside [0.001, 10000] or fewer than two frames with a hand.
     #[wasm_bindgen(js_name = fitJoints)]
     pub fn fit_joints(joints_json: &str, stride: Option<usize>, harmonics: Option<usize>) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         let d = FitOptions::default();
         let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), ..d };
+        // FitOptions multiplies window × stride: keep that product inside wasm32's usize
+        if opts.stride > 100_000 {
+            return Err(JsError::new(&format!("invalid argument: stride {} is not usable (1 to 5882 with 17 samples a window)", opts.stride)));
+        }
         Ok(JsHandFlow { inner: HandFlow::fit_lpf(&seq, &opts).map_err(js)? })
     }
 
@@ -221,6 +315,31 @@ impl JsHandFlow {
         Ok(Float32Array::from(&p[..]))
     }
 
+    /// Positions and unit normals of a track at t in one skinning pass: `6 × V` floats, the
+    /// `3 × V` positions first; empty when absent.
+    pub fn mesh(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let Some(h) = self.inner.sample_track(track, t) else { return Ok(Float32Array::new_with_length(0)) };
+        let tmpl = HandTemplate::builtin_ref(h.observation.handedness);
+        let v = tmpl.vertex_count();
+        let mut out = vec![0.0; 6 * v];
+        let (p, n) = out.split_at_mut(3 * v);
+        self.inner.mesh(tmpl, &h, p, Some(n)).map_err(js)?;
+        Ok(Float32Array::from(&out[..]))
+    }
+
+    /// The bone palette of a track at t: 20 column-major 4×4 matrices (320 floats), bone `b`
+    /// mapping the template's canonical vertices (`templatePositions`) to the posed hand, so
+    /// `Σ wᵢ Mᵢ · p` (skin indices and weights of the template) is `meshPositions` without shape
+    /// flow. For a three.js `SkinnedMesh` with identity bind matrices and bone inverses. Empty when
+    /// the hand is absent at t.
+    #[wasm_bindgen(js_name = boneMatrices)]
+    pub fn bone_matrices(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let Some(h) = self.inner.sample_track(track, t) else { return Ok(Float32Array::new_with_length(0)) };
+        let bones = self.inner.bones(&h).map_err(js)?;
+        let m: Vec<f32> = bones.iter().flat_map(|b| b.to_mat4().to_cols_array()).collect();
+        Ok(Float32Array::from(&m[..]))
+    }
+
     /// Unit vertex normals (3 × V floats) of a track at t; empty when absent.
     #[wasm_bindgen(js_name = meshNormals)]
     pub fn mesh_normals(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
@@ -244,14 +363,17 @@ pub struct JsHandTracker {
 #[wasm_bindgen(js_class = HandTracker)]
 impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
-    /// on every frame (photos); `mirrored` says the frames are a selfie view.
+    /// on every frame (photos); `mirrored` says the frames are a selfie view; `maxHands` (2) is
+    /// clamped to 1..=4. Throws on corrupt, truncated or swapped model bytes.
+    // camelCase parameter names: wasm-bindgen copies them into the generated .d.ts
+    #[allow(non_snake_case)]
     #[wasm_bindgen(constructor)]
-    pub fn new(palm: &[u8], landmark: &[u8], static_mode: Option<bool>, mirrored: Option<bool>, max_hands: Option<usize>) -> Result<JsHandTracker, JsError> {
+    pub fn new(palm: &[u8], landmark: &[u8], staticMode: Option<bool>, mirrored: Option<bool>, maxHands: Option<usize>) -> Result<JsHandTracker, JsError> {
         let d = crate::psi::TrackerOptions::default();
         let opts = crate::psi::TrackerOptions {
-            static_mode: static_mode.unwrap_or(false),
+            static_mode: staticMode.unwrap_or(false),
             mirrored: mirrored.unwrap_or(false),
-            max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
+            max_hands: maxHands.unwrap_or(d.max_hands).clamp(1, 4),
             ..d
         };
         Ok(JsHandTracker { inner: crate::psi::HandTracker::from_bytes(palm, landmark, opts).map_err(js)? })
@@ -291,6 +413,36 @@ impl JsHandTracker {
     }
 }
 
+/// Metric joints in the camera frame from a hand landmark model's outputs, as `HandTracker` makes
+/// them: `world` (63 floats: 21 world landmarks, metres, image orientation) translated by the `T`
+/// that best projects them onto `image` (63 floats: 21 × [x px, y px, z], z unused) through a
+/// pinhole of `hfovDeg` (60) horizontal field of view centred on a `width × height` image, then
+/// each joint put on its own image ray at its placed depth. Returns 63 floats.
+#[cfg(feature = "psi")]
+#[wasm_bindgen(js_name = placeJoints)]
+pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, hfov_deg: Option<f32>) -> Result<Float32Array, JsError> {
+    use crate::psi::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
+    if world.len() != 63 || image.len() != 63 {
+        return Err(JsError::new(&format!("placeJoints needs 63 world and 63 image floats, got {} and {}", world.len(), image.len())));
+    }
+    if width == 0 || height == 0 {
+        return Err(JsError::new("placeJoints needs a positive image size"));
+    }
+    let hfov = hfov_deg.unwrap_or(DEFAULT_HFOV_DEG);
+    if !(hfov.is_finite() && hfov > 1.0 && hfov < 179.0) {
+        return Err(JsError::new(&format!("hfovDeg must be in (1, 179) degrees, got {hfov}")));
+    }
+    if let Some(i) = world.iter().chain(image).position(|v| !v.is_finite()) {
+        return Err(JsError::new(&format!("placeJoints: value {i} is not a finite number")));
+    }
+    let w: [[f32; 3]; 21] = std::array::from_fn(|i| [world[3 * i], world[3 * i + 1], world[3 * i + 2]]);
+    let im: [[f32; 3]; 21] = std::array::from_fn(|i| [image[3 * i], image[3 * i + 1], image[3 * i + 2]]);
+    let k = Intrinsics::from_fov(width, height, hfov);
+    // the tracker's fallback when the placement is degenerate: half a metre in front of the camera
+    let joints = place_in_camera(&w, &im, &k).unwrap_or_else(|| std::array::from_fn(|i| glam::Vec3::from(w[i]) + glam::Vec3::Z * 0.5));
+    Ok(Float32Array::from(bytemuck::cast_slice::<_, f32>(&joints)))
+}
+
 /// One ONNX model in tract, for benchmarks and diagnostics: runs on a constant input.
 #[cfg(feature = "psi")]
 #[wasm_bindgen(js_name = ModelBench)]
@@ -305,6 +457,9 @@ impl JsModelBench {
     /// Loads a model with one `[1, side, side, 3]` input and `outputs` outputs.
     #[wasm_bindgen(constructor)]
     pub fn new(bytes: &[u8], side: usize, outputs: usize) -> Result<JsModelBench, JsError> {
+        if side == 0 || side > 1024 || outputs == 0 || outputs > 64 {
+            return Err(JsError::new(&format!("ModelBench takes side 1..=1024 and outputs 1..=64, got {side} and {outputs}")));
+        }
         let model = crate::psi::models::OnnxModel::from_bytes("bench", bytes, side, outputs).map_err(js)?;
         Ok(JsModelBench { model, input: vec![0.5; side * side * 3] })
     }

@@ -1,0 +1,322 @@
+// Type declarations of fourier-hand-flow's high-level API (index.js). The low-level wasm-bindgen
+// API of the loaded build is `wasm` (declared in wasm/simd/fourier_hand_flow.d.ts; the core build
+// has the same minus HandTracker, JointFlow, ShapeFlow, ModelBench and placeJoints).
+import type * as WasmApi from './wasm/simd/fourier_hand_flow.js';
+
+/** The wasm-bindgen API of the build init() loaded; null before init(). */
+export let wasm: typeof WasmApi | null;
+
+/** Joints per hand (MediaPipe order: 0 wrist; 1–4 thumb; 5–8 index; 9–12 middle; 13–16 ring; 17–20 pinky). */
+export const JOINT_COUNT: 21;
+/** Bones of the skeleton (bone b ends at joint b + 1). */
+export const BONE_COUNT: 20;
+/** How far past its newest frame a flow can be sampled, seconds. */
+export const MAX_LEAD: 0.25;
+
+export type Handedness = 'left' | 'right';
+/** A point [x, y, z]: metres in the camera frame (x right, y down, z forward) for joints. */
+export type Vec3 = [number, number, number];
+/** A wasm build: URL, path (Node), bytes, a Response or a compiled module. */
+export type WasmSource = URL | string | BufferSource | Response | WebAssembly.Module;
+/** A model file: URL, path (Node) or bytes. */
+export type ModelSource = URL | string | BufferSource | Response;
+
+export interface InitOptions {
+  /**
+   * Force the SIMD build (true: everything) or the non-SIMD core build (false: LPF fits, sampling,
+   * meshes, bone matrices, streams; no tracker, no learned networks); default: detected
+   * (wasm-feature-detect).
+   */
+  simd?: boolean;
+  /** Where the build is, or both builds; default: the package's own wasm/ files. */
+  wasm?: WasmSource | { simd?: WasmSource; core?: WasmSource };
+}
+
+export interface InitInfo {
+  /** The SIMD build is running. */
+  simd: boolean;
+  /** The engine validates wasm SIMD (wasm-feature-detect). */
+  simdSupported: boolean;
+  /** Which build: "simd" (everything) or "core" (no SIMD, no Ψ, no learned networks). */
+  build: 'simd' | 'core';
+  /** createTracker() is available. */
+  tracker: boolean;
+  /** fit() methods "learned" and "full" are available. */
+  learned: boolean;
+  /** URL of the build, or "bytes". */
+  wasm: string;
+}
+
+/** Loads the wasm core once; later calls return the same promise. */
+export function init(options?: InitOptions): Promise<InitInfo>;
+
+export type ModelName =
+  | 'palm_detection_lite'
+  | 'palm_detection_full'
+  | 'hand_landmark_lite'
+  | 'hand_landmark_full'
+  | 'joint_flow'
+  | 'shape_flow';
+
+/** Package-relative URL of a shipped model (a file: URL in Node). */
+export function modelUrl(name: ModelName): URL;
+/** The bytes of a shipped model. */
+export function loadModel(name: ModelName): Promise<Uint8Array>;
+
+/** One hand in one frame. */
+export interface Hand {
+  handedness: Handedness;
+  /** Confidence in [0, 1] (weighs the fit); default 1. */
+  score?: number;
+  /** 21 joints, metres, camera frame; or 63 numbers. */
+  joints: Vec3[] | Float32Array | number[];
+  /** Confidence of the handedness label. */
+  handednessScore?: number;
+  /** 21 × [x px, y px, z] in the frame given to the tracker. */
+  imageLandmarks?: Vec3[];
+}
+
+/** One frame: its time (seconds, any clock that increases) and the hands in it. */
+export interface Frame {
+  time?: number;
+  hands: Hand[];
+}
+
+/** What the tracker returns per frame. */
+export interface TrackedFrame extends Frame {
+  time: number;
+  hands: Array<Required<Pick<Hand, 'handedness' | 'score' | 'handednessScore' | 'imageLandmarks'>> & { joints: Vec3[] }>;
+  /** Size of the frame Ψ saw (after scaling to maxSide). */
+  width: number;
+  height: number;
+  /** Milliseconds Ψ took (in the worker when there is one). */
+  ms: number;
+  /** [palm model runs, landmark model runs] of this frame. */
+  runs: [number, number];
+}
+
+/** Pixels Node (or any caller) can pass: RGBA rows, top first. */
+export interface RgbaImage {
+  width: number;
+  height: number;
+  data: Uint8Array | Uint8ClampedArray;
+}
+
+export type FrameSource =
+  | HTMLVideoElement
+  | HTMLImageElement
+  | HTMLCanvasElement
+  | OffscreenCanvas
+  | ImageBitmap
+  | VideoFrame
+  | ImageData
+  | RgbaImage;
+
+export interface TrackerOptions {
+  /** Ψ's model pair: "full" (default) or "lite" (faster). */
+  model?: 'lite' | 'full';
+  /** The frames are a mirrored (selfie) view: handedness is reported for the real hands either way. */
+  mirrored?: boolean;
+  /** 1..4 (2). */
+  maxHands?: number;
+  /** Detect palms on every frame (photos) instead of tracking. */
+  staticMode?: boolean;
+  /** Frames are scaled down to this longest side first (1280). */
+  maxSide?: number;
+  /** Run Ψ in a module worker (default true in browsers; Node always runs on the calling thread). */
+  worker?: boolean;
+  /** The model files instead of the package's. */
+  models?: { palm?: ModelSource; landmark?: ModelSource };
+}
+
+export interface Tracker {
+  /** Whether Ψ runs in a worker. */
+  readonly inWorker: boolean;
+  readonly options: Required<Omit<TrackerOptions, 'worker' | 'models'>>;
+  /**
+   * Hands in one frame. `time` defaults to the VideoFrame's timestamp or performance.now() / 1000.
+   * Frames are processed in order; await one before sending the next to keep latency low.
+   */
+  process(source: FrameSource, options?: { time?: number }): Promise<TrackedFrame>;
+  /** The same, synchronously: only a tracker without a worker (Node, or `worker: false`) has it. */
+  processSync?(source: FrameSource, options?: { time?: number }): TrackedFrame;
+  /** Forget tracked hands (after a seek or a cut). */
+  reset(): Promise<void>;
+  /** Frees the models (terminates the worker). */
+  close(): void;
+}
+
+/** Needs the SIMD build (InitInfo.tracker); rejects with an Error saying so otherwise. */
+export function createTracker(options?: TrackerOptions): Promise<Tracker>;
+
+/** A MediaPipe landmark ({x, y, z} of @mediapipe/tasks-vision). */
+export interface MediaPipeLandmark {
+  x: number;
+  y: number;
+  z?: number;
+  visibility?: number;
+}
+export interface MediaPipeCategory {
+  categoryName?: string;
+  displayName?: string;
+  label?: string;
+  score?: number;
+  index?: number;
+}
+/** @mediapipe/tasks-vision HandLandmarkerResult (or the legacy @mediapipe/hands Results). */
+export interface MediaPipeHandResult {
+  landmarks?: MediaPipeLandmark[][];
+  worldLandmarks?: MediaPipeLandmark[][];
+  handedness?: MediaPipeCategory[][];
+  handednesses?: MediaPipeCategory[][];
+  multiHandLandmarks?: MediaPipeLandmark[][];
+  multiHandWorldLandmarks?: MediaPipeLandmark[][];
+  multiHandedness?: MediaPipeCategory[];
+}
+
+export interface FromMediaPipeOptions {
+  /** Size in pixels of the image MediaPipe saw (required: the camera model needs the aspect). */
+  width: number;
+  height: number;
+  /** The frame's time (seconds), copied to the result. */
+  time?: number;
+  /** The image was mirrored (selfie): keep MediaPipe's label as the handedness. */
+  mirrored?: boolean;
+  /** Horizontal field of view of the camera, degrees (60). */
+  hfov?: number;
+}
+
+/** Per-frame hands (joints in metres, camera frame) from a MediaPipe result (plain JS: no init() needed). Throws TypeError on malformed input. */
+export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions): Frame & { hands: Array<Hand & { joints: Vec3[]; imageLandmarks: Vec3[] }> };
+
+export type FitMethod = 'lpf' | 'learned' | 'full';
+
+export interface FlowModels {
+  /** The joint flow network (default: the package's models/joint_flow.onnx). */
+  jointFlow?: ModelSource;
+  /** The shape flow network (default: the package's models/shape_flow.onnx). */
+  shapeFlow?: ModelSource;
+}
+
+export interface FitOptions {
+  /** "lpf" (default): least squares per window; "learned": + joint flow network; "full": + shape flow network. */
+  method?: FitMethod;
+  /** Frame rate of the grid the frames are placed on; default: from the frames' times. */
+  fps?: number;
+  /** LPF only: source frames between window samples (3). */
+  stride?: number;
+  /** LPF only: harmonics N (6). */
+  harmonics?: number;
+  models?: FlowModels;
+}
+
+/** Fits a HandFlow; frames are tracker/fromMediaPipe frames or a joints document {fps, frames}. */
+export function fit(frames: Frame[] | { fps: number; frames: Frame[] }, options?: FitOptions): Promise<HandFlow>;
+
+/** Loads the learned networks now (fit() does it when first needed). */
+export function loadFlowModels(options?: FlowModels & { shape?: boolean }): Promise<{ jointFlow: boolean; shapeFlow: boolean }>;
+
+/** A track index, or a side (the track of that hand). */
+export type Track = number | Handedness;
+
+export interface Mesh {
+  /** 3·V floats, metres, camera frame. */
+  positions: Float32Array;
+  /** 3·V unit normals. */
+  normals: Float32Array;
+}
+
+/** A fitted 4D hand, sampled at absolute times t (the frames' clock). Results are null when the hand is absent at t. */
+export class HandFlow {
+  private constructor();
+  static fromJSON(doc: string | object): HandFlow;
+  /** The wasm HandFlow (e.g. for wasm.Renderer#setFlow); its times are t − timeOffset. */
+  readonly raw: WasmApi.HandFlow;
+  readonly timeOffset: number;
+  readonly startTime: number;
+  readonly endTime: number;
+  readonly duration: number;
+  readonly method: FitMethod;
+  readonly trackCount: number;
+  readonly hasShapeFlow: boolean;
+  readonly tracks: Array<{ track: number; handedness: Handedness }>;
+  handedness(track: Track): Handedness;
+  /** 63 floats (21 joints). */
+  joints(t: number, track?: Track): Float32Array | null;
+  /** 3·V vertex positions (with shape flow). */
+  positions(t: number, track?: Track): Float32Array | null;
+  /** 3·V unit normals. */
+  normals(t: number, track?: Track): Float32Array | null;
+  /** Positions and normals in one pass. */
+  mesh(t: number, track?: Track): Mesh | null;
+  /** 20 column-major 4×4 bone matrices (320 floats) for a SkinnedMesh with identity bind matrices / bone inverses. */
+  boneMatrices(t: number, track?: Track): Float32Array | null;
+  /** Every hand present at t. */
+  sample(t: number): Array<{ track: number; handedness: Handedness; joints: Float32Array }>;
+  /** The HandFlow document (format "fourier-hand-flow", plus time_offset). */
+  toJSON(): object;
+  free(): void;
+}
+
+export interface Template {
+  side: Handedness;
+  vertexCount: number;
+  boneCount: 20;
+  /** 3·V rest positions (what boneMatrices transforms). */
+  positions: Float32Array;
+  normals: Float32Array;
+  /** 2·V glTF UVs (v = 0 is the image's top row). */
+  uvs: Float32Array;
+  /** Triangles, 3 vertex indices each (left hands: mirrored, winding flipped). */
+  indices: Uint32Array;
+  /** 4 bone indices per vertex. */
+  skinIndices: Uint16Array;
+  /** 4 weights per vertex, summing to 1. */
+  skinWeights: Float32Array;
+}
+
+/** The canonical hand mesh of a side (cached, read-only). */
+export function template(side?: Handedness): Template;
+
+export interface StreamOptions {
+  /** Seconds of recent frames kept and refitted (2). */
+  window?: number;
+  /** Seconds sampled past the newest frame to hide latency, 0..0.25 (1/30: one frame; see the README for measurements). */
+  lead?: number;
+  /** "lpf" (default), "learned" or "full". */
+  method?: FitMethod;
+  /** Frame rate of the fit's grid; default: from the frame times. */
+  fps?: number;
+  models?: FlowModels;
+}
+
+export function createStream(options?: StreamOptions): Promise<HandStream>;
+
+/** A live stream of frames refitted over a sliding window and sampled ahead of the newest frame. */
+export class HandStream {
+  private constructor();
+  lead: number;
+  readonly window: number;
+  readonly method: FitMethod;
+  /** The flow of the current window (null before two frames with a hand). */
+  readonly flow: HandFlow | null;
+  readonly frames: Frame[];
+  readonly lastFrameTime: number | null;
+  /** Milliseconds of the last refit. */
+  fitMs: number;
+  /** Why the last refit made no flow, else null. */
+  fitError: string | null;
+  /** Adds a frame (times must increase) and refits. */
+  push(frame: Frame & { time: number }): HandFlow | null;
+  refit(): HandFlow | null;
+  /** min(now, newest frame time + lead); newest + lead when now is omitted. */
+  evalTime(now?: number): number | null;
+  sample(now?: number): { time: number | null; hands: Array<{ track: number; handedness: Handedness; joints: Float32Array }> };
+  joints(now: number | undefined, track?: Track): Float32Array | null;
+  positions(now: number | undefined, track?: Track): Float32Array | null;
+  normals(now: number | undefined, track?: Track): Float32Array | null;
+  mesh(now: number | undefined, track?: Track): Mesh | null;
+  boneMatrices(now: number | undefined, track?: Track): Float32Array | null;
+  reset(): void;
+  free(): void;
+}

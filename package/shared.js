@@ -1,0 +1,44 @@
+// Helpers shared by index.js (main thread or Node) and worker.js (the inference worker).
+// No bare imports here: a module worker has no import map.
+
+/** The tracker's JSON (`HandTracker.processRgba`) as the package's per-frame hands. */
+export function handsFromTracker(json) {
+  const { hands } = JSON.parse(json);
+  return hands.map((h) => ({
+    handedness: h.handedness,
+    score: h.score,
+    handednessScore: h.handedness_score,
+    joints: h.joints,
+    imageLandmarks: h.image_landmarks,
+  }));
+}
+
+/** The tracker's options with defaults and checks (shared so both paths refuse the same input). */
+export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280 } = {}) {
+  if (model !== 'full' && model !== 'lite') throw new TypeError(`createTracker: model must be "lite" or "full", got ${JSON.stringify(model)}`);
+  if (!Number.isInteger(maxHands) || maxHands < 1 || maxHands > 4) throw new RangeError(`createTracker: maxHands must be an integer in 1..4, got ${maxHands}`);
+  if (!(Number.isFinite(maxSide) && maxSide >= 64)) throw new RangeError(`createTracker: maxSide must be ≥ 64 pixels, got ${maxSide}`);
+  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide };
+}
+
+/** Size of a frame scaled down (never up) so that its longest side is at most `maxSide`. */
+export function scaledSize(width, height, maxSide) {
+  const k = Math.min(1, maxSide / Math.max(width, height));
+  return { width: Math.max(1, Math.round(width * k)), height: Math.max(1, Math.round(height * k)) };
+}
+
+/** RGBA pixels of an ImageBitmap (or anything drawImage takes), drawn at width × height. */
+export function pixelsOf(image, width, height, cache = {}) {
+  if (!cache.canvas || cache.canvas.width !== width || cache.canvas.height !== height) {
+    if (typeof OffscreenCanvas === 'function') {
+      cache.canvas = new OffscreenCanvas(width, height);
+    } else {
+      cache.canvas = document.createElement('canvas'); // browsers without OffscreenCanvas (main thread only)
+      cache.canvas.width = width;
+      cache.canvas.height = height;
+    }
+    cache.ctx = cache.canvas.getContext('2d', { willReadFrequently: true });
+  }
+  cache.ctx.drawImage(image, 0, 0, width, height);
+  return cache.ctx.getImageData(0, 0, width, height).data;
+}

@@ -1,0 +1,120 @@
+// The demo's method switch (raw / LPF / learned / full) in headless Chromium: each refits the
+// sample (and an upload) with its method, the page keeps drawing both hands, raw shows the input
+// joints themselves (piecewise constant), learned uses the joint flow network from
+// pkg/models/joint_flow.onnx, full adds the shape flow network (or, while pkg/models/shape_flow.onnx
+// is not built, says so and keeps the previous method).
+// Needs www/pkg (scripts/build-wasm.sh), www/sample/joints.json and /usr/bin/chromium.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+import { serve } from '../../scripts/serve.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+
+let server;
+let browser;
+let page;
+const problems = [];
+const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+const hasShape = fs.existsSync(path.join(repo, 'www/pkg/models/shape_flow.onnx'));
+
+before(async () => {
+  fs.mkdirSync(results, { recursive: true });
+  server = await serve(0).ready;
+  browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
+  page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
+  watchPage(page, problems);
+  await page.goto(`http://127.0.0.1:${server.address().port}/`);
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
+  assert.equal(await page.evaluate(() => document.body.dataset.state), 'ready', problems.join('\n'));
+});
+
+after(async () => {
+  await browser?.close();
+  await new Promise((r) => (server ? server.close(r) : r()));
+});
+
+/** Switches the method with the select, as a user does, and waits for the refit. */
+async function choose(method) {
+  await page.selectOption('#method', method);
+  await page.waitForFunction((m) => window.__fhf.method === m && window.__fhf.flow?.method === (m === 'lpf' ? 'lpf' : m) && document.getElementById('loading').hidden, method, { timeout: 120_000 });
+}
+
+const FRAME = 100; // a frame index of the sample, well inside the clip
+
+test('the method switch refits the sample: raw, LPF, learned, full', { timeout: 300_000 }, async () => {
+  assert.equal(await page.evaluate(() => window.__fhf.method), 'lpf');
+  assert.equal(await page.evaluate(() => window.__fhf.flow.method), 'lpf');
+  const t = FRAME / sample.fps;
+  const jointsAt = (tt) =>
+    page.evaluate((x) => {
+      const f = window.__fhf.flow;
+      return Array.from({ length: f.trackCount }, (_, i) => ({ side: f.trackHandedness(i), joints: Array.from(f.jointPositions(x, i)) }));
+    }, tt);
+  const lpf = await jointsAt(t);
+
+  await choose('raw');
+  const raw = await jointsAt(t);
+  const between = await jointsAt(t + 0.3 / sample.fps);
+  const input = sample.frames[FRAME].hands;
+  let worst = 0;
+  for (const { side, joints } of raw) {
+    const want = input.find((h) => h.handedness.toLowerCase() === side).joints.flat();
+    joints.forEach((v, i) => (worst = Math.max(worst, Math.abs(v - want[i]))));
+    assert.deepEqual(between.find((b) => b.side === side).joints, joints, 'raw is constant between frames');
+  }
+  assert.ok(worst < 1e-6, `raw shows the input joints (max |Δ| ${worst})`);
+  assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 2);
+  const rawVsLpf = Math.max(...raw[0].joints.map((v, i) => Math.abs(v - lpf[0].joints[i])));
+  assert.ok(rawVsLpf > 1e-4, 'raw differs from LPF (the noise is not smoothed)');
+
+  await choose('learned');
+  const learned = await jointsAt(t);
+  const learnedVsLpf = Math.max(...learned[0].joints.map((v, i) => Math.abs(v - lpf[0].joints[i])));
+  assert.ok(learnedVsLpf > 1e-5 && learnedVsLpf < 0.05, `learned refines LPF (max |Δ| ${learnedVsLpf} m)`);
+  assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 2);
+  console.log(`# at t ${t.toFixed(3)} s: raw − LPF up to ${(rawVsLpf * 1000).toFixed(1)} mm, learned − LPF up to ${(learnedVsLpf * 1000).toFixed(1)} mm`);
+  assert.deepEqual(problems, []);
+
+  if (hasShape) {
+    await choose('full');
+    assert.equal(await page.evaluate(() => window.__fhf.flow.hasShapeFlow()), true);
+    assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 2);
+    assert.deepEqual(problems, []);
+  } else {
+    assert.equal(await page.evaluate(() => window.__fhf.setMethod('full')), false);
+    assert.match(await page.textContent('#error-text'), /shape flow network .*not available/);
+    assert.equal(await page.evaluate(() => window.__fhf.method), 'learned', 'the previous method stays');
+    assert.equal(await page.inputValue('#method'), 'learned');
+    assert.ok(problems.every((p) => /shape_flow\.onnx|status of 404/.test(p)), problems.join("\n"));
+    problems.length = 0;
+    await page.click('#error-dismiss');
+    console.log('# full: pkg/models/shape_flow.onnx not built yet: the page says so and keeps "learned"');
+  }
+
+  await choose('lpf');
+  assert.deepEqual(await jointsAt(t), lpf, 'back to LPF: the same flow as at the start');
+  assert.deepEqual(problems, []);
+});
+
+test('the method applies to uploads: a photo fitted with learned, then raw', { timeout: 300_000 }, async () => {
+  await choose('learned');
+  await page.click('input[name="source"][value="upload"]');
+  await page.setInputFiles('#media-file', path.join(repo, 'tests/data/photos/handSrc.jpg'));
+  await page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });
+  assert.equal(await page.evaluate(() => window.__fhf.upload.status), 'done');
+  assert.equal(await page.evaluate(() => window.__fhf.flow.method), 'learned');
+  await choose('raw');
+  const r = await page.evaluate(() => {
+    const f = window.__fhf.flow;
+    const detected = window.__fhf.upload.result.hands[0][0].joints.flat();
+    const j = Array.from(f.jointPositions(0.5, 0));
+    return { method: f.method, err: Math.max(...j.map((v, i) => Math.abs(v - detected[i]))), overlay: window.__fhf.overlayStats().hands };
+  });
+  assert.equal(r.method, 'raw');
+  assert.ok(r.err < 1e-6, `raw shows the detected joints (${r.err})`);
+  assert.equal(r.overlay, 1, 'drawn over the photo');
+  await choose('lpf');
+  assert.deepEqual(problems, []);
+});

@@ -1,0 +1,444 @@
+// The npm package (pkg/, scripts/build-package.sh) in Node: init with and without SIMD (the SIMD
+// build has everything, the non-SIMD core build no Ψ / networks), the tracker on a real photo,
+// fromMediaPipe on mediapipe's own output and on malformed objects, fit (lpf / learned / full) and
+// sampling, boneMatrices against meshPositions through CPU skinning.
+// Needs pkg/ (WASM_PROFILE=wasm-dev bash scripts/build-package.sh), www/sample/joints.json, ffmpeg.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { execFileSync } from 'node:child_process';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const pkgDir = path.join(repo, 'pkg');
+if (!fs.existsSync(path.join(pkgDir, 'index.js'))) throw new Error('pkg/ is missing: run WASM_PROFILE=wasm-dev bash scripts/build-package.sh');
+const entry = pathToFileURL(path.join(pkgDir, 'index.js')).href;
+const fhf = await import(entry);
+const { init, createTracker, fit, fromMediaPipe, template, HandFlow, JOINT_COUNT, BONE_COUNT } = fhf;
+const hasValidator = (() => {
+  try {
+    execFileSync('wasm-validate', ['--version'], { stdio: 'ignore' });
+    return true;
+  } catch {
+    return false;
+  }
+})();
+
+const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+const golden = JSON.parse(fs.readFileSync(path.join(repo, 'tests/data/psi_golden.json'), 'utf8'));
+const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
+const hasShape = fs.existsSync(path.join(pkgDir, 'models/shape_flow.onnx'));
+
+function decodeRgba(file) {
+  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
+  const [width, height] = probe.trim().split(',').map(Number);
+  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
+  return { width, height, data: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
+}
+
+const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - (b[2] ?? 0));
+const at = (arr, i) => [arr[3 * i], arr[3 * i + 1], arr[3 * i + 2]];
+let info;
+const trackers = [];
+let flow;
+
+before(async () => {
+  info = await init();
+  flow = await fit(sample); // a joints document {fps, frames}
+});
+
+after(() => {
+  for (const t of trackers) t.close();
+  flow?.free();
+});
+
+/** Runs a module in a fresh Node process (the wasm instance is per process) and parses its JSON output. */
+function child(code) {
+  const out = execFileSync(process.execPath, ['--input-type=module', '-e', code], { encoding: 'utf8', cwd: repo, maxBuffer: 1 << 26 });
+  return JSON.parse(out.trim().split('\n').at(-1));
+}
+
+test('the package layout: ESM entry, types, worker, both wasm builds, the models', () => {
+  const manifest = JSON.parse(fs.readFileSync(path.join(pkgDir, 'package.json'), 'utf8'));
+  assert.equal(manifest.type, 'module');
+  assert.equal(manifest.exports['.'].default, './index.js');
+  assert.equal(manifest.exports['.'].types, './index.d.ts');
+  assert.ok(manifest.dependencies['wasm-feature-detect']);
+  for (const f of ['index.js', 'index.d.ts', 'shared.js', 'worker.js', 'README.md', 'wasm/simd/fourier_hand_flow.js', 'wasm/simd/fourier_hand_flow.d.ts', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow.js', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/palm_detection_lite.onnx', 'models/palm_detection_full.onnx', 'models/hand_landmark_lite.onnx', 'models/hand_landmark_full.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'models/joint_flow.onnx']) {
+    assert.ok(fs.existsSync(path.join(pkgDir, f)), `pkg/${f}`);
+  }
+  const simd = fs.readFileSync(path.join(pkgDir, 'wasm/simd/fourier_hand_flow_bg.wasm'));
+  const base = fs.readFileSync(path.join(pkgDir, 'wasm/core/fourier_hand_flow_bg.wasm'));
+  assert.ok(base.length < simd.length / 4, 'the core build is much smaller');
+  if (hasValidator) {
+    // the core build validates on an engine without SIMD; the SIMD build does not (wabt)
+    execFileSync('wasm-validate', ['--disable-simd', path.join(pkgDir, 'wasm/core/fourier_hand_flow_bg.wasm')]);
+    assert.throws(() => execFileSync('wasm-validate', ['--disable-simd', path.join(pkgDir, 'wasm/simd/fourier_hand_flow_bg.wasm')], { stdio: 'ignore' }));
+  }
+  // npm pack lists everything (no publish)
+  const [packed] = JSON.parse(execFileSync('npm', ['pack', '--dry-run', '--json'], { cwd: pkgDir, encoding: 'utf8', stdio: ['ignore', 'pipe', 'ignore'] }));
+  const files = new Set(packed.files.map((f) => f.path));
+  for (const f of ['index.js', 'index.d.ts', 'worker.js', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/hand_landmark_full.onnx', 'models/joint_flow.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt']) {
+    assert.ok(files.has(f), `npm pack lists ${f}`);
+  }
+  if (hasShape) assert.ok(files.has('models/shape_flow.onnx'));
+  console.log(`# npm pack: ${packed.entryCount} files, ${packed.size} bytes packed, ${packed.unpackedSize} unpacked; SIMD wasm ${simd.length} B, core (non-SIMD) ${base.length} B; shape_flow.onnx ${hasShape ? 'included' : 'not built yet'}; wasm-validate ${hasValidator ? 'ran' : 'not installed'}`);
+});
+
+test('init detects SIMD in Node; the SIMD and the non-SIMD core build both fit and sample alike', () => {
+  assert.equal(info.simdSupported, true, 'Node 20 has wasm SIMD');
+  assert.equal(info.simd, true, 'auto picks the SIMD build');
+  assert.equal(info.build, 'simd');
+  assert.equal(info.tracker, true);
+  assert.match(info.wasm, /wasm\/simd\/fourier_hand_flow_bg\.wasm$/);
+  const g = golden.pipeline['halfcurl/full'];
+  const run = (opts) =>
+    child(`
+      import fs from 'node:fs';
+      import { init, fit, fromMediaPipe, createTracker, createStream, wasm } from ${JSON.stringify(entry)};
+      const info = await init(${opts});
+      const flow = await fit(JSON.parse(fs.readFileSync('www/sample/joints.json', 'utf8')));
+      const t = (flow.startTime + flow.endTime) / 2;
+      const refused = async (f) => { try { await f(); return null; } catch (e) { return e.message; } };
+      const mp = fromMediaPipe(${JSON.stringify(tasksResult(g))}, { width: ${g.width}, height: ${g.height} });
+      console.log(JSON.stringify({
+        info, exports: Object.keys(wasm).length,
+        joints: Array.from(flow.joints(t, 0)), mesh: Array.from(flow.positions(t, 0).slice(0, 300)), bones: Array.from(flow.boneMatrices(t, 0)),
+        mp: mp.hands[0].joints,
+        tracker: await refused(() => createTracker()), learned: await refused(() => fit(JSON.parse(fs.readFileSync('www/sample/joints.json', 'utf8')), { method: 'learned' })),
+        stream: await refused(async () => (await createStream()).push({ time: 0, hands: [] })),
+      }));
+    `);
+  const simd = run('{ simd: true }');
+  const core = run('{ simd: false }');
+  const auto = run('');
+  assert.equal(simd.info.simd, true);
+  assert.equal(auto.info.simd, true);
+  assert.equal(core.info.simd, false);
+  assert.equal(core.info.build, 'core');
+  assert.equal(core.info.tracker, false);
+  assert.match(core.info.wasm, /wasm\/core\/fourier_hand_flow_bg\.wasm$/);
+  assert.ok(core.exports < simd.exports, 'the core build exports less');
+  let worst = 0;
+  for (const k of ['joints', 'mesh', 'bones']) simd[k].forEach((v, i) => (worst = Math.max(worst, Math.abs(v - core[k][i]))));
+  console.log(`# SIMD vs core (non-SIMD) build: max |Δ| ${worst.toExponential(2)} over joints, 100 vertices and the bone matrices`);
+  assert.ok(worst < 1e-5, `${worst}`);
+  assert.deepEqual(core.mp, simd.mp, 'fromMediaPipe is the same in both (plain JS)');
+  assert.equal(simd.tracker, null);
+  assert.equal(simd.learned, null);
+  assert.match(core.tracker, /createTracker needs the SIMD build .*init\(\{ simd: false \}\) loaded the core build/);
+  assert.match(core.learned, /needs the SIMD build/);
+  assert.equal(core.stream, null, 'LPF streams work in the core build');
+  console.log(`# core build, createTracker: ${core.tracker}`);
+});
+
+test('init twice returns the same; a conflicting simd choice is an Error', async () => {
+  assert.deepEqual(await init(), info);
+  await assert.rejects(init({ simd: false }), /already initialised with simd true/);
+});
+
+test('template: mesh, uvs, indices and skin for both sides', () => {
+  for (const side of ['left', 'right']) {
+    const t = template(side);
+    const V = t.vertexCount;
+    assert.equal(V, 1360);
+    assert.equal(t.positions.length, 3 * V);
+    assert.equal(t.normals.length, 3 * V);
+    assert.equal(t.uvs.length, 2 * V);
+    assert.equal(t.skinIndices.length, 4 * V);
+    assert.equal(t.skinWeights.length, 4 * V);
+    assert.equal(t.indices.length % 3, 0);
+    assert.ok(t.indices.every((i) => i < V));
+    assert.ok(t.skinIndices.every((b) => b < BONE_COUNT));
+    for (let v = 0; v < V; v++) {
+      const s = t.skinWeights[4 * v] + t.skinWeights[4 * v + 1] + t.skinWeights[4 * v + 2] + t.skinWeights[4 * v + 3];
+      assert.ok(Math.abs(s - 1) < 1e-4, `weights of vertex ${v} sum to ${s}`);
+    }
+  }
+  assert.equal(template('left').positions[0], -template('right').positions[0], 'left mirrors right in x');
+  assert.throws(() => template('middle'), /left.*right/);
+});
+
+test('createTracker finds the hand in a real photo (Node: no worker), like mediapipe', async () => {
+  const photo = decodeRgba(PHOTO);
+  for (const model of ['lite', 'full']) {
+    const tracker = await createTracker({ model, staticMode: true, worker: true });
+    trackers.push(tracker);
+    assert.equal(tracker.inWorker, false, 'Node runs Ψ on the calling thread');
+    const frame = await tracker.process(photo, { time: 1.5 });
+    assert.equal(frame.time, 1.5);
+    assert.equal(frame.width, photo.width);
+    assert.equal(frame.hands.length, 1);
+    const [hand] = frame.hands;
+    assert.equal(hand.joints.length, JOINT_COUNT);
+    assert.equal(hand.imageLandmarks.length, JOINT_COUNT);
+    assert.ok(hand.score > 0.5 && hand.handednessScore >= 0.5);
+    const want = golden.pipeline[`halfcurl/${model}`].hands[0];
+    const err = Math.max(...hand.imageLandmarks.map((p, i) => Math.hypot(p[0] - want.image_landmarks[i][0], p[1] - want.image_landmarks[i][1])));
+    assert.ok(err < 6, `${model}: ${err} px from mediapipe`);
+    assert.equal(hand.handedness, want.label === 'Left' ? 'right' : 'left');
+    assert.ok(hand.joints.every((j) => j[2] > 0.05 && j[2] < 3));
+    console.log(`# tracker (${model}): ${hand.handedness} hand, ${err.toFixed(2)} px from mediapipe, ${frame.ms.toFixed(0)} ms, runs ${frame.runs}`);
+  }
+  const lite = trackers[0];
+  // a plain {width, height, data} with a Uint8ClampedArray works; a wrong size is a clear Error
+  const clamped = { ...photo, data: new Uint8ClampedArray(photo.data.buffer, photo.data.byteOffset, photo.data.length) };
+  assert.equal((await lite.process(clamped)).hands.length, 1);
+  await assert.rejects(lite.process({ width: 10, height: 10, data: new Uint8Array(7) }), /RGBA needs 400 bytes, got 7/);
+  await assert.rejects(lite.process(document()), /in Node pass ImageData-like/);
+  await assert.rejects(createTracker({ model: 'huge' }), /model must be "lite" or "full"/);
+  await assert.rejects(createTracker({ models: { palm: new Uint8Array(100), landmark: new Uint8Array(100) } }), /model/i);
+});
+
+/** Something that is not an image in Node (a stand-in for an HTMLVideoElement). */
+function document() {
+  return { videoWidth: 640, videoHeight: 480 };
+}
+
+/** mediapipe's output for a photo as @mediapipe/tasks-vision's HandLandmarkerResult. */
+function tasksResult(g) {
+  const { width, height } = g;
+  return {
+    landmarks: g.hands.map((h) => h.image_landmarks.map(([x, y, z]) => ({ x: x / width, y: y / height, z: z / width, visibility: 0 }))),
+    worldLandmarks: g.hands.map((h) => h.world.map(([x, y, z]) => ({ x, y, z, visibility: 0 }))),
+    handedness: g.hands.map((h, i) => [{ score: h.label_score, index: i, categoryName: h.label, displayName: h.label }]),
+    handednesses: g.hands.map((h, i) => [{ score: h.label_score, index: i, categoryName: h.label, displayName: h.label }]),
+  };
+}
+
+test('fromMediaPipe: tasks-vision results become camera-frame joints like our tracker makes', async () => {
+  const g = golden.pipeline['halfcurl/full'];
+  const { width, height } = g;
+  const frame = fromMediaPipe(tasksResult(g), { width, height, time: 2 });
+  assert.equal(frame.time, 2);
+  assert.equal(frame.hands.length, 1);
+  const [hand] = frame.hands;
+  assert.equal(hand.handedness, g.hands[0].label === 'Left' ? 'right' : 'left', 'MediaPipe labels assume a mirrored view: swapped');
+  assert.equal(fromMediaPipe(tasksResult(g), { width, height, mirrored: true }).hands[0].handedness, g.hands[0].label.toLowerCase());
+  assert.ok(Math.abs(hand.score - g.hands[0].label_score) < 1e-6);
+  // the joints reproject onto mediapipe's image landmarks through the 60° pinhole
+  const f = width / 2 / Math.tan(Math.PI / 6);
+  let reproj = 0;
+  hand.joints.forEach((j, i) => {
+    const u = [f * (j[0] / j[2]) + width / 2, f * (j[1] / j[2]) + height / 2];
+    reproj = Math.max(reproj, Math.hypot(u[0] - g.hands[0].image_landmarks[i][0], u[1] - g.hands[0].image_landmarks[i][1]));
+  });
+  assert.ok(reproj < 0.05, `reprojection ${reproj} px`);
+  // the JS placement is the Rust core's (psi::camera, exposed by the SIMD build as placeJoints)
+  const px = Float32Array.from(g.hands[0].image_landmarks.flat());
+  const rust = fhf.wasm.placeJoints(Float32Array.from(g.hands[0].world.flat()), px, width, height, 60);
+  const port = Math.max(...hand.joints.flat().map((v, i) => Math.abs(v - rust[i])));
+  assert.ok(port < 1e-5, `JS vs Rust placement: ${port} m`);
+  // the same as our tracker's joints on the same photo (its landmarks are within ~2 px of mediapipe's)
+  const ours = (await trackersOr(() => createTracker({ model: 'full', staticMode: true }))).processSync(decodeRgba(PHOTO)).hands[0];
+  const d = hand.joints.map((j, i) => dist(j, ours.joints[i]));
+  const mean = d.reduce((a, b) => a + b, 0) / d.length;
+  console.log(`# fromMediaPipe vs the package's tracker on halfcurl.jpg: mean ${(mean * 1000).toFixed(1)} mm, max ${(Math.max(...d) * 1000).toFixed(1)} mm; reprojection ${reproj.toExponential(1)} px`);
+  assert.ok(mean < 0.01, `mean joint distance ${mean} m`);
+  // legacy @mediapipe/hands results give the same
+  const legacy = {
+    multiHandLandmarks: tasksResult(g).landmarks,
+    multiHandWorldLandmarks: tasksResult(g).worldLandmarks,
+    multiHandedness: g.hands.map((h, i) => ({ index: i, score: h.label_score, label: h.label })),
+  };
+  assert.deepEqual(fromMediaPipe(legacy, { width, height }).hands[0].joints, hand.joints);
+  // no hands
+  assert.deepEqual(fromMediaPipe({ landmarks: [], worldLandmarks: [], handedness: [] }, { width, height }), { hands: [] });
+  // frames from fromMediaPipe fit directly
+  const frames = Array.from({ length: 10 }, (_, i) => fromMediaPipe(tasksResult(g), { width, height, time: 5 + i / 30 }));
+  const still = await fit(frames);
+  try {
+    assert.equal(still.trackCount, 1);
+    assert.ok(Math.abs(still.startTime - 5) < 1e-9, `startTime ${still.startTime}`);
+    assert.ok(dist(at(still.joints(5.1, hand.handedness), 0), hand.joints[0]) < 1e-3);
+  } finally {
+    still.free();
+  }
+});
+
+async function trackersOr(make) {
+  const t = trackers.find((x) => x.options.model === 'full' && x.options.staticMode) ?? (await make());
+  if (!trackers.includes(t)) trackers.push(t);
+  return t;
+}
+
+test('fromMediaPipe refuses malformed results with clear Errors', () => {
+  const g = golden.pipeline['halfcurl/full'];
+  const size = { width: g.width, height: g.height };
+  const good = () => tasksResult(g);
+  const cases = [
+    ['no results', null, size, /results must be a HandLandmarkerResult/],
+    ['a string', 'hands', size, /results must be a HandLandmarkerResult/],
+    ['no image size', good(), {}, /pass the image size/],
+    ['a zero width', good(), { width: 0, height: 10 }, /pass the image size/],
+    ['no landmarks', { ...good(), landmarks: undefined }, size, /results\.landmarks must be an array/],
+    ['no worldLandmarks', { ...good(), worldLandmarks: null }, size, /results\.worldLandmarks must be an array/],
+    ['no handedness', { landmarks: good().landmarks, worldLandmarks: good().worldLandmarks }, size, /results\.handedness must be an array/],
+    ['counts that differ', { ...good(), worldLandmarks: [] }, size, /one entry per hand \(got 1, 0, 1\)/],
+    ['20 landmarks', { ...good(), landmarks: [good().landmarks[0].slice(1)] }, size, /landmarks\[0\] must be 21 landmarks.*got 20/],
+    ['a NaN coordinate', (() => { const r = good(); r.worldLandmarks[0][7].y = NaN; return r; })(), size, /worldLandmarks\[0\]\[7\] must be \{x, y, z\} of finite numbers/],
+    ['a missing landmark', (() => { const r = good(); r.landmarks[0][3] = null; return r; })(), size, /landmarks\[0\]\[3\]/],
+    ['an unknown label', (() => { const r = good(); r.handedness[0][0].categoryName = 'Middle'; delete r.handedness[0][0].displayName; return r; })(), size, /category "Left" or "Right", got "Middle"/],
+    ['an empty category list', (() => { const r = good(); r.handedness[0] = []; return r; })(), size, /category "Left" or "Right", got undefined/],
+    ['a score above 1', (() => { const r = good(); r.handedness[0][0].score = 3; return r; })(), size, /score must be in \[0, 1\]/],
+  ];
+  for (const [what, results, opts, pattern] of cases) {
+    let thrown;
+    try {
+      fromMediaPipe(results, opts);
+    } catch (e) {
+      thrown = e;
+    }
+    assert.ok(thrown instanceof TypeError, `${what}: threw ${thrown}`);
+    assert.match(thrown.message, pattern, what);
+    console.log(`# ${what}: ${thrown.message}`);
+  }
+});
+
+/** CPU linear blend skinning of the template with a bone palette (column-major 4×4 each). */
+function skin(tmpl, bones) {
+  const V = tmpl.vertexCount;
+  const out = new Float64Array(3 * V);
+  for (let v = 0; v < V; v++) {
+    const [x, y, z] = at(tmpl.positions, v);
+    for (let k = 0; k < 4; k++) {
+      const w = tmpl.skinWeights[4 * v + k];
+      if (!w) continue;
+      const m = bones.subarray(16 * tmpl.skinIndices[4 * v + k], 16 * tmpl.skinIndices[4 * v + k] + 16);
+      out[3 * v] += w * (m[0] * x + m[4] * y + m[8] * z + m[12]);
+      out[3 * v + 1] += w * (m[1] * x + m[5] * y + m[9] * z + m[13]);
+      out[3 * v + 2] += w * (m[2] * x + m[6] * y + m[10] * z + m[14]);
+    }
+  }
+  return out;
+}
+
+test('fit + sample: joints, mesh, normals; boneMatrices skin the template into meshPositions', () => {
+  assert.equal(flow.method, 'lpf');
+  assert.equal(flow.trackCount, 2);
+  assert.deepEqual(flow.tracks.map((t) => t.handedness).sort(), ['left', 'right']);
+  let worst = 0;
+  let cases = 0;
+  const ts = Array.from({ length: 9 }, (_, i) => flow.startTime + ((flow.endTime - flow.startTime) * (i + 0.37)) / 9);
+  for (const t of ts) {
+    for (const side of ['left', 'right']) {
+      const p = flow.positions(t, side);
+      if (!p) continue;
+      const tmpl = template(side);
+      const m = flow.mesh(t, side);
+      assert.deepEqual(m.positions, p, 'mesh() positions = positions()');
+      assert.deepEqual(m.normals, flow.normals(t, side), 'mesh() normals = normals()');
+      for (let v = 0; v < tmpl.vertexCount; v++) {
+        const n = at(m.normals, v);
+        assert.ok(Math.abs(Math.hypot(...n) - 1) < 1e-4, 'unit normals');
+      }
+      const bones = flow.boneMatrices(t, side);
+      assert.ok(bones instanceof Float32Array);
+      assert.equal(bones.length, 16 * BONE_COUNT);
+      for (let b = 0; b < BONE_COUNT; b++) assert.deepEqual([bones[16 * b + 3], bones[16 * b + 7], bones[16 * b + 11], bones[16 * b + 15]], [0, 0, 0, 1], 'affine, column-major');
+      const cpu = skin(tmpl, bones);
+      for (let i = 0; i < p.length; i++) worst = Math.max(worst, Math.abs(cpu[i] - p[i]));
+      // the wrist joint is where bone 0 (wrist → thumb CMC) starts
+      const j = flow.joints(t, side);
+      assert.equal(j.length, 3 * JOINT_COUNT);
+      cases++;
+    }
+  }
+  console.log(`# boneMatrices → CPU LBS vs positions(): max |Δ| ${worst.toExponential(2)} m over ${cases} hands`);
+  assert.ok(cases >= 12, `${cases} hands compared`);
+  assert.ok(worst < 1e-5, `${worst} m`);
+  // absent: null everywhere
+  const far = flow.endTime + 10;
+  for (const name of ['joints', 'positions', 'normals', 'mesh', 'boneMatrices']) assert.equal(flow[name](far, 0), null, name);
+  assert.equal(flow.joints(flow.startTime, 7), null, 'no track 7');
+  assert.deepEqual(flow.sample(far), []);
+  assert.throws(() => flow.joints(NaN, 0), /finite/);
+  assert.throws(() => flow.handedness(5), /no track 5/);
+});
+
+test('fit places timed frames on their clock; toJSON / fromJSON keep it', async () => {
+  const t0 = 1000.25;
+  const frames = sample.frames.map((f, i) => ({ time: t0 + i / sample.fps, hands: f.hands }));
+  const timed = await fit(frames);
+  try {
+    assert.ok(Math.abs(timed.startTime - (flow.startTime + t0)) < 1e-6);
+    const t = t0 + 2.5;
+    assert.deepEqual(timed.joints(t, 'right'), flow.joints(2.5, 'right'));
+    const back = HandFlow.fromJSON(JSON.stringify(timed));
+    try {
+      assert.equal(back.timeOffset, t0);
+      assert.deepEqual(back.joints(t, 'right'), timed.joints(t, 'right'));
+    } finally {
+      back.free();
+    }
+    // a dropped frame leaves an empty slot (bridged), not a shifted clock
+    const dropped = await fit(frames.filter((_, i) => i !== 40));
+    assert.ok(Math.max(...Array.from(dropped.joints(t0 + 3, 'right'), (v, i) => Math.abs(v - timed.joints(t0 + 3, 'right')[i]))) < 5e-3);
+    dropped.free();
+  } finally {
+    timed.free();
+  }
+  const freed = await fit(sample);
+  freed.free();
+  assert.throws(() => freed.joints(1, 0), /after free/);
+});
+
+test('fit learned (joint flow network) and full (shape flow network)', async () => {
+  const t1 = performance.now();
+  const learned = await fit(sample, { method: 'learned' });
+  const ms = performance.now() - t1;
+  try {
+    assert.equal(learned.method, 'learned');
+    assert.equal(learned.hasShapeFlow, false);
+    const t = (learned.startTime + learned.endTime) / 2;
+    const d = dist(at(learned.joints(t, 'right'), 9), at(flow.joints(t, 'right'), 9));
+    assert.ok(d < 0.05, `learned vs LPF middle MCP ${d} m`);
+    console.log(`# fit learned: ${ms.toFixed(0)} ms for ${sample.frames.length} frames × 2 hands (models loaded on first use)`);
+  } finally {
+    learned.free();
+  }
+  if (hasShape) {
+    const full = await fit(sample, { method: 'full' });
+    try {
+      assert.equal(full.method, 'full');
+      assert.equal(full.hasShapeFlow, true);
+      const t = (full.startTime + full.endTime) / 2;
+      const bones = full.boneMatrices(t, 'right');
+      const p = full.positions(t, 'right');
+      const cpu = skin(template('right'), bones);
+      let moved = 0;
+      for (let i = 0; i < p.length; i++) moved = Math.max(moved, Math.abs(cpu[i] - p[i]));
+      console.log(`# fit full: shape flow moves vertices by up to ${(moved * 1000).toFixed(2)} mm beyond the skinning`);
+      assert.ok(moved > 0, 'positions carry the shape flow, bone matrices do not');
+    } finally {
+      full.free();
+    }
+  } else {
+    await assert.rejects(fit(sample, { method: 'full' }), /method "full" needs the shape flow network/);
+  }
+});
+
+test('fit refuses bad frames with clear Errors', async () => {
+  const hand = sample.frames[0].hands[0];
+  const cases = [
+    ['no frames array', 42, {}, /frames must be an array/],
+    ['an unknown method', sample, { method: 'magic' }, /method must be "lpf", "learned" or "full"/],
+    ['frames without times or fps', [{ hands: [hand] }, { hands: [hand] }], {}, /need \{ fps \}/],
+    ['some times missing', [{ time: 0, hands: [hand] }, { hands: [hand] }], {}, /every frame a finite time/],
+    ['decreasing times', [{ time: 1, hands: [hand] }, { time: 0.5, hands: [hand] }], {}, /must not decrease/],
+    ['20 joints', [{ time: 0, hands: [{ ...hand, joints: hand.joints.slice(1) }] }, { time: 0.1, hands: [hand] }], {}, /frame 0, hand 0: joints must be 21/],
+    ['a bad side', { fps: 30, frames: [{ hands: [{ ...hand, handedness: 'both' }] }] }, {}, /handedness must be "left" or "right"/],
+    ['a bad score', { fps: 30, frames: [{ hands: [{ ...hand, score: 2 }] }] }, {}, /score must be in \[0, 1\]/],
+    ['one frame', { fps: 30, frames: [{ hands: [hand] }] }, {}, /frame/i],
+    ['harmonics with learned', sample, { method: 'learned', harmonics: 4 }, /stride and harmonics are for method "lpf"/],
+  ];
+  for (const [what, frames, opts, pattern] of cases) {
+    await assert.rejects(fit(frames, opts), (e) => e instanceof Error && pattern.test(e.message), what);
+  }
+  // Float32Array(63) joints are accepted
+  const flat = { fps: 30, frames: sample.frames.slice(0, 30).map((f) => ({ hands: f.hands.map((h) => ({ ...h, joints: Float32Array.from(h.joints.flat()) })) })) };
+  const f = await fit(flat);
+  assert.equal(f.trackCount, 2);
+  f.free();
+});

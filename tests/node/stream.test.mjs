@@ -1,0 +1,170 @@
+// createStream in Node: a synthetic 30 fps stream (`fhf synth` at 120 fps: noisy joints like Ψ's,
+// every 4th frame fed, the noise-free truth at every display time) through a simulated pipeline:
+// a frame captured at c reaches the stream at c + PSI_LATENCY (Ψ in its worker), push() refits the
+// window (measured wall time), and a 60 Hz display samples stream.joints(d) at each vsync d.
+// Reported: end-to-end latency (capture → first display of a mesh with that frame), the age of the
+// displayed pose, and its error against the true pose at display time with lead 0 and with lead.
+// Needs pkg/ (scripts/build-package.sh) and a built fhf (FHF_BIN, else target/{release,debug}/fhf).
+import { test, before } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { execFileSync } from 'node:child_process';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const { init, createStream, MAX_LEAD } = await import(pathToFileURL(path.join(repo, 'pkg/index.js')).href);
+
+/** Ψ's latency from capture to joints (s): about one lite-model frame in the worker. */
+const PSI_LATENCY = 0.05;
+const FEED_FPS = 30;
+const TRUTH_FPS = 120;
+const DISPLAY_HZ = 60;
+const SECONDS = 8; // of stream time
+const WARMUP = 2.5; // the first window fills up
+const LEADS = [0, 1 / 30, 0.05, 0.066, 0.1];
+
+function fhfBinary() {
+  if (process.env.FHF_BIN) return process.env.FHF_BIN;
+  const found = ['release', 'debug']
+    .map((p) => path.join(repo, 'target', p, 'fhf'))
+    .filter((p) => fs.existsSync(p))
+    .sort((a, b) => fs.statSync(b).mtimeMs - fs.statSync(a).mtimeMs);
+  if (!found.length) throw new Error('no fhf binary: run `cargo build --bin fhf` first (or set FHF_BIN)');
+  return found[0];
+}
+
+let observed;
+let truth;
+
+before(async () => {
+  await init();
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'fhf-stream-'));
+  try {
+    const obs = path.join(dir, 'observed.json');
+    const tru = path.join(dir, 'truth.json');
+    // 16 s: enough for the clip played at twice its speed for 8 s of stream
+    execFileSync(fhfBinary(), ['synth', '--seconds', '16', '--fps', String(TRUTH_FPS), '--seed', '4', '--out', obs, '--truth', tru], { stdio: 'ignore' });
+    observed = JSON.parse(fs.readFileSync(obs, 'utf8'));
+    truth = JSON.parse(fs.readFileSync(tru, 'utf8'));
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+const right = (frame) => frame?.hands.find((h) => h.handedness === 'right');
+
+/** Mean joint distance between 63 floats and 21 × [x, y, z]. */
+function mpjpe(p, want) {
+  let e = 0;
+  for (let k = 0; k < 21; k++) e += Math.hypot(p[3 * k] - want[k][0], p[3 * k + 1] - want[k][1], p[3 * k + 2] - want[k][2]);
+  return e / 21;
+}
+
+/**
+ * Runs the simulated pipeline once. `input`: 'noisy' (Ψ-like noise) or 'clean' joints; `speed`:
+ * the clip played that many times faster (stream time t shows clip time speed·t).
+ */
+async function run({ lead, method = 'lpf', window = 2, input = 'noisy', speed = 1 }) {
+  const stream = await createStream({ window, lead, method });
+  const source = input === 'clean' ? truth : observed;
+  const rate = TRUTH_FPS * speed; // clip frames per stream second
+  const feed = [];
+  for (let i = 0; i <= SECONDS * rate; i += rate / FEED_FPS) feed.push({ capture: i / rate, hands: source.frames[Math.round(i)].hands });
+  let next = 0;
+  const errs = [];
+  const ages = [];
+  const pushMs = [];
+  const sampleMs = [];
+  const e2e = [];
+  let waiting = [];
+  for (let j = 0; j <= SECONDS * DISPLAY_HZ; j++) {
+    const d = j / DISPLAY_HZ;
+    // frames whose joints have arrived (capture + Ψ latency); push() refits (measured)
+    while (next < feed.length && feed[next].capture + PSI_LATENCY <= d) {
+      const f = feed[next++];
+      const t0 = performance.now();
+      stream.push({ time: f.capture, hands: f.hands });
+      const ms = performance.now() - t0;
+      pushMs.push(ms);
+      waiting.push({ capture: f.capture, ready: f.capture + PSI_LATENCY + ms / 1000 });
+    }
+    const t1 = performance.now();
+    const joints = stream.joints(d, 'right');
+    sampleMs.push(performance.now() - t1);
+    // end to end: capture → the first vsync whose mesh comes from a fit with this frame
+    waiting = waiting.filter((w) => {
+      if (w.ready > d) return true;
+      e2e.push(d - w.capture);
+      return false;
+    });
+    const want = right(truth.frames[Math.round(d * rate)]);
+    if (d < WARMUP || !joints || !want) continue;
+    errs.push(mpjpe(joints, want.joints));
+    ages.push(d - stream.evalTime(d));
+  }
+  stream.free();
+  const mean = (a) => a.reduce((x, y) => x + y, 0) / a.length;
+  const pct = (a, p) => [...a].sort((x, y) => x - y)[Math.min(a.length - 1, Math.floor(p * a.length))];
+  return { lead, method, input, speed, mpjpe: mean(errs), p90: pct(errs, 0.9), age: mean(ages), pushMs: mean(pushMs), pushP90: pct(pushMs, 0.9), sampleMs: mean(sampleMs), e2e: mean(e2e), displays: errs.length };
+}
+
+test('stream: lead against the pipeline latency (displayed pose vs the true pose at display time)', { timeout: 600_000 }, async () => {
+  const scenarios = [
+    { input: 'noisy', speed: 1 },
+    { input: 'noisy', speed: 2 },
+    { input: 'clean', speed: 1 },
+  ];
+  const rows = [];
+  for (const sc of scenarios) for (const lead of LEADS) rows.push(await run({ ...sc, lead }));
+  for (const lead of [0, 1 / 30, 0.05]) rows.push(await run({ input: 'noisy', speed: 1, lead, method: 'learned' }));
+  const mm = (x) => (1000 * x).toFixed(1);
+  console.log(`# 30 fps stream from fhf synth (seed 4), Ψ latency ${PSI_LATENCY * 1000} ms (simulated), 60 Hz display, window 2 s, after ${WARMUP} s; MPJPE of the right hand`);
+  console.log('# input  speed  method   lead ms  MPJPE mm  p90 mm  pose age ms  push (refit) ms mean/p90  sample ms  capture→display ms');
+  for (const r of rows) {
+    console.log(`# ${r.input.padEnd(6)} ${String(r.speed).padStart(4)}×  ${r.method.padEnd(7)} ${(r.lead * 1000).toFixed(0).padStart(7)}  ${mm(r.mpjpe).padStart(8)}  ${mm(r.p90).padStart(6)}  ${(r.age * 1000).toFixed(1).padStart(11)}  ${r.pushMs.toFixed(2).padStart(10)} / ${r.pushP90.toFixed(2).padEnd(6)}  ${r.sampleMs.toFixed(3).padStart(9)}  ${(r.e2e * 1000).toFixed(1).padStart(6)}`);
+  }
+  const at = (input, speed, lead, method = 'lpf') => rows.find((r) => r.input === input && r.speed === speed && r.lead === lead && r.method === method);
+  assert.ok(rows.every((r) => r.displays > 300 && Number.isFinite(r.mpjpe)), 'enough displays compared');
+  assert.ok(at('clean', 1, 0.05).age < at('clean', 1, 0).age - 0.04, 'lead 50 ms shows a pose ~50 ms younger');
+  // the Fourier extrapolation hides latency: clearly on clean joints, ...
+  assert.ok(at('clean', 1, 0.05).mpjpe < 0.75 * at('clean', 1, 0).mpjpe, `clean: lead 50 ms ${mm(at('clean', 1, 0.05).mpjpe)} mm vs lead 0 ${mm(at('clean', 1, 0).mpjpe)} mm`);
+  // ... by about a frame on fast noisy motion, while extrapolating a noisy window's edge further costs accuracy
+  assert.ok(at('noisy', 2, 1 / 30).mpjpe < at('noisy', 2, 0).mpjpe, 'noisy, 2×: one frame of lead helps');
+  assert.ok(at('noisy', 1, 1 / 30).mpjpe < 1.25 * at('noisy', 1, 0).mpjpe, 'noisy, 1×: one frame of lead costs little');
+});
+
+test('stream: frames, window, lead and evalTime', async () => {
+  const s = await createStream({ window: 1, lead: 0.05 });
+  assert.equal(s.flow, null);
+  assert.equal(s.evalTime(3), null);
+  assert.deepEqual(s.sample(3), { time: null, hands: [] });
+  const hands = (i) => observed.frames[4 * i].hands;
+  s.push({ time: 10, hands: hands(0) });
+  assert.equal(s.flow, null, 'one frame: no flow yet');
+  s.push({ time: 10 + 1 / 30, hands: hands(1) });
+  assert.ok(s.flow, `two frames fit (${s.fitError})`);
+  for (let i = 2; i < 60; i++) s.push({ time: 10 + i / 30, hands: hands(i) });
+  const last = 10 + 59 / 30;
+  assert.equal(s.lastFrameTime, last);
+  assert.ok(s.frames[0].time >= last - 1 - 1e-9 && s.frames.length <= 31, `window keeps ${s.frames.length} frames`);
+  assert.equal(s.evalTime(last - 0.5), last - 0.5, 'before the newest frame + lead: now itself');
+  assert.equal(s.evalTime(last + 1), last + 0.05, 'capped at newest + lead');
+  assert.equal(s.evalTime(), last + 0.05);
+  assert.equal(s.sample(last + 1).hands.length, 1);
+  assert.ok(s.positions(last + 1, 'right')?.length === 3 * 1360);
+  assert.equal(s.boneMatrices(last + 1, 'right').length, 320);
+  assert.equal(s.joints(last + 1, 'left'), null);
+  assert.throws(() => s.push({ time: last, hands: [] }), /must increase/);
+  assert.throws(() => s.push({ hands: [] }), /finite time/);
+  assert.throws(() => (s.lead = 1), new RegExp(`\\[0, ${MAX_LEAD}\\]`));
+  await assert.rejects(createStream({ lead: -1 }), /lead must be in/);
+  await assert.rejects(createStream({ method: 'raw' }), /method must be/);
+  // frames without hands: the flow ends, sampling goes null after the extrapolation
+  for (let i = 1; i <= 40; i++) s.push({ time: last + i / 30, hands: [] });
+  assert.equal(s.joints(last + 40 / 30, 'right'), null);
+  s.reset();
+  assert.equal(s.flow, null);
+  assert.equal(s.lastFrameTime, null);
+});
