@@ -14,17 +14,6 @@ out = {"version": ort.__version__}
 opts = ort.SessionOptions()
 opts.intra_op_num_threads = 1
 opts.inter_op_num_threads = 1
-for name, side in [("palm_detection_full", 192), ("palm_detection_lite", 192), ("hand_landmark_full", 224), ("hand_landmark_lite", 224)]:
-    s = ort.InferenceSession(str(ROOT / "models" / "psi" / f"{name}.onnx"), opts, providers=["CPUExecutionProvider"])
-    x = np.full((1, side, side, 3), 0.5, np.float32)
-    feed = {s.get_inputs()[0].name: x}
-    s.run(None, feed)
-    t = []
-    for _ in range(RUNS):
-        t0 = time.perf_counter()
-        s.run(None, feed)
-        t.append((time.perf_counter() - t0) * 1e3)
-    out[f"model/{name}"] = float(np.median(t))
 
 
 def median_run(path, feed):
@@ -36,6 +25,12 @@ def median_run(path, feed):
         s.run(None, feed)
         t.append((time.perf_counter() - t0) * 1e3)
     return float(np.median(t))
+
+
+for name, side in [("palm_detection_full", 192), ("palm_detection_lite", 192), ("hand_landmark_full", 224), ("hand_landmark_lite", 224)]:
+    path = ROOT / "models" / "psi" / f"{name}.onnx"
+    input_name = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"]).get_inputs()[0].name
+    out[f"model/{name}"] = median_run(path, {input_name: np.full((1, side, side, 3), 0.5, np.float32)})
 
 
 # the learned networks, one window (T = 17) each; the shape flow over all 1360 template vertices

@@ -8,25 +8,13 @@ use fourier_hand_flow::joint_flow::JointFlowNet;
 use fourier_hand_flow::shape_flow::ShapeFlowNet;
 use fourier_hand_flow::{FitOptions, HandFlow, HandTemplate, JointSequence};
 use std::path::Path;
-use std::time::Instant;
 
-fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[runs / 2]
-}
+mod common;
+use common::{median_ms, runs};
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let bench = std::env::args().any(|a| a == "--bench");
-    let runs: usize = if bench { std::env::var("FHF_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(30) } else { 1 };
+    let runs = runs();
     let opts = FitOptions::default();
     let jf = JointFlowNet::from_bytes(&std::fs::read(root.join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
     let sf = ShapeFlowNet::from_bytes(&std::fs::read(root.join("models/shape_flow/shape_flow.onnx")).unwrap(), 17, 6).unwrap();

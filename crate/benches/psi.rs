@@ -6,26 +6,13 @@
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
 use std::path::Path;
-use std::time::Instant;
 
-fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
-    f(); // warm-up
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[runs / 2]
-}
+mod common;
+use common::{median_ms, runs};
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    // `cargo test --all-targets` runs this once as a smoke test; `cargo bench` passes --bench
-    let bench = std::env::args().any(|a| a == "--bench");
-    let runs: usize = if bench { std::env::var("FHF_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(30) } else { 1 };
+    let runs = runs();
     let read = |n: &str| std::fs::read(root.join("models/psi").join(n)).unwrap();
     let mut out = serde_json::Map::new();
     for (name, side, outputs) in [

@@ -101,23 +101,52 @@ pub fn observe(seq: &Sequence, noise: &NoiseModel, seed: u64, extra_dropout: f32
     JointSequence { fps: seq.fps, frames: out }
 }
 
+/// A set of raw little-endian f32 files written side by side, one record per window.
+pub(crate) struct F32Files {
+    files: Vec<std::io::BufWriter<std::fs::File>>,
+    count: usize,
+}
+
+impl F32Files {
+    /// Creates `names` in `dir`.
+    pub(crate) fn create(dir: &Path, names: &[&str]) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let files = names.iter().map(|n| Ok(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?))).collect::<std::io::Result<_>>()?;
+        Ok(F32Files { files, count: 0 })
+    }
+
+    /// Appends `records[i]` to file i and counts one window.
+    pub(crate) fn push(&mut self, records: &[&[f32]]) -> crate::Result<()> {
+        for (f, xs) in self.files.iter_mut().zip(records) {
+            f.write_all(bytemuck::cast_slice(xs)).map_err(|e| crate::Error::Argument(format!("cannot write the data set: {e}")))?;
+        }
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Windows written so far.
+    pub(crate) fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Flushes the files.
+    pub(crate) fn finish(mut self) -> std::io::Result<usize> {
+        for f in &mut self.files {
+            f.flush()?;
+        }
+        Ok(self.count)
+    }
+}
+
 /// Training windows written as raw little-endian f32 files (see models/joint_flow/README.md).
 pub struct WindowWriter {
-    files: [std::io::BufWriter<std::fs::File>; 4],
-    count: usize,
+    files: F32Files,
 }
 
 impl WindowWriter {
     /// Creates the files in `dir`.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
-        let f = |n: &str| Ok::<_, std::io::Error>(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?));
-        Ok(WindowWriter { files: [f("joints.f32")?, f("weights.f32")?, f("init.f32")?, f("truth.f32")?], count: 0 })
-    }
-
-    fn put(&mut self, i: usize, xs: &[f32]) -> std::io::Result<()> {
-        let bytes: Vec<u8> = xs.iter().flat_map(|x| x.to_le_bytes()).collect();
-        self.files[i].write_all(&bytes)
+        Ok(WindowWriter { files: F32Files::create(dir, &["joints.f32", "weights.f32", "init.f32", "truth.f32"])? })
     }
 
     /// Adds every window (start every `hop` frames) of every hand of an observed sequence.
@@ -133,12 +162,7 @@ impl WindowWriter {
                 if inside >= span / 3 {
                     let d = window_data(&run, start as f64, span as f64, basis, opts)?;
                     let t: Vec<f32> = (0..opts.window).flat_map(|k| gt[start + k * opts.stride].iter().flat_map(|p| p.to_array())).collect();
-                    let io = |e: std::io::Error| crate::Error::Argument(format!("cannot write the data set: {e}"));
-                    self.put(0, &d.samples).map_err(io)?;
-                    self.put(1, &d.weights).map_err(io)?;
-                    self.put(2, d.init.coeffs()).map_err(io)?;
-                    self.put(3, &t).map_err(io)?;
-                    self.count += 1;
+                    self.files.push(&[&d.samples, &d.weights, d.init.coeffs(), &t])?;
                 }
                 start += hop;
             }
@@ -149,15 +173,12 @@ impl WindowWriter {
     /// Windows written so far.
     #[must_use]
     pub fn count(&self) -> usize {
-        self.count
+        self.files.count()
     }
 
     /// Flushes the files.
-    pub fn finish(mut self) -> std::io::Result<usize> {
-        for f in &mut self.files {
-            f.flush()?;
-        }
-        Ok(self.count)
+    pub fn finish(self) -> std::io::Result<usize> {
+        self.files.finish()
     }
 }
 

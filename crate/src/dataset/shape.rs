@@ -12,14 +12,13 @@
 
 use super::mesh_metrics::{chamfer_l1, correspondence_error, surface_samples, volume_iou, Sealer, SURFACE_SAMPLES, VOXEL};
 use super::noise::NoiseModel;
-use super::{make_sequence, observe, raw_predictions, Sequence};
+use super::{make_sequence, observe, raw_predictions, F32Files, Sequence};
 use crate::flow::{FitOptions, HandFlow, ShapeInputs, WindowRefiner, WindowShaper, QUERY_FEATURES};
 use crate::joints_json::JointSequence;
 use crate::skeleton::{bone_transforms, estimate_scale};
 use crate::skinning::skin;
 use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
-use std::io::Write;
 
 /// Meshes are compared after aligning the predicted root joint (middle MCP, as the root-relative
 /// MPJPE) with the ground truth's: the camera-depth error of a monocular estimate is the joint
@@ -34,8 +33,7 @@ pub const QUERIES_PER_WINDOW: usize = 192;
 /// `joints.f32` (the joint flow) and `truth_joints.f32` [N, T, 21, 3] and `side.f32` [N] (see
 /// models/shape_flow/README.md).
 pub struct ShapeWindowWriter {
-    files: Vec<std::io::BufWriter<std::fs::File>>,
-    count: usize,
+    files: F32Files,
     query: Vec<f32>,
     rng: fastrand::Rng,
 }
@@ -45,15 +43,8 @@ const FILES: [&str; 7] = ["query.f32", "posed.f32", "normals.f32", "truth.f32", 
 impl ShapeWindowWriter {
     /// Creates the files in `dir`.
     pub fn create(dir: &Path, seed: u64) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
-        let files = FILES.iter().map(|n| Ok(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?))).collect::<std::io::Result<_>>()?;
         let query = ShapeInputs::query_descriptors(HandTemplate::builtin_ref(Handedness::Right));
-        Ok(ShapeWindowWriter { files, count: 0, query, rng: fastrand::Rng::with_seed(seed) })
-    }
-
-    fn put(&mut self, i: usize, xs: &[f32]) -> crate::Result<()> {
-        let bytes: &[u8] = bytemuck::cast_slice(xs);
-        self.files[i].write_all(bytes).map_err(|e| crate::Error::Argument(format!("cannot write the data set: {e}")))
+        Ok(ShapeWindowWriter { files: F32Files::create(dir, &FILES)?, query, rng: fastrand::Rng::with_seed(seed) })
     }
 
     /// Adds every refined (full-length) window of every track of `flow` fitted to sequence `seq`.
@@ -87,14 +78,8 @@ impl ShapeWindowWriter {
                     let g = &gt[f0 + k * flow.stride].vertices;
                     truth.extend(pick.iter().flat_map(|&i| [mirror * g[3 * i], g[3 * i + 1], g[3 * i + 2]]));
                 }
-                self.put(0, &q)?;
-                self.put(1, &posed)?;
-                self.put(2, &normals)?;
-                self.put(3, &truth)?;
-                self.put(4, &inputs.joints)?;
-                self.put(5, &[if inputs.left { 1.0 } else { 0.0 }])?;
-                self.put(6, &truth_joints)?;
-                self.count += 1;
+                let side = [if inputs.left { 1.0 } else { 0.0 }];
+                self.files.push(&[&q, &posed, &normals, &truth, &inputs.joints, &side, &truth_joints])?;
             }
         }
         Ok(())
@@ -103,15 +88,12 @@ impl ShapeWindowWriter {
     /// Windows written so far.
     #[must_use]
     pub fn count(&self) -> usize {
-        self.count
+        self.files.count()
     }
 
     /// Flushes the files.
-    pub fn finish(mut self) -> std::io::Result<usize> {
-        for f in &mut self.files {
-            f.flush()?;
-        }
-        Ok(self.count)
+    pub fn finish(self) -> std::io::Result<usize> {
+        self.files.finish()
     }
 }
 
