@@ -18,6 +18,8 @@ fi
 echo "[bench] building the release wasm (profile wasm)"
 WASM_PROFILE=wasm bash scripts/build-wasm.sh
 echo "[bench] tract native"
+# one build of both benches first: separate invocations raced the lib's two panic strategies
+flock /tmp/cargo.lock cargo bench --quiet --no-run --bench psi --bench flow
 FHF_BENCH_RUNS="$runs" flock /tmp/cargo.lock cargo bench --quiet --bench psi > "$out/native.json"
 echo "[bench] flow stages, tract native"
 FHF_BENCH_RUNS="$runs" flock /tmp/cargo.lock cargo bench --quiet --bench flow > "$out/flow_native.json"
