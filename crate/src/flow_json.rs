@@ -195,4 +195,25 @@ mod tests {
         let short = text.replacen("\"joints\":[", "\"joints\":[1.0,", 1);
         assert!(HandFlow::from_json(&short).unwrap_err().to_string().contains("coefficients"));
     });
+
+    // found by fuzz/fit_joints: serde_json's default float parser may land one ulp off, so a
+    // flow's times (here t_end = span = 0.014285714285714284) did not read back as written;
+    // the crate enables serde_json's float_roundtrip
+    crate::core_test!(times_round_trip_to_the_last_bit, {
+        let s = synthesize(&SynthOptions { seconds: 1.0, ..SynthOptions::default() });
+        let mut flow = HandFlow::fit_lpf(&s.observed, &FitOptions::default()).unwrap();
+        let t = f64::from_bits(0.014285714285714284f64.to_bits());
+        let seg = &mut flow.tracks[0].segments[0];
+        seg.t_end = t;
+        seg.windows.truncate(1);
+        seg.windows[0].span = t;
+        for x in [t, 1.0 / 3.0, 0.1 + 0.2, 7.0 / 30.0, 2.0f64.sqrt(), 1e-300, 123_456.789_012_345_67] {
+            flow.fps = 1.0 / x;
+            flow.extrapolation = x;
+            let back = HandFlow::from_json(&flow.to_json()).unwrap();
+            assert_eq!(back, flow, "{x:e}");
+        }
+        let text = flow.to_json();
+        assert!(text.contains("0.014285714285714284"), "written as is");
+    });
 }

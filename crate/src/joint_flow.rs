@@ -32,7 +32,16 @@ impl JointFlowNet {
         let per_point = 3 * (2 * harmonics + 1);
         let model = tract_onnx::onnx()
             .model_for_read(&mut Cursor::new(bytes))
-            .map_err(err)?
+            .map_err(err)?;
+        // tract indexes inputs unchecked when a fact is set: another model would panic
+        if model.inputs.len() != 3 || model.outputs.len() != 1 {
+            return Err(Error::Argument(format!(
+                "cannot load the joint flow network: {} inputs and {} outputs, 3 and 1 expected (is it another model?)",
+                model.inputs.len(),
+                model.outputs.len()
+            )));
+        }
+        let model = model
             .with_input_fact(0, f32::fact([1, window, NUM_JOINTS, 3]).into())
             .map_err(err)?
             .with_input_fact(1, f32::fact([1, window]).into())

@@ -11,6 +11,11 @@
 //! `t = i / fps`; a frame with no hand has an empty list. `handedness` is `"left"` or `"right"`
 //! (any case); `score` is optional (default 1) and must lie in [0, 1]. When a frame holds two
 //! hands of the same handedness, the one with the higher score is kept.
+//!
+//! Non-finite joints are refused, with the frame, hand and joint: JSON has no NaN or Infinity and
+//! `JSON.stringify` writes them as `null`, so a `null` coordinate (or score) is reported as such
+//! rather than as a type error; a frame without a usable hand should list no hand. `fps` lies in
+//! [0.001, 10 000], so every frame time (and a flow fitted to it) stays finite.
 
 use crate::error::{Error, Result};
 use crate::skeleton::{Joints, NUM_JOINTS};
@@ -71,9 +76,22 @@ struct OutHand {
 #[derive(Deserialize)]
 struct RawHand {
     handedness: String,
-    #[serde(default)]
-    score: Option<f64>,
-    joints: Vec<Vec<f64>>,
+    /// Absent: `None`; `null`: `Some(None)` (a NaN written by `JSON.stringify`).
+    #[serde(default, deserialize_with = "present")]
+    score: Option<Option<f64>>,
+    /// `null` coordinates are kept so they can be reported with their location.
+    joints: Vec<Vec<Option<f64>>>,
+}
+
+/// Lowest frame rate accepted: slower clips would put frame times (and a fitted flow's windows)
+/// past f64's range, or near it.
+pub const MIN_FPS: f64 = 1e-3;
+/// Highest frame rate accepted.
+pub const MAX_FPS: f64 = 10_000.0;
+
+/// Distinguishes a present `null` from an absent field (which `#[serde(default)]` makes `None`).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<Option<f64>>, D::Error> {
+    Option::<f64>::deserialize(d).map(Some)
 }
 
 fn parse_handedness(s: &str, at: &str) -> Result<Handedness> {
@@ -88,8 +106,8 @@ impl JointSequence {
     /// Parses and validates a per-frame joints document.
     pub fn from_json(text: &str) -> Result<Self> {
         let raw: RawDoc = serde_json::from_str(text).map_err(|source| Error::Json { what: "per-frame joints", source })?;
-        if !(raw.fps.is_finite() && raw.fps > 0.0 && raw.fps <= 10_000.0) {
-            return Err(Error::input("fps", format!("must be a positive number of frames per second, got {}", raw.fps)));
+        if !(raw.fps.is_finite() && (MIN_FPS..=MAX_FPS).contains(&raw.fps)) {
+            return Err(Error::input("fps", format!("must be {MIN_FPS} to {MAX_FPS} frames per second, got {}", raw.fps)));
         }
         if raw.frames.is_empty() {
             return Err(Error::TooFewFrames { found: 0, needed: 2 });
@@ -113,7 +131,11 @@ impl JointSequence {
 
     fn parse_hand(hand: RawHand, at: &str) -> Result<HandObservation> {
         let handedness = parse_handedness(&hand.handedness, at)?;
-        let score = hand.score.unwrap_or(1.0);
+        let score = match hand.score {
+            None => 1.0,
+            Some(Some(s)) => s,
+            Some(None) => return Err(Error::input(at, "score is null (NaN or Infinity in the writer?): give a number in [0, 1] or leave it out")),
+        };
         if !(0.0..=1.0).contains(&score) {
             return Err(Error::input(at, format!("score must lie in [0, 1], got {score}")));
         }
@@ -125,10 +147,20 @@ impl JointSequence {
             if p.len() != 3 {
                 return Err(Error::input(format!("{at}, joint {k}"), format!("{} coordinates given, 3 expected", p.len())));
             }
-            if p.iter().any(|x| !x.is_finite() || x.abs() > 1e4) {
-                return Err(Error::input(format!("{at}, joint {k}"), "coordinates must be finite metres"));
+            let mut c = [0.0f32; 3];
+            for (i, x) in p.iter().enumerate() {
+                let Some(x) = *x else {
+                    return Err(Error::input(
+                        format!("{at}, joint {k}"),
+                        "coordinate is null (NaN or Infinity in the writer?): joints must be finite metres; list no hand in a frame without one",
+                    ));
+                };
+                if !x.is_finite() || x.abs() > 1e4 {
+                    return Err(Error::input(format!("{at}, joint {k}"), format!("coordinates must be finite metres (|x| ≤ 10 km), got {x}")));
+                }
+                c[i] = x as f32;
             }
-            joints[k] = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            joints[k] = Vec3::from(c);
         }
         Ok(HandObservation { handedness, score: score as f32, joints })
     }
@@ -196,5 +228,33 @@ mod tests {
             let e = JointSequence::from_json(doc).unwrap_err().to_string();
             assert!(e.contains(want), "{doc}: {e}");
         }
+    });
+
+    fn doc(fps: &str, hands: &str) -> String {
+        format!("{{\"fps\":{fps},\"frames\":[{{\"hands\":[{hands}]}},{{\"hands\":[{hands}]}},{{\"hands\":[{hands}]}}]}}")
+    }
+
+    // found by fuzz/fit_joints: fps 1e-308 parsed, and the fitted flow's frame times overflowed to
+    // infinity, which its JSON writes as null and cannot read back
+    crate::core_test!(tiny_and_huge_frame_rates_are_refused, {
+        for fps in ["1e-308", "0.0009", "5e-324", "10000.5", "1e300"] {
+            let e = JointSequence::from_json(&doc(fps, &hand(21))).unwrap_err();
+            assert!(matches!(&e, Error::InvalidInput { location, .. } if location == "fps"), "{fps}: {e}");
+        }
+        let s = JointSequence::from_json(&doc("0.001", &hand(21))).unwrap();
+        let flow = crate::flow::HandFlow::fit_lpf(&s, &crate::flow::FitOptions::default()).unwrap();
+        assert!(crate::flow::HandFlow::from_json(&flow.to_json()).is_ok(), "a slow clip's flow round-trips");
+    });
+
+    // what JSON.stringify makes of NaN and Infinity: a clear error naming the joint
+    crate::core_test!(null_coordinates_and_scores_name_their_place, {
+        let nan_joint = hand(21).replacen("[0.01,0.1,0.5]", "[0.01,null,0.5]", 1);
+        let e = JointSequence::from_json(&doc("30", &nan_joint)).unwrap_err().to_string();
+        assert!(e.contains("frame 0, hand 0, joint 1") && e.contains("null"), "{e}");
+        let nan_score = hand(21).replacen("\"score\":0.9", "\"score\":null", 1);
+        let e = JointSequence::from_json(&doc("30", &nan_score)).unwrap_err().to_string();
+        assert!(e.contains("frame 0, hand 0") && e.contains("score is null"), "{e}");
+        let no_score = hand(21).replacen("\"score\":0.9,", "", 1);
+        assert_eq!(JointSequence::from_json(&doc("30", &no_score)).unwrap().frames[0][0].score, 1.0);
     });
 }

@@ -45,7 +45,16 @@ impl ShapeFlowNet {
         let basis = Basis::new(harmonics);
         let model = tract_onnx::onnx()
             .model_for_read(&mut Cursor::new(bytes))
-            .map_err(err)?
+            .map_err(err)?;
+        // tract indexes inputs unchecked when a fact is set: another model would panic
+        if model.inputs.len() != 5 || model.outputs.len() != 1 {
+            return Err(Error::Argument(format!(
+                "cannot load the shape flow network: {} inputs and {} outputs, 5 and 1 expected (is it another model?)",
+                model.inputs.len(),
+                model.outputs.len()
+            )));
+        }
+        let model = model
             .with_input_fact(0, f32::fact([v, QUERY_FEATURES]).into())
             .map_err(err)?
             .with_input_fact(1, f32::fact([1, window, v, 3]).into())

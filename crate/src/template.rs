@@ -143,7 +143,7 @@ impl HandTemplate {
         let bone_indices: Vec<[u8; 4]> =
             r.take(v * 4, "bone indices")?.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         let mut bone_weights = r.f32s::<4>(v, "bone weight")?;
-        let tri_raw = r.take(f.checked_mul(12).unwrap_or(usize::MAX), "triangles")?;
+        let tri_raw = r.take(f.saturating_mul(12), "triangles")?;
         if r.at != bytes.len() {
             return Err(Error::Template(format!("{} trailing bytes", bytes.len() - r.at)));
         }

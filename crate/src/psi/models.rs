@@ -31,6 +31,10 @@ impl OnnxModel {
     pub fn from_bytes(name: &'static str, bytes: &[u8], side: usize, outputs: usize) -> Result<Self, PsiError> {
         let err = |e: TractError| PsiError::Model { name, reason: format!("{e:#}") };
         let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
+        // tract indexes its inputs unchecked when a fact is set: a model without one would panic
+        if model.inputs.len() != 1 {
+            return Err(PsiError::Model { name, reason: format!("{} inputs, 1 expected", model.inputs.len()) });
+        }
         let model = model.with_input_fact(0, f32::fact([1, side, side, 3]).into()).map_err(err)?;
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
         let got = plan.model().outputs.len();
@@ -57,4 +61,29 @@ impl OnnxModel {
         let out = self.plan.run(tvec!(tensor.into_tvalue())).map_err(err)?;
         out.iter().map(|t| Ok(t.to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect())).collect()
     }
+}
+
+/// The number of inputs and outputs of an ONNX model, without planning it: lets a caller check the
+/// model before setting input facts, which tract does by unchecked indexing (a panic, in wasm an
+/// abort, for a model with fewer inputs). Unreadable bytes are a [`PsiError::Model`].
+pub fn onnx_io_counts(name: &'static str, bytes: &[u8]) -> Result<(usize, usize), PsiError> {
+    let model = tract_onnx::onnx()
+        .model_for_read(&mut Cursor::new(bytes))
+        .map_err(|e| PsiError::Model { name, reason: format!("{e:#}") })?;
+    Ok((model.inputs.len(), model.outputs.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // tests/node/errors.test.mjs found it: a valid ModelProto whose graph has no input made tract
+    // index its inputs out of bounds (a panic; in wasm `RuntimeError: unreachable`)
+    crate::core_test!(a_model_without_inputs_is_an_error, {
+        let empty_graph = [0x08, 0x07, 0x3a, 0x00]; // ir_version 7, graph {}
+        let e = OnnxModel::from_bytes("palm detection", &empty_graph, 192, 2).unwrap_err().to_string();
+        assert!(e.contains("0 inputs, 1 expected"), "{e}");
+        assert_eq!(onnx_io_counts("x", &empty_graph).unwrap(), (0, 0));
+        assert!(matches!(onnx_io_counts("x", &[0xff; 16]), Err(PsiError::Model { .. })));
+    });
 }

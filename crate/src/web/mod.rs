@@ -195,7 +195,7 @@ impl JsHandFlow {
     /// joint count, a `null` (NaN) or non-finite coordinate (with its frame, hand and joint), an
     /// fps outside [0.001, 10000] or fewer than two frames with a hand.
     #[wasm_bindgen(js_name = fitJoints)]
-    pub fn fit_joints(joints_json: &str, stride: Option<usize>, harmonics: Option<usize>) -> Result<JsHandFlow, JsError> {
+    pub fn fit_joints(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, stride: Option<usize>, harmonics: Option<usize>) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         let d = FitOptions::default();
         let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), ..d };
@@ -209,7 +209,7 @@ impl JsHandFlow {
     /// Fits the learned joint flow: every full-length window's LPF fit refined by the network.
     #[cfg(feature = "psi")]
     #[wasm_bindgen(js_name = fitLearned)]
-    pub fn fit_learned(joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
+    pub fn fit_learned(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         Ok(JsHandFlow { inner: HandFlow::fit(&seq, &FitOptions::default(), Some(&net.inner)).map_err(js)? })
     }
@@ -218,7 +218,7 @@ impl JsHandFlow {
     /// flow network's per-vertex displacement flow (sampled by `meshPositions` and the renderer).
     #[cfg(feature = "psi")]
     #[wasm_bindgen(js_name = fitFull)]
-    pub fn fit_full(joints_json: &str, net: &JsJointFlow, shape: &JsShapeFlow) -> Result<JsHandFlow, JsError> {
+    pub fn fit_full(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow, shape: &JsShapeFlow) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         Ok(JsHandFlow { inner: HandFlow::fit_full(&seq, &FitOptions::default(), Some(&net.inner), Some(&shape.inner)).map_err(js)? })
     }
@@ -365,15 +365,20 @@ impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
     /// on every frame (photos); `mirrored` says the frames are a selfie view; `maxHands` (2) is
     /// clamped to 1..=4. Throws on corrupt, truncated or swapped model bytes.
-    // camelCase parameter names: wasm-bindgen copies them into the generated .d.ts
-    #[allow(non_snake_case)]
+    // parameters carry camelCase JS names (`js_name`), which the generated .d.ts shows
     #[wasm_bindgen(constructor)]
-    pub fn new(palm: &[u8], landmark: &[u8], staticMode: Option<bool>, mirrored: Option<bool>, maxHands: Option<usize>) -> Result<JsHandTracker, JsError> {
+    pub fn new(
+        palm: &[u8],
+        landmark: &[u8],
+        #[wasm_bindgen(js_name = staticMode)] static_mode: Option<bool>,
+        mirrored: Option<bool>,
+        #[wasm_bindgen(js_name = maxHands)] max_hands: Option<usize>,
+    ) -> Result<JsHandTracker, JsError> {
         let d = crate::psi::TrackerOptions::default();
         let opts = crate::psi::TrackerOptions {
-            static_mode: staticMode.unwrap_or(false),
+            static_mode: static_mode.unwrap_or(false),
             mirrored: mirrored.unwrap_or(false),
-            max_hands: maxHands.unwrap_or(d.max_hands).clamp(1, 4),
+            max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
             ..d
         };
         Ok(JsHandTracker { inner: crate::psi::HandTracker::from_bytes(palm, landmark, opts).map_err(js)? })
@@ -420,7 +425,7 @@ impl JsHandTracker {
 /// each joint put on its own image ray at its placed depth. Returns 63 floats.
 #[cfg(feature = "psi")]
 #[wasm_bindgen(js_name = placeJoints)]
-pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, hfov_deg: Option<f32>) -> Result<Float32Array, JsError> {
+pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>) -> Result<Float32Array, JsError> {
     use crate::psi::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
     if world.len() != 63 || image.len() != 63 {
         return Err(JsError::new(&format!("placeJoints needs 63 world and 63 image floats, got {} and {}", world.len(), image.len())));
@@ -500,7 +505,7 @@ impl JsRenderer {
     /// Draws through the estimator's pinhole camera (horizontal field of view in degrees, 60 by
     /// default) on a transparent background, for overlaying the video; `setView` leaves it.
     #[wasm_bindgen(js_name = setCameraOverlay)]
-    pub fn set_camera_overlay(&mut self, hfov_deg: Option<f32>) {
+    pub fn set_camera_overlay(&mut self, #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>) {
         self.inner.set_camera_overlay(hfov_deg.unwrap_or(60.0));
     }
 

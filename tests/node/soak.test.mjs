@@ -1,0 +1,128 @@
+// Soak: FHF_SOAK_FRAMES frames (default 10,000; CI runs fewer, see .ci/run) stream through one wasm
+// HandTracker (lite models, tracking mode) in Node, the demo webcam path: real photos (decoded once
+// by ffmpeg) cycled with empty and noise frames so both the detection path (palm + landmark) and the
+// tracking path (landmark only) run and hands are found, lost and found again; every 10th frame the
+// last 30 frames of joints are refitted (HandFlow.fitJoints), sampled, meshed and freed. After a
+// warm-up the wasm memory (memory.buffer.byteLength) must not grow by more than WASM_SLACK and the JS
+// heap (after a forced GC) by more than HEAP_SLACK; the numbers are printed.
+// Needs www/pkg (scripts/build-wasm.sh), models/psi/*_lite.onnx and ffmpeg.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import v8 from 'node:v8';
+import vm from 'node:vm';
+import { execFileSync } from 'node:child_process';
+import { fileURLToPath } from 'node:url';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const pkg = path.join(repo, 'www/pkg');
+const { initSync, HandTracker, HandFlow } = await import(path.join(pkg, 'fourier_hand_flow.js'));
+
+const FRAMES = Number(process.env.FHF_SOAK_FRAMES ?? 10_000);
+const WARMUP = Math.min(500, Math.floor(FRAMES / 5)); // every path has run many times by then
+const WASM_SLACK = 1 << 20; // bytes of wasm memory growth allowed after warm-up (16 pages)
+const HEAP_SLACK = 8 << 20; // bytes of JS heap growth allowed after warm-up
+const REFIT_EVERY = 10;
+const REFIT_FRAMES = 30;
+
+v8.setFlagsFromString('--expose-gc');
+const gc = vm.runInNewContext('gc');
+const MiB = (b) => `${(b / 2 ** 20).toFixed(2)} MiB`;
+
+function decodeRgba(file) {
+  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
+  const [width, height] = probe.trim().split(',').map(Number);
+  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
+  assert.equal(rgba.length, width * height * 4);
+  return { width, height, rgba: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
+}
+
+test(`soak: ${FRAMES} frames through HandTracker keep wasm and JS memory flat`, { timeout: 3_600_000 }, () => {
+  assert.ok(Number.isInteger(FRAMES) && FRAMES >= 50, `FHF_SOAK_FRAMES=${process.env.FHF_SOAK_FRAMES} (at least 50)`);
+  const { memory } = initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  const photos = ['halfcurl', 'fullcurl', 'nocurl', 'handSrc'].map((n) => decodeRgba(path.join(repo, `tests/data/photos/${n}.jpg`)));
+  const { width: W, height: H } = photos[0];
+  const empty = { width: W, height: H, rgba: new Uint8Array(W * H * 4).fill(128) };
+  let seed = 12345;
+  const rand = () => ((seed = (seed * 1103515245 + 12345) >>> 0) >>> 24);
+  const noise = { width: 320, height: 240, rgba: Uint8Array.from({ length: 320 * 240 * 4 }, rand) };
+  // 12-frame cycle: a photo held for a few frames (detection, then tracking), cuts to another
+  // photo while tracking, the hand leaving (a uniform or noise frame loses the tracked hand; the
+  // next one runs the palm model and finds nothing)
+  const [a, b, c, d] = photos;
+  const cycle = [a, a, a, empty, noise, b, b, noise, c, d, d, empty];
+
+  const model = (n) => fs.readFileSync(path.join(repo, 'models/psi', `${n}.onnx`));
+  const tracker = new HandTracker(model('palm_detection_lite'), model('hand_landmark_lite'), false, false, 1);
+  const recent = [];
+  let palmRuns = 0;
+  let landmarkRuns = 0;
+  let withHands = 0;
+  let fits = 0;
+  const snap = () => {
+    gc();
+    return { wasm: memory.buffer.byteLength, heap: process.memoryUsage().heapUsed, rss: process.memoryUsage().rss };
+  };
+  const start = snap();
+  let warm;
+  let peakWasm = 0;
+  const t0 = performance.now();
+  let tWarm;
+  try {
+    for (let i = 0; i < FRAMES; i++) {
+      if (i === WARMUP) {
+        warm = snap();
+        tWarm = performance.now();
+      }
+      const f = cycle[i % cycle.length];
+      const { hands } = JSON.parse(tracker.processRgba(f.width, f.height, f.rgba));
+      const [palm, landmark] = tracker.lastRuns();
+      palmRuns += palm;
+      landmarkRuns += landmark;
+      if (hands.length) withHands++;
+      recent.push({ hands: hands.map(({ handedness, score, joints }) => ({ handedness, score, joints })) });
+      if (recent.length > REFIT_FRAMES) recent.shift();
+      if (i % REFIT_EVERY === REFIT_EVERY - 1) {
+        let flow;
+        try {
+          flow = HandFlow.fitJoints(JSON.stringify({ fps: 30, frames: recent }));
+        } catch (e) {
+          assert.match(e.message, /too few frames/, 'only "too few frames" when the hand was mostly away');
+        }
+        if (flow) {
+          fits++;
+          const t = flow.endTime;
+          assert.ok(JSON.parse(flow.sampleJoints(t)).hands.length >= 1, 'a hand at the end of the window');
+          for (let k = 0; k < flow.trackCount; k++) {
+            // a track that ended earlier in the window is absent at t: empty arrays
+            const j = flow.jointPositions(t, k).length;
+            assert.ok(j === 63 || j === 0, `jointPositions: ${j} floats`);
+            assert.equal(flow.meshPositions(t, k).length, j ? 3 * 1360 : 0);
+          }
+          flow.free();
+        }
+      }
+      peakWasm = Math.max(peakWasm, memory.buffer.byteLength);
+    }
+  } finally {
+    tracker.free();
+  }
+  const ms = performance.now() - t0;
+  const end = snap();
+  const perFrame = (performance.now() - tWarm) / (FRAMES - WARMUP);
+  const report = [
+    `${FRAMES} frames in ${(ms / 1000).toFixed(1)} s (${(ms / FRAMES).toFixed(1)} ms a frame; ${perFrame.toFixed(1)} after warm-up), ` +
+      `${withHands} with a hand, ${palmRuns} palm runs, ${landmarkRuns} landmark runs, ${fits} refits`,
+    `wasm memory: start ${MiB(start.wasm)}, after ${WARMUP} frames ${MiB(warm.wasm)}, end ${MiB(end.wasm)} (peak ${MiB(peakWasm)}; growth after warm-up ${end.wasm - warm.wasm} bytes)`,
+    `JS heap (after GC): start ${MiB(start.heap)}, after warm-up ${MiB(warm.heap)}, end ${MiB(end.heap)} (growth after warm-up ${MiB(end.heap - warm.heap)}); RSS ${MiB(start.rss)} → ${MiB(warm.rss)} → ${MiB(end.rss)}`,
+  ];
+  console.log(report.map((l) => `# soak: ${l}`).join('\n'));
+  // both paths ran: palm detections on fewer frames than landmark runs... and tracking frames
+  assert.ok(palmRuns > 0 && palmRuns < FRAMES, `palm runs ${palmRuns}: detection ran, but not on every frame (tracking)`);
+  assert.ok(landmarkRuns > FRAMES / 3, `landmark runs ${landmarkRuns}`);
+  assert.ok(withHands > FRAMES / 3 && withHands < FRAMES, `frames with a hand ${withHands}`);
+  assert.ok(fits > 0, 'refits ran');
+  assert.ok(end.wasm - warm.wasm <= WASM_SLACK, `wasm memory grew ${end.wasm - warm.wasm} bytes after warm-up (allowed ${WASM_SLACK})`);
+  assert.ok(end.heap - warm.heap <= HEAP_SLACK, `JS heap grew ${MiB(end.heap - warm.heap)} after warm-up (allowed ${MiB(HEAP_SLACK)})`);
+});
