@@ -8,7 +8,8 @@ export PATH="$HOME/.cargo/bin:$PATH"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 bash models/joint_flow/setup_venv.sh
-flock /tmp/cargo.lock cargo build --quiet --bin fhf
+# the test profile: `cargo test --all-targets` has built it already (the dev profile would rebuild every crate)
+flock /tmp/cargo.lock cargo build --quiet --bin fhf --profile test
 fhf=target/debug/fhf
 "$fhf" dataset --out "$tmp/train" --sequences 6 --frames 120 --noise models/joint_flow/noise_model.json
 "$fhf" dataset --out "$tmp/val" --sequences 2 --frames 120 --seed-base 900000 --noise models/joint_flow/noise_model.json
