@@ -72,3 +72,12 @@ export function watchPage(page, problems) {
     if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`);
   });
 }
+
+/** Opens the demo from `server` in `page` and waits until it leaves its loading state; throws
+ * with the page's recorded `problems` unless it became ready. */
+export async function openDemo(page, server, problems) {
+  await page.goto(`http://127.0.0.1:${server.address().port}/`);
+  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
+  const state = await page.evaluate(() => document.body.dataset.state);
+  if (state !== 'ready') throw new Error(`demo did not become ready (state ${state})\n${problems.join('\n')}`);
+}

@@ -9,7 +9,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, openDemo } from './fixtures.mjs';
 
 let server;
 let browser;
@@ -27,9 +27,7 @@ before(async () => {
   });
   page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   watchPage(page, problems);
-  await page.goto(`http://127.0.0.1:${server.address().port}/`);
-  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
-  assert.equal(await page.evaluate(() => document.body.dataset.state), 'ready', problems.join('\n'));
+  await openDemo(page, server, problems);
 });
 
 after(async () => {
