@@ -6,6 +6,7 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
+import { handsFromTracker } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -35,6 +36,10 @@ const ui = {
   sources: [...document.querySelectorAll('input[name="source"]')],
   model: $('model'),
   method: $('method'),
+  lead: $('lead'),
+  compare: $('compare'),
+  compareToggle: $('compare-toggle'),
+  viewPane: $('view-pane'),
   hudT: $('hud-t'),
   hudFps: $('hud-fps'),
   hudDraw: $('hud-draw'),
@@ -58,6 +63,7 @@ const ui = {
   hudModelFps: $('hud-model-fps'),
   hudModelHands: $('hud-model-hands'),
   hudFitMs: $('hud-fit-ms'),
+  hudLatency: $('hud-latency'),
   task: $('task'),
   taskText: $('task-text'),
   taskProgress: $('task-progress'),
@@ -71,6 +77,8 @@ const HFOV_DEG = 60;
 const LIVE_SECONDS = 2;
 /** Frames are scaled down to this longest side before Ψ (the camera model is scale-free). */
 const MAX_SIDE = 1280;
+/** Ψ runs in a worker (`?psi=main` keeps it on the main thread, for comparison). */
+const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !== 'main';
 /**
  * A set of photos is a clip of one photo per second: fitted as a 30 fps clip with each photo held
  * for 30 frames, so that the flow matches each photo's pose while it is shown (a single photo, or
@@ -132,6 +140,10 @@ const state = {
   texture: null,
   /** How joints become the flow of the sample and uploads: 'raw' | 'lpf' | 'learned' | 'full'. */
   method: 'lpf',
+  /** The side-by-side view (raw | LPF | learned): { on, panes: [{ method, renderer, flow, jitter }], fitMs }. */
+  compare: { on: false, panes: null, fitMs: 0 },
+  /** Webcam: the most the hand is drawn past the newest tracked frame (s; the `lead` select). */
+  lead: 1 / 30,
 };
 
 function newLive() {
@@ -158,6 +170,19 @@ function newLive() {
     framesSeen: 0,
     framesDone: 0,
     lastStep: 0,
+    /** A frame is in Ψ (the worker) now. */
+    pending: false,
+    /** performance.now() at the newest tracked frame's capture, and capture → result (ms). */
+    capturedAt: 0,
+    latencyMs: 0,
+    /** The time last drawn (newest frame + lead), how many live draws, a redraw is due. */
+    shownT: 0,
+    draws: 0,
+    dirty: false,
+    /** The method of the live fit ('full' runs as 'learned' live). */
+    method: 'lpf',
+    /** Per live draw: [newest frame's age at the draw (ms), the same less the lead applied (ms)]. */
+    lag: [],
   };
 }
 
@@ -345,14 +370,23 @@ function rawFlow(doc) {
 
 /** Fits a joints document ({fps, frames} or its JSON text) with a method (default: the switch's). */
 async function fitJointsDoc(doc, method = state.method) {
+  await netsFor(method);
+  return fitNow(doc, method);
+}
+
+/** fitJointsDoc once the method's networks are loaded (setMethod loads them before switching). */
+function fitNow(doc, method) {
   const text = typeof doc === 'string' ? doc : JSON.stringify(doc);
-  const [joint, shape] = await netsFor(method);
   if (method === 'raw') {
     HandFlow.fitJoints(text).free(); // the core's validation and messages first
     return rawFlow(typeof doc === 'string' ? JSON.parse(doc) : doc);
   }
-  if (method === 'learned') return HandFlow.fitLearned(text, joint);
-  if (method === 'full') return HandFlow.fitFull(text, joint, shape);
+  const net = (name) => {
+    if (!nets.has(name)) throw new Error(`the ${NET_FILES[name]} is not loaded`);
+    return nets.get(name);
+  };
+  if (method === 'learned') return HandFlow.fitLearned(text, net('joint_flow'));
+  if (method === 'full') return HandFlow.fitFull(text, net('joint_flow'), net('shape_flow'));
   return HandFlow.fitJoints(text);
 }
 
@@ -401,6 +435,7 @@ function fitDistance(distance) {
 
 function applyView() {
   state.renderer?.setView(state.view.yaw, state.view.pitch, fitDistance(state.view.distance));
+  for (const pane of state.compare.panes ?? []) paneView(pane);
   state.dirty = true;
 }
 
@@ -448,6 +483,7 @@ function clearCanvases() {
     resizeCanvas();
     state.renderer?.draw(-1e9);
     state.overlay?.draw(-1e9);
+    for (const pane of state.compare.panes ?? []) pane.renderer.draw(-1e9);
   } catch (e) {
     console.warn(e);
   }
@@ -469,11 +505,177 @@ function draw() {
   if (!state.renderer || !state.flow) return 0;
   resizeCanvas();
   const t0 = performance.now();
-  state.hands = state.renderer.draw(state.t);
+  state.hands = compareDraw(state.t) ?? state.renderer.draw(state.t);
   state.drawMs = performance.now() - t0;
   state.dirty = false;
   if (state.source === 'upload' && state.upload.result) drawUploadFrame();
   return state.hands;
+}
+
+// ---------------------------------------------------------------------------------------------
+// compare: raw, LPF and learned side by side, on the same joints, at the same t and view
+
+/** The compared methods, left to right (the shape flow is the "full" method of the main view). */
+const COMPARE = [
+  { method: 'raw', label: 'raw' },
+  { method: 'lpf', label: 'LPF' },
+  { method: 'learned', label: 'learned' },
+];
+
+/**
+ * Jitter of a flow: the RMS acceleration (m/s²) of the index fingertip (joint 8) of each track,
+ * sampled at the clip's own frame times (central second differences at 1/fps), over the frames
+ * where the track and both neighbours are drawn. Raw joints score their frame-to-frame noise;
+ * a temporal model removes it (and keeps the real motion's acceleration).
+ */
+function fingertipJitter(flow, fps, start, end) {
+  const dt = 1 / fps;
+  const n = Math.floor((end - start) * fps + 1e-6) + 1;
+  let sum = 0;
+  let count = 0;
+  for (let track = 0; track < flow.trackCount; track++) {
+    const p = [];
+    for (let i = 0; i < n; i++) {
+      const j = flow.jointPositions(start + i * dt, track);
+      p.push(j.length ? [j[24], j[25], j[26]] : null);
+    }
+    for (let i = 1; i + 1 < n; i++) {
+      const [a, b, c] = [p[i - 1], p[i], p[i + 1]];
+      if (!a || !b || !c) continue;
+      for (let d = 0; d < 3; d++) {
+        const acc = (a[d] - 2 * b[d] + c[d]) / (dt * dt);
+        sum += acc * acc;
+      }
+      count++;
+    }
+  }
+  return count ? Math.sqrt(sum / count) : NaN;
+}
+
+function comparePanes() {
+  const c = state.compare;
+  if (c.panes) return c.panes;
+  c.panes = COMPARE.map(({ method, label }) => {
+    const fig = document.createElement('figure');
+    fig.className = 'compare-pane';
+    fig.dataset.method = method;
+    const canvas = document.createElement('canvas');
+    canvas.setAttribute('aria-label', `Hands fitted with ${label}`);
+    const cap = document.createElement('figcaption');
+    const name = document.createElement('b');
+    name.textContent = label;
+    const jitter = document.createElement('span');
+    jitter.className = 'jitter';
+    jitter.title = 'jitter: RMS acceleration of the index fingertip at the frame rate (m/s²)';
+    jitter.textContent = '–';
+    cap.append(name, ' ', jitter);
+    fig.append(canvas, cap);
+    ui.compare.append(fig);
+    const renderer = new Renderer(canvas);
+    renderer.showJoints = ui.showJoints.checked;
+    applyTexture(renderer);
+    return { method, label, canvas, renderer, jitterText: jitter, flow: null, jitter: NaN };
+  });
+  if (window.__fhf) window.__fhf.comparePanes = c.panes;
+  return c.panes;
+}
+
+/** Turns the side-by-side view on or off (loads the joint flow network first). */
+async function setCompareOn(on) {
+  if (on) {
+    try {
+      await netsFor('learned');
+      comparePanes();
+    } catch (e) {
+      ui.compareToggle.checked = false;
+      showError(new Error(`Compare: ${messageOf(e)}`), { fatal: false });
+      return false;
+    }
+  }
+  state.compare.on = on;
+  ui.compareToggle.checked = on;
+  ui.compare.hidden = !on;
+  ui.canvas.style.visibility = on ? 'hidden' : '';
+  document.body.dataset.compare = on ? 'on' : 'off';
+  if (on) compareFit(currentDoc());
+  else compareDrop();
+  applyView();
+  redrawAll();
+  if (state.source !== 'webcam' && state.flow) draw();
+  return true;
+}
+
+/** The joints document the shown flow was fitted from (null: none yet). */
+function currentDoc() {
+  if (state.source === 'sample') return state.joints?.text ?? null;
+  if (state.source === 'upload') return state.upload.status === 'done' ? state.upload.fitDoc : null;
+  const live = state.live;
+  return live.flowOk ? { fps: live.fps, frames: live.buffer.map((f) => jointsFrame(f.hands)) } : null;
+}
+
+/** Fits the compared methods to `doc` and measures their jitter (the main view keeps its flow). */
+function compareFit(doc) {
+  if (!state.compare.on || !doc) return;
+  const parsed = typeof doc === 'string' ? JSON.parse(doc) : doc;
+  const t0 = performance.now();
+  for (const pane of comparePanes()) {
+    let flow = null;
+    try {
+      flow = fitNow(parsed, pane.method);
+    } catch (e) {
+      pane.jitterText.textContent = messageOf(e);
+    }
+    pane.flow?.free();
+    pane.flow = flow;
+    if (!flow) continue;
+    pane.renderer.setFlow(flow);
+    const end = state.source === 'webcam' ? flow.endTime : state.range.end;
+    const start = state.source === 'webcam' ? flow.startTime : state.range.start;
+    pane.jitter = fingertipJitter(flow, parsed.fps, start, end);
+    pane.jitterText.textContent = Number.isFinite(pane.jitter) ? `jitter ${pane.jitter.toFixed(1)} m/s²` : 'jitter –';
+  }
+  state.compare.fitMs = performance.now() - t0;
+  state.dirty = true;
+}
+
+/** Frees the compared flows and clears their panes. */
+function compareDrop() {
+  for (const pane of state.compare.panes ?? []) {
+    pane.flow?.free();
+    pane.flow = null;
+    pane.jitter = NaN;
+    pane.jitterText.textContent = '–';
+    try {
+      pane.renderer.draw(-1e9);
+    } catch (e) {
+      console.warn(e);
+    }
+  }
+}
+
+/** Draws the compared panes at t; the number of hands drawn (undefined when compare is off). */
+function compareDraw(t) {
+  if (!state.compare.on) return undefined;
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  let hands = 0;
+  for (const pane of comparePanes()) {
+    const c = pane.canvas;
+    const w = Math.max(1, Math.round(c.clientWidth * dpr));
+    const h = Math.max(1, Math.round(c.clientHeight * dpr));
+    if (c.width !== w || c.height !== h) {
+      c.width = w;
+      c.height = h;
+      paneView(pane);
+    }
+    if (pane.flow) hands = Math.max(hands, pane.renderer.draw(t));
+    else pane.renderer.draw(-1e9);
+  }
+  return hands;
+}
+
+function paneView(pane) {
+  const aspect = pane.canvas.clientWidth / Math.max(1, pane.canvas.clientHeight);
+  pane.renderer.setView(state.view.yaw, state.view.pitch, state.view.distance * Math.max(1, 1.4 / Math.max(aspect, 0.1)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -527,6 +729,7 @@ function updateHud(now) {
     ui.hudModelFps.textContent = l.fps ? l.fps.toFixed(1) : '–';
     ui.hudModelHands.textContent = l.last ? String(l.last.hands.length) : '–';
     ui.hudFitMs.textContent = l.flowOk ? l.fitMs.toFixed(1) : '–';
+    ui.hudLatency.textContent = l.frames ? `${l.latencyMs.toFixed(0)}${l.inWorker ? '' : ' (main)'}` : '–';
   } else if (state.source === 'upload') {
     const u = state.upload;
     const i = u.result ? frameIndex(state.t) : -1;
@@ -534,6 +737,7 @@ function updateHud(now) {
     ui.hudModelFps.textContent = u.fps ? String(u.fps) : '–';
     ui.hudModelHands.textContent = i >= 0 ? String(u.result.hands[i].length) : '–';
     ui.hudFitMs.textContent = u.fitMs ? u.fitMs.toFixed(1) : '–';
+    ui.hudLatency.textContent = '–';
   }
 }
 
@@ -923,6 +1127,7 @@ async function showJointsDoc() {
     return;
   }
   useFlow(flow, name);
+  compareFit(text);
   setControlsEnabled(true);
   applyView();
   draw();
@@ -997,7 +1202,7 @@ function drawLandmarks(hands, w, h) {
   const lw = Math.max(1.5, c.width / 300);
   g.lineCap = 'round';
   for (const hand of hands) {
-    const p = hand.image_landmarks;
+    const p = hand.imageLandmarks;
     const colour = HAND_COLOURS[hand.handedness] ?? '#fff';
     g.lineWidth = lw;
     g.strokeStyle = colour;
@@ -1020,11 +1225,8 @@ function drawLandmarks(hands, w, h) {
 const grabCanvas = document.createElement('canvas');
 const grabCtx = grabCanvas.getContext('2d', { willReadFrequently: true });
 
-/** RGBA pixels of a video / image, scaled down to MAX_SIDE. */
-function grabFrame(source, sw, sh) {
-  const s = Math.min(1, MAX_SIDE / Math.max(sw, sh));
-  const w = Math.max(8, Math.round(sw * s));
-  const h = Math.max(8, Math.round(sh * s));
+/** RGBA pixels of a video / image drawn at w × h (frameSize: scaled down to MAX_SIDE). */
+function grabFrame(source, w, h) {
   if (grabCanvas.width !== w || grabCanvas.height !== h) {
     grabCanvas.width = w;
     grabCanvas.height = h;
@@ -1081,8 +1283,115 @@ async function loadModels(variant, report) {
 }
 
 /**
- * A tracker for this model pair and mode (cached; one model pair is kept in memory).
- * `report(text, fraction)` shows the download progress while the caller still wants it.
+ * Ψ in a module worker: the npm package's worker (pkg/worker.js, copied there from package/ by
+ * scripts/build-wasm.sh) with a HandTracker of its own, so the main thread only grabs frames,
+ * fits, samples and draws. Frames go in as ImageBitmaps (transferred), hands come back.
+ */
+class WorkerPsi {
+  #worker;
+  #next = 1;
+  #pending = new Map();
+  #failed = null;
+
+  constructor(worker) {
+    this.#worker = worker;
+    worker.onmessage = ({ data }) => {
+      const p = this.#pending.get(data.id);
+      if (!p) return;
+      this.#pending.delete(data.id);
+      if (data.ok) p.resolve(data.result);
+      else p.reject(new Error(data.error));
+    };
+    worker.onerror = (e) => {
+      e.preventDefault?.();
+      this.#failed = new Error(`the hand estimator's worker failed: ${e.message || 'it could not be started'}`);
+      for (const p of this.#pending.values()) p.reject(this.#failed);
+      this.#pending.clear();
+    };
+  }
+
+  get inWorker() {
+    return true;
+  }
+
+  #call(msg, transfer = []) {
+    if (this.#failed) return Promise.reject(this.#failed);
+    return new Promise((resolve, reject) => {
+      const id = this.#next++;
+      this.#pending.set(id, { resolve, reject });
+      this.#worker.postMessage({ ...msg, id }, transfer);
+    });
+  }
+
+  static async create(palm, landmark, staticMode) {
+    const worker = new Worker(new URL('./pkg/worker.js', import.meta.url), { type: 'module', name: 'Ψ (hand estimator)' });
+    const psi = new WorkerPsi(worker);
+    try {
+      // the worker fetches and compiles the wasm itself (the HTTP cache has it); models are copied
+      const module = new URL('./pkg/fourier_hand_flow_bg.wasm', import.meta.url).href;
+      await psi.#call({ type: 'init', module, palm, landmark, options: { staticMode, mirrored: false, maxHands: 2 } });
+    } catch (e) {
+      worker.terminate();
+      throw e;
+    }
+    return psi;
+  }
+
+  /** Hands in `source` (video, image, bitmap) drawn at w × h pixels. */
+  async track(source, w, h) {
+    const bitmap = await createImageBitmap(source, { resizeWidth: w, resizeHeight: h, resizeQuality: 'high' });
+    return this.#call({ type: 'frame', time: 0, bitmap }, [bitmap]);
+  }
+
+  reset() {
+    this.#call({ type: 'reset' }).catch(() => {});
+  }
+
+  free() {
+    for (const p of this.#pending.values()) p.reject(new Cancelled());
+    this.#pending.clear();
+    this.#worker.terminate();
+  }
+}
+
+/** Ψ on the main thread (browsers without module workers or OffscreenCanvas), same interface. */
+class InlinePsi {
+  constructor(tracker) {
+    this.tracker = tracker;
+  }
+
+  get inWorker() {
+    return false;
+  }
+
+  async track(source, w, h) {
+    const { data } = grabFrame(source, w, h);
+    const t0 = performance.now();
+    const hands = handsFromTracker(this.tracker.processRgba(w, h, data));
+    const ms = performance.now() - t0;
+    const runs = this.tracker.lastRuns();
+    return { width: w, height: h, hands, ms, runs: [runs[0], runs[1]] };
+  }
+
+  reset() {
+    this.tracker.reset();
+  }
+
+  free() {
+    this.tracker.free();
+  }
+}
+
+/** Size of a frame scaled down (never up) to MAX_SIDE. */
+function frameSize(sw, sh) {
+  const s = Math.min(1, MAX_SIDE / Math.max(sw, sh));
+  return { w: Math.max(8, Math.round(sw * s)), h: Math.max(8, Math.round(sh * s)) };
+}
+
+/**
+ * A tracker (WorkerPsi, or InlinePsi where workers cannot run Ψ) for this model pair and mode
+ * (cached; one model pair is kept in memory). `report(text, fraction)` shows the download progress
+ * while the caller still wants it.
  */
 async function getTracker(variant, staticMode, session, report) {
   const key = `${variant}:${staticMode}`;
@@ -1095,8 +1404,22 @@ async function getTracker(variant, staticMode, session, report) {
   await nextFrame();
   if (session !== state.session) throw new Cancelled();
   const t0 = performance.now();
-  const tracker = new HandTracker(palm, landmark, staticMode, false, 2);
+  let tracker = null;
+  if (PSI_IN_WORKER && typeof Worker === 'function' && typeof OffscreenCanvas === 'function') {
+    try {
+      tracker = await WorkerPsi.create(palm, landmark, staticMode);
+    } catch (e) {
+      if (e instanceof Cancelled) throw e;
+      console.warn(`Ψ runs on the main thread: ${messageOf(e)}`);
+      state.models.workerError = messageOf(e);
+    }
+  }
+  tracker ??= new InlinePsi(new HandTracker(palm, landmark, staticMode, false, 2));
   state.models[`${key}:loadMs`] = performance.now() - t0;
+  if (session !== state.session) {
+    tracker.free();
+    throw new Cancelled();
+  }
   for (const [k, tr] of trackers) {
     if (!k.startsWith(`${variant}:`)) {
       tr.free();
@@ -1169,6 +1492,7 @@ async function startWebcam(session) {
     taskHide();
     tracker.reset();
     live.tracker = tracker;
+    live.inWorker = tracker.inWorker;
     live.running = true;
     live.status = 'running';
     live.hasRvfc = 'requestVideoFrameCallback' in v;
@@ -1233,50 +1557,68 @@ function stopWebcam() {
   }
 }
 
-/** Called every animation frame in webcam mode: runs Ψ on a new camera frame. */
+/**
+ * Called every animation frame in webcam mode: sends a new camera frame to Ψ when it is free (one
+ * frame in flight: the worker never queues stale frames) and draws the live flow at the display's
+ * rate, `lead` past the newest tracked frame at most (Fourier extrapolation hides Ψ's latency).
+ */
 function liveTick(now) {
   const live = state.live;
   if (!live.running) return;
-  const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
-  if (!fresh && now - live.lastStep < 250) return; // no new frame (rVFC) yet
   const track = live.stream?.getVideoTracks()[0];
   if (!track || track.readyState === 'ended') {
     cameraLost(state.session);
     return;
   }
   const v = ui.video;
-  if (v.readyState < 2 || !v.videoWidth) return;
-  live.framesDone = live.framesSeen;
-  live.lastStep = now;
-  try {
-    liveStep(v);
-  } catch (e) {
-    failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
+  const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
+  if (!live.pending && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
+    live.framesDone = live.framesSeen;
+    live.lastStep = now;
+    liveStep(v, state.session);
   }
+  drawLive(now);
 }
 
-function liveStep(v) {
+/** Tracks one camera frame (in the worker); its result is fitted and drawn when it arrives. */
+function liveStep(v, session) {
   const live = state.live;
-  const { w, h, data } = grabFrame(v, v.videoWidth, v.videoHeight);
-  setMediaSize(w, h);
-  const t0 = performance.now();
-  const { hands } = JSON.parse(live.tracker.processRgba(w, h, data));
-  const now = performance.now();
-  live.modelMs = now - t0;
-  const runs = live.tracker.lastRuns();
-  live.last = { width: w, height: h, hands, runs: [runs[0], runs[1]], modelMs: live.modelMs };
-  live.frames++;
-  live.maxHands = Math.max(live.maxHands, hands.length);
-  if (hands.length) {
-    live.framesWithHands++;
-    live.lastWithHands = live.last;
-  }
-  const time = now / 1000;
-  live.buffer.push({ time, hands });
-  while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
-  refitLive();
-  redrawLive();
+  const { w, h } = frameSize(v.videoWidth, v.videoHeight);
+  const captured = performance.now();
+  live.pending = true;
+  live.tracker
+    .track(v, w, h)
+    .then((r) => {
+      if (session !== state.session || !live.running) return;
+      live.pending = false;
+      const arrived = performance.now();
+      live.modelMs = r.ms;
+      live.latencyMs = arrived - captured;
+      live.last = { width: r.width, height: r.height, hands: r.hands, runs: r.runs, modelMs: r.ms };
+      live.frames++;
+      live.maxHands = Math.max(live.maxHands, r.hands.length);
+      if (r.hands.length) {
+        live.framesWithHands++;
+        live.lastWithHands = live.last;
+      }
+      setMediaSize(r.width, r.height);
+      const time = captured / 1000;
+      live.buffer.push({ time, hands: r.hands });
+      while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
+      live.capturedAt = captured;
+      refitLive();
+      drawLandmarks(live.last.hands, live.last.width, live.last.height);
+      live.dirty = true;
+    })
+    .catch((e) => {
+      if (session !== state.session || !live.running || e instanceof Cancelled) return;
+      live.pending = false;
+      failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
+    });
 }
+
+/** The fitting method live: as the switch, except that the shape flow is left to the sample and uploads. */
+const liveMethod = () => (state.method === 'full' ? 'learned' : state.method);
 
 /** Fits the last ~2 s of frames (at their measured rate); the newest frame is at `live.t`. */
 function refitLive() {
@@ -1288,19 +1630,22 @@ function refitLive() {
   live.flowOk = false;
   if (!(live.fps > 0) || !buf.some((f) => f.hands.length)) {
     if (state.flow) dropFlow();
+    compareDrop();
     return;
   }
   const doc = { fps: live.fps, frames: buf.map((f) => jointsFrame(f.hands)) };
   const t0 = performance.now();
   let flow;
+  const method = liveMethod();
   try {
-    flow = HandFlow.fitJoints(JSON.stringify(doc));
+    flow = fitNow(doc, method);
   } catch (e) {
     live.fitError = messageOf(e); // e.g. a hand seen in one frame only
     if (state.flow) dropFlow();
     return;
   }
   live.fitMs = performance.now() - t0;
+  live.method = method;
   live.fitError = null;
   const old = state.flow;
   state.renderer.setFlow(flow);
@@ -1311,6 +1656,36 @@ function refitLive() {
   live.t = (n - 1) / live.fps; // == flow.endTime while the hand is in view
   state.t = live.t;
   live.flowOk = true;
+  if (state.compare.on) compareFit(doc);
+}
+
+/** How far past the newest frame the live hand is drawn now: the time since that frame's capture, at most `lead`. */
+function liveLead(now) {
+  const live = state.live;
+  return Math.max(0, Math.min(state.lead, (now - live.capturedAt) / 1000));
+}
+
+/** Draws the live flow at the newest frame + the lead (every animation frame while it moves). */
+function drawLive(now = performance.now()) {
+  const live = state.live;
+  if (!live.flowOk || !state.flow) return;
+  const t = live.t + liveLead(now);
+  if (t === live.shownT && !live.dirty && !state.dirty) return;
+  resizeCanvas();
+  const t0 = performance.now();
+  state.hands = compareDraw(t) ?? state.renderer.draw(t);
+  state.drawMs = performance.now() - t0;
+  state.overlay?.draw(t);
+  live.shownT = t;
+  live.draws++;
+  // end-to-end latency of this draw: the newest frame's age (capture → drawn), and how far the
+  // drawn time is behind now once the lead is taken off (bench/browser_bench.mjs reads these)
+  const age = now - live.capturedAt;
+  live.lag.push([age, age - 1000 * (t - live.t)]);
+  if (live.lag.length > 4000) live.lag.splice(0, 2000);
+  live.dirty = false;
+  state.dirty = false;
+  state.t = t;
 }
 
 function redrawLive() {
@@ -1320,11 +1695,8 @@ function redrawLive() {
     clearCanvases();
     return;
   }
-  resizeCanvas();
-  const t0 = performance.now();
-  state.hands = state.renderer.draw(live.t);
-  state.drawMs = performance.now() - t0;
-  state.overlay?.draw(live.t);
+  live.dirty = true;
+  drawLive();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1503,11 +1875,12 @@ async function trackVideo(file, tracker, session) {
     // the middle of frame i: the frame whose timestamp is i / fps
     await seekAndWait(v, Math.min((i + 0.5) / fps, Math.max(0, duration - 1e-3)));
     if (session !== state.session) return null;
-    const { w, h, data } = grabFrame(v, v.videoWidth, v.videoHeight);
+    const { w, h } = frameSize(v.videoWidth, v.videoHeight);
     size = { w, h };
-    const t0 = performance.now();
-    const found = JSON.parse(tracker.processRgba(w, h, data)).hands;
-    up.modelMs = performance.now() - t0;
+    const r = await tracker.track(v, w, h);
+    if (session !== state.session) return null;
+    const found = r.hands;
+    up.modelMs = r.ms;
     hands.push(found);
     if (found.length) up.handFrames++;
     up.done = i + 1;
@@ -1542,10 +1915,11 @@ async function trackImages(files, tracker, session) {
       continue;
     }
     if (session !== state.session) return null;
-    const { w, h, data } = grabFrame(bitmap, bitmap.width, bitmap.height);
-    const t0 = performance.now();
-    const found = JSON.parse(tracker.processRgba(w, h, data)).hands;
-    up.modelMs = performance.now() - t0;
+    const { w, h } = frameSize(bitmap.width, bitmap.height);
+    const r = await tracker.track(bitmap, w, h);
+    if (session !== state.session) return null;
+    const found = r.hands;
+    up.modelMs = r.ms;
     const still = { bitmap, width: w, height: h, name: files[i].name };
     stills.push(still);
     hands.push(found);
@@ -1638,6 +2012,7 @@ async function showUploadResult(session) {
   state.overlay?.setFlow(flow);
   useFlow(flow, up.name, { start: 0, end: (frames.length - 1) / fitFps });
   up.status = 'done';
+  compareFit(up.fitDoc);
   taskHide();
   setControlsEnabled(true);
   if (r.cancelled) notify(`Stopped after ${r.hands.length} of ${up.total} ${r.kind === 'video' ? 'frames' : 'images'}: showing those.`);
@@ -1719,10 +2094,12 @@ function applyTexture(renderer) {
 function useTexture(tex) {
   const t0 = performance.now();
   state.renderer.setTexture(tex.width, tex.height, tex.rgba); // validates: throws first
-  try {
-    state.overlay?.setTexture(tex.width, tex.height, tex.rgba);
-  } catch (e) {
-    console.warn(e);
+  for (const r of [state.overlay, ...(state.compare.panes ?? []).map((p) => p.renderer)]) {
+    try {
+      r?.setTexture(tex.width, tex.height, tex.rgba);
+    } catch (e) {
+      console.warn(e);
+    }
   }
   state.texture = { ...tex, uploadMs: performance.now() - t0 };
   ui.texture.title = `${tex.name}: ${tex.width}×${tex.height}`;
@@ -1740,6 +2117,7 @@ function setTextureOn(on) {
   ui.texture.checked = on;
   state.renderer?.setTextureEnabled(on);
   state.overlay?.setTextureEnabled(on);
+  for (const pane of state.compare.panes ?? []) pane.renderer.setTextureEnabled(on);
   redrawAll();
 }
 
@@ -1779,28 +2157,31 @@ function bindControls() {
   showSpeed();
 
   // orbit: drag; zoom: wheel; reset: double-click
+  // (on the pane: the main canvas and the side-by-side panes)
+  const orbit = ui.viewPane;
   let drag = null;
-  ui.canvas.addEventListener('pointerdown', (e) => {
+  orbit.addEventListener('pointerdown', (e) => {
     drag = { x: e.clientX, y: e.clientY, yaw: state.view.yaw, pitch: state.view.pitch };
-    ui.canvas.setPointerCapture(e.pointerId);
-    ui.canvas.classList.add('dragging');
+    orbit.setPointerCapture(e.pointerId);
+    orbit.classList.add('dragging');
   });
-  ui.canvas.addEventListener('pointermove', (e) => {
+  orbit.addEventListener('pointermove', (e) => {
     if (!drag) return;
-    const k = 4 / Math.max(200, ui.canvas.clientHeight); // ~4 rad per canvas height
+    const k = 4 / Math.max(200, orbit.clientHeight); // ~4 rad per canvas height
     state.view.yaw = drag.yaw + (e.clientX - drag.x) * k;
     state.view.pitch = Math.max(-1.5, Math.min(1.5, drag.pitch + (e.clientY - drag.y) * k));
     applyView();
+    if (state.source === 'webcam') redrawLive();
   });
   const endDrag = (e) => {
     if (!drag) return;
     drag = null;
-    ui.canvas.classList.remove('dragging');
-    if (ui.canvas.hasPointerCapture(e.pointerId)) ui.canvas.releasePointerCapture(e.pointerId);
+    orbit.classList.remove('dragging');
+    if (orbit.hasPointerCapture(e.pointerId)) orbit.releasePointerCapture(e.pointerId);
   };
-  ui.canvas.addEventListener('pointerup', endDrag);
-  ui.canvas.addEventListener('pointercancel', endDrag);
-  ui.canvas.addEventListener(
+  orbit.addEventListener('pointerup', endDrag);
+  orbit.addEventListener('pointercancel', endDrag);
+  orbit.addEventListener(
     'wheel',
     (e) => {
       e.preventDefault();
@@ -1813,11 +2194,14 @@ function bindControls() {
   const resetView = () => {
     state.view = { ...DEFAULT_VIEW };
     applyView();
+    if (state.source === 'webcam') redrawLive();
   };
-  ui.canvas.addEventListener('dblclick', resetView);
+  orbit.addEventListener('dblclick', resetView);
   ui.showJoints.addEventListener('change', () => {
     if (state.renderer) state.renderer.showJoints = ui.showJoints.checked;
+    for (const pane of state.compare.panes ?? []) pane.renderer.showJoints = ui.showJoints.checked;
     state.dirty = true;
+    if (state.source === 'webcam') redrawLive();
   });
   ui.resetView.addEventListener('click', resetView);
   ui.showPlot.addEventListener('change', () => setPlotOn(ui.showPlot.checked));
@@ -1860,6 +2244,13 @@ function bindControls() {
     });
   }
   ui.method.addEventListener('change', () => setMethod(ui.method.value));
+  ui.compareToggle.addEventListener('change', () => setCompareOn(ui.compareToggle.checked));
+  const showLead = () => {
+    state.lead = Number(ui.lead.value) / 1000;
+    state.live.dirty = true;
+  };
+  ui.lead.addEventListener('change', showLead);
+  showLead();
   ui.model.addEventListener('change', () => {
     if (state.source === 'webcam') selectSource('webcam');
     else if (state.source === 'upload' && state.upload.files) selectSource('upload', { files: state.upload.files });
@@ -2075,6 +2466,15 @@ async function main() {
     setPlotOn,
     plotSeries,
     plotStats,
+    setCompareOn,
+    get compare() {
+      return state.compare;
+    },
+    fingertipJitter,
+    setLead: (ms) => {
+      ui.lead.value = String(ms);
+      ui.lead.dispatchEvent(new Event('change'));
+    },
   };
 
   progress('Loading the wasm core…', 0);

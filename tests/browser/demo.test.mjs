@@ -7,33 +7,22 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, openDemo } from './fixtures.mjs';
 
 
 let server;
 let browser;
 let page;
-let url;
 const problems = []; // console errors, WebGL errors, page errors, failed requests (of the running test)
 let loadProblems = []; // ... while the page loaded
 
 before(async () => {
   fs.mkdirSync(results, { recursive: true });
   server = await serve(0).ready;
-  url = `http://127.0.0.1:${server.address().port}/`;
   browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
   page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   watchPage(page, problems);
-  await page.goto(url);
-  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
-  const status = await page.evaluate(() => ({
-    state: document.body.dataset.state,
-    error: document.getElementById('error-text')?.textContent,
-  }));
-  if (status.state !== 'ready') {
-    await page.screenshot({ path: path.join(results, 'demo-error.png') });
-    throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
-  }
+  await openDemo(page, server, problems, { screenshot: 'demo-error' });
   loadProblems = problems.splice(0);
 });
 

@@ -36,13 +36,14 @@ function zoomPan(frames, fps, zoom, size) {
 }
 
 /**
- * Y4M for Chromium's fake camera (--use-file-for-fake-video-capture): 3 s at 15 fps, 640×480 like
- * a webcam (the portrait photo scaled to 360×480 on a gray background, then zoomed and panned).
- * Chromium loops it.
+ * Y4M for Chromium's fake camera (--use-file-for-fake-video-capture): 3 s at `fps` (15 for the
+ * tests, 30 for the benchmark), 640×480 like a webcam (the portrait photo scaled to 360×480 on a
+ * gray background, then zoomed and panned). Chromium loops it.
  */
-export function webcamClip() {
-  const vf = `scale=360:480,pad=640:480:140:0:color=0x5a5f66,${zoomPan(45, 15, 0.12, '640x480')}`;
-  return ffmpeg(['-i', PHOTO, '-vf', vf, '-frames:v', '45', '-f', 'yuv4mpegpipe'], 'webcam.y4m');
+export function webcamClip(fps = 15) {
+  const frames = 3 * fps;
+  const vf = `scale=360:480,pad=640:480:140:0:color=0x5a5f66,${zoomPan(frames, fps, 0.12, '640x480')}`;
+  return ffmpeg(['-i', PHOTO, '-vf', vf, '-frames:v', String(frames), '-f', 'yuv4mpegpipe'], fps === 15 ? 'webcam.y4m' : `webcam-${fps}fps.y4m`);
 }
 
 /** A short VP8 WebM (plays in Chromium without proprietary codecs): `frames` frames at `fps`. */
@@ -73,11 +74,15 @@ export function watchPage(page, problems) {
   });
 }
 
-/** Opens the demo from `server` in `page` and waits until it leaves its loading state; throws
- * with the page's recorded `problems` unless it became ready. */
-export async function openDemo(page, server, problems) {
+/** Opens the demo from `server` in `page` and waits until it leaves its loading state; unless it
+ * became ready, saves `test-results/<screenshot>.png` (when named) and throws with the page's error
+ * text and its recorded `problems`. */
+export async function openDemo(page, server, problems, { screenshot } = {}) {
   await page.goto(`http://127.0.0.1:${server.address().port}/`);
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
-  const state = await page.evaluate(() => document.body.dataset.state);
-  if (state !== 'ready') throw new Error(`demo did not become ready (state ${state})\n${problems.join('\n')}`);
+  const status = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.getElementById('error-text')?.textContent }));
+  if (status.state !== 'ready') {
+    if (screenshot) await page.screenshot({ path: path.join(results, `${screenshot}.png`) });
+    throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
+  }
 }

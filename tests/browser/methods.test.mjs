@@ -116,3 +116,58 @@ test('the method applies to uploads: a photo fitted with learned, then raw', { t
   await choose('lpf');
   assert.deepEqual(problems, []);
 });
+
+/** In the page: draws at t and counts each compare pane's foreground pixels (read in the same task). */
+function comparePanesAt(t) {
+  const f = window.__fhf;
+  f.setTime(t);
+  f.draw();
+  return f.compare.panes.map((p) => {
+    const gl = p.canvas.getContext('webgl2');
+    const w = gl.drawingBufferWidth;
+    const h = gl.drawingBufferHeight;
+    const px = new Uint8Array(w * h * 4);
+    gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    let fg = 0;
+    for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - px[0]) + Math.abs(px[i + 1] - px[1]) + Math.abs(px[i + 2] - px[2]) > 24) fg++;
+    return { method: p.method, caption: p.canvas.parentElement.querySelector('figcaption').textContent, jitter: p.jitter, flowMethod: p.flow?.method, fraction: fg / (w * h), w, h };
+  });
+}
+
+test('compare: raw, LPF and learned side by side on the same joints; raw jitters, the flows do not', { timeout: 300_000 }, async () => {
+  await page.click('.segmented label:has-text("Sample")');
+  await page.waitForFunction(() => window.__fhf.source === 'sample' && window.__fhf.flow?.trackCount === 2);
+  await page.check('#compare-toggle');
+  await page.waitForFunction(() => window.__fhf.compare.on && window.__fhf.compare.panes?.every((p) => p.flow) && document.getElementById('loading').hidden, null, { timeout: 120_000 });
+  const panes = await page.evaluate(comparePanesAt, FRAME / sample.fps);
+  console.log(`# compare: ${panes.map((p) => `${p.method} ${p.jitter.toFixed(2)} m/s² (${(100 * p.fraction).toFixed(1)} % of ${p.w}×${p.h} drawn)`).join(', ')}`);
+  assert.deepEqual(panes.map((p) => p.method), ['raw', 'lpf', 'learned']);
+  assert.deepEqual(panes.map((p) => p.flowMethod), ['raw', 'lpf', 'learned']);
+  for (const p of panes) {
+    assert.ok(p.fraction > 0.01, `${p.method}: hands cover ${(100 * p.fraction).toFixed(2)} % of its pane`);
+    assert.match(p.caption, /jitter \d+\.\d m\/s²/);
+  }
+  const [raw, lpf, learned] = panes.map((p) => p.jitter);
+  assert.ok(raw > 3 * lpf && raw > 3 * learned, `fingertip jitter raw ${raw}, LPF ${lpf}, learned ${learned} m/s²`);
+  // the main view's method is independent, its canvas hidden under the panes
+  assert.equal(await page.evaluate(() => getComputedStyle(document.getElementById('view')).visibility), 'hidden');
+  // one orbit for all three: a drag on the right pane turns the shared view
+  const yaw0 = await page.evaluate(() => window.__fhf.state.view.yaw);
+  const box = await page.locator('.compare-pane[data-method="learned"] canvas').boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2, { steps: 4 });
+  await page.mouse.up();
+  assert.ok((await page.evaluate(() => window.__fhf.state.view.yaw)) > yaw0 + 0.1, 'dragging a pane orbits');
+  await page.evaluate(() => window.__fhf.setView(0, 0, 0.45));
+  await page.evaluate((t) => (window.__fhf.setTime(t), window.__fhf.draw()), FRAME / sample.fps);
+  await page.screenshot({ path: path.join(results, 'compare.png') });
+  // off again: the main view is back with both hands, the compared flows are freed
+  await page.uncheck('#compare-toggle');
+  await page.waitForFunction(() => !window.__fhf.compare.on);
+  const off = await page.evaluate(() => ({ hidden: document.getElementById('compare').hidden, flows: window.__fhf.compare.panes.map((p) => p.flow), hands: window.__fhf.pixelStats().hands }));
+  assert.equal(off.hidden, true);
+  assert.deepEqual(off.flows, [null, null, null]);
+  assert.equal(off.hands, 2);
+  assert.deepEqual(problems, []);
+});

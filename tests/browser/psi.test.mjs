@@ -10,20 +10,18 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, uploadClip, grayImage } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, uploadClip, grayImage, openDemo as openDemoIn } from './fixtures.mjs';
 
 const photo = (name) => path.join(repo, 'tests/data/photos', name);
 
 let server;
 let browser;
-let url;
 const problems = []; // console errors, WebGL errors, page errors, failed requests (of the running test)
 
 before(async () => {
   fs.mkdirSync(results, { recursive: true });
   const clip = webcamClip();
   server = await serve(0).ready;
-  url = `http://127.0.0.1:${server.address().port}/`;
   browser = await chromium.launch({
     executablePath: CHROMIUM,
     args: [...ARGS, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],
@@ -44,10 +42,7 @@ async function openDemo({ initScript } = {}) {
   const page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   if (initScript) await page.addInitScript(initScript);
   watchPage(page, problems);
-  await page.goto(url);
-  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
-  const status = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.getElementById('error-text')?.textContent }));
-  assert.equal(status.state, 'ready', `demo did not become ready: ${status.error}\n${problems.join('\n')}`);
+  await openDemoIn(page, server, problems);
   return page;
 }
 
@@ -86,7 +81,7 @@ function overlayVsCpuMesh() {
   const f = window.__fhf;
   const o = f.overlayStats();
   const { w, h } = f.state.mediaSize;
-  const t = f.source === 'webcam' ? f.live.t : f.state.t;
+  const t = f.source === 'webcam' ? f.live.shownT : f.state.t; // live: the drawn time (newest frame + lead)
   const focal = w / 2 / Math.tan(Math.PI / 6);
   let x0 = Infinity;
   let y0 = Infinity;
@@ -136,12 +131,12 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.equal(first.height, 480);
   assert.ok(first.hands.length >= 1);
   for (const hand of first.hands) {
-    assert.equal(hand.image_landmarks.length, 21);
-    for (const p of hand.image_landmarks) {
+    assert.equal(hand.imageLandmarks.length, 21);
+    for (const p of hand.imageLandmarks) {
       assert.ok(p[0] >= -2 && p[0] <= 642 && p[1] >= -2 && p[1] <= 482, `landmark (${p[0].toFixed(1)}, ${p[1].toFixed(1)}) inside the 640×480 frame`);
     }
     // the photo (scaled into the middle 360 px of the frame) holds a hand of about 200×330 px
-    const b = bbox(hand.image_landmarks);
+    const b = bbox(hand.imageLandmarks);
     assert.ok(b.x0 > 100 && b.x1 < 540, `hand within the photo's columns: ${JSON.stringify(b)}`);
     assert.ok(b.y1 - b.y0 > 150, `hand height ${b.y1 - b.y0} px`);
     assert.ok(hand.joints.every((j) => j[2] > 0.05 && j[2] < 3), 'joints in front of the camera');
@@ -162,23 +157,32 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       span: l.buffer[l.buffer.length - 1].time - l.buffer[0].time,
       last: l.lastWithHands,
       t: l.t,
+      shownT: l.shownT,
+      lead: f.state.lead,
+      draws: l.draws,
+      inWorker: l.inWorker,
+      latencyMs: l.latencyMs,
       endTime: f.flow.endTime,
       tracks: f.flow.trackCount,
-      hud: ['hud-model-ms', 'hud-model-fps', 'hud-model-hands', 'hud-fit-ms'].map((id) => document.getElementById(id).textContent),
+      hud: ['hud-model-ms', 'hud-model-fps', 'hud-model-hands', 'hud-fit-ms', 'hud-latency'].map((id) => document.getElementById(id).textContent),
       mirrored: document.getElementById('media-frame').classList.contains('mirrored'),
       play: document.getElementById('play').disabled,
     };
   });
   console.log(
     `# webcam: ${live.withHands}/${live.frames} frames with a hand, Ψ ${live.fps.toFixed(1)} fps, model ${live.modelMs.toFixed(0)} ms, ` +
-      `fit ${live.fitMs.toFixed(2)} ms over ${live.buffer} frames (${live.span.toFixed(2)} s); HUD ${live.hud.join(' / ')}`,
+      `fit ${live.fitMs.toFixed(2)} ms over ${live.buffer} frames (${live.span.toFixed(2)} s), latency ${live.latencyMs.toFixed(0)} ms, ${live.draws} draws; HUD ${live.hud.join(' / ')}`,
   );
   assert.ok(live.withHands >= 0.8 * live.frames, `a hand in ${live.withHands} of ${live.frames} frames`);
   assert.ok(live.fps > 0.5, `Ψ at ${live.fps} fps`);
   assert.ok(live.span <= 2.5, `the rolling buffer spans ${live.span} s`);
   assert.ok(live.tracks >= 1);
-  assert.ok(Math.abs(live.t - live.endTime) < 0.05, `drawn at the newest frame ${live.t}, the flow ends at ${live.endTime}`);
-  const moved = Math.max(...live.last.hands[0].image_landmarks.map((p, i) => Math.hypot(p[0] - first.hands[0].image_landmarks[i][0], p[1] - first.hands[0].image_landmarks[i][1])));
+  assert.ok(Math.abs(live.t - live.endTime) < 0.05, `the newest frame ${live.t} is the flow's end ${live.endTime}`);
+  assert.ok(live.shownT >= live.t - 1e-9 && live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: from the newest frame ${live.t} up to the lead ${live.lead} past it`);
+  assert.equal(live.inWorker, true, 'Ψ runs in the worker (pkg/worker.js)');
+  assert.ok(live.draws >= live.frames - 1, `the live hand is drawn for every Ψ result (${live.draws} draws, ${live.frames} Ψ frames)`);
+  assert.ok(live.latencyMs > 0 && Number(live.hud[4]) > 0, `capture → hands latency ${live.latencyMs} ms, HUD ${live.hud[4]}`);
+  const moved = Math.max(...live.last.hands[0].imageLandmarks.map((p, i) => Math.hypot(p[0] - first.hands[0].imageLandmarks[i][0], p[1] - first.hands[0].imageLandmarks[i][1])));
   assert.ok(moved > 1, `the landmarks follow the moving clip (moved ${moved.toFixed(1)} px)`);
   assert.ok(Number(live.hud[0]) > 0, `model ms read-out ${live.hud[0]}`);
   assert.ok(Number(live.hud[1]) > 0, `fps read-out ${live.hud[1]}`);
@@ -186,11 +190,26 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.equal(live.mirrored, true, 'the webcam is shown mirrored, overlays with it');
   assert.equal(live.play, true, 'play/scrub are off while live');
 
+  // a lead longer than Ψ's latency: the main thread animates the hand between Ψ results (extrapolating)
+  const moving = await page.evaluate(async () => {
+    const f = window.__fhf;
+    f.setLead(150);
+    const l = f.live;
+    const [d0, n0] = [l.draws, l.frames];
+    await new Promise((r) => setTimeout(r, 2000));
+    const out = { draws: l.draws - d0, frames: l.frames - n0, ahead: l.shownT - l.t, latency: l.latencyMs };
+    f.setLead(33.333);
+    return out;
+  });
+  console.log(`# lead 150 ms: ${moving.draws} live draws for ${moving.frames} Ψ results (latency ${moving.latency.toFixed(0)} ms), last drawn ${(1000 * moving.ahead).toFixed(0)} ms past the newest frame`);
+  assert.ok(moving.draws > 1.5 * moving.frames, `drawn between Ψ results: ${moving.draws} draws, ${moving.frames} results`);
+  assert.ok(moving.ahead > 0 && moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead`);
+
   // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
   const r = await page.evaluate(overlayVsCpuMesh);
   console.log(`# overlay: ${(100 * r.overlay.fraction).toFixed(1)} % of pixels, bbox ${JSON.stringify(r.overlay.bbox)} vs CPU ${JSON.stringify(r.cpu)}`);
   assertOverlayMatchesCpu(r, 'webcam');
-  const lmBox = bbox(live.last.hands[0].image_landmarks);
+  const lmBox = bbox(live.last.hands[0].imageLandmarks);
   const cx = (lmBox.x0 + lmBox.x1) / 2;
   const cy = (lmBox.y0 + lmBox.y1) / 2;
   assert.ok(cx > r.overlay.bbox.x0 && cx < r.overlay.bbox.x1 && cy > r.overlay.bbox.y0 && cy < r.overlay.bbox.y1, 'the mesh covers the landmarks\' centre');
@@ -291,7 +310,7 @@ test('upload a video: tracked frame by frame with progress, fitted, played over 
       tracks: window.__fhf.flow?.trackCount,
       scrubber: { min: Number(document.getElementById('scrubber').min), max: Number(document.getElementById('scrubber').max), disabled: document.getElementById('scrubber').disabled },
       name: document.getElementById('source-name').textContent,
-      landmarks: u.result.hands.map((hs) => hs[0]?.image_landmarks[0]),
+      landmarks: u.result.hands.map((hs) => hs[0]?.imageLandmarks[0]),
     };
   });
   console.log(`# upload: ${up.handFrames}/${up.total} frames with a hand at ${up.fps} fps (measured ${up.measured}), ${up.variant} model ${up.modelMs.toFixed(0)} ms/frame; progress texts: ${up.progress.texts.slice(-2).join(' | ')}`);

@@ -10,7 +10,7 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
 import { encodePng, cellHue, CELLS } from '../../scripts/make-texture.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, openDemo } from './fixtures.mjs';
 
 let server;
 let browser;
@@ -157,13 +157,7 @@ before(async () => {
   browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
   page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
   watchPage(page, problems);
-  await page.goto(`http://127.0.0.1:${server.address().port}/`);
-  await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
-  const status = await page.evaluate(() => ({ state: document.body.dataset.state, error: document.getElementById('error-text')?.textContent }));
-  if (status.state !== 'ready') {
-    await page.screenshot({ path: path.join(results, 'texture-error.png') });
-    throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
-  }
+  await openDemo(page, server, problems, { screenshot: 'texture-error' });
   await page.evaluate(HELPERS);
   loadProblems = problems.splice(0);
 });
