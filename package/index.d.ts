@@ -251,6 +251,11 @@ export class HandFlow {
   mesh(t: number, track?: Track): Mesh | null;
   /** 20 column-major 4×4 bone matrices (320 floats) for a SkinnedMesh with identity bind matrices / bone inverses. */
   boneMatrices(t: number, track?: Track): Float32Array | null;
+  /**
+   * The shape flow at t in bind space (3·V floats): rest positions + this, skinned with boneMatrices(t),
+   * is positions(t) with the shape flow (for a SkinnedMesh's position attribute; zeros without shape flow).
+   */
+  bindDisplacements(t: number, track?: Track): Float32Array | null;
   /** Every hand present at t. */
   sample(t: number): Array<{ track: number; handedness: Handedness; joints: Float32Array }>;
   /** The HandFlow document (format "fourier-hand-flow", plus time_offset). */
@@ -317,6 +322,7 @@ export class HandStream {
   normals(now: number | undefined, track?: Track): Float32Array | null;
   mesh(now: number | undefined, track?: Track): Mesh | null;
   boneMatrices(now: number | undefined, track?: Track): Float32Array | null;
+  bindDisplacements(now: number | undefined, track?: Track): Float32Array | null;
   reset(): void;
   free(): void;
 }

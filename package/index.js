@@ -397,6 +397,18 @@ export class HandFlow {
     return m.length ? m : null;
   }
 
+  /**
+   * The shape flow at t in bind space (3·V floats): template positions + this, skinned with
+   * boneMatrices(t), is positions(t) with the shape flow. Add it to a SkinnedMesh's rest positions
+   * every frame for the full hand (zeros for flows without shape flow); null when the hand is absent.
+   */
+  bindDisplacements(t, track = 0) {
+    const [f, tt, i] = this.#at(t, track);
+    if (i < 0) return null;
+    const d = f.bindDisplacements(tt, i);
+    return d.length ? d : null;
+  }
+
   /** Every hand present at t: [{track, handedness, joints}]. */
   sample(t) {
     const f = this.#live();
@@ -690,7 +702,8 @@ class WorkerTracker {
       else p.reject(new Error(error));
     };
     worker.onerror = (e) => {
-      const err = new Error(`the tracker worker failed: ${e.message ?? e}`);
+      // a script that fails to load gives a plain Event (no message)
+      const err = new Error(`the tracker worker failed: ${e.message || 'its script (worker.js, next to index.js) could not be loaded or run'}`);
       for (const p of this.#pending.values()) p.reject(err);
       this.#pending.clear();
     };
@@ -867,6 +880,7 @@ export class HandStream {
   normals(now, track = 0) { return this.#call('normals', now, track); }
   mesh(now, track = 0) { return this.#call('mesh', now, track); }
   boneMatrices(now, track = 0) { return this.#call('boneMatrices', now, track); }
+  bindDisplacements(now, track = 0) { return this.#call('bindDisplacements', now, track); }
 
   #call(name, now, track) {
     const t = this.evalTime(now);

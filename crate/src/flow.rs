@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::fourier::{fit_wls, Basis, FourierFlow, DEFAULT_HARMONICS, MAX_HARMONICS};
 use crate::joints_json::{HandObservation, JointSequence};
 use crate::skeleton::{bone_transforms, estimate_scale, BoneTransform, NUM_BONES, NUM_JOINTS};
-use crate::skinning::skin;
+use crate::skinning::{blended, skin};
 use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
 
@@ -550,6 +550,33 @@ impl HandFlow {
         }
         Ok(())
     }
+
+    /// The shape flow of a sampled hand in bind (template) space: `d` with `skin(template + d)` =
+    /// [`HandFlow::mesh`], i.e. `d = (Σ wᵢ Lᵢ)⁻¹ · displacement` with `Σ wᵢ Lᵢ` the linear part of the
+    /// vertex's blended skin transform. What a renderer that skins on its own adds to the rest
+    /// positions before skinning (a three.js `SkinnedMesh`, glTF morph targets); zeros without shape
+    /// flow. A singular blended transform is a [`Error::Degenerate`].
+    pub fn bind_displacements(&self, template: &HandTemplate, hand: &HandSample, out: &mut [f32]) -> Result<()> {
+        let v = template.vertex_count();
+        if out.len() != 3 * v {
+            return Err(Error::Argument(format!("the output buffer must hold 3 × {v} floats")));
+        }
+        let mut with_shape = vec![0.0f32; 3 * v];
+        self.mesh(template, hand, &mut with_shape, None)?;
+        let bones = bone_transforms(template.joints(), &hand.observation.joints, self.tracks[hand.track].scale)?;
+        let mut skinned = vec![0.0f32; 3 * v];
+        skin(template, &bones, &mut skinned, None);
+        for i in 0..v {
+            let linear = blended(template, &bones, i).linear;
+            let det = linear.determinant();
+            if !(det.is_finite() && det.abs() > 1e-9) {
+                return Err(Error::Degenerate(format!("vertex {i} at t = {:.4} s: the blended skin transform is singular", hand.time)));
+            }
+            let d = Vec3::from_slice(&with_shape[3 * i..]) - Vec3::from_slice(&skinned[3 * i..]);
+            out[3 * i..3 * i + 3].copy_from_slice(&(linear.inverse() * d).to_array());
+        }
+        Ok(())
+    }
 }
 
 
@@ -707,6 +734,29 @@ mod tests {
             for (p, q) in a.chunks_exact(3).zip(b.chunks_exact(3)) {
                 assert!((p[0] - q[0] - want).abs() < 1e-6 && (p[1] - q[1]).abs() < 1e-6, "{} vs {}", p[0] - q[0], want);
             }
+        }
+    });
+
+    crate::core_test!(bind_displacements_skinned_give_the_mesh_with_shape_flow, {
+        let seq = clip(4.0, true);
+        let opts = FitOptions::default();
+        let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&PushX(0.004))).unwrap();
+        for (ti, tr) in full.tracks.iter().enumerate() {
+            let template = HandTemplate::builtin_ref(tr.handedness);
+            let v = template.vertex_count();
+            let hand = full.sample_track(ti, 2.1).unwrap();
+            let mut d = vec![0.0; 3 * v];
+            full.bind_displacements(template, &hand, &mut d).unwrap();
+            assert!(d.iter().any(|x| x.abs() > 1e-3), "the displacement is there in bind space");
+            // rest positions + d, skinned with the same bones = HandFlow::mesh
+            let moved: Vec<[f32; 3]> = template.positions().iter().zip(d.chunks_exact(3)).map(|(p, q)| [p[0] + q[0], p[1] + q[1], p[2] + q[2]]).collect();
+            let bones = full.bones(&hand).unwrap();
+            let (mut got, mut want) = (vec![0.0; 3 * v], vec![0.0; 3 * v]);
+            crate::skinning::skin_from(template, &moved, template.normals(), &bones, &mut got, None);
+            full.mesh(template, &hand, &mut want, None).unwrap();
+            let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(worst < 1e-5, "{worst}");
+            assert!(full.bind_displacements(template, &hand, &mut d[..3]).is_err());
         }
     });
 }

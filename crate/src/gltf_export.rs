@@ -50,7 +50,6 @@
 use crate::error::{Error, Result};
 use crate::flow::HandFlow;
 use crate::skeleton::{bone_child, bone_frames, bone_parent, BoneTransform, JOINT_NAMES, NUM_BONES};
-use crate::skinning::{blended, skin};
 use crate::template::HandTemplate;
 use glam::{Mat3, Quat, Vec3};
 use gltf_json as json;
@@ -290,23 +289,11 @@ fn bone_keys(flow: &HandFlow, track: usize, rest: &[BoneTransform; NUM_BONES], t
 /// the hand is absent).
 fn morph_keys(flow: &HandFlow, track: usize, template: &HandTemplate, times: &[f64]) -> Result<Vec<Vec<f32>>> {
     let v = template.vertex_count();
-    let (mut with_shape, mut skinned) = (vec![0.0f32; 3 * v], vec![0.0f32; 3 * v]);
     let mut out = Vec::with_capacity(times.len());
     for &t in times {
         let mut d = vec![0.0f32; 3 * v];
         if let Some(hand) = flow.sample_track(track, t) {
-            let bones = flow.bones(&hand)?;
-            flow.mesh(template, &hand, &mut with_shape, None)?;
-            skin(template, &bones, &mut skinned, None);
-            for i in 0..v {
-                let linear = blended(template, &bones, i).linear;
-                let det = linear.determinant();
-                if !(det.is_finite() && det.abs() > 1e-9) {
-                    return Err(Error::Export(format!("track {track}, vertex {i} at t = {t:.4} s: the blended skin transform is singular")));
-                }
-                let cam = Vec3::from_slice(&with_shape[3 * i..]) - Vec3::from_slice(&skinned[3 * i..]);
-                d[3 * i..3 * i + 3].copy_from_slice(&(linear.inverse() * cam).to_array());
-            }
+            flow.bind_displacements(template, &hand, &mut d).map_err(|e| Error::Export(format!("track {track}: {e}")))?;
         }
         out.push(d);
     }

@@ -2,7 +2,8 @@
 //   left:  a BufferGeometry per hand (the template's uv + index), positions and normals replaced every
 //          frame from flow.mesh(t) (includes shape flow when the flow has it);
 //   right: a SkinnedMesh per hand (the template in its rest pose with its skin weights), 20 bones
-//          whose matrices come from flow.boneMatrices(t) (pose only).
+//          whose matrices come from flow.boneMatrices(t); with shape flow (?method=full) its rest
+//          positions + flow.bindDisplacements(t) every frame, so it is the same hand.
 // Joints and meshes are in the camera frame (x right, y down, z forward): a group rotated 180°
 // about x turns that into three.js's y-up frame, so a camera at the origin looking down −z sees
 // what the source camera saw. ?joints=URL loads another per-frame joints JSON; ?method=learned;
@@ -23,10 +24,8 @@ function templateGeometry(side, { skinned }) {
   const g = new THREE.BufferGeometry();
   const position = new THREE.BufferAttribute(new Float32Array(t.positions), 3);
   const normal = new THREE.BufferAttribute(new Float32Array(t.normals), 3);
-  if (!skinned) {
-    position.setUsage(THREE.DynamicDrawUsage);
-    normal.setUsage(THREE.DynamicDrawUsage);
-  }
+  position.setUsage(THREE.DynamicDrawUsage); // skinned too: the shape flow moves its rest positions
+  if (!skinned) normal.setUsage(THREE.DynamicDrawUsage);
   g.setAttribute('position', position);
   g.setAttribute('normal', normal);
   g.setAttribute('uv', new THREE.BufferAttribute(t.uvs, 2));
@@ -69,7 +68,9 @@ function skinnedHand(side) {
     bone.matrixAutoUpdate = false;
     return bone;
   });
-  const mesh = new THREE.SkinnedMesh(templateGeometry(side, { skinned: true }), material(side));
+  const geometry = templateGeometry(side, { skinned: true });
+  const rest = Float32Array.from(geometry.attributes.position.array);
+  const mesh = new THREE.SkinnedMesh(geometry, material(side));
   mesh.frustumCulled = false;
   for (const b of bones) mesh.add(b); // flat: every bone's matrix is absolute in the mesh's frame
   mesh.bind(new THREE.Skeleton(bones, bones.map(() => new THREE.Matrix4())), new THREE.Matrix4());
@@ -83,6 +84,13 @@ function skinnedHand(side) {
         bone.matrix.fromArray(m, 16 * b);
         bone.matrixWorldNeedsUpdate = true;
       });
+      if (flow.hasShapeFlow) {
+        // the shape flow, moved into bind space: added to the rest pose, skinned by three.js
+        const d = flow.bindDisplacements(t, track);
+        const p = geometry.attributes.position;
+        for (let i = 0; i < rest.length; i++) p.array[i] = rest[i] + d[i];
+        p.needsUpdate = true;
+      }
     },
   };
 }

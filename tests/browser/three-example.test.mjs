@@ -1,7 +1,8 @@
 // examples/three in headless Chromium (SwiftShader WebGL2), served from the repository root by
 // scripts/serve.mjs: the package from pkg/, three from node_modules/ through the page's import map.
 // The hands render in both halves (BufferGeometry from flow.mesh(t), SkinnedMesh from
-// flow.boneMatrices(t)), the two agree vertex for vertex (three.js's CPU skinning), the wasm build
+// flow.boneMatrices(t) + bindDisplacements(t), fitted with the full method), the two agree vertex for
+// vertex (three.js's CPU skinning), the wasm build
 // was chosen by feature detection (and the non-SIMD core build renders the same), the Ψ worker
 // runs in the browser, and the page logs no errors.
 // Needs pkg/ (scripts/build-package.sh), www/sample/joints.json, node_modules/three, /usr/bin/chromium.
@@ -34,8 +35,8 @@ after(async () => {
   await new Promise((r) => (server ? server.close(r) : r()));
 });
 
-test('the three.js example renders the hands both ways, and they agree', { timeout: 180_000 }, async () => {
-  await page.goto(`${base}/examples/three/`);
+test('the three.js example renders the hands both ways, and they agree (shape flow included)', { timeout: 240_000 }, async () => {
+  await page.goto(`${base}/examples/three/?method=full`);
   await page.waitForFunction(() => window.__example?.ready || window.__example?.error, null, { timeout: 120_000 });
   const error = await page.evaluate(() => window.__example.error);
   if (error) {
@@ -46,6 +47,16 @@ test('the three.js example renders the hands both ways, and they agree', { timeo
   assert.equal(info.simdSupported, true, 'Chromium has wasm SIMD (wasm-feature-detect)');
   assert.equal(info.simd, true, 'the SIMD build was chosen');
   assert.equal(info.tracks, 2);
+  // the full method: the SkinnedMesh carries the shape flow through bindDisplacements(t)
+  const shape = await page.evaluate(() => {
+    const ex = window.__example;
+    const t = (ex.flow.startTime + ex.flow.endTime) / 2;
+    const d = ex.flow.bindDisplacements(t, 0);
+    return { has: ex.flow.hasShapeFlow, method: ex.flow.method, max: Math.max(...d.map(Math.abs)), n: d.length };
+  });
+  assert.equal(shape.method, 'full');
+  assert.equal(shape.has, true);
+  assert.ok(shape.max > 5e-4, `the shape flow moves the rest pose by up to ${shape.max} m`);
 
   // it animates
   await page.waitForFunction(() => window.__example.frames > 10, null, { timeout: 30_000 });
@@ -147,6 +158,9 @@ test('the example on the non-SIMD core build (?simd=0) draws the same picture', 
         for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - 0x20) + Math.abs(px[i + 1] - 0x24) + Math.abs(px[i + 2] - 0x2a) > 30) lit++;
         return { build: ex.info.build, simd: ex.info.simd, lit };
       });
+    // the same method on both (the core build has no networks): LPF
+    await page.goto(`${base}/examples/three/`);
+    await page.waitForFunction(() => window.__example?.ready || window.__example?.error, null, { timeout: 120_000 });
     const a = await hash(page);
     const b = await hash(core);
     console.log(`# SIMD build: ${a.lit} hand pixels; core build: ${b.lit}`);

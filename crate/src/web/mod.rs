@@ -340,6 +340,18 @@ impl JsHandFlow {
         Ok(Float32Array::from(&m[..]))
     }
 
+    /// The shape flow of a track at t in bind space (3 × V floats): added to `templatePositions`
+    /// before skinning with `boneMatrices`, it gives `meshPositions` (shape flow included); what a
+    /// three.js `SkinnedMesh` needs for the full hand. Zeros without shape flow, empty when absent.
+    #[wasm_bindgen(js_name = bindDisplacements)]
+    pub fn bind_displacements(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
+        let Some(h) = self.inner.sample_track(track, t) else { return Ok(Float32Array::new_with_length(0)) };
+        let tmpl = HandTemplate::builtin_ref(h.observation.handedness);
+        let mut d = vec![0.0; 3 * tmpl.vertex_count()];
+        self.inner.bind_displacements(tmpl, &h, &mut d).map_err(js)?;
+        Ok(Float32Array::from(&d[..]))
+    }
+
     /// Unit vertex normals (3 × V floats) of a track at t; empty when absent.
     #[wasm_bindgen(js_name = meshNormals)]
     pub fn mesh_normals(&self, t: f64, track: usize) -> Result<Float32Array, JsError> {
