@@ -33,10 +33,15 @@ Pipeline (everything inside the exported graph):
 
 from __future__ import annotations
 
-import math
+
+import os
+import sys
 
 import torch
 from torch import nn
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from fourier_basis import fourier_basis  # noqa: E402  (models/fourier_basis.py, shared by both networks)
 
 T_FRAMES = 17
 NUM_JOINTS = 21
@@ -44,14 +49,6 @@ NUM_JOINTS = 21
 PARENTS = [0, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19]
 ROOT_JOINT = 9  # middle MCP: the paper's root-relative loss and MPJPE are relative to it
 SCALE = 10.0  # metres -> decimetres inside the network
-
-
-def fourier_basis(taus: torch.Tensor, harmonics: int) -> torch.Tensor:
-    """Basis values [len(taus), 2N+1] laid out [1, cos(n pi z) n=1..N, sin(n pi z) n=1..N], z = tau - 1/2."""
-    z = taus.to(torch.float64).reshape(-1, 1) - 0.5
-    n = torch.arange(1, harmonics + 1, dtype=torch.float64).reshape(1, -1)
-    ones = torch.ones_like(z)
-    return torch.cat([ones, torch.cos(n * math.pi * z), torch.sin(n * math.pi * z)], dim=1).to(torch.float32)
 
 
 def normalized_adjacency() -> torch.Tensor:

@@ -25,24 +25,21 @@ ReLU between. The last layer starts at zero: an untrained network adds no displa
 
 from __future__ import annotations
 
-import math
+
+import os
+import sys
 
 import torch
 from torch import nn
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from fourier_basis import fourier_basis  # noqa: E402  (models/fourier_basis.py, shared by both networks)
 
 T_FRAMES = 17
 NUM_JOINTS = 21
 NUM_BONES = 20
 QUERY_FEATURES = 3 + NUM_BONES
 SCALE = 10.0  # metres -> decimetres inside the network
-
-
-def fourier_basis(taus: torch.Tensor, harmonics: int) -> torch.Tensor:
-    """Basis values [len(taus), 2N+1] laid out [1, cos(n pi z) n=1..N, sin(n pi z) n=1..N], z = tau - 1/2."""
-    z = taus.to(torch.float64).reshape(-1, 1) - 0.5
-    n = torch.arange(1, harmonics + 1, dtype=torch.float64).reshape(1, -1)
-    ones = torch.ones_like(z)
-    return torch.cat([ones, torch.cos(n * math.pi * z), torch.sin(n * math.pi * z)], dim=1).to(torch.float32)
 
 
 class ShapeFlowNet(nn.Module):

@@ -65,6 +65,26 @@ enum Format {
     Obj,
 }
 
+/// The synthetic sequences a training data set is made of (`fhf dataset`, `fhf shape-dataset`).
+#[cfg(feature = "psi")]
+#[derive(clap::Args)]
+struct WindowsArgs {
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 300)]
+    sequences: u64,
+    #[arg(long, default_value_t = 0)]
+    seed_base: u64,
+    #[arg(long, default_value_t = 180)]
+    frames: usize,
+    /// The noise model of Ψ (from `fhf psi-noise`).
+    #[arg(long)]
+    noise: PathBuf,
+    /// Extra dropout rate (robustness).
+    #[arg(long, default_value_t = 0.1)]
+    dropout: f32,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Fit a HandFlow to per-frame joints.
@@ -187,40 +207,17 @@ enum Cmd {
     /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
     #[cfg(feature = "psi")]
     Dataset {
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, default_value_t = 300)]
-        sequences: u64,
-        #[arg(long, default_value_t = 0)]
-        seed_base: u64,
-        #[arg(long, default_value_t = 180)]
-        frames: usize,
-        /// The noise model of Ψ (from `fhf psi-noise`).
-        #[arg(long)]
-        noise: PathBuf,
-        /// Extra dropout rate (robustness).
-        #[arg(long, default_value_t = 0.1)]
-        dropout: f32,
+        #[command(flatten)]
+        windows: WindowsArgs,
     },
     /// Write shape flow training windows: fit with the frozen joint flow network, pose flow of
     /// every refined window, ground-truth vertices (see models/shape_flow/README.md).
     #[cfg(feature = "psi")]
     ShapeDataset {
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, default_value_t = 300)]
-        sequences: u64,
-        #[arg(long, default_value_t = 0)]
-        seed_base: u64,
-        #[arg(long, default_value_t = 180)]
-        frames: usize,
-        #[arg(long)]
-        noise: PathBuf,
+        #[command(flatten)]
+        windows: WindowsArgs,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
-        /// Extra dropout rate (robustness).
-        #[arg(long, default_value_t = 0.1)]
-        dropout: f32,
     },
     /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences; with the shape
     /// flow network also the meshes (L1-Corr, Chamfer-L1, IoU).
@@ -402,17 +399,17 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
         }
         #[cfg(feature = "psi")]
-        Cmd::Dataset { out, sequences, seed_base, frames, noise, dropout } => {
-            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
-            let n = learn_cli::dataset(&out, seed_base, sequences, frames, &noise, dropout)?;
-            eprintln!("{n} windows from {sequences} sequences → {}", out.display());
+        Cmd::Dataset { windows: w } => {
+            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
+            let n = learn_cli::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout)?;
+            eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "psi")]
-        Cmd::ShapeDataset { out, sequences, seed_base, frames, noise, joint_flow, dropout } => {
-            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
+        Cmd::ShapeDataset { windows: w, joint_flow } => {
+            let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
             let net = learn_cli::joint_flow_net(&joint_flow)?;
-            let n = learn_cli::shape_dataset(&out, seed_base, sequences, frames, &noise, &net, dropout)?;
-            eprintln!("{n} windows from {sequences} sequences → {}", out.display());
+            let n = learn_cli::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout)?;
+            eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "psi")]
         Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations } => {
