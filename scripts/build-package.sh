@@ -40,8 +40,12 @@ tmp="$(mktemp -d pkg.tmp.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 out="$tmp/pkg"
 mkdir -p "$out/wasm" "$out/models"
-wasm-bindgen --target web --out-dir "$out/wasm/simd" "$simd_wasm"
-wasm-bindgen --target web --out-dir "$out/wasm/core" "$core_wasm"
+# the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
+# debug information only: panics keep their messages) and the producers section
+strip=()
+[ "$profile" = wasm ] && strip=(--remove-name-section --remove-producers-section)
+wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/simd" "$simd_wasm"
+wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/core" "$core_wasm"
 if command -v wasm-validate >/dev/null 2>&1; then
   # the core build must run where there is no SIMD at all (wabt's validator without the proposal)
   if ! wasm-validate --disable-simd "$out/wasm/core/fourier_hand_flow_bg.wasm"; then

@@ -24,14 +24,14 @@ echo "[build-wasm] cargo build --lib --target wasm32-unknown-unknown --profile $
 RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock \
   cargo build --lib --target wasm32-unknown-unknown --profile "$profile" -p fourier-hand-flow
 
-echo "[build-wasm] wasm-bindgen --target web --out-dir www/pkg $wasm"
+echo "[build-wasm] wasm-bindgen --target web ${WASM_PROFILE:+(profile $profile) }--out-dir www/pkg $wasm"
 tmp="$(mktemp -d www/.pkg.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 # the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
 # debug information only: panics keep their messages) and the producers section
 strip=()
 [ "$profile" = wasm ] && strip=(--remove-name-section --remove-producers-section)
-wasm-bindgen --target web --out-dir "$tmp" "$wasm"
+wasm-bindgen --target web "${strip[@]}" --out-dir "$tmp" "$wasm"
 mkdir -p "$tmp/models"
 for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
   if [ ! -f "models/psi/$m.onnx" ]; then

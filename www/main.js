@@ -427,6 +427,30 @@ function resizeCanvas() {
   }
 }
 
+/**
+ * Whether WebGL renders in software here (SwiftShader, llvmpipe: headless Chromium, machines
+ * without a usable GPU): no context without a "major performance caveat", or a software renderer
+ * named by WEBGL_debug_renderer_info (Chromium's --disable-gpu SwiftShader passes the first test).
+ */
+const SOFTWARE_GL = (() => {
+  const gl = document.createElement('canvas').getContext('webgl2', { failIfMajorPerformanceCaveat: true });
+  if (!gl) return true;
+  const info = gl?.getExtension('WEBGL_debug_renderer_info');
+  const name = info ? `${gl.getParameter(info.UNMASKED_VENDOR_WEBGL)} ${gl.getParameter(info.UNMASKED_RENDERER_WEBGL)}` : '';
+  gl?.getExtension('WEBGL_lose_context')?.loseContext();
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+})();
+
+/**
+ * A Renderer on `canvas`, its WebGL2 context made here first (the Renderer takes the canvas's
+ * context as it is): multisampled on a GPU, not in software, where 4× MSAA more than doubles the
+ * time of a frame (SwiftShader: 21 → 9.5 ms for the sample's two hands at 1100 × 602).
+ */
+function newRenderer(canvas) {
+  canvas.getContext('webgl2', { antialias: !SOFTWARE_GL });
+  return new Renderer(canvas);
+}
+
 /** The renderer's field of view is vertical: back off on tall (portrait) canvases. */
 function fitDistance(distance) {
   const aspect = ui.canvas.clientWidth / Math.max(1, ui.canvas.clientHeight);
@@ -571,7 +595,7 @@ function comparePanes() {
     cap.append(name, ' ', jitter);
     fig.append(canvas, cap);
     ui.compare.append(fig);
-    const renderer = new Renderer(canvas);
+    const renderer = newRenderer(canvas);
     renderer.showJoints = ui.showJoints.checked;
     applyTexture(renderer);
     return { method, label, canvas, renderer, jitterText: jitter, flow: null, jitter: NaN };
@@ -1142,7 +1166,7 @@ function modelVariant(source) {
 function ensureOverlay() {
   if (state.overlay) return state.overlay;
   try {
-    state.overlay = new Renderer(ui.overlayMesh);
+    state.overlay = newRenderer(ui.overlayMesh);
     state.overlay.showJoints = false;
     state.overlay.setCameraOverlay(HFOV_DEG);
     applyTexture(state.overlay);
@@ -2470,6 +2494,7 @@ async function main() {
     get compare() {
       return state.compare;
     },
+    softwareGl: SOFTWARE_GL,
     fingertipJitter,
     setLead: (ms) => {
       ui.lead.value = String(ms);
@@ -2501,7 +2526,7 @@ async function main() {
   resizeCanvas();
   let renderer;
   try {
-    renderer = new Renderer(ui.canvas);
+    renderer = newRenderer(ui.canvas);
   } catch (e) {
     throw new Error(`WebGL2 renderer unavailable: ${messageOf(e)}`);
   }
