@@ -5,8 +5,11 @@
 //   (b) playback of the sample (both hands) with method full and with LPF over ~3 s: frames per
 //       second the render loop sustains, and the median time of renderer.draw(t);
 //   (c) GPU-path sampling throughput: vertex samples / s = template vertices × hands × draws / s;
-//   (d) live tracking: Chromium's fake webcam (the clip of fixtures.webcamClip(), made by ffmpeg),
-//       lite models: tracker frames / s and per-frame Ψ ms over ~5 s.
+//   (d) live tracking: Chromium's fake webcam at 30 fps (fixtures.webcamClip(30), made by ffmpeg),
+//       lite models, Ψ in its worker, in a second browser with the usual display-rate animation
+//       frames: tracker frames / s, per-frame Ψ ms, capture → hands latency,
+//       and the main thread's live draws / s (the hand drawn up to `lead` past the newest frame)
+//       over ~5 s.
 // The WebGL renderer (WEBGL_debug_renderer_info) is reported: SwiftShader (software) here.
 // Prints one JSON object; progress goes to stderr. Needs www/pkg (scripts/build-wasm.sh, with the
 // models), www/sample/joints.json, ffmpeg and /usr/bin/chromium. Run: node bench/browser_bench.mjs
@@ -21,13 +24,14 @@ const started = performance.now();
 const log = (msg) => console.error(`[browser-bench ${((performance.now() - started) / 1000).toFixed(1)} s] ${msg}`);
 const round = (x, d = 2) => (x == null || !Number.isFinite(x) ? x : Math.round(x * 10 ** d) / 10 ** d);
 
-const clip = webcamClip();
+const CAMERA_FPS = 30;
+const clip = webcamClip(CAMERA_FPS);
 const server = await serve(0).ready;
 const url = `http://127.0.0.1:${server.address().port}/`;
 const extra = ['--disable-gpu-vsync', '--disable-frame-rate-limit'];
 const browser = await chromium.launch({
   executablePath: CHROMIUM,
-  args: [...CHROMIUM_ARGS, ...extra, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],
+  args: [...CHROMIUM_ARGS, ...extra],
 });
 const out = {
   bench: 'browser_bench',
@@ -74,6 +78,7 @@ try {
     return { webgl2: true, vendor, renderer, source: ext ? 'WEBGL_debug_renderer_info' : 'RENDERER' };
   });
   out.gpu.software = /swiftshader|llvmpipe|software/i.test(`${out.gpu.vendor} ${out.gpu.renderer}`);
+  out.gpu.demo_antialias = await page.evaluate(() => document.getElementById('view').getContext('webgl2').getContextAttributes().antialias);
   out.gpu.note = out.gpu.software ? 'SwiftShader: WebGL2 rendered in software on the CPU (no GPU here); GPU numbers are CPU-bound' : 'hardware WebGL2';
 
   // (b, c) playback
@@ -183,16 +188,26 @@ try {
   });
   out.playback.raf_per_s_paused = round(out.playback.raf_per_s_paused, 0);
 
-  // (d) live tracking on the fake webcam, lite models
+  // (d) live tracking on the fake webcam, lite models, in a browser as users run it: animation
+  // frames at the display rate (no --disable-frame-rate-limit, under which an idle page spins its
+  // main thread and, on 2 cores, starves Ψ's worker)
+  const liveBrowser = await chromium.launch({
+    executablePath: CHROMIUM,
+    args: [...CHROMIUM_ARGS, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],
+  });
+  const livePage = await liveBrowser.newPage({ viewport: { width: 1100, height: 720 } });
+  livePage.on('pageerror', (e) => log(`page error: ${e.message}`));
+  await livePage.goto(url);
+  await livePage.waitForFunction(() => document.body.dataset.state === 'ready', null, { timeout: 120_000, polling: 100 });
   log('webcam (fake camera, lite models)');
-  await page.evaluate(() => window.__fhf.selectSource('webcam'));
-  await page.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000, polling: 100 });
-  const live = await page.evaluate(() => ({ status: window.__fhf.live.status, error: window.__fhf.live.error }));
+  await livePage.evaluate(() => window.__fhf.selectSource('webcam'));
+  await livePage.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000, polling: 100 });
+  const live = await livePage.evaluate(() => ({ status: window.__fhf.live.status, error: window.__fhf.live.error }));
   if (live.status !== 'running') {
     out.live = { error: `webcam ${live.status}: ${live.error}` };
   } else {
-    await page.waitForFunction(() => window.__fhf.live.frames >= 3, null, { timeout: 60_000, polling: 100 });
-    out.live = await page.evaluate(async (seconds) => {
+    await livePage.waitForFunction(() => window.__fhf.live.frames >= 3, null, { timeout: 60_000, polling: 100 });
+    out.live = await livePage.evaluate(async (seconds) => {
       const l = () => window.__fhf.live;
       const model = [];
       const fit = [];
@@ -209,6 +224,17 @@ try {
       };
       const frames0 = l().frames;
       const hands0 = l().framesWithHands;
+      const draws0 = l().draws;
+      const latency = [];
+      let seenLat = l().frames;
+      const watchLatency = () => {
+        if (l().frames !== seenLat) {
+          seenLat = l().frames;
+          latency.push(l().latencyMs);
+        }
+        if (on) requestAnimationFrame(watchLatency);
+      };
+      requestAnimationFrame(watchLatency);
       const t0 = performance.now();
       requestAnimationFrame(watch);
       await new Promise((res) => setTimeout(res, seconds * 1000));
@@ -221,6 +247,10 @@ try {
         frames: l().frames - frames0,
         frames_with_hands: l().framesWithHands - hands0,
         tracker_fps: (l().frames - frames0) / elapsed,
+        draws_per_s: (l().draws - draws0) / elapsed,
+        latency_ms_median: med(latency),
+        in_worker: l().inWorker,
+        lead_ms: window.__fhf.state.lead * 1000,
         buffer_fps: l().fps,
         psi_ms_median: med(model),
         psi_ms_min: model.length ? Math.min(...model) : null,
@@ -230,9 +260,28 @@ try {
         frame: l().last ? `${l().last.width}×${l().last.height}` : null,
       };
     }, LIVE_SECONDS);
-    for (const k of ['seconds', 'tracker_fps', 'buffer_fps', 'psi_ms_median', 'psi_ms_min', 'psi_ms_max', 'fit_ms_median']) out.live[k] = round(out.live[k], 2);
-    log(`  ${out.live.tracker_fps} fps, Ψ ${out.live.psi_ms_median} ms`);
+    // end-to-end latency, frame capture → the drawn mesh, without and with the lead: per live
+    // draw, the newest frame's age and the age less the lead applied (main.js drawLive)
+    out.live.latency_by_lead = [];
+    for (const leadMs of [0, 33.333, 100]) {
+      const r = await livePage.evaluate(async ([ms, seconds]) => {
+        window.__fhf.setLead(ms);
+        const l = window.__fhf.live;
+        l.lag.length = 0;
+        await new Promise((res) => setTimeout(res, seconds * 1000));
+        const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)] ?? null;
+        return { lead_ms: ms, draws: l.lag.length, age_ms_median: med(l.lag.map((x) => x[0])), behind_ms_median: med(l.lag.map((x) => x[1])) };
+      }, [leadMs, Math.max(2, LIVE_SECONDS / 2)]);
+      for (const k of ['lead_ms', 'age_ms_median', 'behind_ms_median']) r[k] = round(r[k], 1);
+      out.live.latency_by_lead.push(r);
+      log(`  lead ${r.lead_ms} ms: drawn frames ${r.age_ms_median} ms old, ${r.behind_ms_median} ms behind now (${r.draws} draws)`);
+    }
+    await livePage.evaluate(() => window.__fhf.setLead(33.333));
+    for (const k of ['seconds', 'tracker_fps', 'draws_per_s', 'latency_ms_median', 'lead_ms', 'buffer_fps', 'psi_ms_median', 'psi_ms_min', 'psi_ms_max', 'fit_ms_median']) out.live[k] = round(out.live[k], 2);
+    out.live.camera_fps = CAMERA_FPS;
+    log(`  ${out.live.tracker_fps} fps, Ψ ${out.live.psi_ms_median} ms, latency ${out.live.latency_ms_median} ms, ${out.live.draws_per_s} draws/s`);
   }
+  await liveBrowser.close();
   out.load.first_draw_ms = round(out.load.first_draw_ms, 1);
   out.load.first_frame_ms = round(out.load.first_frame_ms, 1);
   out.load.dom_content_loaded_ms = round(out.load.dom_content_loaded_ms, 1);

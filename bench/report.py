@@ -13,6 +13,7 @@ wasm = json.loads((d / "wasm.json").read_text().strip().splitlines()[-1])
 flow = json.loads((d / "flow_native.json").read_text().strip().splitlines()[-1])
 size = int((d / "wasm_bytes").read_text())
 gz = int((d / "wasm_gz_bytes").read_text())
+br = json.loads((d / "browser.json").read_text())
 cpu = subprocess.run(["sh", "-c", "grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"], capture_output=True, text=True).stdout.strip()
 node = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
 
@@ -55,16 +56,58 @@ print("## Sampling (CPU path)\n")
 print(f"Skinned mesh with shape flow at an arbitrary t, {flow['sample/vertices']} vertices: native {flow['sample/mesh_cpu_ms'] * 1e3:.0f} µs "
       f"({flow['sample/vertex_samples_per_s'] / 1e6:.1f} M vertex-samples/s), wasm {wasm['tract_wasm/sample/mesh_cpu'] * 1e3:.0f} µs "
       f"({flow['sample/vertices'] / wasm['tract_wasm/sample/mesh_cpu'] / 1e3:.1f} M vertex-samples/s).")
+bound = flow["sample/bandwidth_bound_vertex_samples_per_s"]
+print(f"\nThe memory-bandwidth bound: a 64 MiB copy runs at {flow['memory/copy_gb_s']:.1f} GB/s natively "
+      f"({wasm['js/copy_gb_s']:.1f} GB/s as a typed-array copy in Node); a vertex-sample must read at least one window's "
+      f"shape-flow coefficients and write its position ({flow['sample/min_bytes_per_vertex']} B), so at most "
+      f"{bound / 1e6:.0f} M vertex-samples/s: the CPU path reaches {flow['sample/vertex_samples_per_s'] / bound * 100:.1f} % of it "
+      "natively (it is compute-bound: skinning, two windows blended at seams, the cos/sin basis per sample).")
+pb = br["playback"]
+lv = br.get("live", {})
+ld = br["load"]
+print("\n## The demo in headless Chromium\n")
+print(f"Chromium {br['chromium']}, WebGL2 on {br['gpu'].get('renderer')} ({br['gpu'].get('note')}); canvas {pb['canvas']}, "
+      f"{pb['vertices']} vertices per hand, {'4× MSAA' if br['gpu'].get('demo_antialias') else 'no MSAA (the demo turns it off on software WebGL)'}; flags lift the 60 fps cap ({pb['raf_per_s_paused']} animation frames/s while paused); "
+      f"host load {br['host']['loadavg_1m']} → {br['host']['loadavg_1m_end']} (1-min average, start → end).\n")
+print("| playback (sample, both hands) | frames/s | draw ms (median) | draw + finish ms (median) | vertex-samples/s (GPU path, waited for) |")
+print("|---|---:|---:|---:|---:|")
+for k, name in [("full", "full (shape flow in the vertex shader), plot on"), ("lpf", "LPF, plot on"), ("lpf_plot_off", "LPF, plot off")]:
+    p = pb.get(k, {})
+    if "fps" not in p:
+        print(f"| {name} | {p.get('error', '–')} | | | |")
+        continue
+    print(f"| {name} | {p['fps']:.1f} | {p['draw_ms_median']:.2f} | {p['draw_sync_ms_median']:.2f} | {p['vertex_samples_per_s_sync'] / 1e6:.2f} M |")
+print(f"\nLoad: first frame of the sample drawn {ld['first_draw_ms']:.0f} ms after navigation (on screen at {ld['first_frame_ms']:.0f} ms); "
+      f"the wasm ({ld['wasm_bytes'] / 1e6:.1f} MB from a local server) took {ld['wasm_fetch_ms']:.0f} ms to fetch.\n")
+if "tracker_fps" in lv:
+    print(f"Live (a second browser without the frame-rate flags, animation frames at the display rate; fake webcam at {lv['camera_fps']} fps, {lv['frame']}, {lv['variant']} models, Ψ {'in its worker' if lv['in_worker'] else 'on the main thread'}): "
+          f"{lv['tracker_fps']:.1f} tracked frames/s, Ψ {lv['psi_ms_median']:.1f} ms per frame (median; {lv['psi_ms_min']:.1f}–{lv['psi_ms_max']:.1f}), "
+          f"capture → hands {lv['latency_ms_median']:.1f} ms, fit {lv['fit_ms_median']:.2f} ms; the main thread drew the live hand "
+          f"{lv['draws_per_s']:.1f} times/s (up to {lv['lead_ms']:.0f} ms past the newest frame).")
+    print("\nEnd-to-end latency, frame capture → the drawn mesh (medians over the live draws): the newest frame's age when "
+          "drawn, and how far the drawn hand is behind real time once the lead's extrapolation is taken off.\n")
+    print("| lead | frame age at draw (ms) | drawn hand behind now (ms) | draws |")
+    print("|---|---:|---:|---:|")
+    for r in lv.get("latency_by_lead", []):
+        print(f"| {r['lead_ms']:.0f} ms | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} | {r['draws']} |")
+else:
+    print(f"Live: {lv.get('error', 'not measured')}")
 print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")
 print("\n## Against the targets\n")
 tl = wasm["tract_wasm/frame/track_lite"]
 tf = wasm["tract_wasm/frame/track_full"]
 print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'under' if tl < 33 else 'over'} the 33 ms target), "
       f"{tf:.1f} ms with the full ones. Of a lite tracking frame, the landmark model is "
-      f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (RGBA → RGB → f32 "
-      "conversion of the whole frame, then the 224² crop), which converting only the ROI's bounding box would cut.")
+      f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (the ROI's pixels to f32, "
+      "the rotated 224² warp) and the landmark decoding.")
 for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]:
     r = wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
     print(f"- {m}: tract wasm / onnxruntime-web = {r:.2f}× ({'within' if r <= 1.5 else 'beyond'} the 1.5× target).")
+if "fps" in pb.get("full", {}):
+    print(f"- Playback ≥ 120 FPS: {pb['full']['fps']:.0f} FPS with the shape flow, {pb['lpf_plot_off']['fps']:.0f} FPS LPF without the plot "
+          f"({'met' if pb['full']['fps'] >= 120 else 'not met'}; in SwiftShader, i.e. rasterised on this CPU).")
+if "tracker_fps" in lv:
+    print(f"- 30 FPS live tracking: {lv['tracker_fps']:.1f} FPS from a 30 fps camera ({'met' if lv['tracker_fps'] >= 29 else 'not met'}).")
+print(f"- wasm ≤ 3 MB gzipped: {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}).")
 print("- The palm models are where tract's wasm kernels lag onnxruntime-web (not profiled per operator yet); "
       "they run only on frames where fewer hands are tracked than asked for (max_hands).")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Benchmarks Ψ and the learned flow stages side by side in one run and writes BENCHMARKS.md:
 #   tract native (cargo bench --bench psi / --bench flow), tract wasm+simd128 in Node, onnxruntime
-#   (PyPI, 1 thread), onnxruntime-web (npm, wasm backend, 1 thread), on the same ONNX files.
+#   (PyPI, 1 thread), onnxruntime-web (npm, wasm backend, 1 thread), on the same ONNX files; then the
+#   demo page in headless Chromium (bench/browser_bench.mjs: load, playback, live tracking).
 # Run from the repository root: bash bench/run.sh [RUNS]   (default 30 runs per measurement)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -27,6 +28,9 @@ echo "[bench] onnxruntime (Python)"
 "$venv/bin/python" bench/ort_bench.py "$runs" > "$out/ort.json"
 echo "[bench] tract wasm + onnxruntime-web (Node)"
 node bench/wasm_bench.mjs "$runs" > "$out/wasm.json"
+echo "[bench] the demo in headless Chromium (load, playback, live tracking)"
+[ -f www/sample/joints.json ] || bash scripts/make-sample.sh
+node bench/browser_bench.mjs > "$out/browser.json"
 ls -l www/pkg/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
 gzip -9 -c www/pkg/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
 python3 bench/report.py "$out" "bash bench/run.sh $runs" > BENCHMARKS.md

@@ -79,6 +79,14 @@ out['tract_wasm/window/shape_flow'] = (out['tract_wasm/fit/full'] - out['tract_w
 let k = 0;
 out['tract_wasm/sample/mesh_cpu'] = await time(() => { k++; full.meshPositions(0.5 + (k % 97) * 0.0371, 0); });
 out['sample/vertices'] = templateVertexCount();
+out['tract_wasm/window/joint_flow'] = (out['tract_wasm/fit/learned'] - out['tract_wasm/fit/lpf']) / Math.max(windows, 1);
+{
+  // the memory bandwidth the page has (a 64 MiB typed-array copy, read + write counted)
+  const n = 16 << 20;
+  const a = new Float32Array(n).fill(1);
+  const b = new Float32Array(n);
+  out['js/copy_gb_s'] = (2 * 4 * n) / (await time(() => b.set(a))) / 1e6;
+}
 // onnxruntime-web on the same two networks, one window each
 const V = templateVertexCount();
 const rnd = (n, s = 1, o = 0) => Float32Array.from({ length: n }, (_, i) => o + s * Math.sin(i * 12.9898) * 0.5);

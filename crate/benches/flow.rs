@@ -1,6 +1,7 @@
 //! Flow benchmark (native): the learned stages per window (joint flow network, pose-flow inputs of
 //! the shape flow, shape flow network, all in tract), whole fits of the demo clip (LPF, learned,
-//! full), and CPU sampling of the skinned mesh with shape flow (vertex-samples per second).
+//! full), and CPU sampling of the skinned mesh with shape flow (vertex-samples per second) against
+//! the memory-bandwidth bound (a 64 MiB copy).
 //! Prints one JSON object for `bash bench/run.sh`. Run: `cargo bench --bench flow`.
 
 use fourier_hand_flow::flow::{ShapeInputs, WindowRefiner, WindowShaper};
@@ -52,5 +53,20 @@ fn main() {
     out.insert("sample/mesh_cpu_ms".into(), per_mesh.into());
     out.insert("sample/vertex_samples_per_s".into(), (v as f64 / (per_mesh * 1e-3)).into());
     out.insert("sample/vertices".into(), v.into());
+    // the memory-bandwidth bound of that sampling: a sample has to read at least one window's
+    // shape-flow coefficients of its vertex (3 × (2N + 1) f32) and write its position (3 f32);
+    // the bandwidth is a 64 MiB copy (read + write counted), well past the caches
+    let min_bytes = (3 * (2 * opts.harmonics + 1) + 3) * 4;
+    let n = 16 << 20;
+    let src = vec![1.0f32; n];
+    let mut dst = vec![0.0f32; n];
+    let copy_ms = median_ms(runs.clamp(3, 10), || {
+        dst.copy_from_slice(&src);
+        std::hint::black_box(&mut dst);
+    });
+    let gb_s = 2.0 * 4.0 * n as f64 / (copy_ms * 1e-3) / 1e9;
+    out.insert("memory/copy_gb_s".into(), gb_s.into());
+    out.insert("sample/min_bytes_per_vertex".into(), min_bytes.into());
+    out.insert("sample/bandwidth_bound_vertex_samples_per_s".into(), (gb_s * 1e9 / min_bytes as f64).into());
     println!("{}", serde_json::Value::Object(out));
 }
