@@ -121,6 +121,12 @@ export interface TrackerOptions {
   maxHands?: number;
   /** Detect palms on every frame (photos) instead of tracking. */
   staticMode?: boolean;
+  /**
+   * While a hand is tracked (and fewer than maxHands), look for more palms on every n-th frame only:
+   * 1..30 (4; 1 is MediaPipe's every frame). The palm model costs 2–3 landmark runs, so with one hand
+   * in view and maxHands 2 this roughly halves a tracking frame; a second hand appears ≤ n − 1 frames later.
+   */
+  redetectEvery?: number;
   /** Frames are scaled down to this longest side first (1280). */
   maxSide?: number;
   /** Run Ψ in a module worker (default true in browsers; Node always runs on the calling thread). */

@@ -765,7 +765,7 @@ export async function createTracker(options = {}) {
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model'), loadBytes(landmarkSrc, 'landmark model')]);
-    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands), opts);
+    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery), opts);
   }
   // URLs go to the worker (it fetches the models itself); bytes and Responses are read here
   const asMessage = async (src, what) => (src instanceof URL || typeof src === 'string' ? toUrl(src).href : loadBytes(src, what));

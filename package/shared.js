@@ -14,11 +14,12 @@ export function handsFromTracker(json) {
 }
 
 /** The tracker's options with defaults and checks (shared so both paths refuse the same input). */
-export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280 } = {}) {
+export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280, redetectEvery = 4 } = {}) {
   if (model !== 'full' && model !== 'lite') throw new TypeError(`createTracker: model must be "lite" or "full", got ${JSON.stringify(model)}`);
   if (!Number.isInteger(maxHands) || maxHands < 1 || maxHands > 4) throw new RangeError(`createTracker: maxHands must be an integer in 1..4, got ${maxHands}`);
   if (!(Number.isFinite(maxSide) && maxSide >= 64)) throw new RangeError(`createTracker: maxSide must be ≥ 64 pixels, got ${maxSide}`);
-  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide };
+  if (!Number.isInteger(redetectEvery) || redetectEvery < 1 || redetectEvery > 30) throw new RangeError(`createTracker: redetectEvery must be an integer in 1..30, got ${redetectEvery}`);
+  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery };
 }
 
 /** Size of a frame scaled down (never up) so that its longest side is at most `maxSide`. */

@@ -25,7 +25,7 @@ async function handle(msg) {
       await initWasm({ module_or_path: msg.module ?? msg.wasm });
       const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
       const o = msg.options;
-      tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands);
+      tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery);
       return { ready: true };
     }
     case 'frame': {

@@ -110,3 +110,22 @@ fn no_hand_is_empty_and_bad_input_is_typed() {
         assert!(matches!(e, PsiError::Model { .. }), "{e}");
     }
 }
+
+#[test]
+fn redetect_every_spaces_out_the_palm_model_while_a_hand_is_tracked() {
+    let photo = image::open(root().join("tests/data/photos/halfcurl.jpg")).unwrap().to_rgb8();
+    let runs = |every: u32| {
+        let opts = TrackerOptions { redetect_every: every, ..TrackerOptions::default() }; // max_hands 2, one hand in view
+        let mut t = HandTracker::from_bytes(&model("palm_detection_lite"), &model("hand_landmark_lite"), opts).unwrap();
+        (0..7)
+            .map(|_| {
+                assert_eq!(t.process(&photo).unwrap().len(), 1);
+                t.last_timing().palm_runs
+            })
+            .collect::<Vec<_>>()
+    };
+    // MediaPipe's default: one hand of two is tracked, so the palm model looks for the other every frame
+    assert_eq!(runs(1), vec![1; 7]);
+    // every 3rd frame once a hand is tracked; the hand itself is tracked on every frame
+    assert_eq!(runs(3), vec![1, 0, 0, 1, 0, 0, 1]);
+}

@@ -1347,13 +1347,13 @@ class WorkerPsi {
     });
   }
 
-  static async create(palm, landmark, staticMode) {
+  static async create(palm, landmark, staticMode, redetectEvery) {
     const worker = new Worker(new URL('./pkg/worker.js', import.meta.url), { type: 'module', name: 'Ψ (hand estimator)' });
     const psi = new WorkerPsi(worker);
     try {
       // the worker fetches and compiles the wasm itself (the HTTP cache has it); models are copied
       const module = new URL('./pkg/fourier_hand_flow_bg.wasm', import.meta.url).href;
-      await psi.#call({ type: 'init', module, palm, landmark, options: { staticMode, mirrored: false, maxHands: 2 } });
+      await psi.#call({ type: 'init', module, palm, landmark, options: { staticMode, mirrored: false, maxHands: 2, redetectEvery } });
     } catch (e) {
       worker.terminate();
       throw e;
@@ -1417,8 +1417,11 @@ function frameSize(sw, sh) {
  * (cached; one model pair is kept in memory). `report(text, fraction)` shows the download progress
  * while the caller still wants it.
  */
-async function getTracker(variant, staticMode, session, report) {
-  const key = `${variant}:${staticMode}`;
+async function getTracker(variant, staticMode, session, report, { live = false } = {}) {
+  // live: look for a second hand every 4th frame while one is tracked (the palm model is 2–3
+  // landmark runs); uploads are offline and keep MediaPipe's every frame
+  const redetectEvery = live ? 4 : 1;
+  const key = `${variant}:${staticMode}:${redetectEvery}`;
   if (trackers.has(key)) return trackers.get(key);
   if (!HandTracker) throw new Error('this build of the wasm core has no hand estimator (HandTracker): rebuild it with scripts/build-wasm.sh');
   const [palm, landmark] = await loadModels(variant, report);
@@ -1431,14 +1434,14 @@ async function getTracker(variant, staticMode, session, report) {
   let tracker = null;
   if (PSI_IN_WORKER && typeof Worker === 'function' && typeof OffscreenCanvas === 'function') {
     try {
-      tracker = await WorkerPsi.create(palm, landmark, staticMode);
+      tracker = await WorkerPsi.create(palm, landmark, staticMode, redetectEvery);
     } catch (e) {
       if (e instanceof Cancelled) throw e;
       console.warn(`Ψ runs on the main thread: ${messageOf(e)}`);
       state.models.workerError = messageOf(e);
     }
   }
-  tracker ??= new InlinePsi(new HandTracker(palm, landmark, staticMode, false, 2));
+  tracker ??= new InlinePsi(new HandTracker(palm, landmark, staticMode, false, 2, redetectEvery));
   state.models[`${key}:loadMs`] = performance.now() - t0;
   if (session !== state.session) {
     tracker.free();
@@ -1486,7 +1489,7 @@ async function startWebcam(session) {
   live.variant = variant;
   const trackerP = getTracker(variant, false, session, (text, f) => {
     if (session === state.session && live.status === 'starting') taskShow(text, f);
-  });
+  }, { live: true });
   trackerP.catch(() => {}); // awaited below
   try {
     taskShow('Asking for the camera…', 0);

@@ -392,7 +392,7 @@ test('upload photos: each tracked in static mode, shown for 1 s each; no hands â
   assert.equal(up.name, '4 images');
   assert.equal(up.fps, 1, 'one photo per second');
   assert.deepEqual(up.perImage, [1, 1, 0, 1]);
-  assert.ok(up.trackers.includes('lite:true'), `a static-mode tracker: ${up.trackers}`);
+  assert.ok(up.trackers.some((k) => k.startsWith('lite:true:')), `a static-mode tracker: ${up.trackers}`);
   assert.ok(Math.abs(up.end - (4 - 1 / 30)) < 1e-6, `the clip ends at ${up.end} s`);
   for (const i of [0, 1, 3]) {
     // the middle of photo i's second: the flow gives that photo's joints

@@ -188,6 +188,22 @@ test('createTracker finds the hand in a real photo (Node: no worker), like media
   await assert.rejects(lite.process({ width: 10, height: 10, data: new Uint8Array(7) }), /RGBA needs 400 bytes, got 7/);
   await assert.rejects(lite.process(document()), /in Node pass ImageData-like/);
   await assert.rejects(createTracker({ model: 'huge' }), /model must be "lite" or "full"/);
+  await assert.rejects(createTracker({ redetectEvery: 0 }), /redetectEvery must be an integer in 1\.\.30/);
+  // tracking a video (the photo over and over), one hand of maxHands 2: the palm model looks for
+  // the second hand on every redetectEvery-th frame (the default 4), on every frame with 1
+  const palmRuns = async (opts) => {
+    const t = await createTracker({ model: 'lite', ...opts });
+    trackers.push(t);
+    const runs = [];
+    for (let i = 0; i < 6; i++) {
+      const f = await t.process(photo);
+      assert.equal(f.hands.length, 1);
+      runs.push(f.runs[0]);
+    }
+    return runs;
+  };
+  assert.deepEqual(await palmRuns({}), [1, 0, 0, 0, 1, 0]);
+  assert.deepEqual(await palmRuns({ redetectEvery: 1 }), [1, 1, 1, 1, 1, 1]);
   await assert.rejects(createTracker({ models: { palm: new Uint8Array(100), landmark: new Uint8Array(100) } }), /model/i);
 });
 

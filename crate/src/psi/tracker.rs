@@ -2,7 +2,10 @@
 //! landmarks, and the next frame's ROI from this frame's landmarks.
 //!
 //! Palm detection runs only while fewer than `max_hands` hands are tracked (or on every frame in
-//! static mode); new palms overlapping a tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
+//! static mode); while at least one hand is tracked it may run only on every `redetect_every`-th
+//! frame (1, the default, is MediaPipe's: every frame; the palm model costs 2–3 landmark runs, so a
+//! one-hand video with `max_hands` 2 pays for it on every frame otherwise). New palms overlapping a
+//! tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
 //! whose presence falls below `min_presence` is lost and its ROI forgotten.
 
 use super::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
@@ -42,11 +45,15 @@ pub struct TrackerOptions {
     pub mirrored: bool,
     /// Camera intrinsics; `None` = 60° horizontal field of view, centred principal point.
     pub intrinsics: Option<Intrinsics>,
+    /// While some hand is tracked (and fewer than `max_hands`), look for new palms only on every
+    /// n-th frame (1: every frame, MediaPipe's behaviour; 0 counts as 1). With no hand tracked the
+    /// palm model runs on every frame.
+    pub redetect_every: u32,
 }
 
 impl Default for TrackerOptions {
     fn default() -> Self {
-        TrackerOptions { max_hands: 2, min_detection: 0.5, min_presence: 0.5, static_mode: false, mirrored: false, intrinsics: None }
+        TrackerOptions { max_hands: 2, min_detection: 0.5, min_presence: 0.5, static_mode: false, mirrored: false, intrinsics: None, redetect_every: 1 }
     }
 }
 
@@ -86,6 +93,8 @@ pub struct HandTracker {
     opts: TrackerOptions,
     tracked: Vec<RotatedRect>,
     last: FrameTiming,
+    /// Frames since the palm model last ran (for `redetect_every`).
+    since_detect: u32,
 }
 
 impl HandTracker {
@@ -93,7 +102,7 @@ impl HandTracker {
     pub fn from_bytes(palm: &[u8], landmark: &[u8], opts: TrackerOptions) -> Result<Self, PsiError> {
         let palm = OnnxModel::from_bytes("palm detection", palm, PALM_INPUT, 2)?;
         let landmark = OnnxModel::from_bytes("hand landmark", landmark, LANDMARK_INPUT, 4)?;
-        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), last: FrameTiming::default() })
+        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), last: FrameTiming::default(), since_detect: 0 })
     }
 
     /// Options in force.
@@ -110,6 +119,7 @@ impl HandTracker {
     /// Forgets tracked hands (e.g. after a seek).
     pub fn reset(&mut self) {
         self.tracked.clear();
+        self.since_detect = 0;
     }
 
     /// Model runs of the last frame.
@@ -180,7 +190,10 @@ impl HandTracker {
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
         // the whole frame in f32 only when the palm model needs it; tracking frames convert just the
         // pixels under each ROI (crop_patch: the same crop, a fraction of the conversion work)
-        let full: Option<Rgb32FImage> = (rois.len() < self.opts.max_hands).then(|| image::buffer::ConvertBuffer::convert(image));
+        let due = rois.is_empty() || self.since_detect + 1 >= self.opts.redetect_every.max(1);
+        let detect = rois.len() < self.opts.max_hands && due;
+        self.since_detect = if detect { 0 } else { self.since_detect.saturating_add(1) };
+        let full: Option<Rgb32FImage> = detect.then(|| image::buffer::ConvertBuffer::convert(image));
         if let Some(f32_image) = &full {
             timing.palm_runs += 1;
             for r in self.detect_palms(f32_image)? {

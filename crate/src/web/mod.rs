@@ -376,7 +376,8 @@ pub struct JsHandTracker {
 impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
     /// on every frame (photos); `mirrored` says the frames are a selfie view; `maxHands` (2) is
-    /// clamped to 1..=4. Throws on corrupt, truncated or swapped model bytes.
+    /// clamped to 1..=4; `redetectEvery` (1, MediaPipe's) spaces out the search for more hands
+    /// while one is tracked (clamped to 1..=30). Throws on corrupt, truncated or swapped model bytes.
     // parameters carry camelCase JS names (`js_name`), which the generated .d.ts shows
     #[wasm_bindgen(constructor)]
     pub fn new(
@@ -385,12 +386,14 @@ impl JsHandTracker {
         #[wasm_bindgen(js_name = staticMode)] static_mode: Option<bool>,
         mirrored: Option<bool>,
         #[wasm_bindgen(js_name = maxHands)] max_hands: Option<usize>,
+        #[wasm_bindgen(js_name = redetectEvery)] redetect_every: Option<u32>,
     ) -> Result<JsHandTracker, JsError> {
         let d = crate::psi::TrackerOptions::default();
         let opts = crate::psi::TrackerOptions {
             static_mode: static_mode.unwrap_or(false),
             mirrored: mirrored.unwrap_or(false),
             max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
+            redetect_every: redetect_every.unwrap_or(d.redetect_every).clamp(1, 30),
             ..d
         };
         Ok(JsHandTracker { inner: crate::psi::HandTracker::from_bytes(palm, landmark, opts).map_err(js)? })
