@@ -38,7 +38,9 @@ for v in ["full", "lite"]:
 print("\n## Learned flow stages (one window of T = 17 samples; the shape flow over all template vertices)\n")
 print("| stage | tract native | onnxruntime | tract wasm (Node) | onnxruntime-web (Node) | tract-wasm / ort-web |")
 print("|---|---:|---:|---:|---:|---:|")
-print(f"| joint flow network | {flow['window/joint_flow_ms']:.2f} | {ort['model/joint_flow']:.2f} | – | {wasm['ort_web/model/joint_flow']:.2f} | – |")
+jw = wasm["tract_wasm/window/joint_flow"]
+print(f"| joint flow network | {flow['window/joint_flow_ms']:.2f} | {ort['model/joint_flow']:.2f} | {jw:.2f} (learned − LPF fit, per window) | "
+      f"{wasm['ort_web/model/joint_flow']:.2f} | {jw / wasm['ort_web/model/joint_flow']:.2f}× |")
 sw = wasm["tract_wasm/window/shape_flow"]
 print(f"| shape flow network ({flow['sample/vertices']} vertices) | {flow['window/shape_flow_ms']:.2f} | {ort['model/shape_flow']:.2f} | "
       f"{sw:.2f} (incl. inputs) | {wasm['ort_web/model/shape_flow']:.2f} | {sw / wasm['ort_web/model/shape_flow']:.2f}× |")
