@@ -532,7 +532,13 @@ impl HandFlow {
         }
         let bones = bone_transforms(template.joints(), &hand.observation.joints, tr.scale)?;
         skin(template, &bones, positions, normals);
-        let seg = &tr.segments[hand.segment];
+        self.add_shape_flow(hand, v, positions)
+    }
+
+    /// Adds a sampled hand's shape-flow displacement (the blend of its windows', camera frame) to
+    /// `out` (`3 × v` floats, `v` the template's vertex count).
+    fn add_shape_flow(&self, hand: &HandSample, v: usize, out: &mut [f32]) -> Result<()> {
+        let seg = &self.tracks[hand.track].segments[hand.segment];
         let mut disp = vec![0.0f32; 3 * v];
         for k in 0..2 {
             let win = &seg.windows[hand.blend.windows[k]];
@@ -544,7 +550,7 @@ impl HandFlow {
                 return Err(Error::Argument(format!("shape flow has {} points, the template {v} vertices", vf.points())));
             }
             vf.positions_into(win.tau(hand.time), &mut disp);
-            for (p, d) in positions.iter_mut().zip(&disp) {
+            for (p, d) in out.iter_mut().zip(&disp) {
                 *p += w * d;
             }
         }
@@ -557,22 +563,24 @@ impl HandFlow {
     /// positions before skinning (a three.js `SkinnedMesh`, glTF morph targets); zeros without shape
     /// flow. A singular blended transform is a [`Error::Degenerate`].
     pub fn bind_displacements(&self, template: &HandTemplate, hand: &HandSample, out: &mut [f32]) -> Result<()> {
+        let tr = &self.tracks[hand.track];
+        if template.side() != tr.handedness {
+            return Err(Error::Argument(format!("a {} template for a {} hand", template.side().as_str(), tr.handedness.as_str())));
+        }
         let v = template.vertex_count();
         if out.len() != 3 * v {
             return Err(Error::Argument(format!("the output buffer must hold 3 × {v} floats")));
         }
-        let mut with_shape = vec![0.0f32; 3 * v];
-        self.mesh(template, hand, &mut with_shape, None)?;
-        let bones = bone_transforms(template.joints(), &hand.observation.joints, self.tracks[hand.track].scale)?;
-        let mut skinned = vec![0.0f32; 3 * v];
-        skin(template, &bones, &mut skinned, None);
+        let bones = bone_transforms(template.joints(), &hand.observation.joints, tr.scale)?;
+        out.fill(0.0);
+        self.add_shape_flow(hand, v, out)?;
         for i in 0..v {
             let linear = blended(template, &bones, i).linear;
             let det = linear.determinant();
             if !(det.is_finite() && det.abs() > 1e-9) {
                 return Err(Error::Degenerate(format!("vertex {i} at t = {:.4} s: the blended skin transform is singular", hand.time)));
             }
-            let d = Vec3::from_slice(&with_shape[3 * i..]) - Vec3::from_slice(&skinned[3 * i..]);
+            let d = Vec3::from_slice(&out[3 * i..]);
             out[3 * i..3 * i + 3].copy_from_slice(&(linear.inverse() * d).to_array());
         }
         Ok(())
