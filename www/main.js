@@ -6,7 +6,7 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
-import { handsFromTracker } from './pkg/shared.js';
+import { handsFromTracker, scaledSize } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -140,8 +140,8 @@ const state = {
   texture: null,
   /** How joints become the flow of the sample and uploads: 'raw' | 'lpf' | 'learned' | 'full'. */
   method: 'lpf',
-  /** The side-by-side view (raw | LPF | learned): { on, panes: [{ method, renderer, flow, jitter }], fitMs }. */
-  compare: { on: false, panes: null, fitMs: 0 },
+  /** The side-by-side view (raw | LPF | learned): { on, panes: [{ method, renderer, flow, jitter }] }. */
+  compare: { on: false, panes: null },
   /** Webcam: the most the hand is drawn past the newest tracked frame (s; the `lead` select). */
   lead: 1 / 30,
 };
@@ -179,8 +179,6 @@ function newLive() {
     shownT: 0,
     draws: 0,
     dirty: false,
-    /** The method of the live fit ('full' runs as 'learned' live). */
-    method: 'lpf',
     /** Per live draw: [newest frame's age at the draw (ms), the same less the lead applied (ms)]. */
     lag: [],
   };
@@ -416,15 +414,19 @@ async function setMethod(method) {
 // ---------------------------------------------------------------------------------------------
 // flow and renderer
 
-function resizeCanvas() {
+/** Sizes a canvas's drawing buffer to its client size (device pixels, dpr ≤ 2); true if it changed. */
+function fitCanvasSize(canvas) {
   const dpr = Math.min(window.devicePixelRatio || 1, 2);
-  const w = Math.max(1, Math.round(ui.canvas.clientWidth * dpr));
-  const h = Math.max(1, Math.round(ui.canvas.clientHeight * dpr));
-  if (ui.canvas.width !== w || ui.canvas.height !== h) {
-    ui.canvas.width = w;
-    ui.canvas.height = h;
-    applyView();
-  }
+  const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+  const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
+  if (canvas.width === w && canvas.height === h) return false;
+  canvas.width = w;
+  canvas.height = h;
+  return true;
+}
+
+function resizeCanvas() {
+  if (fitCanvasSize(ui.canvas)) applyView();
 }
 
 /**
@@ -435,9 +437,9 @@ function resizeCanvas() {
 const SOFTWARE_GL = (() => {
   const gl = document.createElement('canvas').getContext('webgl2', { failIfMajorPerformanceCaveat: true });
   if (!gl) return true;
-  const info = gl?.getExtension('WEBGL_debug_renderer_info');
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
   const name = info ? `${gl.getParameter(info.UNMASKED_VENDOR_WEBGL)} ${gl.getParameter(info.UNMASKED_RENDERER_WEBGL)}` : '';
-  gl?.getExtension('WEBGL_lose_context')?.loseContext();
+  gl.getExtension('WEBGL_lose_context')?.loseContext();
   return /swiftshader|llvmpipe|softpipe|software/i.test(name);
 })();
 
@@ -452,8 +454,8 @@ function newRenderer(canvas) {
 }
 
 /** The renderer's field of view is vertical: back off on tall (portrait) canvases. */
-function fitDistance(distance) {
-  const aspect = ui.canvas.clientWidth / Math.max(1, ui.canvas.clientHeight);
+function fitDistance(distance, canvas = ui.canvas) {
+  const aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
   return distance * Math.max(1, 1.4 / Math.max(aspect, 0.1));
 }
 
@@ -633,15 +635,16 @@ async function setCompareOn(on) {
 function currentDoc() {
   if (state.source === 'sample') return state.joints?.text ?? null;
   if (state.source === 'upload') return state.upload.status === 'done' ? state.upload.fitDoc : null;
-  const live = state.live;
-  return live.flowOk ? { fps: live.fps, frames: live.buffer.map((f) => jointsFrame(f.hands)) } : null;
+  return state.live.flowOk ? liveDoc() : null;
 }
+
+/** The live buffer as a joints document at its measured rate. */
+const liveDoc = () => ({ fps: state.live.fps, frames: state.live.buffer.map((f) => jointsFrame(f.hands)) });
 
 /** Fits the compared methods to `doc` and measures their jitter (the main view keeps its flow). */
 function compareFit(doc) {
   if (!state.compare.on || !doc) return;
   const parsed = typeof doc === 'string' ? JSON.parse(doc) : doc;
-  const t0 = performance.now();
   for (const pane of comparePanes()) {
     let flow = null;
     try {
@@ -658,7 +661,6 @@ function compareFit(doc) {
     pane.jitter = fingertipJitter(flow, parsed.fps, start, end);
     pane.jitterText.textContent = Number.isFinite(pane.jitter) ? `jitter ${pane.jitter.toFixed(1)} m/s²` : 'jitter –';
   }
-  state.compare.fitMs = performance.now() - t0;
   state.dirty = true;
 }
 
@@ -680,17 +682,9 @@ function compareDrop() {
 /** Draws the compared panes at t; the number of hands drawn (undefined when compare is off). */
 function compareDraw(t) {
   if (!state.compare.on) return undefined;
-  const dpr = Math.min(window.devicePixelRatio || 1, 2);
   let hands = 0;
   for (const pane of comparePanes()) {
-    const c = pane.canvas;
-    const w = Math.max(1, Math.round(c.clientWidth * dpr));
-    const h = Math.max(1, Math.round(c.clientHeight * dpr));
-    if (c.width !== w || c.height !== h) {
-      c.width = w;
-      c.height = h;
-      paneView(pane);
-    }
+    if (fitCanvasSize(pane.canvas)) paneView(pane);
     if (pane.flow) hands = Math.max(hands, pane.renderer.draw(t));
     else pane.renderer.draw(-1e9);
   }
@@ -698,8 +692,7 @@ function compareDraw(t) {
 }
 
 function paneView(pane) {
-  const aspect = pane.canvas.clientWidth / Math.max(1, pane.canvas.clientHeight);
-  pane.renderer.setView(state.view.yaw, state.view.pitch, state.view.distance * Math.max(1, 1.4 / Math.max(aspect, 0.1)));
+  pane.renderer.setView(state.view.yaw, state.view.pitch, fitDistance(state.view.distance, pane.canvas));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1406,10 +1399,10 @@ class InlinePsi {
   }
 }
 
-/** Size of a frame scaled down (never up) to MAX_SIDE. */
+/** Size of a frame scaled down (never up) to MAX_SIDE, at least 8 px a side (Ψ's minimum). */
 function frameSize(sw, sh) {
-  const s = Math.min(1, MAX_SIDE / Math.max(sw, sh));
-  return { w: Math.max(8, Math.round(sw * s)), h: Math.max(8, Math.round(sh * s)) };
+  const { width, height } = scaledSize(sw, sh, MAX_SIDE);
+  return { w: Math.max(8, width), h: Math.max(8, height) };
 }
 
 /**
@@ -1660,7 +1653,7 @@ function refitLive() {
     compareDrop();
     return;
   }
-  const doc = { fps: live.fps, frames: buf.map((f) => jointsFrame(f.hands)) };
+  const doc = liveDoc();
   const t0 = performance.now();
   let flow;
   const method = liveMethod();
@@ -1672,7 +1665,6 @@ function refitLive() {
     return;
   }
   live.fitMs = performance.now() - t0;
-  live.method = method;
   live.fitError = null;
   const old = state.flow;
   state.renderer.setFlow(flow);
