@@ -210,6 +210,7 @@ try {
     out.live = await livePage.evaluate(async (seconds) => {
       const l = () => window.__fhf.live;
       const model = [];
+      const latency = [];
       const fit = [];
       let seen = l().frames;
       let on = true;
@@ -218,6 +219,7 @@ try {
         if (x.frames !== seen) {
           seen = x.frames;
           model.push(x.modelMs);
+          latency.push(x.latencyMs);
           if (x.flowOk) fit.push(x.fitMs);
         }
         if (on) requestAnimationFrame(watch);
@@ -225,16 +227,6 @@ try {
       const frames0 = l().frames;
       const hands0 = l().framesWithHands;
       const draws0 = l().draws;
-      const latency = [];
-      let seenLat = l().frames;
-      const watchLatency = () => {
-        if (l().frames !== seenLat) {
-          seenLat = l().frames;
-          latency.push(l().latencyMs);
-        }
-        if (on) requestAnimationFrame(watchLatency);
-      };
-      requestAnimationFrame(watchLatency);
       const t0 = performance.now();
       requestAnimationFrame(watch);
       await new Promise((res) => setTimeout(res, seconds * 1000));
