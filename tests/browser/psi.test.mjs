@@ -79,6 +79,9 @@ function bbox(points) {
  */
 function overlayVsCpuMesh() {
   const f = window.__fhf;
+  // live, a Ψ result may have replaced the flow since the last draw: draw the overlay now, with the
+  // flow the CPU mesh below is taken from
+  if (f.source === 'webcam') f.overlay.draw(f.live.shownT);
   const o = f.overlayStats();
   const { w, h } = f.state.mediaSize;
   const t = f.source === 'webcam' ? f.live.shownT : f.state.t; // live: the drawn time (newest frame + lead)
