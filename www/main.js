@@ -2377,16 +2377,14 @@ function imageDifference(a, b) {
 }
 
 /**
- * The mesh overlay over the video, drawn now: opaque pixels and their bounding box in frame
- * pixels (the landmarks' coordinates; the CSS mirror of the webcam view is not applied).
+ * The mesh overlay over the video, drawn now at `t` (default: the time on screen, live the newest
+ * frame + lead): opaque pixels and their bounding box in frame pixels (the landmarks' coordinates;
+ * the CSS mirror of the webcam view is not applied).
  */
-function overlayStats() {
+function overlayStats(t = state.source === 'webcam' ? state.live.shownT : state.t) {
   const c = ui.overlayMesh;
   let hands = 0;
-  if (state.overlay && state.flow) {
-    const t = state.source === 'webcam' ? state.live.t : state.t;
-    hands = state.overlay.draw(t);
-  }
+  if (state.overlay && state.flow) hands = state.overlay.draw(t);
   const gl = c.getContext('webgl2');
   if (!gl) return { hands, drawn: 0, width: 0, height: 0, bbox: null };
   const w = gl.drawingBufferWidth;

@@ -79,12 +79,11 @@ function bbox(points) {
  */
 function overlayVsCpuMesh() {
   const f = window.__fhf;
-  // live, a Ψ result may have replaced the flow since the last draw: draw the overlay now, with the
-  // flow the CPU mesh below is taken from
-  if (f.source === 'webcam') f.overlay.draw(f.live.shownT);
-  const o = f.overlayStats();
+  // live: the drawn time (newest frame + lead); the overlay is drawn again now at t, with the flow the
+  // CPU mesh below is taken from (a Ψ result may have replaced the flow since the last draw)
+  const t = f.source === 'webcam' ? f.live.shownT : f.state.t;
+  const o = f.overlayStats(t);
   const { w, h } = f.state.mediaSize;
-  const t = f.source === 'webcam' ? f.live.shownT : f.state.t; // live: the drawn time (newest frame + lead)
   const focal = w / 2 / Math.tan(Math.PI / 6);
   let x0 = Infinity;
   let y0 = Infinity;
@@ -183,7 +182,9 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(Math.abs(live.t - live.endTime) < 0.05, `the newest frame ${live.t} is the flow's end ${live.endTime}`);
   assert.ok(live.shownT >= live.t - 1e-9 && live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: from the newest frame ${live.t} up to the lead ${live.lead} past it`);
   assert.equal(live.inWorker, true, 'Ψ runs in the worker (pkg/worker.js)');
-  assert.ok(live.draws >= live.frames - 1, `the live hand is drawn for every Ψ result (${live.draws} draws, ${live.frames} Ψ frames)`);
+  // every Ψ result is drawn on the next animation frame (the first has no flow yet; under load two results
+  // may land between animation frames, and then only the newest is drawn)
+  assert.ok(live.draws >= Math.min(live.frames - 1, 0.8 * live.frames), `the live hand is drawn for each Ψ result (${live.draws} draws, ${live.frames} Ψ frames)`);
   assert.ok(live.latencyMs > 0 && Number(live.hud[4]) > 0, `capture → hands latency ${live.latencyMs} ms, HUD ${live.hud[4]}`);
   const moved = Math.max(...live.last.hands[0].imageLandmarks.map((p, i) => Math.hypot(p[0] - first.hands[0].imageLandmarks[i][0], p[1] - first.hands[0].imageLandmarks[i][1])));
   assert.ok(moved > 1, `the landmarks follow the moving clip (moved ${moved.toFixed(1)} px)`);
