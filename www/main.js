@@ -27,6 +27,7 @@ const ui = {
   timeEnd: $('time-end'),
   speed: $('speed'),
   speedValue: $('speed-value'),
+  rate: $('rate'),
   resetView: $('reset-view'),
   showJoints: $('show-joints'),
   texture: $('texture'),
@@ -114,10 +115,17 @@ const state = {
   /** Renderer of the mesh over the video (camera overlay mode). */
   overlay: null,
   t: 0,
+  /** The time last drawn: t, or t held on the output rate's grid (shownTime). */
+  shownT: 0,
   /** Time range of the scrubber and the playback loop. */
   range: { start: 0, end: 0 },
   playing: false,
   speed: 1,
+  /**
+   * Output frame rate of playback (the rate select): 'display' (sampled at every animation frame),
+   * frames per second as a string ('60', '30', '15': held between), or 'clip' (the clip's frame times).
+   */
+  rate: 'display',
   view: { ...DEFAULT_VIEW },
   dirty: true,
   lastFrame: null,
@@ -480,6 +488,7 @@ function useFlow(flow, name, range = { start: flow.startTime, end: flow.endTime 
   if (name !== undefined) ui.sourceName.textContent = name;
   ui.sourceName.title = `${flow.trackCount} track(s): ${Array.from({ length: flow.trackCount }, (_, i) => flow.trackHandedness(i)).join(', ')}`;
   setTime(range.start);
+  state.dirty = true; // a new flow, maybe at the time drawn last
   ui.scrubber.value = String(state.t);
 }
 
@@ -523,15 +532,42 @@ function setTime(t, { fromVideo = false } = {}) {
   if (!(span > 0)) t = a;
   else if (t > b || t < a) t = a + ((((t - a) % span) + span) % span); // loop
   state.t = t;
-  state.dirty = true;
+  if (shownTime(t) !== state.shownT) state.dirty = true; // held between output frames (state.rate)
   if (!fromVideo && isUploadVideo() && (!state.playing || scrubbing)) seekVideoTo(t);
+}
+
+/** Frame rate of the clip shown (its per-frame joints; photos: one a second). */
+function clipFps() {
+  if (state.source === 'upload') return state.upload.result?.fps || 30;
+  const fps = plotRawDoc()?.fps;
+  return fps > 0 ? fps : 30;
+}
+
+/**
+ * The time drawn for the clock's t: t itself at the display's rate, else t held on the output rate's
+ * grid, from the start of the range: every speed / rate s of clip time (so `rate` draws a wall-clock
+ * second at any speed), or every clip frame. The webcam is drawn as its results come (drawLive).
+ */
+function shownTime(t = state.t) {
+  const r = state.rate;
+  if (r === 'display' || state.source === 'webcam' || !state.flow) return t;
+  const step = r === 'clip' ? 1 / clipFps() : state.speed / Number(r);
+  if (!(step > 0)) return t;
+  const a = state.range.start;
+  return a + Math.floor((t - a) / step + 1e-6) * step;
 }
 
 function draw() {
   if (!state.renderer || !state.flow) return 0;
   resizeCanvas();
   const t0 = performance.now();
-  state.hands = compareDraw(state.t) ?? state.renderer.draw(state.t);
+  const t = shownTime();
+  state.shownT = t;
+  if (state.playing) {
+    state.frameTimes.push(t0); // the HUD's fps: frames drawn
+    while (state.frameTimes.length > 60) state.frameTimes.shift();
+  }
+  state.hands = compareDraw(t) ?? state.renderer.draw(t);
   state.drawMs = performance.now() - t0;
   state.dirty = false;
   if (state.source === 'upload' && state.upload.result) drawUploadFrame();
@@ -729,7 +765,7 @@ let hudUpdated = 0;
 function updateHud(now) {
   if (now - hudUpdated < 100) return;
   hudUpdated = now;
-  ui.hudT.textContent = state.flow ? state.t.toFixed(3) : '–';
+  ui.hudT.textContent = state.flow ? (state.source === 'webcam' ? state.live.shownT : state.shownT).toFixed(3) : '–';
   ui.timeNow.textContent = state.flow && state.source !== 'webcam' ? `${state.t.toFixed(3)} s` : '– s';
   const ft = state.frameTimes;
   if (state.playing && ft.length >= 2) {
@@ -792,8 +828,6 @@ function frame(now) {
       setTime(state.t + dt * state.speed);
     }
     state.lastFrame = now;
-    state.frameTimes.push(now);
-    while (state.frameTimes.length > 60) state.frameTimes.shift();
     ui.scrubber.value = String(state.t);
   } else if (isUploadVideo() && !ui.video.paused) {
     ui.video.pause();
@@ -917,7 +951,7 @@ function rawIndex(t) {
 function updatePlot() {
   if (!ui.showPlot.checked) return;
   const flow = state.source === 'webcam' ? (state.live.flowOk ? state.flow : null) : state.flow;
-  const t = state.source === 'webcam' ? state.live.t : state.t;
+  const t = state.source === 'webcam' ? state.live.t : state.shownT;
   const c = ui.plot;
   const dpr = Math.min(window.devicePixelRatio || 1, 2);
   if (!plot.cssW) plot.cssW = c.clientWidth; // then kept by a ResizeObserver: no layout read per frame
@@ -2050,7 +2084,7 @@ function frameIndex(t) {
 function drawUploadFrame() {
   const up = state.upload;
   const r = up.result;
-  const i = frameIndex(state.t);
+  const i = frameIndex(state.shownT);
   if (r.kind === 'images') {
     const still = r.stills[i];
     setMediaSize(still.width, still.height);
@@ -2062,7 +2096,7 @@ function drawUploadFrame() {
   } else {
     drawLandmarks(r.hands[i], r.width, r.height);
   }
-  state.overlay?.draw(state.t);
+  state.overlay?.draw(state.shownT);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -2171,9 +2205,16 @@ function bindControls() {
     state.speed = Number(ui.speed.value);
     ui.speedValue.textContent = `${state.speed.toFixed(2)}×`;
     if (isUploadVideo()) ui.video.playbackRate = state.speed;
+    state.dirty = true; // a held output rate's grid is speed / rate
   };
   ui.speed.addEventListener('input', showSpeed);
   showSpeed();
+  ui.rate.addEventListener('change', () => {
+    state.rate = ui.rate.value;
+    state.frameTimes.length = 0;
+    state.dirty = true;
+  });
+  state.rate = ui.rate.value;
 
   // orbit: drag; zoom: wheel; reset: double-click
   // (on the pane: the main canvas and the side-by-side panes)
@@ -2381,7 +2422,7 @@ function imageDifference(a, b) {
  * frame + lead): opaque pixels and their bounding box in frame pixels (the landmarks' coordinates;
  * the CSS mirror of the webcam view is not applied).
  */
-function overlayStats(t = state.source === 'webcam' ? state.live.shownT : state.t) {
+function overlayStats(t = state.source === 'webcam' ? state.live.shownT : state.shownT) {
   const c = ui.overlayMesh;
   let hands = 0;
   if (state.overlay && state.flow) hands = state.overlay.draw(t);
@@ -2462,6 +2503,11 @@ async function main() {
       ui.speed.value = String(s);
       ui.speed.dispatchEvent(new Event('input'));
     },
+    setRate: (r) => {
+      ui.rate.value = String(r);
+      ui.rate.dispatchEvent(new Event('change'));
+    },
+    shownTime,
     setView: (yaw, pitch, distance) => {
       Object.assign(state.view, { yaw, pitch, distance });
       applyView();

@@ -162,6 +162,54 @@ test('the scrubber, speed and camera controls work', { timeout: 60_000 }, async 
   assert.deepEqual(problems, []);
 });
 
+test('the output rate: clip frames step in slow motion, display is continuous, 15 fps holds the hand between frames', { timeout: 60_000 }, async () => {
+  const r = await page.evaluate(async () => {
+    const f = window.__fhf;
+    const renderer = f.renderer;
+    const draw = Object.getPrototypeOf(renderer).draw;
+    let ts = [];
+    renderer.draw = function (t) {
+      ts.push(t);
+      return draw.call(this, t);
+    };
+    const play = async (rate, speed, ms) => {
+      f.setRate(rate);
+      f.setSpeed(speed);
+      ts = [];
+      f.setPlaying(true);
+      const t0 = performance.now();
+      await new Promise((res) => setTimeout(res, ms));
+      f.setPlaying(false);
+      return { ts, seconds: (performance.now() - t0) / 1000, select: document.getElementById('rate').value };
+    };
+    const out = {
+      fps: JSON.parse(f.state.joints.text).fps,
+      start: f.flow.startTime,
+      clip: await play('clip', 0.1, 1500),
+      display: await play('display', 0.1, 1500),
+      held: await play('15', 1, 2000),
+    };
+    delete renderer.draw;
+    f.setRate('display');
+    f.setSpeed(1);
+    return out;
+  });
+  const distinct = (ts) => new Set(ts).size;
+  const onGrid = (ts, step) => ts.every((t) => Math.abs((t - r.start) / step - Math.round((t - r.start) / step)) < 1e-6);
+  console.log(`# rate: clip frames ${r.clip.ts.length} draws, ${distinct(r.clip.ts)} times; display ${r.display.ts.length} draws, ${distinct(r.display.ts)} times; 15 fps ${(r.held.ts.length / r.held.seconds).toFixed(1)} draws/s`);
+  assert.equal(r.clip.select, 'clip');
+  assert.ok(onGrid(r.clip.ts, 1 / r.fps), `clip frames: every drawn time is a frame time (${r.clip.ts.slice(0, 5).join(', ')} …)`);
+  const frames = 0.1 * r.fps * r.clip.seconds; // clip frames passed at 0.1×
+  assert.ok(distinct(r.clip.ts) >= 2 && distinct(r.clip.ts) <= frames + 2, `clip frames at 0.1×: ${distinct(r.clip.ts)} distinct times for ${frames.toFixed(1)} frames`);
+  assert.ok(r.clip.ts.length <= distinct(r.clip.ts) + 1, `held frames are not redrawn (${r.clip.ts.length} draws)`);
+  assert.ok(!onGrid(r.display.ts, 1 / r.fps), 'display: times between the clip frames are drawn');
+  assert.ok(distinct(r.display.ts) > 3 * distinct(r.clip.ts), `display: continuous (${distinct(r.display.ts)} times vs ${distinct(r.clip.ts)} clip frames)`);
+  const perSecond = r.held.ts.length / r.held.seconds;
+  assert.ok(perSecond > 5 && perSecond < 17, `15 fps: ${perSecond.toFixed(1)} draws/s`);
+  assert.ok(onGrid(r.held.ts, 1 / 15), '15 fps at 1×: drawn every 1/15 s of clip time');
+  assert.deepEqual(problems, []);
+});
+
 test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { timeout: 300_000 }, async () => {
   const r = await page.evaluate(() => {
     const { wasm, HandFlow, renderer, flow } = window.__fhf;
