@@ -231,6 +231,27 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
       }
     }
     const shaped = HandFlow.fromJson(JSON.stringify(doc));
+    // the most harmonics a flow may have (16: the widest shape-flow texture, every loop iteration
+    // of the shader): the joints' series padded with zero harmonics, random vertex coefficients
+    const N = doc.harmonics;
+    const M = 16;
+    const pad = (c, coords) => {
+      const out = [];
+      for (let i = 0; i < coords; i++) {
+        const x = c.slice(i * (2 * N + 1), (i + 1) * (2 * N + 1));
+        out.push(x[0], ...x.slice(1, N + 1), ...new Array(M - N).fill(0), ...x.slice(N + 1), ...new Array(M - N).fill(0));
+      }
+      return out;
+    };
+    const wide = { ...doc, harmonics: M };
+    wide.tracks = doc.tracks.map((tr) => ({
+      ...tr,
+      segments: tr.segments.map((seg) => ({
+        ...seg,
+        windows: seg.windows.map((w) => ({ ...w, joints: pad(w.joints, 63), vertices: Array.from({ length: V * 3 * (2 * M + 1) }, () => (2 * rand() - 1) * 1e-3) })),
+      })),
+    }));
+    const widest = HandFlow.fromJson(JSON.stringify(wide));
     const compare = (f, label) => {
       renderer.setFlow(f);
       let max = 0;
@@ -259,22 +280,27 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
     try {
       const plain = compare(flow, 'plain');
       const withShape = compare(shaped, 'shape flow');
-      return { V, windows, plain, withShape };
+      const harmonics16 = compare(widest, '16 harmonics');
+      return { V, windows, plain, withShape, harmonics16 };
     } finally {
       renderer.setFlow(flow); // restore the original
       shaped.free();
+      widest.free();
       window.__fhf.draw();
     }
   });
   console.log(
     `# GPU vs CPU over ${r.plain.cases} cases: max |Δ| ${r.plain.max.toExponential(2)} m without shape flow, ` +
       `${r.withShape.max.toExponential(2)} m with random ±1 mm coefficients on ${r.windows} windows ` +
-      `(the shape flow itself moves vertices by up to ${(r.withShape.shape * 1000).toFixed(2)} mm)`,
+      `(the shape flow itself moves vertices by up to ${(r.withShape.shape * 1000).toFixed(2)} mm); ` +
+      `16 harmonics: ${r.harmonics16.max.toExponential(2)} m (shape flow up to ${(r.harmonics16.shape * 1000).toFixed(2)} mm)`,
   );
   assert.ok(r.plain.cases >= 10 && r.withShape.cases >= 10, 'compared enough hands');
   assert.ok(r.withShape.shape > 1e-3, `the shape flow should visibly move vertices, moved ${r.withShape.shape} m`);
   assert.ok(r.plain.max < 1e-4, `GPU vs CPU without shape flow: ${r.plain.max} m`);
   assert.ok(r.withShape.max < 1e-4, `GPU vs CPU with shape flow: ${r.withShape.max} m`);
+  assert.ok(r.harmonics16.cases >= 10 && r.harmonics16.shape > 1e-3, `16 harmonics: ${r.harmonics16.cases} hands, shape flow ${r.harmonics16.shape} m`);
+  assert.ok(r.harmonics16.max < 1e-4, `GPU vs CPU with 16 harmonics: ${r.harmonics16.max} m`);
 
   // the original flow is back
   const restored = await page.evaluate(() => {

@@ -64,7 +64,10 @@ pub enum GlError {
     Core(#[from] crate::error::Error),
 }
 
-const VERTS_PER_ROW: usize = 128;
+/// Vertices per row of a shape-flow texture: a vertex takes 2N+1 texels (one per basis function,
+/// RGB = its x, y, z coefficients), so a row is at most 32 × 33 = 1056 texels wide for N = 16
+/// (within WebGL2's guaranteed 2048).
+const VERTS_PER_ROW: usize = 32;
 
 struct Mesh {
     vao: WebGlVertexArrayObject,
@@ -272,7 +275,7 @@ impl Renderer {
             flow: None,
             tracks: Vec::new(),
             rows_per_slot: v.div_ceil(VERTS_PER_ROW),
-            texels: 10,
+            texels: 2 * crate::fourier::DEFAULT_HARMONICS + 1,
             target: Vec3::new(0.0, 0.0, 0.5),
             yaw: 0.0,
             pitch: 0.0,
@@ -293,7 +296,7 @@ impl Renderer {
         for t in self.tracks.drain(..) {
             gl.delete_texture(Some(&t.texture));
         }
-        self.texels = flow.basis.per_point().div_ceil(4);
+        self.texels = flow.basis.per_coord();
         let width = (VERTS_PER_ROW * self.texels) as i32;
         let height = (2 * self.rows_per_slot) as i32;
         let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
@@ -445,10 +448,13 @@ impl Renderer {
             };
             let width = VERTS_PER_ROW * self.texels;
             let mut data = vec![0f32; width * self.rows_per_slot * 4];
-            let per = flow.basis.per_point();
-            for (v, c) in vf.coeffs().chunks_exact(per).enumerate() {
+            // a vertex's coefficients are [x: 2N+1, y: 2N+1, z: 2N+1]; texel j holds basis j's (x, y, z)
+            let m = flow.basis.per_coord();
+            for (v, c) in vf.coeffs().chunks_exact(3 * m).enumerate() {
                 let at = ((v / VERTS_PER_ROW) * width + (v % VERTS_PER_ROW) * self.texels) * 4;
-                data[at..at + per].copy_from_slice(c);
+                for j in 0..m {
+                    data[at + 4 * j..at + 4 * j + 3].copy_from_slice(&[c[j], c[m + j], c[2 * m + j]]);
+                }
             }
             let gl = &self.gl;
             gl.bind_texture(Gl::TEXTURE_2D, Some(&gpu.texture));

@@ -2,7 +2,11 @@
 // Hand vertex shader: Fourier shape flow + linear blend skinning at the uniform time.
 // Pose flow: the bone palette u_bones of this t (from the sampled joint flow, computed on the
 // CPU: 20 matrices). Shape flow: per-vertex Fourier coefficients of a displacement, read from
-// u_coeffs (two window slots), evaluated here at the windows' clip times and blended.
+// u_coeffs (two window slots), evaluated here at the windows' clip times and blended. A vertex's
+// 2N+1 texels hold one basis function each (RGB = its x, y, z coefficients), so the series is
+// summed straight from the fetches (no local array: on GPUs a dynamically indexed one spills to
+// scratch memory). cos/sin are called per harmonic: the angle-addition recurrence was no faster in
+// SwiftShader and multiplied its trig error by k (GPU vs CPU 3.7e-6 m instead of 7e-7 m).
 // Must agree with crate::skinning::skin + HandFlow::mesh (checked by a transform-feedback test).
 precision highp float;
 precision highp int;
@@ -18,7 +22,7 @@ uniform mat4 u_bones[20];
 uniform mat4 u_view_proj;
 uniform sampler2D u_coeffs;     // RGBA32F, VERTS_PER_ROW vertices per row, u_texels texels each
 uniform int u_rows_per_slot;
-uniform int u_texels;           // ceil(3(2N+1)/4)
+uniform int u_texels;           // 2N+1: texel j = (x, y, z) coefficients of basis function j
 uniform int u_harmonics;        // N
 uniform vec2 u_tau;             // clip time τ of the two blended windows
 uniform vec2 u_weight;          // their weights (0 = unused)
@@ -29,30 +33,20 @@ out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 
-const int VERTS_PER_ROW = 128;
+const int VERTS_PER_ROW = 32;
 const float PI = 3.14159265358979;
 
 vec3 shape_flow(int slot, float tau) {
-    float c[100];
     int row = slot * u_rows_per_slot + gl_VertexID / VERTS_PER_ROW;
     int col = (gl_VertexID % VERTS_PER_ROW) * u_texels;
-    for (int k = 0; k < 25; k++) {
-        if (k >= u_texels) break;
-        vec4 t = texelFetch(u_coeffs, ivec2(col + k, row), 0);
-        c[4 * k] = t.x; c[4 * k + 1] = t.y; c[4 * k + 2] = t.z; c[4 * k + 3] = t.w;
-    }
     int n = u_harmonics;
-    int m = 2 * n + 1;
     float z = tau - 0.5;
-    vec3 r = vec3(c[0], c[m], c[2 * m]);
+    vec3 r = texelFetch(u_coeffs, ivec2(col, row), 0).xyz;
     for (int k = 1; k <= 16; k++) {
         if (k > n) break;
         float a = float(k) * PI * z;
-        float cs = cos(a);
-        float sn = sin(a);
-        r.x += c[k] * cs + c[n + k] * sn;
-        r.y += c[m + k] * cs + c[m + n + k] * sn;
-        r.z += c[2 * m + k] * cs + c[2 * m + n + k] * sn;
+        r += texelFetch(u_coeffs, ivec2(col + k, row), 0).xyz * cos(a)
+           + texelFetch(u_coeffs, ivec2(col + n + k, row), 0).xyz * sin(a);
     }
     return r;
 }
