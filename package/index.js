@@ -19,7 +19,7 @@
 // and does not validate on an engine without SIMD. The core build (LPF fit, sampling, meshes,
 // bone matrices, fromMediaPipe, streams) has none; scripts/build-package.sh checks it.
 import { simd as detectSimd } from 'wasm-feature-detect';
-import { handsFromTracker, trackerOptions, scaledSize, pixelsOf } from './shared.js';
+import { handsFromTracker, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
 /** The low-level wasm-bindgen API of the build init() loaded (null before). */
 export let wasm = null;
@@ -685,41 +685,22 @@ class Tracker {
 }
 
 class WorkerTracker {
-  #worker;
+  #rpc;
   #opts;
-  #next = 1;
-  #pending = new Map();
-  #closed = false;
   constructor(worker, opts) {
-    this.#worker = worker;
+    this.#rpc = new WorkerClient(worker, {
+      failure: (message) => new Error(`the tracker worker failed: ${message || 'its script (worker.js, next to index.js) could not be loaded or run'}`),
+      afterClose: () => new Error('tracker: used after close()'),
+    });
     this.#opts = opts;
-    worker.onmessage = (e) => {
-      const { id, ok, result, error } = e.data;
-      const p = this.#pending.get(id);
-      if (!p) return;
-      this.#pending.delete(id);
-      if (ok) p.resolve(result);
-      else p.reject(new Error(error));
-    };
-    worker.onerror = (e) => {
-      // a script that fails to load gives a plain Event (no message)
-      const err = new Error(`the tracker worker failed: ${e.message || 'its script (worker.js, next to index.js) could not be loaded or run'}`);
-      for (const p of this.#pending.values()) p.reject(err);
-      this.#pending.clear();
-    };
   }
   get inWorker() { return true; }
   get options() { return this.#opts; }
   /** Frames sent and not answered yet. */
-  get pending() { return this.#pending.size; }
+  get pending() { return this.#rpc.pending; }
 
   call(msg, transfer = []) {
-    if (this.#closed) return Promise.reject(new Error('tracker: used after close()'));
-    const id = this.#next++;
-    return new Promise((resolve, reject) => {
-      this.#pending.set(id, { resolve, reject });
-      this.#worker.postMessage({ ...msg, id }, transfer);
-    });
+    return this.#rpc.call(msg, transfer);
   }
 
   async process(source, { time } = {}) {
@@ -741,12 +722,7 @@ class WorkerTracker {
   }
 
   close() {
-    if (this.#closed) return;
-    this.#closed = true;
-    this.#worker.terminate();
-    const err = new Error('tracker: closed');
-    for (const p of this.#pending.values()) p.reject(err);
-    this.#pending.clear();
+    this.#rpc.close(new Error('tracker: closed'));
   }
 }
 

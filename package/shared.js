@@ -43,3 +43,63 @@ export function pixelsOf(image, width, height, cache = {}) {
   cache.ctx.drawImage(image, 0, 0, width, height);
   return cache.ctx.getImageData(0, 0, width, height).data;
 }
+
+/**
+ * Requests to a worker and their answers: call() posts `{ ...msg, id }` and settles with the answer
+ * of that id (`{ id, ok: true, result }`, or `{ id, ok: false, error }` as an Error). When the worker
+ * fails (a script that does not load raises a plain Event, without a message), every pending call
+ * and every later one rejects with `failure(message)`; after close(reason) the worker is gone,
+ * pending calls reject with `reason` and later ones with `afterClose`.
+ */
+export class WorkerClient {
+  #worker;
+  #next = 1;
+  #pending = new Map();
+  #failed = null;
+  #closed = null;
+
+  constructor(worker, { failure, afterClose }) {
+    this.#worker = worker;
+    this.afterClose = afterClose;
+    worker.onmessage = ({ data }) => {
+      const p = this.#pending.get(data?.id);
+      if (!p) return;
+      this.#pending.delete(data.id);
+      if (data.ok) p.resolve(data.result);
+      else p.reject(new Error(data.error));
+    };
+    worker.onerror = (e) => {
+      e.preventDefault?.();
+      this.#failed = failure(e.message);
+      this.#rejectAll(this.#failed);
+    };
+  }
+
+  /** Calls sent and not answered yet. */
+  get pending() {
+    return this.#pending.size;
+  }
+
+  call(msg, transfer = []) {
+    if (this.#closed) return Promise.reject(this.afterClose());
+    if (this.#failed) return Promise.reject(this.#failed);
+    const id = this.#next++;
+    return new Promise((resolve, reject) => {
+      this.#pending.set(id, { resolve, reject });
+      this.#worker.postMessage({ ...msg, id }, transfer);
+    });
+  }
+
+  /** Terminates the worker; pending calls reject with `reason`. */
+  close(reason) {
+    if (this.#closed) return;
+    this.#closed = reason;
+    this.#worker.terminate();
+    this.#rejectAll(reason);
+  }
+
+  #rejectAll(err) {
+    for (const p of this.#pending.values()) p.reject(err);
+    this.#pending.clear();
+  }
+}

@@ -6,7 +6,7 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
-import { handsFromTracker, scaledSize } from './pkg/shared.js';
+import { handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -1339,39 +1339,17 @@ async function loadModels(variant, report) {
  * fits, samples and draws. Frames go in as ImageBitmaps (transferred), hands come back.
  */
 class WorkerPsi {
-  #worker;
-  #next = 1;
-  #pending = new Map();
-  #failed = null;
+  #rpc;
 
   constructor(worker) {
-    this.#worker = worker;
-    worker.onmessage = ({ data }) => {
-      const p = this.#pending.get(data.id);
-      if (!p) return;
-      this.#pending.delete(data.id);
-      if (data.ok) p.resolve(data.result);
-      else p.reject(new Error(data.error));
-    };
-    worker.onerror = (e) => {
-      e.preventDefault?.();
-      this.#failed = new Error(`the hand estimator's worker failed: ${e.message || 'it could not be started'}`);
-      for (const p of this.#pending.values()) p.reject(this.#failed);
-      this.#pending.clear();
-    };
+    this.#rpc = new WorkerClient(worker, {
+      failure: (message) => new Error(`the hand estimator's worker failed: ${message || 'it could not be started'}`),
+      afterClose: () => new Cancelled(),
+    });
   }
 
   get inWorker() {
     return true;
-  }
-
-  #call(msg, transfer = []) {
-    if (this.#failed) return Promise.reject(this.#failed);
-    return new Promise((resolve, reject) => {
-      const id = this.#next++;
-      this.#pending.set(id, { resolve, reject });
-      this.#worker.postMessage({ ...msg, id }, transfer);
-    });
   }
 
   static async create(palm, landmark, staticMode, redetectEvery) {
@@ -1380,9 +1358,9 @@ class WorkerPsi {
     try {
       // the worker fetches and compiles the wasm itself (the HTTP cache has it); models are copied
       const module = new URL('./pkg/fourier_hand_flow_bg.wasm', import.meta.url).href;
-      await psi.#call({ type: 'init', module, palm, landmark, options: { staticMode, mirrored: false, maxHands: 2, redetectEvery } });
+      await psi.#rpc.call({ type: 'init', module, palm, landmark, options: { staticMode, mirrored: false, maxHands: 2, redetectEvery } });
     } catch (e) {
-      worker.terminate();
+      psi.free();
       throw e;
     }
     return psi;
@@ -1391,17 +1369,15 @@ class WorkerPsi {
   /** Hands in `source` (video, image, bitmap) drawn at w × h pixels. */
   async track(source, w, h) {
     const bitmap = await createImageBitmap(source, { resizeWidth: w, resizeHeight: h, resizeQuality: 'high' });
-    return this.#call({ type: 'frame', time: 0, bitmap }, [bitmap]);
+    return this.#rpc.call({ type: 'frame', time: 0, bitmap }, [bitmap]);
   }
 
   reset() {
-    this.#call({ type: 'reset' }).catch(() => {});
+    this.#rpc.call({ type: 'reset' }).catch(() => {});
   }
 
   free() {
-    for (const p of this.#pending.values()) p.reject(new Cancelled());
-    this.#pending.clear();
-    this.#worker.terminate();
+    this.#rpc.close(new Cancelled());
   }
 }
 
