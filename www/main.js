@@ -765,7 +765,7 @@ let hudUpdated = 0;
 function updateHud(now) {
   if (now - hudUpdated < 100) return;
   hudUpdated = now;
-  ui.hudT.textContent = state.flow ? (state.source === 'webcam' ? state.live.shownT : state.shownT).toFixed(3) : '–';
+  ui.hudT.textContent = state.flow ? (state.source === 'webcam' ? state.live.shownT : shownTime()).toFixed(3) : '–';
   ui.timeNow.textContent = state.flow && state.source !== 'webcam' ? `${state.t.toFixed(3)} s` : '– s';
   const ft = state.frameTimes;
   if (state.playing && ft.length >= 2) {
@@ -951,7 +951,7 @@ function rawIndex(t) {
 function updatePlot() {
   if (!ui.showPlot.checked) return;
   const flow = state.source === 'webcam' ? (state.live.flowOk ? state.flow : null) : state.flow;
-  const t = state.source === 'webcam' ? state.live.t : state.shownT;
+  const t = state.source === 'webcam' ? state.live.t : shownTime();
   const c = ui.plot;
   const dpr = Math.min(window.devicePixelRatio || 1, 2);
   if (!plot.cssW) plot.cssW = c.clientWidth; // then kept by a ResizeObserver: no layout read per frame
@@ -2394,11 +2394,12 @@ function imageDifference(a, b) {
 }
 
 /**
- * The mesh overlay over the video, drawn now at `t` (default: the time on screen, live the newest
- * frame + lead): opaque pixels and their bounding box in frame pixels (the landmarks' coordinates;
- * the CSS mirror of the webcam view is not applied).
+ * The mesh overlay over the video, drawn now at `t` (default: the time to show now, shownTime(),
+ * whether or not an animation frame has drawn it yet; live the newest frame + lead): opaque pixels
+ * and their bounding box in frame pixels (the landmarks' coordinates; the CSS mirror of the webcam
+ * view is not applied).
  */
-function overlayStats(t = state.source === 'webcam' ? state.live.shownT : state.shownT) {
+function overlayStats(t = state.source === 'webcam' ? state.live.shownT : shownTime()) {
   const c = ui.overlayMesh;
   let hands = 0;
   if (state.overlay && state.flow) hands = state.overlay.draw(t);
