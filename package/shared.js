@@ -57,10 +57,11 @@ export class WorkerClient {
   #pending = new Map();
   #failed = null;
   #closed = null;
+  #afterClose;
 
   constructor(worker, { failure, afterClose }) {
     this.#worker = worker;
-    this.afterClose = afterClose;
+    this.#afterClose = afterClose;
     worker.onmessage = ({ data }) => {
       const p = this.#pending.get(data?.id);
       if (!p) return;
@@ -81,7 +82,7 @@ export class WorkerClient {
   }
 
   call(msg, transfer = []) {
-    if (this.#closed) return Promise.reject(this.afterClose());
+    if (this.#closed) return Promise.reject(this.#afterClose());
     if (this.#failed) return Promise.reject(this.#failed);
     const id = this.#next++;
     return new Promise((resolve, reject) => {
