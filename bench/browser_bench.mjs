@@ -255,18 +255,32 @@ try {
     // end-to-end latency, frame capture → the drawn mesh, without and with the lead: per live
     // draw, the newest frame's age and the age less the lead applied (main.js drawLive)
     out.live.latency_by_lead = [];
-    for (const leadMs of [0, 33.333, 100]) {
+    for (const leadMs of [0, 33.333, 100, 150]) {
       const r = await livePage.evaluate(async ([ms, seconds]) => {
         window.__fhf.setLead(ms);
         const l = window.__fhf.live;
+        await new Promise((res) => setTimeout(res, 1000)); // the display clock settles at this lead
         l.lag.length = 0;
+        const [n0, k0] = [l.frames, l.ticks];
+        const t0 = performance.now();
         await new Promise((res) => setTimeout(res, seconds * 1000));
+        const elapsed = (performance.now() - t0) / 1000;
         const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)] ?? null;
-        return { lead_ms: ms, draws: l.lag.length, age_ms_median: med(l.lag.map((x) => x[0])), behind_ms_median: med(l.lag.map((x) => x[1])) };
-      }, [leadMs, Math.max(2, LIVE_SECONDS / 2)]);
-      for (const k of ['lead_ms', 'age_ms_median', 'behind_ms_median']) r[k] = round(r[k], 1);
+        const results = l.frames - n0;
+        return {
+          lead_ms: ms,
+          draws: l.lag.length,
+          psi_results: results,
+          animation_frames: l.ticks - k0,
+          psi_per_s: results / elapsed,
+          draws_per_result: results ? l.lag.length / results : null,
+          age_ms_median: med(l.lag.map((x) => x[0])),
+          behind_ms_median: med(l.lag.map((x) => x[1])),
+        };
+      }, [leadMs, Math.max(3, LIVE_SECONDS / 2)]);
+      for (const k of ['lead_ms', 'age_ms_median', 'behind_ms_median', 'psi_per_s', 'draws_per_result']) r[k] = round(r[k], 1);
       out.live.latency_by_lead.push(r);
-      log(`  lead ${r.lead_ms} ms: drawn frames ${r.age_ms_median} ms old, ${r.behind_ms_median} ms behind now (${r.draws} draws)`);
+      log(`  lead ${r.lead_ms} ms: ${r.draws} draws for ${r.psi_results} Ψ results (${r.psi_per_s}/s), drawn frames ${r.age_ms_median} ms old, ${r.behind_ms_median} ms behind now`);
     }
     await livePage.evaluate(() => window.__fhf.setLead(33.333));
     for (const k of ['seconds', 'tracker_fps', 'draws_per_s', 'latency_ms_median', 'lead_ms', 'buffer_fps', 'psi_ms_median', 'psi_ms_min', 'psi_ms_max', 'fit_ms_median']) out.live[k] = round(out.live[k], 2);

@@ -86,12 +86,38 @@ if "tracker_fps" in lv:
           f"{lv['tracker_fps']:.1f} tracked frames/s, Ψ {lv['psi_ms_median']:.1f} ms per frame (median; {lv['psi_ms_min']:.1f}–{lv['psi_ms_max']:.1f}), "
           f"capture → hands {lv['latency_ms_median']:.1f} ms, fit {lv['fit_ms_median']:.2f} ms; the main thread drew the live hand "
           f"{lv['draws_per_s']:.1f} times/s (up to {lv['lead_ms']:.0f} ms past the newest frame).")
-    print("\nEnd-to-end latency, frame capture → the drawn mesh (medians over the live draws): the newest frame's age when "
-          "drawn, and how far the drawn hand is behind real time once the lead's extrapolation is taken off.\n")
-    print("| lead | frame age at draw (ms) | drawn hand behind now (ms) | draws |")
-    print("|---|---:|---:|---:|")
+    print("\nPer lead (after 1 s to settle): Ψ results and live draws (the display clock draws the hand on every animation "
+          "frame between results), and the end-to-end latency, frame capture → the drawn mesh (medians over the live draws): "
+          "the newest frame's age when drawn, and how far the drawn hand is behind real time (the display delay).\n")
+    print("| lead | Ψ results/s | live draws | draws per Ψ result | frame age at draw (ms) | drawn hand behind now (ms) |")
+    print("|---|---:|---:|---:|---:|---:|")
     for r in lv.get("latency_by_lead", []):
-        print(f"| {r['lead_ms']:.0f} ms | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} | {r['draws']} |")
+        dpr = r.get('draws_per_result')
+        print(f"| {r['lead_ms']:.0f} ms | {r.get('psi_per_s', float('nan')):.1f} | {r['draws']} | {'–' if dpr is None else f'{dpr:.1f}'} | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} |")
+tr_path = d / "live_trace.json"
+if tr_path.exists():
+    tr = json.loads(tr_path.read_text())
+    ip = tr["in_page"]
+    print(f"\nWhere the time goes while live (`node bench/live_trace.mjs`: a Chromium trace of {ip['seconds']:.2f} s live, fake webcam at "
+          f"{tr['camera_fps']} fps, lead {tr['lead_ms']:.0f} ms{', compare view on' if tr.get('compare') else ''}): {ip['animation_frames']} animation frames, "
+          f"{ip['live_draws']} live draws, {ip['psi_results']} Ψ results (Ψ {ip['psi_ms']:.0f} ms in its worker, capture → hands {ip['latency_ms']:.0f} ms). "
+          "CPU time per thread in that second:\n")
+    print("| process | thread | busy (ms) |")
+    print("|---|---|---:|")
+    for t in tr["trace"]["threads"][:10]:
+        print(f"| {t['process']} | {t['thread']} | {t['busy_ms']:.1f} |")
+    print("\nThe page's main thread, by kind of work (ms; kinds overlap where one nests in another):\n")
+    print("| work | ms |")
+    print("|---|---:|")
+    for k, v in tr["trace"]["main"].items():
+        print(f"| {k} | {v:.1f} |")
+    secs = tr["trace"].get("sections", {})
+    if secs:
+        print("\nThe demo's own sections on the main thread (performance.measure spans under `?trace`):\n")
+        print("| section | ms | count |")
+        print("|---|---:|---:|")
+        for k, v in secs.items():
+            print(f"| `{k}` | {v['ms']:.2f} | {v['count']} |")
 else:
     print(f"Live: {lv.get('error', 'not measured')}")
 print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")
@@ -108,6 +134,10 @@ for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "pa
 if "fps" in pb.get("full", {}):
     print(f"- Playback ≥ 120 FPS: {pb['full']['fps']:.0f} FPS with the shape flow, {pb['lpf_plot_off']['fps']:.0f} FPS LPF without the plot "
           f"({'met' if pb['full']['fps'] >= 120 else 'not met'}; in SwiftShader, i.e. rasterised on this CPU).")
+lead150 = next((r for r in lv.get("latency_by_lead", []) if round(r["lead_ms"]) == 150), None)
+if lead150 and lead150.get("draws_per_result") is not None:
+    print(f"- Live draws ≥ 2× Ψ results at lead 150 ms: {lead150['draws_per_result']:.1f}× (Ψ {lead150['psi_per_s']:.1f} results/s; "
+          f"{'met' if lead150['draws_per_result'] >= 2 else 'not met'}).")
 if "tracker_fps" in lv:
     print(f"- 30 FPS live tracking: {lv['tracker_fps']:.1f} FPS from a 30 fps camera ({'met' if lv['tracker_fps'] >= 29 else 'not met'}).")
 print(f"- wasm ≤ 3 MB gzipped: {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}).")

@@ -2,7 +2,8 @@
 # Benchmarks Ψ and the learned flow stages side by side in one run and writes BENCHMARKS.md:
 #   tract native (cargo bench --bench psi / --bench flow), tract wasm+simd128 in Node, onnxruntime
 #   (PyPI, 1 thread), onnxruntime-web (npm, wasm backend, 1 thread), on the same ONNX files; then the
-#   demo page in headless Chromium (bench/browser_bench.mjs: load, playback, live tracking).
+#   demo page in headless Chromium (bench/browser_bench.mjs: load, playback, live tracking; bench/live_trace.mjs:
+#   a trace of one live second).
 # Run from the repository root: bash bench/run.sh [RUNS]   (default 30 runs per measurement)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -31,6 +32,8 @@ node bench/wasm_bench.mjs "$runs" > "$out/wasm.json"
 echo "[bench] the demo in headless Chromium (load, playback, live tracking)"
 [ -f www/sample/joints.json ] || bash scripts/make-sample.sh
 node bench/browser_bench.mjs > "$out/browser.json"
+echo "[bench] where the main thread's time goes while live (a Chromium trace of one live second, lead 150 ms)"
+node bench/live_trace.mjs --lead-ms 150 > "$out/live_trace.json"
 ls -l www/pkg/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
 gzip -9 -c www/pkg/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
 python3 bench/report.py "$out" "bash bench/run.sh $runs" > BENCHMARKS.md

@@ -104,3 +104,67 @@ export class WorkerClient {
     this.#pending.clear();
   }
 }
+
+/**
+ * The live display clock: which capture time to show at each animation frame, so that a hand
+ * tracked at a few results a second still moves on every frame. The shown time advances with real
+ * time at 1 ± `slew` (so it never jumps and never goes back), steering to `target` behind `now`:
+ * the recent results' capture spacing + latency (the second largest of the last `spans`) less the
+ * lead, where it reaches newest frame + `lead` (the flow's Fourier extrapolation, never passed; nor
+ * is `now`) just as the next result is due. Times in seconds, on any one clock.
+ */
+export class DisplayClock {
+  #spans = [];
+  #span = 0;
+  #prevCaptured = null;
+  #newest = null;
+  #shown = null;
+  #at = null;
+  /** Seconds the shown time is behind `now` (after the last shown()), and the delay it steers to. */
+  delay = 0;
+  target = 0;
+
+  constructor({ spans = 8, slew = 0.1, settle = 0.5, maxDelay = 1 } = {}) {
+    this.opts = { spans, slew, settle, maxDelay };
+  }
+
+  /** A result arrived at `arrived` for the frame captured at `captured` (s). */
+  arrived(captured, arrived) {
+    if (this.#prevCaptured !== null) {
+      this.#spans.push(captured - this.#prevCaptured + (arrived - captured));
+      if (this.#spans.length > this.opts.spans) this.#spans.shift();
+      const sorted = [...this.#spans].sort((a, b) => b - a);
+      this.#span = sorted[Math.min(1, sorted.length - 1)];
+    }
+    this.#prevCaptured = captured;
+    this.#newest = captured;
+  }
+
+  /** The capture time to show at `now` with `lead` (s); null before the first result. */
+  shown(now, lead) {
+    if (this.#newest === null) return null;
+    const { slew, settle, maxDelay } = this.opts;
+    this.target = Math.min(maxDelay, Math.max(0, this.#span - lead));
+    const limit = Math.min(now, this.#newest + lead); // never past real time, nor past newest + lead
+    if (this.#shown === null || this.#spans.length === 0) {
+      // nothing to steer from: start at the target
+      this.#shown = Math.max(this.#shown ?? -Infinity, Math.min(now - this.target, limit));
+    } else {
+      const dt = Math.max(0, now - this.#at);
+      // proportional steering, clamped to the slew: behind the target → faster than real time
+      const rate = 1 + Math.max(-slew, Math.min(slew, (now - this.target - this.#shown) / settle));
+      this.#shown = Math.max(this.#shown, Math.min(this.#shown + rate * dt, limit));
+    }
+    this.#at = now;
+    this.delay = now - this.#shown;
+    return this.#shown;
+  }
+
+  /** Forgets the results (a new stream). */
+  reset() {
+    this.#spans = [];
+    this.#span = 0;
+    this.#prevCaptured = this.#newest = this.#shown = this.#at = null;
+    this.delay = this.target = 0;
+  }
+}

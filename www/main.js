@@ -6,7 +6,7 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
-import { handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
+import { DisplayClock, handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -80,6 +80,8 @@ const LIVE_SECONDS = 2;
 const MAX_SIDE = 1280;
 /** Ψ runs in a worker (`?psi=main` keeps it on the main thread, for comparison). */
 const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !== 'main';
+/** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
+const TRACE = new URLSearchParams(location.search).has('trace');
 /**
  * A set of photos is a clip of one photo per second: fitted as a 30 fps clip with each photo held
  * for 30 frames, so that the flow matches each photo's pose while it is shown (a single photo, or
@@ -183,10 +185,25 @@ function newLive() {
     /** performance.now() at the newest tracked frame's capture, and capture → result (ms). */
     capturedAt: 0,
     latencyMs: 0,
-    /** The time last drawn (newest frame + lead), how many live draws, a redraw is due. */
+    /** The time last drawn (flow time), how many live draws, a redraw is due. */
     shownT: 0,
     draws: 0,
     dirty: false,
+    /**
+     * The live display clock (package/shared.js): the capture time drawn at each animation frame,
+     * moving between Ψ results, at most `lead` past the newest frame; `delay` (ms) is how far it ran
+     * behind real time at the last draw.
+     */
+    clock: new DisplayClock(),
+    delay: 0,
+    /**
+     * Counted in the page (the browser tests read these, never a wall-clock rate): animation frames
+     * with a live flow (`ticks`), and per Ψ result the animation frames and live draws since the
+     * previous one (`intervals`: { ticks, draws }, the newest 256).
+     */
+    ticks: 0,
+    interval: { ticks: 0, draws: 0 },
+    intervals: [],
     /** Per live draw: [newest frame's age at the draw (ms), the same less the lead applied (ms)]. */
     lag: [],
   };
@@ -301,6 +318,17 @@ async function readBody(res, onBytes = () => {}) {
 async function fetchWithProgress(url, onProgress) {
   const bytes = await readBody(await fetchOk(url), (got, total) => total && onProgress(Math.min(1, got / total)));
   return bytes.buffer;
+}
+
+/** Runs `fn`; under ?trace, as a performance.measure span called `name`. */
+function traced(name, fn) {
+  if (!TRACE) return fn();
+  const t0 = performance.now();
+  try {
+    return fn();
+  } finally {
+    performance.measure(name, { start: t0 });
+  }
 }
 
 const nextFrame = () => new Promise((r) => requestAnimationFrame(() => r()));
@@ -804,9 +832,11 @@ let scrubbing = false;
 function frame(now) {
   requestAnimationFrame(frame);
   if (state.source === 'webcam') {
+    const mark = performance.now();
     liveTick(now);
-    updatePlot();
-    updateHud(now);
+    traced('live:plot', updatePlot);
+    traced('live:hud', () => updateHud(now));
+    if (TRACE) performance.measure('live:frame', { start: mark });
     return;
   }
   if (!state.flow) {
@@ -1607,7 +1637,13 @@ function liveTick(now) {
     live.lastStep = now;
     liveStep(v, state.session);
   }
+  const drawn = live.draws;
+  if (live.flowOk && state.flow) {
+    live.ticks++;
+    live.interval.ticks++;
+  }
   drawLive(now);
+  if (live.draws !== drawn) live.interval.draws++;
 }
 
 /** Tracks one camera frame (in the worker); its result is fitted and drawn when it arrives. */
@@ -1620,31 +1656,42 @@ function liveStep(v, session) {
     .track(v, w, h)
     .then((r) => {
       if (session !== state.session || !live.running) return;
-      live.pending = false;
-      const arrived = performance.now();
-      live.modelMs = r.ms;
-      live.latencyMs = arrived - captured;
-      live.last = { width: r.width, height: r.height, hands: r.hands, runs: r.runs, modelMs: r.ms };
-      live.frames++;
-      live.maxHands = Math.max(live.maxHands, r.hands.length);
-      if (r.hands.length) {
-        live.framesWithHands++;
-        live.lastWithHands = live.last;
-      }
-      setMediaSize(r.width, r.height);
-      const time = captured / 1000;
-      live.buffer.push({ time, hands: r.hands });
-      while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
-      live.capturedAt = captured;
-      refitLive();
-      drawLandmarks(live.last.hands, live.last.width, live.last.height);
-      live.dirty = true;
+      const mark = performance.now();
+      liveResult(live, r, captured);
+      if (TRACE) performance.measure('live:result', { start: mark });
     })
     .catch((e) => {
       if (session !== state.session || !live.running || e instanceof Cancelled) return;
       live.pending = false;
       failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
     });
+}
+
+/** A Ψ result: counted, buffered, fitted; drawn from the next animation frame on. */
+function liveResult(live, r, captured) {
+  live.pending = false;
+  const arrived = performance.now();
+  live.intervals.push(live.interval);
+  if (live.intervals.length > 256) live.intervals.shift();
+  live.interval = { ticks: 0, draws: 0 };
+  live.modelMs = r.ms;
+  live.latencyMs = arrived - captured;
+  live.last = { width: r.width, height: r.height, hands: r.hands, runs: r.runs, modelMs: r.ms };
+  live.frames++;
+  live.maxHands = Math.max(live.maxHands, r.hands.length);
+  if (r.hands.length) {
+    live.framesWithHands++;
+    live.lastWithHands = live.last;
+  }
+  setMediaSize(r.width, r.height);
+  const time = captured / 1000;
+  live.buffer.push({ time, hands: r.hands });
+  while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
+  live.clock.arrived(captured / 1000, arrived / 1000);
+  live.capturedAt = captured;
+  traced('live:refit', refitLive);
+  traced('live:landmarks', () => drawLandmarks(live.last.hands, live.last.width, live.last.height));
+  live.dirty = true;
 }
 
 /** The fitting method live: as the switch, except that the shape flow is left to the sample and uploads. */
@@ -1688,23 +1735,20 @@ function refitLive() {
   if (state.compare.on) compareFit(doc);
 }
 
-/** How far past the newest frame the live hand is drawn now: the time since that frame's capture, at most `lead`. */
-function liveLead(now) {
-  const live = state.live;
-  return Math.max(0, Math.min(state.lead, (now - live.capturedAt) / 1000));
-}
-
-/** Draws the live flow at the newest frame + the lead (every animation frame while it moves). */
+/** Draws the live flow at the display clock's time (every animation frame while it moves). */
 function drawLive(now = performance.now()) {
   const live = state.live;
   if (!live.flowOk || !state.flow) return;
-  const t = live.t + liveLead(now);
+  // the flow's time axis puts the newest frame (captured at live.capturedAt) at live.t
+  const at = live.clock.shown(now / 1000, state.lead);
+  live.delay = 1000 * live.clock.delay;
+  const t = Math.max(state.flow.startTime, live.t + at - live.capturedAt / 1000);
   if (t === live.shownT && !live.dirty && !state.dirty) return;
   resizeCanvas();
   const t0 = performance.now();
-  state.hands = compareDraw(t) ?? state.renderer.draw(t);
+  state.hands = traced('live:draw', () => compareDraw(t) ?? state.renderer.draw(t));
   state.drawMs = performance.now() - t0;
-  state.overlay?.draw(t);
+  traced('live:overlay', () => state.overlay?.draw(t));
   live.shownT = t;
   live.draws++;
   // end-to-end latency of this draw: the newest frame's age (capture → drawn), and how far the

@@ -249,9 +249,12 @@ pub fn fit_trapz(basis: Basis, frames: usize, samples: &[f32]) -> Result<Fourier
 /// * `samples`: `taus.len() × points × 3` floats.
 /// * `weights`: per-sample confidence ≥ 0 (`None` = all 1). Weight-0 samples are ignored,
 ///   so missing frames are bridged by the neighbouring ones.
-/// * `ridge`: penalty `ridge × Σw × (1 + n²)²` on each coefficient of harmonic n. It keeps the
+/// * `ridge`: penalty `ridge × Σw × (1 + n²)²` on each coefficient of harmonic n ≥ 1. It keeps the
 ///   system solvable when few samples are confident and damps the highest harmonics first;
-///   `0.0` gives the plain least-squares projection.
+///   `0.0` gives the plain least-squares projection. The constant a₀ is not penalised, so the fit
+///   is translation-equivariant: `fit(x + d) = fit(x) + d` for any offset d, whatever the weights
+///   (a penalised a₀ pulled gappy windows towards the camera origin and leaked absolute depth into
+///   the harmonics).
 pub fn fit_wls(
     basis: Basis,
     taus: &[f32],
@@ -308,7 +311,8 @@ pub fn fit_wls(
     if total <= 0.0 {
         return Err(Error::Fit("no sample has a positive weight".into()));
     }
-    for i in 0..m {
+    // a₀ (i = 0) stays free: translation equivariance; its diagonal Σw·1² > 0 keeps it solvable
+    for i in 1..m {
         let n = basis.harmonic_of(i) as f64;
         gram[i * m + i] += ridge * total * (1.0 + n * n).powi(2);
     }
@@ -426,6 +430,37 @@ mod tests {
         for k in 0..49 {
             let (a, b) = (flow.position(0, taus[k] as f64), fit.position(0, taus[k] as f64));
             assert_close(a[0], b[0], 1e-3);
+        }
+    });
+
+    crate::core_test!(wls_is_translation_equivariant, {
+        // fit(x + d) = fit(x) + d at every t, with a strong ridge, gaps and uneven weights: the
+        // ridge leaves a₀ alone, so an offset moves only a₀ (and the harmonics not at all)
+        let basis = Basis::new(6);
+        let mut rng = SeededRng::new(5);
+        let flow = random_flow(&mut rng, basis, 2);
+        let taus: Vec<f32> = (0..17).map(|k| k as f32 / 16.0).collect();
+        let samples = sample(&flow, &taus);
+        let w: Vec<f32> = (0..17).map(|k| if k % 4 == 1 { 0.0 } else { rng.range(0.2, 1.0) }).collect();
+        let d = [0.31f32, -0.12, 0.9];
+        let shifted: Vec<f32> = samples.iter().enumerate().map(|(i, &x)| x + d[i % 3]).collect();
+        for ridge in [1e-5, 1e-2, 1.0] {
+            let a = fit_wls(basis, &taus, &samples, Some(&w), 2, ridge).unwrap();
+            let b = fit_wls(basis, &taus, &shifted, Some(&w), 2, ridge).unwrap();
+            for p in 0..2 {
+                for t in [-0.2, 0.0, 0.37, 1.0, 1.3] {
+                    let (pa, pb) = (a.position(p, t), b.position(p, t));
+                    for k in 0..3 {
+                        assert_close(pb[k], pa[k] + d[k], 2e-5);
+                    }
+                }
+            }
+            let m = basis.per_coord();
+            for (i, (ca, cb)) in a.coeffs().iter().zip(b.coeffs()).enumerate() {
+                if i % m != 0 {
+                    assert_close(*cb, *ca, 2e-5);
+                }
+            }
         }
     });
 

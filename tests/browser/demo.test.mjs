@@ -176,11 +176,20 @@ test('the output rate: clip frames step in slow motion, display is continuous, 1
       f.setRate(rate);
       f.setSpeed(speed);
       ts = [];
+      // counted per animation frame, never as a wall-clock rate: the clip time played and the frames
+      let frames = 0;
+      let on = true;
+      const tick = () => {
+        frames++;
+        if (on) requestAnimationFrame(tick);
+      };
+      requestAnimationFrame(tick);
+      const c0 = f.state.t;
       f.setPlaying(true);
-      const t0 = performance.now();
       await new Promise((res) => setTimeout(res, ms));
       f.setPlaying(false);
-      return { ts, seconds: (performance.now() - t0) / 1000, select: document.getElementById('rate').value };
+      on = false;
+      return { ts, frames, played: f.state.t - c0, select: document.getElementById('rate').value };
     };
     const out = {
       fps: JSON.parse(f.state.joints.text).fps,
@@ -196,16 +205,23 @@ test('the output rate: clip frames step in slow motion, display is continuous, 1
   });
   const distinct = (ts) => new Set(ts).size;
   const onGrid = (ts, step) => ts.every((t) => Math.abs((t - r.start) / step - Math.round((t - r.start) / step)) < 1e-6);
-  console.log(`# rate: clip frames ${r.clip.ts.length} draws, ${distinct(r.clip.ts)} times; display ${r.display.ts.length} draws, ${distinct(r.display.ts)} times; 15 fps ${(r.held.ts.length / r.held.seconds).toFixed(1)} draws/s`);
+  console.log(
+    `# rate: clip frames ${r.clip.ts.length} draws, ${distinct(r.clip.ts)} times in ${r.clip.frames} animation frames; display ${r.display.ts.length} draws, ` +
+      `${distinct(r.display.ts)} times in ${r.display.frames}; 15 fps ${r.held.ts.length} draws for ${r.held.played.toFixed(2)} s played in ${r.held.frames} animation frames`,
+  );
   assert.equal(r.clip.select, 'clip');
   assert.ok(onGrid(r.clip.ts, 1 / r.fps), `clip frames: every drawn time is a frame time (${r.clip.ts.slice(0, 5).join(', ')} …)`);
-  const frames = 0.1 * r.fps * r.clip.seconds; // clip frames passed at 0.1×
+  const frames = r.fps * r.clip.played; // clip frames passed at 0.1×
   assert.ok(distinct(r.clip.ts) >= 2 && distinct(r.clip.ts) <= frames + 2, `clip frames at 0.1×: ${distinct(r.clip.ts)} distinct times for ${frames.toFixed(1)} frames`);
   assert.ok(r.clip.ts.length <= distinct(r.clip.ts) + 1, `held frames are not redrawn (${r.clip.ts.length} draws)`);
   assert.ok(!onGrid(r.display.ts, 1 / r.fps), 'display: times between the clip frames are drawn');
   assert.ok(distinct(r.display.ts) > 3 * distinct(r.clip.ts), `display: continuous (${distinct(r.display.ts)} times vs ${distinct(r.clip.ts)} clip frames)`);
-  const perSecond = r.held.ts.length / r.held.seconds;
-  assert.ok(perSecond > 5 && perSecond < 17, `15 fps: ${perSecond.toFixed(1)} draws/s`);
+  // 15 fps: at most one draw per 1/15 s of clip time played (+ the first), each on the grid, none redrawn
+  const steps = 15 * r.held.played;
+  assert.ok(distinct(r.held.ts) >= 2 && r.held.ts.length <= steps + 2, `15 fps: ${r.held.ts.length} draws for ${steps.toFixed(1)} steps of 1/15 s played`);
+  assert.ok(r.held.ts.length <= distinct(r.held.ts) + 1, `15 fps: held frames are not redrawn (${r.held.ts.length} draws, ${distinct(r.held.ts)} times)`);
+  // (where animation frames come faster than 15 per played second, some of them hold the hand)
+  assert.ok(r.held.frames <= 1.5 * steps || r.held.ts.length < r.held.frames, `15 fps: held between animation frames (${r.held.ts.length} draws in ${r.held.frames})`);
   assert.ok(onGrid(r.held.ts, 1 / 15), '15 fps at 1×: drawn every 1/15 s of clip time');
   assert.deepEqual(problems, []);
 });

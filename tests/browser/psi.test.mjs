@@ -160,6 +160,7 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       last: l.lastWithHands,
       t: l.t,
       shownT: l.shownT,
+      delay: l.delay,
       lead: f.state.lead,
       draws: l.draws,
       inWorker: l.inWorker,
@@ -180,7 +181,10 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(live.span <= 2.5, `the rolling buffer spans ${live.span} s`);
   assert.ok(live.tracks >= 1);
   assert.ok(Math.abs(live.t - live.endTime) < 0.05, `the newest frame ${live.t} is the flow's end ${live.endTime}`);
-  assert.ok(live.shownT >= live.t - 1e-9 && live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: from the newest frame ${live.t} up to the lead ${live.lead} past it`);
+  // the display clock: `delay` behind real time (the recent Ψ spacing + latency less the lead),
+  // never more than the lead past the newest frame
+  assert.ok(live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: at most the lead ${live.lead} past the newest frame ${live.t}`);
+  assert.ok(live.shownT >= live.t - live.delay / 1000 - 0.1, `drawn at ${live.shownT}: about the display delay ${live.delay.toFixed(0)} ms behind the newest frame ${live.t} at most`);
   assert.equal(live.inWorker, true, 'Ψ runs in the worker (pkg/worker.js)');
   // every Ψ result is drawn on the next animation frame (the first has no flow yet; under load two results
   // may land between animation frames, and then only the newest is drawn)
@@ -194,20 +198,34 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.equal(live.mirrored, true, 'the webcam is shown mirrored, overlays with it');
   assert.equal(live.play, true, 'play/scrub are off while live');
 
-  // a lead longer than Ψ's latency: the main thread animates the hand between Ψ results (extrapolating)
+  // lead 150 ms: the main thread animates the hand between Ψ results. Counted in the page per
+  // result, whatever this machine's speed: each animation frame with a live flow draws the hand at
+  // a new time (the display clock only holds when Ψ is late past the lead, a few frames at most),
+  // and results that had two or more animation frames before them had two or more draws.
   const moving = await page.evaluate(async () => {
     const f = window.__fhf;
     f.setLead(150);
     const l = f.live;
-    const [d0, n0] = [l.draws, l.frames];
+    const [d0, n0, k0, i0] = [l.draws, l.frames, l.ticks, l.frames];
     await new Promise((r) => setTimeout(r, 2000));
-    const out = { draws: l.draws - d0, frames: l.frames - n0, ahead: l.shownT - l.t, latency: l.latencyMs };
+    // the intervals of the results that arrived in these 2 s (each pushed when its result arrived)
+    const n = l.frames - i0;
+    const intervals = n > 0 ? l.intervals.slice(-n) : [];
+    const out = { draws: l.draws - d0, frames: l.frames - n0, ticks: l.ticks - k0, intervals, ahead: l.shownT - l.t, delay: l.delay, latency: l.latencyMs };
     f.setLead(33.333);
     return out;
   });
-  console.log(`# lead 150 ms: ${moving.draws} live draws for ${moving.frames} Ψ results (latency ${moving.latency.toFixed(0)} ms), last drawn ${(1000 * moving.ahead).toFixed(0)} ms past the newest frame`);
-  assert.ok(moving.draws > 1.5 * moving.frames, `drawn between Ψ results: ${moving.draws} draws, ${moving.frames} results`);
-  assert.ok(moving.ahead > 0 && moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead`);
+  const multi = moving.intervals.filter((i) => i.ticks >= 2);
+  const between = multi.filter((i) => i.draws >= 2);
+  console.log(
+    `# lead 150 ms: ${moving.draws} live draws in ${moving.ticks} animation frames for ${moving.frames} Ψ results (latency ${moving.latency.toFixed(0)} ms, ` +
+      `display delay ${moving.delay.toFixed(0)} ms); ${between.length}/${multi.length} results with ≥ 2 animation frames before them had ≥ 2 draws; last drawn ${(1000 * moving.ahead).toFixed(0)} ms past the newest frame`,
+  );
+  assert.ok(moving.frames >= 2 && moving.ticks >= moving.frames, `Ψ results (${moving.frames}) and animation frames (${moving.ticks}) while live`);
+  assert.ok(multi.length >= 1, `some Ψ results had two animation frames before them (${JSON.stringify(moving.intervals)})`);
+  assert.ok(between.length >= 0.75 * multi.length, `drawn between Ψ results: ${between.length} of ${multi.length} (${JSON.stringify(moving.intervals)})`);
+  assert.ok(moving.draws >= 0.75 * moving.ticks, `the hand moves on animation frames: ${moving.draws} draws in ${moving.ticks}`);
+  assert.ok(moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead, the lead is 0.15 s`);
 
   // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
   const r = await page.evaluate(overlayVsCpuMesh);

@@ -83,6 +83,11 @@ struct WindowsArgs {
     /// Extra dropout rate (robustness).
     #[arg(long, default_value_t = 0.1)]
     dropout: f32,
+    /// Draw each sequence from the wide distribution (`dataset::Scenario::wide`: 15–60 fps, 0.5–2×
+    /// motion, 0.75–1.25 hand scale, 0.2–1.5 m, white or AR(1) noise, ×0.5–2 bias) instead of the
+    /// narrow one the shipped networks were first trained on (30 fps, 0.35–0.6 m, white noise).
+    #[arg(long)]
+    wide: bool,
 }
 
 #[derive(Subcommand)]
@@ -187,6 +192,28 @@ enum Cmd {
         #[arg(long)]
         mirrored: bool,
     },
+    /// Real-pixel clips: real photos moved by smooth similarity warps (so the true 2D track is
+    /// exact), Ψ on every frame; Ψ's error spectrum over time and the 2D error of raw Ψ, LPF and
+    /// learned against the exact track (Markdown on stdout).
+    #[cfg(feature = "psi")]
+    RealPixels {
+        /// Photos with one hand each.
+        #[arg(long, num_args = 1.., default_values = [concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/fullcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/halfcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/handSrc.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/nocurl.jpg")])]
+        photos: Vec<PathBuf>,
+        /// Clips per photo (each its own random warp).
+        #[arg(long, default_value_t = 2)]
+        clips: u64,
+        #[arg(long, default_value_t = 150)]
+        frames: usize,
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        #[arg(long, value_enum, default_value = "lite")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+    },
     /// Render synthetic sequences, run Ψ on them and fit the noise model of Ψ to its errors.
     #[cfg(feature = "psi")]
     PsiNoise {
@@ -246,6 +273,10 @@ enum Cmd {
         /// Also evaluate LPF with N = 4 and 8 harmonics.
         #[arg(long)]
         ablations: bool,
+        /// Only the out-of-distribution suite: each row moves one range out of the training
+        /// distribution (noise family, frame rate, depth, hand size, motion speed).
+        #[arg(long)]
+        ood: bool,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {
@@ -392,6 +423,16 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("tracked {} frames ({with_hand} with a hand) → {}", seq.frames.len(), out.display());
         }
         #[cfg(feature = "psi")]
+        Cmd::RealPixels { photos, clips, frames, fps, model, models, joint_flow } => {
+            let mut reference = psi_cli::tracker(&models, model, true, false)?;
+            let mut tracker = psi_cli::tracker(&models, model, false, false)?;
+            for t in [&mut reference, &mut tracker] {
+                t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
+            }
+            let net = learn_cli::joint_flow_net(&joint_flow)?;
+            print!("{}", learn_cli::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps)?);
+        }
+        #[cfg(feature = "psi")]
         Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
             let mut tracker = psi_cli::tracker(&models, model, false, false)?;
             let noise = learn_cli::psi_noise(&mut tracker, sequences, frames, save_frames.as_deref())?;
@@ -401,20 +442,24 @@ fn run(cli: Cli) -> AnyResult<()> {
         #[cfg(feature = "psi")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
-            let n = learn_cli::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout)?;
+            let n = learn_cli::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout, w.wide)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "psi")]
         Cmd::ShapeDataset { windows: w, joint_flow } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
             let net = learn_cli::joint_flow_net(&joint_flow)?;
-            let n = learn_cli::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout)?;
+            let n = learn_cli::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout, w.wide)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "psi")]
-        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations } => {
+        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations, ood } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn_cli::joint_flow_net(&joint_flow)?;
+            if ood {
+                print!("{}", learn_cli::ood_table(&noise, &net, sequences, frames)?);
+                return Ok(());
+            }
             let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
             print!("{}", learn_cli::eval_table(&noise, &net, sequences, frames, &rates, ablations)?);
             if shape_flow.as_os_str() != "none" {
@@ -541,7 +586,9 @@ mod learn_cli {
     //! Data set, noise model and evaluation plumbing for the joint flow network.
     use super::AnyResult;
     use fourier_hand_flow::dataset::noise::NoiseModel;
-    use fourier_hand_flow::dataset::{evaluate, make_sequence, observe, WindowWriter, TEST_SEED_BASE};
+    use fourier_hand_flow::dataset::noise::NoiseVariant;
+    use fourier_hand_flow::dataset::{evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE};
+    use fourier_hand_flow::joints_json::JointSequence;
     use fourier_hand_flow::flow::WindowRefiner;
     use fourier_hand_flow::psi::HandTracker;
     use fourier_hand_flow::skeleton::Joints;
@@ -593,16 +640,31 @@ mod learn_cli {
             .ok_or_else(|| "Ψ detected no hand in any rendered frame; no noise model can be fitted".into())
     }
 
-    pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32) -> AnyResult<usize> {
+    /// Training sequence `s` and its Ψ-like observations: the narrow distribution (30 fps, the
+    /// fitted noise) or, `wide`, a draw of `Scenario::wide`. Extra dropout 0, ½ or 1 × `dropout`.
+    fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> (Sequence, JointSequence) {
+        let rate = dropout * (s % 3) as f32 / 2.0;
+        if wide {
+            let sc = Scenario::wide(&mut fastrand::Rng::with_seed(s ^ 0x00D1_57), rate);
+            let seq = make_sequence_in(s, frames, &sc.scene, 0.3);
+            let obs = observe_variant(&seq, noise, &sc.variant, s, rate);
+            (seq, obs)
+        } else {
+            let seq = make_sequence(s, frames, 30.0, 0.3);
+            let obs = observe(&seq, noise, s, rate);
+            (seq, obs)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> AnyResult<usize> {
         if seed_base + sequences > TEST_SEED_BASE {
             return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
         }
         let opts = FitOptions::default();
         let mut w = WindowWriter::create(out)?;
         for s in seed_base..seed_base + sequences {
-            let seq = make_sequence(s, frames, 30.0, 0.3);
-            let rate = dropout * (s % 3) as f32 / 2.0; // 0, dropout/2, dropout
-            let obs = observe(&seq, noise, s, rate);
+            let (seq, obs) = training_sequence(s, frames, noise, dropout, wide);
             w.add(&obs, &seq.truth(), &opts, 8)?;
             eprint!("\rsequence {}/{sequences}: {} windows", s - seed_base + 1, w.count());
         }
@@ -610,8 +672,8 @@ mod learn_cli {
         let n = w.finish()?;
         let meta = serde_json::json!({
             "count": n, "T": opts.window, "J": 21, "harmonics": opts.harmonics, "stride": opts.stride,
-            "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": 30, "dropout": dropout,
-            "noise_model": noise.source, "made_by": "fhf dataset",
+            "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) },
+            "dropout": dropout, "wide": wide, "noise_model": noise.source, "made_by": "fhf dataset",
         });
         std::fs::write(out.join("meta.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
         Ok(n)
@@ -627,7 +689,8 @@ mod learn_cli {
         Ok(fourier_hand_flow::shape_flow::ShapeFlowNet::from_bytes(&bytes, 17, 6)?)
     }
 
-    pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, net: &dyn WindowRefiner, dropout: f32) -> AnyResult<usize> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, net: &dyn WindowRefiner, dropout: f32, wide: bool) -> AnyResult<usize> {
         use fourier_hand_flow::dataset::shape::{ShapeWindowWriter, QUERIES_PER_WINDOW};
         if seed_base + sequences > TEST_SEED_BASE {
             return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
@@ -635,9 +698,7 @@ mod learn_cli {
         let opts = FitOptions::default();
         let mut w = ShapeWindowWriter::create(out, seed_base)?;
         for s in seed_base..seed_base + sequences {
-            let seq = make_sequence(s, frames, 30.0, 0.3);
-            let rate = dropout * (s % 3) as f32 / 2.0; // 0, dropout/2, dropout
-            let obs = observe(&seq, noise, s, rate);
+            let (seq, obs) = training_sequence(s, frames, noise, dropout, wide);
             if let Ok(flow) = fourier_hand_flow::HandFlow::fit(&obs, &opts, Some(net)) {
                 w.add(&seq, &flow)?;
             }
@@ -648,7 +709,8 @@ mod learn_cli {
         let meta = serde_json::json!({
             "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::flow::QUERY_FEATURES,
             "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
-            "frames": frames, "fps": 30, "dropout": dropout, "noise_model": noise.source, "made_by": "fhf shape-dataset",
+            "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide,
+            "noise_model": noise.source, "made_by": "fhf shape-dataset",
             "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
         });
         std::fs::write(out.join("meta.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
@@ -679,6 +741,117 @@ mod learn_cli {
         Ok(s)
     }
 
+    /// The out-of-distribution scenarios of `fhf eval --ood`: one range moved at a time, the same
+    /// clip duration (`frames` at 30 fps) at every frame rate.
+    pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
+        let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+        let scene = |f: &dyn Fn(&mut Scene)| {
+            let mut s = base;
+            f(&mut s.scene);
+            s
+        };
+        vec![
+            ("in distribution (30 fps, 0.35–0.6 m, fitted white noise)", base),
+            ("AR(1) noise, ρ = 0.9 per frame (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
+            ("depth bias ×3 (held out)", Scenario { variant: NoiseVariant { bias_scale: 3.0, ..NoiseVariant::FITTED }, ..base }),
+            ("15 fps", scene(&|s| s.fps = 15.0)),
+            ("60 fps", scene(&|s| s.fps = 60.0)),
+            ("near: 0.15–0.3 m", scene(&|s| s.depth = (0.15, 0.3))),
+            ("far: 0.8–1.5 m", scene(&|s| s.depth = (0.8, 1.5))),
+            ("small hands: scale 0.7–0.85", scene(&|s| s.scale = (0.7, 0.85))),
+            ("large hands: scale 1.15–1.3", scene(&|s| s.scale = (1.15, 1.3))),
+            ("fast motion: 2×", scene(&|s| s.speed = 2.0)),
+            ("slow motion: 0.5×", scene(&|s| s.speed = 0.5)),
+        ]
+    }
+
+    pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
+        let mut s = String::new();
+        writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
+        writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
+        for (name, sc) in ood_scenarios() {
+            let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
+            let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
+            for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+                let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
+                writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
+            }
+            eprintln!("[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm(), lrn.mpjpe_rel_mm(), lrn.mpjpe_abs_mm());
+        }
+        Ok(s)
+    }
+
+    /// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
+    pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, tracker: &mut HandTracker, net: &dyn WindowRefiner, clips: u64, frames: usize, fps: f64) -> AnyResult<String> {
+        use fourier_hand_flow::dataset::real_pixels::{error_spectrum, intrinsics, make_clip, project, Errors2d, Warp};
+        use fourier_hand_flow::dataset::{flow_predictions, raw_predictions};
+        use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
+        use fourier_hand_flow::HandFlow;
+        let mut made = Vec::new();
+        let mut errs: [Errors2d; 3] = Default::default();
+        let mut depths: Vec<(f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned
+        let median = |mut v: Vec<f32>| {
+            v.sort_by(f32::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
+        };
+        for (i, path) in photos.iter().enumerate() {
+            let photo = image::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?.to_rgb8();
+            for c in 0..clips {
+                let mut rng = fastrand::Rng::with_seed(1000 * i as u64 + c);
+                let warp = Warp::random(&mut rng);
+                let Some(clip) = make_clip(&photo, reference, tracker, &warp, frames, fps)? else {
+                    eprintln!("[real-pixels] {}: no hand in the photo, skipped", path.display());
+                    break;
+                };
+                let seq = JointSequence {
+                    fps,
+                    frames: clip.psi.iter().map(|p| p.iter().map(|(_, j)| HandObservation { handedness: clip.side, score: 1.0, joints: *j }).collect()).collect(),
+                };
+                let detected = clip.psi.iter().filter(|p| p.is_some()).count();
+                let k = intrinsics(clip.size);
+                let raw = raw_predictions(&seq, clip.side);
+                let opts = FitOptions::default();
+                let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, &opts)?, clip.side, frames);
+                let lrn = flow_predictions(&HandFlow::fit(&seq, &opts, Some(net))?, clip.side, frames);
+                for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
+                    e.add(&project(&k, pred), &clip.truth);
+                }
+                let wrist = |p: &[Option<Joints>]| median(p.iter().flatten().map(|j| j[0].z).collect());
+                depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn)));
+                eprintln!(
+                    "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2})",
+                    path.file_name().unwrap_or_default().to_string_lossy(),
+                    depths.last().unwrap().0,
+                    depths.last().unwrap().1,
+                    depths.last().unwrap().2
+                );
+                made.push(clip);
+            }
+        }
+        if made.is_empty() {
+            return Err("Ψ found no hand in any photo".into());
+        }
+        let edges = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0, fps / 2.0 + 1e-9];
+        let sp = error_spectrum(&made, &edges);
+        let total: f64 = sp.bands.iter().map(|b| b.2).sum();
+        let mut s = String::new();
+        writeln!(s, "Real-pixel clips: {} clips of {frames} frames at {fps} fps from {} photos (smooth similarity warps; the exact 2D track is the photo's static-mode landmarks moved by the warp).\n", made.len(), photos.len())?;
+        writeln!(s, "Ψ's 2D error about its per-clip mean, power per frequency band (px², mean over joints and axes; lag-1 autocorrelation {:.2}; the fixed per-clip offset is {:.1} px² more):\n", sp.lag1, sp.offset_power)?;
+        writeln!(s, "| band (Hz) | power (px²) | share |")?;
+        writeln!(s, "|---|---:|---:|")?;
+        for (a, b, p) in &sp.bands {
+            writeln!(s, "| {a:.1}–{b:.1} | {p:.3} | {:.1} % |", 100.0 * p / total.max(1e-12))?;
+        }
+        writeln!(s, "\n| method | 2D error (px) | 2D accel. error (px/frame²) | error / raw | accel. / raw |")?;
+        writeln!(s, "|---|---:|---:|---:|---:|")?;
+        for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)"].iter().zip(&errs) {
+            writeln!(s, "| {name} | {:.2} | {:.3} | {:.2}× | {:.2}× |", e.px(), e.accel(), e.px() / errs[0].px(), e.accel() / errs[0].accel())?;
+        }
+        let mean = |f: fn(&(f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
+        writeln!(s, "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m.", mean(|d| d.0), mean(|d| d.1), mean(|d| d.2))?;
+        Ok(s)
+    }
+
     pub fn eval_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, rates: &[f32], ablations: bool) -> AnyResult<String> {
         let mut s = String::new();
         writeln!(s, "| dropout | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | coverage |")?;
@@ -686,7 +859,7 @@ mod learn_cli {
         let seeds = || TEST_SEED_BASE..TEST_SEED_BASE + sequences;
         for &r in rates {
             let [raw, lpf, lrn] = evaluate(seeds(), frames, noise, r, &FitOptions::default(), Some(net))?;
-            for (name, e) in [("raw Ψ", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+            for (name, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
                 writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm(), 100.0 * e.coverage())?;
             }
             if ablations {

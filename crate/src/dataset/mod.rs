@@ -8,6 +8,7 @@ pub mod hand;
 pub mod mesh_metrics;
 pub mod motion;
 pub mod noise;
+pub mod real_pixels;
 pub mod render;
 pub mod shape;
 
@@ -20,7 +21,7 @@ use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
 use hand::{PosedHand, SyntheticHand};
 use motion::{HandMotion, Identity};
-use noise::NoiseModel;
+use noise::{NoiseModel, NoiseVariant};
 use render::{render, Look};
 use std::io::Write;
 use std::path::Path;
@@ -40,9 +41,45 @@ pub struct Sequence {
     pub look: Look,
 }
 
+/// The ranges a sequence is drawn from. [`Scene::training`] is the distribution the shipped networks
+/// were trained on; the out-of-distribution suite (`fhf eval --ood`) moves one range at a time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scene {
+    /// Frames per second.
+    pub fps: f64,
+    /// Depth of the hand's base position, metres (uniform in the range). The lateral placement
+    /// scales with it, so the hand stays in the same part of the image.
+    pub depth: (f32, f32),
+    /// Global hand scale of the identity (uniform in the range).
+    pub scale: (f32, f32),
+    /// Motion speed: the gesture program and wrist motion play this many times faster.
+    pub speed: f32,
+}
+
+/// The training ranges of depth (m) and hand scale.
+const TRAINING_DEPTH: (f32, f32) = (0.35, 0.6);
+const TRAINING_SCALE: (f32, f32) = (0.85, 1.15);
+
+impl Scene {
+    /// The training distribution of the shipped networks: 30 fps, depths 0.35–0.6 m, hand scales
+    /// 0.85–1.15, motion at 1×.
+    #[must_use]
+    pub fn training(fps: f64) -> Self {
+        Scene { fps, depth: TRAINING_DEPTH, scale: TRAINING_SCALE, speed: 1.0 }
+    }
+}
+
 /// Makes sequence `seed`: one or two hands (two with probability `two_hands`), `frames` frames.
 #[must_use]
 pub fn make_sequence(seed: u64, frames: usize, fps: f64, two_hands: f32) -> Sequence {
+    make_sequence_in(seed, frames, &Scene::training(fps), two_hands)
+}
+
+/// [`make_sequence`] drawn from `scene`'s ranges (the same random draws: `Scene::training` gives
+/// the same sequences as `make_sequence`).
+#[must_use]
+pub fn make_sequence_in(seed: u64, frames: usize, scene: &Scene, two_hands: f32) -> Sequence {
+    let fps = scene.fps;
     let mut rng = fastrand::Rng::with_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let two = rng.f32() < two_hands;
     let seconds = frames as f32 / fps as f32;
@@ -53,14 +90,23 @@ pub fn make_sequence(seed: u64, frames: usize, fps: f64, two_hands: f32) -> Sequ
         sides[0] = Handedness::Left;
     }
     let mut hands = Vec::new();
+    let lerp = |(a, b): (f32, f32), u: f32| a + (b - a) * u;
     for &side in &sides {
-        let id = Identity::random(&mut rng);
+        let mut id = Identity::random(&mut rng);
+        // Identity::random draws the scale uniformly in the training range 0.85–1.15
+        if scene.scale != TRAINING_SCALE {
+            id.scale = lerp(scene.scale, (id.scale - TRAINING_SCALE.0) / (TRAINING_SCALE.1 - TRAINING_SCALE.0));
+        }
         let hand = SyntheticHand::new(&id, side);
         let sign = if side == Handedness::Right { 1.0 } else { -1.0 };
         let x = if two { sign * (0.07 + 0.05 * rng.f32()) } else { 0.12 * (rng.f32() - 0.5) };
-        let base = Vec3::new(x, 0.02 + 0.08 * rng.f32(), 0.35 + 0.25 * rng.f32());
-        let m = HandMotion::random(&mut rng, seconds, base);
-        let posed = (0..frames).map(|f| hand.pose(&m, (f as f64 / fps) as f32)).collect();
+        let (y, z) = (0.02 + 0.08 * rng.f32(), lerp(scene.depth, rng.f32()));
+        // outside the training depths the lateral placement scales with depth (the same image region)
+        let lateral = z / z.clamp(TRAINING_DEPTH.0, TRAINING_DEPTH.1);
+        let base = Vec3::new(x * lateral, y * lateral, z);
+        let speed = scene.speed;
+        let m = HandMotion::random(&mut rng, seconds * speed, base);
+        let posed = (0..frames).map(|f| hand.pose(&m, (f as f64 / fps) as f32 * speed)).collect();
         hands.push((side, posed));
     }
     let look = Look::random(&mut rng, hands.len());
@@ -88,11 +134,22 @@ impl Sequence {
 /// Observations of a sequence through the noise model as a per-frame joints clip.
 #[must_use]
 pub fn observe(seq: &Sequence, noise: &NoiseModel, seed: u64, extra_dropout: f32) -> JointSequence {
+    observe_variant(seq, noise, &NoiseVariant::FITTED, seed, extra_dropout)
+}
+
+/// [`observe`] with the noise drawn as `variant` (time-correlated, a larger bias). Outside the
+/// depths the noise model was fitted at (the training scene's), each hand's errors scale with its
+/// depth ([`NoiseVariant::at_depth`]).
+#[must_use]
+pub fn observe_variant(seq: &Sequence, noise: &NoiseModel, variant: &NoiseVariant, seed: u64, extra_dropout: f32) -> JointSequence {
     let mut rng = fastrand::Rng::with_seed(seed ^ 0x0B5E_4E);
     let frames = seq.hands[0].1.len();
     let mut out: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
     for (side, truth) in seq.truth() {
-        for (f, o) in noise.apply(&mut rng, &truth, extra_dropout).into_iter().enumerate() {
+        let mut z: Vec<f32> = truth.iter().map(|j| j[0].z).collect();
+        z.sort_by(f32::total_cmp);
+        let v = variant.at_depth(z[z.len() / 2], TRAINING_DEPTH);
+        for (f, o) in noise.apply_variant(&mut rng, &truth, extra_dropout, &v).into_iter().enumerate() {
             if let Some((joints, score)) = o {
                 out[f].push(HandObservation { handedness: side, score, joints });
             }
@@ -270,10 +327,63 @@ pub fn evaluate(
     opts: &FitOptions,
     learned: Option<&dyn WindowRefiner>,
 ) -> crate::Result<[Errors; 3]> {
+    let scenario = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout };
+    evaluate_in(seeds, frames, noise, &scenario, opts, learned)
+}
+
+/// A test condition: where the sequences come from and how Ψ's errors are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scenario {
+    /// The sequences' ranges (frame rate, depths, hand sizes, motion speed).
+    pub scene: Scene,
+    /// How the noise model's errors are drawn over time.
+    pub variant: NoiseVariant,
+    /// Extra dropout rate.
+    pub extra_dropout: f32,
+}
+
+impl Scenario {
+    /// A draw from the wide training distribution (`fhf dataset --wide`). The ranges, and why:
+    /// * frame rate 15–60 fps (uniform): webcams and phone cameras run anywhere in it;
+    /// * motion speed 0.5–2× (log-uniform): slow demonstrations to quick gestures;
+    /// * hand scale 0.75–1.25: children's to large adult hands;
+    /// * depth 0.2–1.5 m (log-uniform): a hand close to a laptop camera to one across a desk, with
+    ///   Ψ's errors scaled by depth ([`NoiseVariant::at_depth`]);
+    /// * noise: white (a third of the sequences) or AR(1) with ρ 0.3–0.8 per frame (Ψ's errors while
+    ///   tracking are correlated in time), the sequence bias ×0.5–2 (depth bias and scale error);
+    /// * extra dropout as `fhf dataset` (0, ½, 1 × `--dropout` by seed).
+    ///
+    /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9 and a ×3 bias.
+    pub fn wide(rng: &mut fastrand::Rng, extra_dropout: f32) -> Self {
+        let log_uniform = |rng: &mut fastrand::Rng, a: f32, b: f32| a * (b / a).powf(rng.f32());
+        let fps = f64::from(15.0 + 45.0 * rng.f32());
+        let speed = log_uniform(rng, 0.5, 2.0);
+        let scale = 0.75 + 0.5 * rng.f32();
+        let depth = log_uniform(rng, 0.2, 1.5);
+        let ar1 = if rng.f32() < 1.0 / 3.0 { 0.0 } else { 0.3 + 0.5 * rng.f32() };
+        let bias_scale = 0.5 + 1.5 * rng.f32();
+        Scenario {
+            // one hand scale and depth per sequence (a narrow range around the draw)
+            scene: Scene { fps, depth: (0.95 * depth, 1.05 * depth), scale: (scale, scale + 1e-3), speed },
+            variant: NoiseVariant { ar1, bias_scale, ..NoiseVariant::FITTED },
+            extra_dropout,
+        }
+    }
+}
+
+/// [`evaluate`] under a [`Scenario`]: raw (the noise model's observations), LPF and learned.
+pub fn evaluate_in(
+    seeds: impl Iterator<Item = u64>,
+    frames: usize,
+    noise: &NoiseModel,
+    scenario: &Scenario,
+    opts: &FitOptions,
+    learned: Option<&dyn WindowRefiner>,
+) -> crate::Result<[Errors; 3]> {
     let mut out: [Errors; 3] = Default::default();
     for seed in seeds {
-        let seq = make_sequence(seed, frames, 30.0, 0.3);
-        let obs = observe(&seq, noise, seed, extra_dropout);
+        let seq = make_sequence_in(seed, frames, &scenario.scene, 0.3);
+        let obs = observe_variant(&seq, noise, &scenario.variant, seed, scenario.extra_dropout);
         let truth = seq.truth();
         let lpf = HandFlow::fit_lpf(&obs, opts).ok();
         let lrn = match learned {

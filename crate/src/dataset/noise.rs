@@ -130,12 +130,24 @@ impl NoiseModel {
     /// Noisy observations of a ground-truth sequence: `None` where Ψ would miss the hand, else
     /// (joints, score). `extra_dropout` adds dropouts (for robustness evaluation).
     pub fn apply(&self, rng: &mut fastrand::Rng, truth: &[Joints], extra_dropout: f32) -> Vec<Option<(Joints, f32)>> {
+        self.apply_variant(rng, truth, extra_dropout, &NoiseVariant::FITTED)
+    }
+
+    /// [`NoiseModel::apply`] with the errors drawn another way over time (`variant`); the same
+    /// random draws, so [`NoiseVariant::FITTED`] gives what `apply` gives.
+    pub fn apply_variant(&self, rng: &mut fastrand::Rng, truth: &[Joints], extra_dropout: f32, variant: &NoiseVariant) -> Vec<Option<(Joints, f32)>> {
         let g = |rng: &mut fastrand::Rng| {
             let (u, v) = (rng.f32().max(1e-7), rng.f32());
             (-2.0 * u.ln()).sqrt() * (std::f32::consts::TAU * v).cos()
         };
-        let v3 = |rng: &mut fastrand::Rng, s: [f32; 3]| Vec3::new(g(rng) * s[0], g(rng) * s[1], g(rng) * s[2]);
-        let bias = v3(rng, self.sequence_bias);
+        let scale = Vec3::new(variant.xy_scale, variant.xy_scale, variant.z_scale);
+        let v3 = |rng: &mut fastrand::Rng, s: [f32; 3]| Vec3::new(g(rng) * s[0], g(rng) * s[1], g(rng) * s[2]) * scale;
+        let bias = v3(rng, self.sequence_bias) * variant.bias_scale;
+        // AR(1) states of the whole-hand offset and the per-joint jitter, unit stationary variance
+        let rho = variant.ar1.clamp(0.0, 0.999);
+        let fresh = (1.0 - rho * rho).sqrt();
+        let mut off_state = Vec3::ZERO;
+        let mut jit_state = [Vec3::ZERO; NUM_JOINTS];
         let mut dropout_left = 0usize;
         let start = (self.dropout_start + extra_dropout / self.dropout_length.max(1.0)).min(0.9);
         truth
@@ -150,11 +162,13 @@ impl NoiseModel {
                     dropout_left = len - 1;
                     return None;
                 }
-                let off = bias + v3(rng, self.frame_offset);
+                off_state = rho * off_state + fresh * v3(rng, self.frame_offset);
+                let off = bias + off_state;
                 let mut j = *gt;
                 for (k, p) in j.iter_mut().enumerate() {
                     let s = self.jitter_xy[k];
-                    *p += off + Vec3::new(g(rng) * s, g(rng) * s, g(rng) * self.jitter_z[k]);
+                    jit_state[k] = rho * jit_state[k] + fresh * Vec3::new(g(rng) * s, g(rng) * s, g(rng) * self.jitter_z[k]) * scale;
+                    *p += off + jit_state[k];
                 }
                 let mut score = 0.85 + 0.15 * rng.f32();
                 if rng.f32() < self.outlier_rate {
@@ -168,6 +182,36 @@ impl NoiseModel {
                 Some((j, score))
             })
             .collect()
+    }
+}
+
+/// How a [`NoiseModel`]'s errors are drawn over time: the fitted model is white per frame; Ψ's
+/// errors while tracking are correlated in time (AR(1) here), and its depth bias can be larger than
+/// in the frames it was fitted on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseVariant {
+    /// AR(1) coefficient per frame of the whole-hand offset and the per-joint jitter (0: white, as
+    /// fitted); the marginal standard deviations stay the model's.
+    pub ar1: f32,
+    /// Factor on the per-sequence bias (depth bias and scale error of a monocular estimator).
+    pub bias_scale: f32,
+    /// Factors on every error in x, y and in z: a hand at depth z is seen at (z / z₀) of the pixels
+    /// of one at z₀ (image-plane errors grow with z, depth errors from its apparent size with z²);
+    /// [`NoiseVariant::at_depth`] sets them (1 in the fitted model's depth range).
+    pub xy_scale: f32,
+    pub z_scale: f32,
+}
+
+impl NoiseVariant {
+    /// The model as fitted: white per frame, its own sequence bias, its own depth range.
+    pub const FITTED: NoiseVariant = NoiseVariant { ar1: 0.0, bias_scale: 1.0, xy_scale: 1.0, z_scale: 1.0 };
+
+    /// This variant for a hand at `depth` m when the model was fitted at depths `fitted` (its errors
+    /// as they are inside that range, scaled by z/z₀ in x, y and (z/z₀)² in z outside it).
+    #[must_use]
+    pub fn at_depth(self, depth: f32, fitted: (f32, f32)) -> Self {
+        let k = depth / depth.clamp(fitted.0, fitted.1);
+        NoiseVariant { xy_scale: k, z_scale: k * k, ..self }
     }
 }
 
@@ -190,5 +234,24 @@ mod tests {
         assert!((fit.jitter_z[5] / model.jitter_z[5] - 1.0).abs() < 0.15, "{}", fit.jitter_z[5]);
         assert!((fit.sequence_bias[2] / model.sequence_bias[2] - 1.0).abs() < 0.4, "{:?}", fit.sequence_bias);
         assert!((fit.detection_rate - 1.0 + model.dropout_start * model.dropout_length).abs() < 0.03, "{}", fit.detection_rate);
+    }
+
+    #[test]
+    fn correlated_variant_keeps_the_spread_and_correlates_in_time() {
+        let truth: Vec<Joints> = vec![*HandTemplate::builtin_ref(Handedness::Right).joints(); 4000];
+        let model = NoiseModel { outlier_rate: 0.0, dropout_start: 0.0, sequence_bias: [0.0; 3], ..NoiseModel::default_model() };
+        let white = model.apply(&mut fastrand::Rng::with_seed(9), &truth, 0.0);
+        let same = model.apply_variant(&mut fastrand::Rng::with_seed(9), &truth, 0.0, &NoiseVariant::FITTED);
+        assert_eq!(white, same, "FITTED is apply");
+        let ar = model.apply_variant(&mut fastrand::Rng::with_seed(9), &truth, 0.0, &NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED });
+        let err = |obs: &[Option<(Joints, f32)>]| -> Vec<f32> { obs.iter().map(|o| o.as_ref().unwrap().0[5].x - truth[0][5].x).collect() };
+        let stats = |e: &[f32]| {
+            let var = e.iter().map(|x| x * x).sum::<f32>() / e.len() as f32;
+            let lag1 = e.windows(2).map(|w| w[0] * w[1]).sum::<f32>() / (e.len() - 1) as f32;
+            (var.sqrt(), lag1 / var)
+        };
+        let ((sw, rw), (sa, ra)) = (stats(&err(&white)), stats(&err(&ar)));
+        assert!((sa / sw - 1.0).abs() < 0.15, "same spread: {sa} vs {sw}");
+        assert!(rw.abs() < 0.1 && ra > 0.8, "lag-1 correlation white {rw}, AR(1) {ra}");
     }
 }
