@@ -2,7 +2,7 @@
 // lite models, Ψ in its worker, the usual display-rate animation frames), summarised per thread
 // (CPU busy ms in the second) and, on the page's main thread, per kind of work: the demo's own
 // sections (performance.measure spans written when the page is opened with ?trace: live draw,
-// overlay, plot, refit, landmarks, Ψ result handling), animation-frame callbacks, worker message
+// overlay, plot, HUD, sending a frame to Ψ, Ψ result handling with its refit and landmarks), animation-frame callbacks, worker message
 // handling, garbage collection, style/layout/paint/commit. Also counted in the page over the same
 // second: animation frames, live draws and Ψ results.
 // Run: node bench/live_trace.mjs [--lead-ms 150] [--seconds 1] [--camera-fps 30] [--compare]
@@ -44,7 +44,7 @@ const CATEGORIES = [
 ].join(',');
 
 /** The demo's own sections (www/main.js `traced`), in the order they are reported. */
-const SECTIONS = ['live:frame', 'live:draw', 'live:overlay', 'live:plot', 'live:hud', 'live:result', 'live:refit', 'live:landmarks', 'live:grab'];
+const SECTIONS = ['live:frame', 'live:step', 'live:draw', 'live:overlay', 'live:plot', 'live:hud', 'live:result', 'live:refit', 'live:landmarks'];
 
 /** Sum of the union of [start, end) intervals (µs). */
 function unionLength(intervals) {
@@ -106,6 +106,14 @@ function summarise(events, window) {
     breakdown[kind] = round(unionLength(events.filter((e) => onMain(e) && evNames.includes(e.name)).map(clip)) / 1000);
   }
   breakdown.busy = round(unionLength(events.filter(onMain).map(clip)) / 1000);
+  // the main thread's event names by total time (nested events count in their parents too)
+  const byName = new Map();
+  for (const e of events) {
+    if (!onMain(e)) continue;
+    const [a, b] = clip(e);
+    byName.set(e.name, (byName.get(e.name) ?? 0) + (b - a));
+  }
+  const top_events = [...byName].sort((x, y) => y[1] - x[1]).slice(0, 15).map(([name, us]) => ({ name, ms: round(us / 1000) }));
   // the demo's sections: user-timing measures (async b/e pairs, or complete events)
   const sections = {};
   const open = new Map();
@@ -127,7 +135,7 @@ function summarise(events, window) {
     }
   }
   for (const s of Object.values(sections)) s.ms = round(s.ms, 2);
-  return { threads, main: breakdown, sections, animation_frames_in_trace: raf.length };
+  return { threads, main: breakdown, sections, top_events, animation_frames_in_trace: raf.length };
 }
 
 const clip = webcamClip(CAMERA_FPS);

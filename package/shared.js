@@ -108,8 +108,8 @@ export class WorkerClient {
 /**
  * The live display clock: which capture time to show at each animation frame, so that a hand
  * tracked at a few results a second still moves on every frame. The shown time advances with real
- * time at 1 ± `slew` (so it never jumps and never goes back), steering to `target` behind `now`:
- * the recent results' capture spacing + latency (the second largest of the last `spans`) less the
+ * time at 1 − `slew` … 1 + `catchUp` (so it never jumps and never goes back), steering to `target`
+ * behind `now`: the recent results' capture spacing + latency (the second largest of the last `spans`) less the
  * lead, where it reaches newest frame + `lead` (the flow's Fourier extrapolation, never passed; nor
  * is `now`) just as the next result is due. Times in seconds, on any one clock.
  */
@@ -124,8 +124,8 @@ export class DisplayClock {
   delay = 0;
   target = 0;
 
-  constructor({ spans = 8, slew = 0.1, settle = 0.5, maxDelay = 1 } = {}) {
-    this.opts = { spans, slew, settle, maxDelay };
+  constructor({ spans = 6, slew = 0.1, catchUp = 0.25, settle = 0.5, maxDelay = 1 } = {}) {
+    this.opts = { spans, slew, catchUp, settle, maxDelay };
   }
 
   /** A result arrived at `arrived` for the frame captured at `captured` (s). */
@@ -143,7 +143,7 @@ export class DisplayClock {
   /** The capture time to show at `now` with `lead` (s); null before the first result. */
   shown(now, lead) {
     if (this.#newest === null) return null;
-    const { slew, settle, maxDelay } = this.opts;
+    const { slew, catchUp, settle, maxDelay } = this.opts;
     this.target = Math.min(maxDelay, Math.max(0, this.#span - lead));
     const limit = Math.min(now, this.#newest + lead); // never past real time, nor past newest + lead
     if (this.#shown === null || this.#spans.length === 0) {
@@ -151,8 +151,9 @@ export class DisplayClock {
       this.#shown = Math.max(this.#shown ?? -Infinity, Math.min(now - this.target, limit));
     } else {
       const dt = Math.max(0, now - this.#at);
-      // proportional steering, clamped to the slew: behind the target → faster than real time
-      const rate = 1 + Math.max(-slew, Math.min(slew, (now - this.target - this.#shown) / settle));
+      // proportional steering, clamped: behind the target → up to catchUp faster than real time
+      // (a delay left from a slow start goes in a few seconds), ahead → up to slew slower
+      const rate = 1 + Math.max(-slew, Math.min(catchUp, (now - this.target - this.#shown) / settle));
       this.#shown = Math.max(this.#shown, Math.min(this.#shown + rate * dt, limit));
     }
     this.#at = now;

@@ -21,6 +21,10 @@ fn synth_fit_sample_round_trip() {
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", flow.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    // the default method is the one the measurements support (README: LPF beats the learned stages
+    // out of their training distribution)
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&flow).unwrap()).unwrap();
+    assert_eq!(doc["method"], "lpf", "fhf fit defaults to --method lpf");
     let (code, out, err) = fhf(&["sample", "--flow", flow.to_str().unwrap(), "--t", "1.2345"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

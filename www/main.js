@@ -1635,7 +1635,7 @@ function liveTick(now) {
   if (!live.pending && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
     live.framesDone = live.framesSeen;
     live.lastStep = now;
-    liveStep(v, state.session);
+    traced('live:step', () => liveStep(v, state.session));
   }
   const drawn = live.draws;
   if (live.flowOk && state.flow) {

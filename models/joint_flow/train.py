@@ -23,6 +23,8 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import amp  # noqa: E402  (models/amp.py: --amp auto)
 from model import NUM_JOINTS, ROOT_JOINT, T_FRAMES, JointFlowNet, parameter_count  # noqa: E402
 
 ONNX_NAME = "joint_flow.onnx"
@@ -201,11 +203,12 @@ def main(argv=None) -> int:
                     help="Chebyshev convolutions per residual block (1 trains ~1.6x faster and did better per minute)")
     ap.add_argument("--global-context", type=int, default=0, choices=(0, 1),
                     help="1: each joint's refinement MLP also gets the mean temporal feature over all joints")
-    ap.add_argument("--amp", choices=("bf16", "off"), default="bf16",
-                    help="bfloat16 autocast for training steps (2x faster on CPUs with AVX512-BF16/AMX; "
-                         "validation and export stay float32)")
+    ap.add_argument("--amp", choices=("auto", "bf16", "off"), default="auto",
+                    help="bfloat16 autocast for training steps (auto: on where the CPU has AVX512-BF16/AMX, "
+                         "2x faster there and many times slower where emulated; validation and export stay float32)")
     ap.add_argument("--smoke", action="store_true", help="a few steps on a few windows, then export")
     a = ap.parse_args(argv)
+    a.amp = amp.resolve(a.amp)
 
     t_start = time.time()
     torch.set_num_threads(a.threads)

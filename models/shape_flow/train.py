@@ -25,6 +25,8 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import amp  # noqa: E402  (models/amp.py: --amp auto)
 from model import NUM_JOINTS, QUERY_FEATURES, T_FRAMES, ShapeFlowNet, parameter_count  # noqa: E402
 
 ONNX_NAME = "shape_flow.onnx"
@@ -164,9 +166,12 @@ def main(argv=None) -> int:
     ap.add_argument("--patience", type=int, default=8)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--no-pose-flow", action="store_true", help="ablation: predict whole trajectories, no pose flow")
-    ap.add_argument("--amp", choices=("bf16", "off"), default="bf16")
+    ap.add_argument("--amp", choices=("auto", "bf16", "off"), default="auto",
+                    help="bfloat16 autocast for training steps (auto: on where the CPU has AVX512-BF16/AMX, "
+                         "2x faster there and many times slower where emulated; validation and export stay float32)")
     ap.add_argument("--smoke", action="store_true")
     a = ap.parse_args(argv)
+    a.amp = amp.resolve(a.amp)
 
     t_start = time.time()
     torch.set_num_threads(a.threads)

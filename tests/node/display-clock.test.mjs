@@ -51,7 +51,8 @@ test('a lead beyond spacing + latency shows real time; lead 0 only fitted times'
 });
 
 test('the delay moves at most the slew, so the clock never jumps', () => {
-  // latency grows from 50 to 300 ms halfway: the clock slows to 0.9× real time, not a jump back
+  // latency grows from 50 to 300 ms halfway: the clock slows to 0.9× real time, not a jump back;
+  // never faster than 1.25× (catching up)
   const clock = new DisplayClock();
   let prev = null;
   let k = 0;
@@ -64,7 +65,7 @@ test('the delay moves at most the slew, so the clock never jumps', () => {
     const s = clock.shown(now, 0.05);
     if (prev !== null && s !== null) {
       const rate = (s - prev) * 60;
-      assert.ok(rate >= -1e-9 && rate <= 1.1 + 1e-6, `clock rate ${rate} at ${now.toFixed(2)} s`);
+      assert.ok(rate >= -1e-9 && rate <= 1.25 + 1e-6, `clock rate ${rate} at ${now.toFixed(2)} s`);
     }
     prev = s;
   }

@@ -1,7 +1,7 @@
 //! `fhf`: the native command line of FourierHandFlow.
 //!
 //! ```text
-//! fhf fit    --joints in.json --out flow.json [--method full|learned|lpf] [--stride 3] [--harmonics 6]
+//! fhf fit    --joints in.json --out flow.json [--method lpf|learned|full] [--stride 3] [--harmonics 6]
 //! fhf sample --flow flow.json --t SECONDS [--what joints|mesh] [--format json|obj]
 //! fhf export --flow flow.json --out hand.glb [--fps 60] [--morph-fps 30] [--track N|all]
 //! fhf synth  --out joints.json [--seconds 8] [--fps 30] [--seed 1] [--two-hands] [--no-noise] [--truth t.json]
@@ -98,7 +98,10 @@ enum Cmd {
         joints: PathBuf,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, value_enum, default_value = "full")]
+        /// How the windows are fitted. LPF is the default because it is what the measurements
+        /// support: the learned stages lose to it out of their training distribution (README,
+        /// "Learned joint flow": `fhf eval --ood`, `fhf real-pixels`).
+        #[arg(long, value_enum, default_value = "lpf")]
         method: Method,
         /// The joint flow network (ONNX) for --method learned and full.
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]

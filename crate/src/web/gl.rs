@@ -113,6 +113,10 @@ pub struct Renderer {
     anisotropy: f32,
     /// Draw the joints and bones over the mesh.
     pub show_joints: bool,
+    /// Uniform locations by (program, name), looked up once: `getUniformLocation` per uniform per
+    /// draw was ~10 ms a frame of command-buffer round trips on a loaded 2-core machine (trace in
+    /// BENCHMARKS.md).
+    uniforms: std::cell::RefCell<std::collections::HashMap<(u8, &'static str), Option<WebGlUniformLocation>>>,
 }
 
 fn compile(gl: &Gl, kind: u32, src: &str, name: &'static str) -> Result<WebGlShader, GlError> {
@@ -287,6 +291,7 @@ impl Renderer {
             max_texture_size,
             anisotropy,
             show_joints: true,
+            uniforms: Default::default(),
         })
     }
 
@@ -423,8 +428,21 @@ impl Renderer {
         (proj * view, eye)
     }
 
-    fn loc(&self, p: &WebGlProgram, name: &str) -> Option<WebGlUniformLocation> {
-        self.gl.get_uniform_location(p, name)
+    fn loc(&self, p: &WebGlProgram, name: &'static str) -> Option<WebGlUniformLocation> {
+        // the renderer's three programs are linked once and never change
+        let which = if p == &self.hand {
+            0
+        } else if p == &self.lines {
+            1
+        } else {
+            2
+        };
+        if let Some(l) = self.uniforms.borrow().get(&(which, name)) {
+            return l.clone();
+        }
+        let l = self.gl.get_uniform_location(p, name);
+        self.uniforms.borrow_mut().insert((which, name), l.clone());
+        l
     }
 
     /// Makes sure the windows of `hand`'s blend are in the texture; returns their slots.
