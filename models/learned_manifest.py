@@ -19,6 +19,9 @@ WHAT = {
     "shape_flow": "shape flow network (per-vertex query encoder + temporal conv to 39 Fourier coefficients of a displacement flow added to the pose flow)",
 }
 DATA = {
+    "joint_flow": "fhf dataset --wide (dataset::Scenario::wide: 15-60 fps, 0.5-2x motion, hand scale 0.75-1.25, 0.2-1.5 m, "
+                  "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
+                  "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset with the frozen joint flow network: data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
 }

@@ -744,8 +744,9 @@ mod learn_cli {
         Ok(s)
     }
 
-    /// The out-of-distribution scenarios of `fhf eval --ood`: one range moved at a time, the same
-    /// clip duration (`frames` at 30 fps) at every frame rate.
+    /// The out-of-distribution scenarios of `fhf eval --ood`: one range moved at a time (against the
+    /// wide training distribution of `dataset::Scenario::wide`), the same clip duration (`frames` at
+    /// 30 fps) at every frame rate. Errors are drawn from the Ψ noise model (simulated).
     pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
         let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
         let scene = |f: &dyn Fn(&mut Scene)| {
@@ -754,17 +755,24 @@ mod learn_cli {
             s
         };
         vec![
-            ("in distribution (30 fps, 0.35–0.6 m, fitted white noise)", base),
+            // the narrow distribution the first network was trained on; inside the wide one
+            ("narrow: 30 fps, 0.35–0.6 m, scale 0.85–1.15, fitted white noise", base),
+            // noise families held out of the wide training distribution (AR(1) ρ ≤ 0.8, bias ×0.5–2)
             ("AR(1) noise, ρ = 0.9 per frame (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
             ("depth bias ×3 (held out)", Scenario { variant: NoiseVariant { bias_scale: 3.0, ..NoiseVariant::FITTED }, ..base }),
+            // the edges of the wide ranges
             ("15 fps", scene(&|s| s.fps = 15.0)),
             ("60 fps", scene(&|s| s.fps = 60.0)),
-            ("near: 0.15–0.3 m", scene(&|s| s.depth = (0.15, 0.3))),
             ("far: 0.8–1.5 m", scene(&|s| s.depth = (0.8, 1.5))),
-            ("small hands: scale 0.7–0.85", scene(&|s| s.scale = (0.7, 0.85))),
-            ("large hands: scale 1.15–1.3", scene(&|s| s.scale = (1.15, 1.3))),
-            ("fast motion: 2×", scene(&|s| s.speed = 2.0)),
-            ("slow motion: 0.5×", scene(&|s| s.speed = 0.5)),
+            // outside every training range
+            ("10 fps (below the trained 15–60)", scene(&|s| s.fps = 10.0)),
+            ("90 fps (above the trained 15–60)", scene(&|s| s.fps = 90.0)),
+            ("very near: 0.1–0.18 m (below the trained 0.2)", scene(&|s| s.depth = (0.1, 0.18))),
+            ("very far: 1.6–2.5 m (beyond the trained 1.5)", scene(&|s| s.depth = (1.6, 2.5))),
+            ("small hands: scale 0.6–0.72 (below the trained 0.75)", scene(&|s| s.scale = (0.6, 0.72))),
+            ("large hands: scale 1.28–1.45 (above the trained 1.25)", scene(&|s| s.scale = (1.28, 1.45))),
+            ("fast motion: 3× (above the trained 2×)", scene(&|s| s.speed = 3.0)),
+            ("slow motion: 0.3× (below the trained 0.5×)", scene(&|s| s.speed = 0.3)),
         ]
     }
 
