@@ -1,0 +1,35 @@
+//! The shipped joint flow network against LPF on a small fixed out-of-distribution set (the rows
+//! of `fhf eval --ood` it must not lose: the held-out AR(1) noise family, a far depth range and the
+//! narrow distribution), 8 sequences each from the held-out test seeds. It guards against a network
+//! that learned a prior the data do not support: the one trained on the a₀-penalised fit pulled
+//! every hand towards ~0.45 m and was 1.11× LPF root-relative and 1.72× absolute on the first row.
+
+use fourier_hand_flow::dataset::noise::{NoiseModel, NoiseVariant};
+use fourier_hand_flow::dataset::{evaluate_in, Scenario, Scene, TEST_SEED_BASE};
+use fourier_hand_flow::joint_flow::JointFlowNet;
+use fourier_hand_flow::FitOptions;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[test]
+fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
+    let noise: NoiseModel = serde_json::from_str(&std::fs::read_to_string(root().join("models/joint_flow/noise_model.json")).unwrap()).unwrap();
+    let net = JointFlowNet::from_bytes(&std::fs::read(root().join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
+    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+    let rows = [
+        ("narrow", base),
+        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
+        ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }),
+    ];
+    for (name, sc) in rows {
+        let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
+        let [_, lpf, lrn] = evaluate_in(seeds, 150, &noise, &sc, &FitOptions::default(), Some(&net)).unwrap();
+        let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
+        eprintln!("{name}: learned / LPF root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm());
+        assert!(rel <= 1.0, "{name}: the shipped joint flow is {rel:.3}× LPF root-relative");
+        assert!(abs <= 1.02, "{name}: the shipped joint flow is {abs:.3}× LPF absolute");
+    }
+}
