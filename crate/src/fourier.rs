@@ -11,11 +11,11 @@
 //! `3(2N+1)` (39 for N = 6) laid out x, y, z. Because the period is two clip lengths the first and
 //! last frames are not forced equal and a short extrapolation past the clip stays smooth.
 //!
-//! Two fits are provided:
-//! * [`fit_trapz`]: the paper's initial coefficients (basis × samples integrated with the
-//!   trapezoidal rule, divided by the frame count). A feature for the networks, not a projection.
-//! * [`fit_wls`]: weighted least squares with a small frequency-weighted ridge. Per-sample
-//!   confidences let missing (weight 0) or doubtful frames be bridged. This is the "LPF" baseline.
+//! The fit is [`fit_wls`]: weighted least squares with a small frequency-weighted ridge (a₀ free).
+//! Per-sample confidences let missing (weight 0) or doubtful frames be bridged. This is the "LPF"
+//! baseline and the learned joint flow network's input. (The paper's initial coefficients by
+//! `torch.trapz` are not used: the network refines the WLS fit, which bridges gaps and weighs
+//! confidences, where the trapezoidal projection of a half-period window is neither.)
 //!
 //! ```
 //! use fourier_hand_flow::fourier::{Basis, fit_wls, FourierFlow};
@@ -211,36 +211,6 @@ impl FourierFlow {
             *o = c.iter().zip(&phi32).map(|(a, b)| a * b).sum();
         }
     }
-}
-
-/// The paper's initial coefficients: for `T` frames at τₖ = k/(T−1),
-/// `c = trapz_k(φ(τₖ) xₖ) / T` (unit spacing, as `torch.trapz(...)/T`).
-///
-/// `samples` holds `T × points × 3` floats (frame-major, then point, then xyz).
-pub fn fit_trapz(basis: Basis, frames: usize, samples: &[f32]) -> Result<FourierFlow> {
-    if frames < 2 {
-        return Err(Error::TooFewFrames { found: frames, needed: 2 });
-    }
-    if samples.len() % (frames * 3) != 0 {
-        return Err(Error::Argument("sample buffer is not frames × points × 3".into()));
-    }
-    let points = samples.len() / (frames * 3);
-    let m = basis.per_coord();
-    let mut acc = vec![0.0f64; points * 3 * m];
-    let mut phi = vec![0.0f64; m];
-    for k in 0..frames {
-        let w = if k == 0 || k == frames - 1 { 0.5 } else { 1.0 };
-        basis.eval(k as f64 / (frames - 1) as f64, &mut phi);
-        let frame = &samples[k * points * 3..(k + 1) * points * 3];
-        for (pd, &x) in frame.iter().enumerate() {
-            let dst = &mut acc[pd * m..(pd + 1) * m];
-            for (a, &f) in dst.iter_mut().zip(&phi) {
-                *a += w * f * x as f64;
-            }
-        }
-    }
-    let coeffs = acc.iter().map(|&a| (a / frames as f64) as f32).collect();
-    FourierFlow::from_coeffs(basis, coeffs)
 }
 
 /// Weighted least-squares fit with a frequency-weighted ridge (the LPF baseline).
@@ -471,15 +441,6 @@ mod tests {
         let r = fit_wls(Basis::new(6), &taus, &[0.0; 6], None, 1, 0.0);
         assert!(matches!(r, Err(Error::Fit(_))), "2 samples cannot fix 13 unknowns without ridge");
         assert!(fit_wls(Basis::new(6), &taus, &[0.0; 6], None, 1, 1e-5).is_ok());
-    });
-
-    crate::core_test!(trapz_matches_definition, {
-        // a constant signal: a₀ = trapz(1)/T = (T−1)/T.
-        let basis = Basis::new(6);
-        let samples = vec![1.0f32; 17 * 3];
-        let f = fit_trapz(basis, 17, &samples).unwrap();
-        assert_close(f.coeffs()[0], 16.0 / 17.0, 1e-6);
-        assert!(fit_trapz(basis, 1, &samples[..3]).is_err());
     });
 
     crate::core_test!(velocity_is_derivative_of_position, {
