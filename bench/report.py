@@ -94,6 +94,8 @@ if "tracker_fps" in lv:
     for r in lv.get("latency_by_lead", []):
         dpr = r.get('draws_per_result')
         print(f"| {r['lead_ms']:.0f} ms | {r.get('psi_per_s', float('nan')):.1f} | {r['draws']} | {'–' if dpr is None else f'{dpr:.1f}'} | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} |")
+else:
+    print(f"Live: {lv.get('error', 'not measured')}")
 tr_path = d / "live_trace.json"
 if tr_path.exists():
     tr = json.loads(tr_path.read_text())
@@ -101,7 +103,7 @@ if tr_path.exists():
     print(f"\nWhere the time goes while live (`node bench/live_trace.mjs`: a Chromium trace of {ip['seconds']:.2f} s live, fake webcam at "
           f"{tr['camera_fps']} fps, lead {tr['lead_ms']:.0f} ms{', compare view on' if tr.get('compare') else ''}): {ip['animation_frames']} animation frames, "
           f"{ip['live_draws']} live draws, {ip['psi_results']} Ψ results (Ψ {ip['psi_ms']:.0f} ms in its worker, capture → hands {ip['latency_ms']:.0f} ms). "
-          "CPU time per thread in that second:\n")
+          "CPU time per thread in that window:\n")
     print("| process | thread | busy (ms) |")
     print("|---|---|---:|")
     for t in tr["trace"]["threads"][:10]:
@@ -118,8 +120,6 @@ if tr_path.exists():
         print("|---|---:|---:|")
         for k, v in secs.items():
             print(f"| `{k}` | {v['ms']:.2f} | {v['count']} |")
-else:
-    print(f"Live: {lv.get('error', 'not measured')}")
 print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f} MB raw, {gz / 1e6:.2f} MB gzipped (-9).")
 print("\n## Against the targets\n")
 tl = wasm["tract_wasm/frame/track_lite"]
