@@ -191,11 +191,10 @@ function newLive() {
     dirty: false,
     /**
      * The live display clock (package/shared.js): the capture time drawn at each animation frame,
-     * moving between Ψ results, at most `lead` past the newest frame; `delay` (ms) is how far it ran
-     * behind real time at the last draw.
+     * moving between Ψ results, at most `lead` past the newest frame (`clock.delay`: how far, in s,
+     * it ran behind real time at the last draw).
      */
     clock: new DisplayClock(),
-    delay: 0,
     /**
      * Counted in the page (the browser tests read these, never a wall-clock rate): animation frames
      * with a live flow (`ticks`), and per Ψ result the animation frames and live draws since the
@@ -832,11 +831,11 @@ let scrubbing = false;
 function frame(now) {
   requestAnimationFrame(frame);
   if (state.source === 'webcam') {
-    const mark = performance.now();
-    liveTick(now);
-    traced('live:plot', updatePlot);
-    traced('live:hud', () => updateHud(now));
-    if (TRACE) performance.measure('live:frame', { start: mark });
+    traced('live:frame', () => {
+      liveTick(now);
+      traced('live:plot', updatePlot);
+      traced('live:hud', () => updateHud(now));
+    });
     return;
   }
   if (!state.flow) {
@@ -1656,9 +1655,7 @@ function liveStep(v, session) {
     .track(v, w, h)
     .then((r) => {
       if (session !== state.session || !live.running) return;
-      const mark = performance.now();
-      liveResult(live, r, captured);
-      if (TRACE) performance.measure('live:result', { start: mark });
+      traced('live:result', () => liveResult(live, r, captured));
     })
     .catch((e) => {
       if (session !== state.session || !live.running || e instanceof Cancelled) return;
@@ -1741,7 +1738,6 @@ function drawLive(now = performance.now()) {
   if (!live.flowOk || !state.flow) return;
   // the flow's time axis puts the newest frame (captured at live.capturedAt) at live.t
   const at = live.clock.shown(now / 1000, state.lead);
-  live.delay = 1000 * live.clock.delay;
   const t = Math.max(state.flow.startTime, live.t + at - live.capturedAt / 1000);
   if (t === live.shownT && !live.dirty && !state.dirty) return;
   resizeCanvas();

@@ -160,7 +160,7 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       last: l.lastWithHands,
       t: l.t,
       shownT: l.shownT,
-      delay: l.delay,
+      delay: 1000 * l.clock.delay,
       lead: f.state.lead,
       draws: l.draws,
       inWorker: l.inWorker,
@@ -211,7 +211,7 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
     // the intervals of the results that arrived in these 2 s (each pushed when its result arrived)
     const n = l.frames - i0;
     const intervals = n > 0 ? l.intervals.slice(-n) : [];
-    const out = { draws: l.draws - d0, frames: l.frames - n0, ticks: l.ticks - k0, intervals, ahead: l.shownT - l.t, delay: l.delay, latency: l.latencyMs };
+    const out = { draws: l.draws - d0, frames: l.frames - n0, ticks: l.ticks - k0, intervals, ahead: l.shownT - l.t, delay: 1000 * l.clock.delay, latency: l.latencyMs };
     f.setLead(33.333);
     return out;
   });
