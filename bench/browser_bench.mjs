@@ -261,7 +261,7 @@ try {
         const l = window.__fhf.live;
         await new Promise((res) => setTimeout(res, 1000)); // the display clock settles at this lead
         l.lag.length = 0;
-        const [n0, k0] = [l.frames, l.ticks];
+        const [n0, k0, m0, q0] = [l.frames, l.ticks, l.moving, l.late];
         const t0 = performance.now();
         await new Promise((res) => setTimeout(res, seconds * 1000));
         const elapsed = (performance.now() - t0) / 1000;
@@ -272,6 +272,8 @@ try {
           draws: l.lag.length,
           psi_results: results,
           animation_frames: l.ticks - k0,
+          moving_frames: l.moving - m0,
+          late_frames: l.late - q0,
           psi_per_s: results / elapsed,
           draws_per_result: results ? l.lag.length / results : null,
           age_ms_median: med(l.lag.map((x) => x[0])),

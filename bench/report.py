@@ -89,11 +89,11 @@ if "tracker_fps" in lv:
     print("\nPer lead (after 1 s to settle): Ψ results and live draws (the display clock draws the hand on every animation "
           "frame between results), and the end-to-end latency, frame capture → the drawn mesh (medians over the live draws): "
           "the newest frame's age when drawn, and how far the drawn hand is behind real time (the display delay).\n")
-    print("| lead | Ψ results/s | live draws | draws per Ψ result | frame age at draw (ms) | drawn hand behind now (ms) |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print("| lead | Ψ results/s | live draws | draws per Ψ result | animation frames: moving / held by a late result | frame age at draw (ms) | drawn hand behind now (ms) |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
     for r in lv.get("latency_by_lead", []):
         dpr = r.get('draws_per_result')
-        print(f"| {r['lead_ms']:.0f} ms | {r.get('psi_per_s', float('nan')):.1f} | {r['draws']} | {'–' if dpr is None else f'{dpr:.1f}'} | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} |")
+        print(f"| {r['lead_ms']:.0f} ms | {r.get('psi_per_s', float('nan')):.1f} | {r['draws']} | {'–' if dpr is None else f'{dpr:.1f}'} | {r.get('moving_frames', '–')} / {r.get('late_frames', '–')} of {r.get('animation_frames', '–')} | {r['age_ms_median']:.1f} | {r['behind_ms_median']:.1f} |")
 else:
     print(f"Live: {lv.get('error', 'not measured')}")
 tr_path = d / "live_trace.json"

@@ -197,10 +197,14 @@ function newLive() {
     clock: new DisplayClock(),
     /**
      * Counted in the page (the browser tests read these, never a wall-clock rate): animation frames
-     * with a live flow (`ticks`), and per Ψ result the animation frames and live draws since the
-     * previous one (`intervals`: { ticks, draws }, the newest 256).
+     * with a live flow (`ticks`); of those, the frames whose shown time moved at ≥ ¼ real time
+     * (`moving`), and those held back by a late Ψ result (`late`: the clock eased into newest +
+     * lead; any other frame is a fault); and per Ψ result the animation frames and live draws
+     * since the previous one (`intervals`: { ticks, draws }, the newest 256).
      */
     ticks: 0,
+    moving: 0,
+    late: 0,
     interval: { ticks: 0, draws: 0 },
     intervals: [],
     /** Per live draw: [newest frame's age at the draw (ms), the same less the lead applied (ms)]. */
@@ -1637,11 +1641,14 @@ function liveTick(now) {
     traced('live:step', () => liveStep(v, state.session));
   }
   const drawn = live.draws;
-  if (live.flowOk && state.flow) {
+  const counted = live.flowOk && !!state.flow;
+  drawLive(now);
+  if (counted) {
     live.ticks++;
     live.interval.ticks++;
+    if (live.clock.step >= 0.25) live.moving++;
+    else if (live.clock.late) live.late++;
   }
-  drawLive(now);
   if (live.draws !== drawn) live.interval.draws++;
 }
 

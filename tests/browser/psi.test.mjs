@@ -199,32 +199,46 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.equal(live.play, true, 'play/scrub are off while live');
 
   // lead 150 ms: the main thread animates the hand between Ψ results. Counted in the page per
-  // result, whatever this machine's speed: each animation frame with a live flow draws the hand at
-  // a new time (the display clock only holds when Ψ is late past the lead, a few frames at most),
-  // and results that had two or more animation frames before them had two or more draws.
+  // animation frame and per result, whatever this machine's speed: every animation frame with a live
+  // flow either moved the shown time at ≥ ¼ real time or was held back by a late Ψ result (the clock
+  // eases into newest + lead, which it never passes) — no third kind; most frames moved; and results
+  // that had two or more animation frames before them had two or more draws.
   const moving = await page.evaluate(async () => {
     const f = window.__fhf;
     f.setLead(150);
     const l = f.live;
-    const [d0, n0, k0, i0] = [l.draws, l.frames, l.ticks, l.frames];
+    const [d0, n0, k0, m0, q0, i0] = [l.draws, l.frames, l.ticks, l.moving, l.late, l.frames];
     await new Promise((r) => setTimeout(r, 2000));
     // the intervals of the results that arrived in these 2 s (each pushed when its result arrived)
     const n = l.frames - i0;
     const intervals = n > 0 ? l.intervals.slice(-n) : [];
-    const out = { draws: l.draws - d0, frames: l.frames - n0, ticks: l.ticks - k0, intervals, ahead: l.shownT - l.t, delay: 1000 * l.clock.delay, latency: l.latencyMs };
+    const out = {
+      draws: l.draws - d0,
+      frames: l.frames - n0,
+      ticks: l.ticks - k0,
+      moved: l.moving - m0,
+      late: l.late - q0,
+      intervals,
+      ahead: l.shownT - l.t,
+      delay: 1000 * l.clock.delay,
+      latency: l.latencyMs,
+    };
     f.setLead(33.333);
     return out;
   });
   const multi = moving.intervals.filter((i) => i.ticks >= 2);
   const between = multi.filter((i) => i.draws >= 2);
   console.log(
-    `# lead 150 ms: ${moving.draws} live draws in ${moving.ticks} animation frames for ${moving.frames} Ψ results (latency ${moving.latency.toFixed(0)} ms, ` +
-      `display delay ${moving.delay.toFixed(0)} ms); ${between.length}/${multi.length} results with ≥ 2 animation frames before them had ≥ 2 draws; last drawn ${(1000 * moving.ahead).toFixed(0)} ms past the newest frame`,
+    `# lead 150 ms: ${moving.draws} live draws in ${moving.ticks} animation frames (${moving.moved} moving, ${moving.late} held back by a late result) for ${moving.frames} Ψ results ` +
+      `(latency ${moving.latency.toFixed(0)} ms, display delay ${moving.delay.toFixed(0)} ms); ${between.length}/${multi.length} results with ≥ 2 animation frames before them had ≥ 2 draws; ` +
+      `last drawn ${(1000 * moving.ahead).toFixed(0)} ms past the newest frame`,
   );
   assert.ok(moving.frames >= 2 && moving.ticks >= moving.frames, `Ψ results (${moving.frames}) and animation frames (${moving.ticks}) while live`);
   assert.ok(multi.length >= 1, `some Ψ results had two animation frames before them (${JSON.stringify(moving.intervals)})`);
   assert.ok(between.length >= 0.75 * multi.length, `drawn between Ψ results: ${between.length} of ${multi.length} (${JSON.stringify(moving.intervals)})`);
-  assert.ok(moving.draws >= 0.75 * moving.ticks, `the hand moves on animation frames: ${moving.draws} draws in ${moving.ticks}`);
+  assert.equal(moving.moved + moving.late, moving.ticks, `each animation frame moved the hand or waited for a late result: ${moving.moved} + ${moving.late} of ${moving.ticks}`);
+  assert.ok(moving.moved >= 0.5 * moving.ticks, `the hand moves on most animation frames: ${moving.moved} of ${moving.ticks}`);
+  assert.ok(moving.draws >= moving.moved, `a frame that moved drew: ${moving.draws} draws, ${moving.moved} moving`);
   assert.ok(moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead, the lead is 0.15 s`);
 
   // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
