@@ -332,3 +332,44 @@ export class HandStream {
   reset(): void;
   free(): void;
 }
+
+export interface DisplayClockOptions {
+  /** Results whose capture spacing + latency the delay covers (6). */
+  spans?: number;
+  /** Which of those spans, largest first (0: the largest). */
+  rank?: number;
+  /** How much slower than real time the clock may run to grow its delay (0.1). */
+  slew?: number;
+  /** How much faster than real time it may run to shrink its delay (0.25). */
+  catchUp?: number;
+  /** Seconds of delay error that steer at the full slew or catch-up (0.5). */
+  settle?: number;
+  /** The most the shown time stays behind real time (s, 1.5). */
+  maxDelay?: number;
+  /** Margin short of newest + lead when a result is on time, and the ease's time constant (s, 0.05). */
+  ease?: number;
+}
+
+/**
+ * The capture time a live page shows on each animation frame between a tracker's results, so the
+ * hand moves on every frame: real time less a delay steered to the recent results' spacing +
+ * latency less the lead, never past newest frame + lead nor real time, never back, no jumps.
+ * Times in seconds on any one clock (e.g. performance.now() / 1000).
+ */
+export class DisplayClock {
+  constructor(options?: DisplayClockOptions);
+  /** Seconds the shown time is behind `now` after the last shown(). */
+  readonly delay: number;
+  /** The delay it steers to. */
+  readonly target: number;
+  /** The shown time's rate over the last frame (× real time). */
+  readonly step: number;
+  /** The last frame was held back by a late result (within `ease` of newest + lead). */
+  readonly late: boolean;
+  /** A result for the frame captured at `captured` arrived at `arrived`. */
+  arrived(captured: number, arrived: number): void;
+  /** The capture time to show at `now` with `lead` (s); null before the first result. */
+  shown(now: number, lead: number): number | null;
+  /** Forgets every result (a new stream). */
+  reset(): void;
+}

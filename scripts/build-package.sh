@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the npm package `fourier-hand-flow` into pkg/ (gitignored), ready for `cd pkg && npm publish`:
-#   index.js, index.d.ts, shared.js, worker.js   the high-level API (sources in package/)
+#   index.js (re-exports), core.js, template.js, frames.js, handflow.js, fit.js, mediapipe.js,
+#   tracker.js, stream.js, clock.js, shared.js, worker.js, index.d.ts   the high-level API (package/)
 #   wasm/simd/fourier_hand_flow{.js,.d.ts,_bg.wasm}   everything (Ψ, learned networks, fit, sampling),
 #                                                     built with -C target-feature=+simd128
 #   wasm/core/fourier_hand_flow{.js,.d.ts,_bg.wasm}   without SIMD: the core (LPF fit, sampling, meshes,
@@ -74,7 +75,7 @@ else
   echo "[build-package] note: models/shape_flow/shape_flow.onnx is not there yet: the package ships without it (fit method \"full\" reports that)"
 fi
 
-cp package/index.js package/index.d.ts package/shared.js package/worker.js package/README.md "$out/"
+cp package/*.js package/index.d.ts package/README.md "$out/"
 # package.json: the template with the repository's version and wasm-feature-detect range
 node -e '
   const fs = require("fs");

@@ -2,7 +2,7 @@
 # Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web), and copies
 # the ONNX models of the hand estimator Ψ (models/psi/*.onnx) and the joint and shape flow networks
 # into www/pkg/models/ so the page fetches them package-relatively, and the npm package's Ψ worker
-# (package/worker.js, shared.js) into www/pkg/.
+# (package/worker.js, shared.js, clock.js) into www/pkg/.
 #   WASM_PROFILE=<cargo profile>  overrides the profile (default: wasm-dev if Cargo.toml has it,
 #                                 else release)
 set -euo pipefail
@@ -53,7 +53,7 @@ done
 # source (package/); only the worker's import of the SIMD bindings moves to where www/pkg has them
 sed 's#\./wasm/simd/fourier_hand_flow\.js#./fourier_hand_flow.js#' package/worker.js > "$tmp/worker.js"
 grep -q "from './fourier_hand_flow.js'" "$tmp/worker.js" || { echo "[build-wasm] package/worker.js no longer imports ./wasm/simd/fourier_hand_flow.js" >&2; exit 1; }
-cp package/shared.js "$tmp/shared.js"
+cp package/shared.js package/clock.js "$tmp/"
 chmod 755 "$tmp/models"
 rm -rf www/pkg
 chmod 755 "$tmp"

@@ -6,7 +6,8 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
-import { DisplayClock, handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
+import { DisplayClock } from './pkg/clock.js';
+import { handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -190,7 +191,7 @@ function newLive() {
     draws: 0,
     dirty: false,
     /**
-     * The live display clock (package/shared.js): the capture time drawn at each animation frame,
+     * The live display clock (package/clock.js): the capture time drawn at each animation frame,
      * moving between Ψ results, at most `lead` past the newest frame (`clock.delay`: how far, in s,
      * it ran behind real time at the last draw).
      */

@@ -131,7 +131,9 @@ test('vite build bundles the package: its wasm builds, models and worker are in 
   assert.ok(assets.some((f) => /^worker-.*\.js$/.test(f)), 'the tracker worker is bundled on its own');
   // Vite's only complaint may be the optional shape flow network, when the package ships without it
   const shipped = fs.existsSync(path.join(app, 'node_modules/fourier-hand-flow/models/shape_flow.onnx'));
-  const unexpected = buildWarnings.filter((w) => shipped || !/shape_flow\.onnx/.test(w));
+  // ([PLUGIN_TIMINGS] is rolldown's build-time heuristic — JavaScript plugin hooks over 100× the link
+  // stage — which a loaded 2-core machine trips whatever is bundled: about the machine, not the package)
+  const unexpected = buildWarnings.filter((w) => (shipped || !/shape_flow\.onnx/.test(w)) && !/^\[PLUGIN_TIMINGS\]/.test(w));
   assert.deepEqual(unexpected, [], 'vite build warns about nothing else');
 });
 

@@ -1,9 +1,9 @@
-// package/shared.js's DisplayClock (the demo's live hand): the shown capture time advances on every
+// package/clock.js's DisplayClock (the demo's live hand): the shown capture time advances on every
 // call between results, stays within newest + lead, never goes back, and its delay settles at the
 // results' spacing + latency less the lead. Simulated times, no wall clock.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { DisplayClock } from '../../package/shared.js';
+import { DisplayClock } from '../../package/clock.js';
 
 /** Results every `period` s with `latency`, animation frames every 1/60 s: the shown times. */
 function run({ period, latency, lead, seconds = 6, jitter = 0 }) {

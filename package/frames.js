@@ -1,0 +1,75 @@
+// fourier-hand-flow: per-frame hands in — validation (typed errors naming the field) and the
+// core's joints document on a uniform time grid.
+import { JOINT_COUNT } from './core.js';
+
+const SIDES = new Set(['left', 'right']);
+
+function checkJoints(j, at) {
+  if (j instanceof Float32Array || j instanceof Float64Array || (Array.isArray(j) && j.length === 3 * JOINT_COUNT && typeof j[0] === 'number')) {
+    if (j.length !== 3 * JOINT_COUNT) throw new TypeError(`${at}: joints needs ${3 * JOINT_COUNT} numbers, got ${j.length}`);
+    const out = [];
+    for (let i = 0; i < JOINT_COUNT; i++) {
+      const p = [j[3 * i], j[3 * i + 1], j[3 * i + 2]];
+      if (!p.every(Number.isFinite)) throw new TypeError(`${at}: joint ${i} is not finite`);
+      out.push(p);
+    }
+    return out;
+  }
+  if (!Array.isArray(j) || j.length !== JOINT_COUNT) throw new TypeError(`${at}: joints must be ${JOINT_COUNT} × [x, y, z] (or ${3 * JOINT_COUNT} numbers), got ${Array.isArray(j) ? `${j.length} entries` : typeof j}`);
+  return j.map((p, i) => {
+    if (!(p?.length === 3) || ![p[0], p[1], p[2]].every(Number.isFinite)) throw new TypeError(`${at}: joint ${i} must be [x, y, z] of finite numbers`);
+    return [+p[0], +p[1], +p[2]];
+  });
+}
+
+export function checkHand(h, at) {
+  if (!h || typeof h !== 'object') throw new TypeError(`${at}: a hand must be an object {handedness, score, joints}`);
+  const side = typeof h.handedness === 'string' ? h.handedness.toLowerCase() : h.handedness;
+  if (!SIDES.has(side)) throw new TypeError(`${at}: handedness must be "left" or "right", got ${JSON.stringify(h.handedness)}`);
+  const score = h.score ?? 1;
+  if (!(Number.isFinite(score) && score >= 0 && score <= 1)) throw new TypeError(`${at}: score must be in [0, 1], got ${h.score}`);
+  return { handedness: side, score, joints: checkJoints(h.joints, at) };
+}
+
+function medianStep(times) {
+  const d = [];
+  for (let i = 1; i < times.length; i++) if (times[i] > times[i - 1]) d.push(times[i] - times[i - 1]);
+  if (!d.length) return NaN;
+  d.sort((a, b) => a - b);
+  return d[d.length >> 1];
+}
+
+/**
+ * Frames (each `{time?, hands}`) → the core's joints document on a uniform grid at `fps`, and the
+ * absolute time of its frame 0. Frames with times are placed at round((time − t₀)·fps) (missing
+ * slots stay empty and are bridged by the fit); without times frame i is at i / fps.
+ */
+export function jointsDocument(frames, fps, what = 'fit') {
+  if (frames && !Array.isArray(frames) && Array.isArray(frames.frames)) {
+    fps ??= frames.fps;
+    frames = frames.frames;
+  }
+  if (!Array.isArray(frames)) throw new TypeError(`${what}: frames must be an array of {time, hands} (or a joints document {fps, frames})`);
+  const timed = frames.length > 0 && frames.every((f) => Number.isFinite(f?.time));
+  if (!timed && frames.some((f) => f?.time !== undefined)) throw new TypeError(`${what}: give every frame a finite time (seconds), or none and an fps`);
+  if (timed) {
+    for (let i = 1; i < frames.length; i++) {
+      if (!(frames[i].time >= frames[i - 1].time)) throw new TypeError(`${what}: frame times must not decrease (frame ${i}: ${frames[i].time} after ${frames[i - 1].time})`);
+    }
+  }
+  if (fps === undefined) {
+    if (!timed) throw new TypeError(`${what}: frames without times need { fps }`);
+    fps = 1 / medianStep(frames.map((f) => f.time));
+    if (!Number.isFinite(fps)) throw new TypeError(`${what}: cannot tell the frame rate from the frame times; pass { fps }`);
+  }
+  if (!(Number.isFinite(fps) && fps > 0)) throw new RangeError(`${what}: fps must be a positive number, got ${fps}`);
+  const t0 = timed ? frames[0].time : 0;
+  const out = [];
+  frames.forEach((f, i) => {
+    if (!f || !Array.isArray(f.hands)) throw new TypeError(`${what}: frame ${i} must be {hands: [...]}`);
+    const slot = timed ? Math.round((f.time - t0) * fps) : i;
+    while (out.length <= slot) out.push({ hands: [] });
+    out[slot] = { hands: f.hands.map((h, k) => checkHand(h, `${what}: frame ${i}, hand ${k}`)) };
+  });
+  return { doc: { fps, frames: out }, timeOffset: t0 };
+}

@@ -1,0 +1,114 @@
+// fourier-hand-flow: createStream() — a live HandStream that keeps the last seconds of frames,
+// refits them on every push and samples a lead past the newest frame.
+import { MAX_LEAD, ready } from './core.js';
+import { checkHand } from './frames.js';
+import { fitNow, loadFlowModels } from './fit.js';
+
+/**
+ * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
+ * them, and samples `lead` seconds past the newest frame (the flow's Fourier extrapolation) to
+ * hide the pipeline's latency. `method`: "lpf" or "learned" (the joint flow network refines
+ * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
+ */
+export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, models } = {}) {
+  ready('createStream');
+  if (method !== 'lpf' && method !== 'learned' && method !== 'full') throw new TypeError(`createStream: method must be "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
+  if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
+  if (method !== 'lpf') await loadFlowModels({ ...models, shape: method === 'full' });
+  return new HandStream({ span, lead, method, fps });
+}
+
+function checkLead(lead) {
+  if (!(Number.isFinite(lead) && lead >= 0 && lead <= MAX_LEAD)) throw new RangeError(`lead must be in [0, ${MAX_LEAD}] s (the flow extrapolates at most ${MAX_LEAD} s), got ${lead}`);
+  return lead;
+}
+
+export class HandStream {
+  #frames = [];
+  #flow = null;
+  #opts;
+  #lead;
+  /** Milliseconds the last refit took. */
+  fitMs = 0;
+  /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
+  fitError = null;
+
+  /** @internal use createStream(). */
+  constructor({ span, lead, method, fps }) {
+    this.#opts = { span, method, fps };
+    this.#lead = checkLead(lead);
+  }
+
+  get lead() { return this.#lead; }
+  set lead(v) { this.#lead = checkLead(v); }
+  get window() { return this.#opts.span; }
+  get method() { return this.#opts.method; }
+  /** The current flow (null until two frames with a hand), replaced by every push. */
+  get flow() { return this.#flow; }
+  /** The frames in the window. */
+  get frames() { return this.#frames.slice(); }
+  get lastFrameTime() { return this.#frames.length ? this.#frames[this.#frames.length - 1].time : null; }
+
+  /** Adds a frame {time, hands} (times must increase) and refits the window. Returns the flow or null. */
+  push(frame) {
+    if (!frame || !Number.isFinite(frame.time)) throw new TypeError('push: a frame needs a finite time (seconds)');
+    const last = this.lastFrameTime;
+    if (last !== null && !(frame.time > last)) throw new RangeError(`push: frame times must increase (${frame.time} after ${last})`);
+    if (!Array.isArray(frame.hands)) throw new TypeError('push: a frame needs hands: [...]');
+    this.#frames.push({ time: frame.time, hands: frame.hands.map((h, k) => checkHand(h, `push: hand ${k}`)) });
+    while (this.#frames.length > 2 && frame.time - this.#frames[0].time > this.#opts.span) this.#frames.shift();
+    return this.refit();
+  }
+
+  /** Refits the window now (push() does it). */
+  refit() {
+    const t0 = performance.now();
+    const old = this.#flow;
+    try {
+      this.#flow = this.#frames.some((f) => f.hands.length) && this.#frames.length >= 2 ? fitNow(this.#frames, { method: this.#opts.method, fps: this.#opts.fps }, 'stream') : null;
+      this.fitError = null;
+    } catch (e) {
+      this.#flow = null;
+      this.fitError = e.message;
+    }
+    old?.free();
+    this.fitMs = performance.now() - t0;
+    return this.#flow;
+  }
+
+  /** The time the stream shows at `now`: min(now, newest frame + lead); newest + lead without `now`. */
+  evalTime(now) {
+    const last = this.lastFrameTime;
+    if (last === null) return null;
+    return now === undefined ? last + this.#lead : Math.min(now, last + this.#lead);
+  }
+
+  /** The hands at evalTime(now): {time, hands: [{track, handedness, joints}]}. */
+  sample(now) {
+    const t = this.evalTime(now);
+    return { time: t, hands: this.#flow && t !== null ? this.#flow.sample(t) : [] };
+  }
+
+  joints(now, track = 0) { return this.#call('joints', now, track); }
+  positions(now, track = 0) { return this.#call('positions', now, track); }
+  normals(now, track = 0) { return this.#call('normals', now, track); }
+  mesh(now, track = 0) { return this.#call('mesh', now, track); }
+  boneMatrices(now, track = 0) { return this.#call('boneMatrices', now, track); }
+  bindDisplacements(now, track = 0) { return this.#call('bindDisplacements', now, track); }
+
+  #call(name, now, track) {
+    const t = this.evalTime(now);
+    return this.#flow && t !== null ? this.#flow[name](t, track) : null;
+  }
+
+  /** Forgets every frame. */
+  reset() {
+    this.#frames = [];
+    this.#flow?.free();
+    this.#flow = null;
+  }
+
+  free() {
+    this.reset();
+  }
+}

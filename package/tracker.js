@@ -1,0 +1,160 @@
+// fourier-hand-flow: createTracker() — Ψ (MediaPipe's palm + landmark models in tract/wasm) on
+// frames from videos, images, canvases, VideoFrames or RGBA bytes; in a module worker (worker.js)
+// in browsers, on the calling thread in Node.
+import { isNode, loadBytes, modelUrl, needsFull, toUrl, wasm, wasmModule, wasmSource } from './core.js';
+import { handsFromTracker, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
+
+function sourceSize(src) {
+  if (typeof HTMLVideoElement !== 'undefined' && src instanceof HTMLVideoElement) return [src.videoWidth, src.videoHeight];
+  if (typeof HTMLImageElement !== 'undefined' && src instanceof HTMLImageElement) return [src.naturalWidth, src.naturalHeight];
+  if (typeof VideoFrame !== 'undefined' && src instanceof VideoFrame) return [src.displayWidth, src.displayHeight];
+  return [src.width, src.height];
+}
+
+function isRgba(src) {
+  return src && typeof src === 'object' && Number.isInteger(src.width) && Number.isInteger(src.height) && src.data && ArrayBuffer.isView(src.data) && !(typeof HTMLCanvasElement !== 'undefined' && src instanceof HTMLCanvasElement);
+}
+
+function frameTime(src, time) {
+  if (time !== undefined) {
+    if (!Number.isFinite(time)) throw new TypeError(`process: time must be a finite number of seconds, got ${time}`);
+    return time;
+  }
+  if (typeof VideoFrame !== 'undefined' && src instanceof VideoFrame && Number.isFinite(src.timestamp)) return src.timestamp / 1e6;
+  return performance.now() / 1000;
+}
+
+function checkRgba(src) {
+  const { width, height, data } = src;
+  if (!(width > 0 && height > 0)) throw new TypeError(`process: the frame has no size (${width}×${height})`);
+  if (data.length !== 4 * width * height) throw new TypeError(`process: ${width}×${height} RGBA needs ${4 * width * height} bytes, got ${data.length}`);
+  return data instanceof Uint8Array || data instanceof Uint8ClampedArray ? data : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+}
+
+class Tracker {
+  #tracker;
+  #opts;
+  #canvas = {};
+  constructor(tracker, opts) {
+    this.#tracker = tracker;
+    this.#opts = opts;
+  }
+  get inWorker() { return false; }
+  get options() { return this.#opts; }
+
+  async process(source, { time } = {}) {
+    return this.processSync(source, { time });
+  }
+
+  /** The same, synchronously (main thread / Node only). */
+  processSync(source, { time } = {}) {
+    if (!this.#tracker) throw new Error('tracker: used after close()');
+    const t = frameTime(source, time);
+    let width;
+    let height;
+    let data;
+    if (isRgba(source)) {
+      ({ width, height } = source);
+      data = checkRgba(source);
+    } else {
+      if (typeof OffscreenCanvas === 'undefined' && typeof document === 'undefined') throw new TypeError('process: in Node pass ImageData-like {width, height, data} (RGBA bytes)');
+      const [w, h] = sourceSize(source);
+      if (!(w > 0 && h > 0)) throw new TypeError('process: the source has no pixels yet (a video before its first frame?)');
+      ({ width, height } = scaledSize(w, h, this.#opts.maxSide));
+      data = pixelsOf(source, width, height, this.#canvas);
+    }
+    const t0 = performance.now();
+    const hands = handsFromTracker(this.#tracker.processRgba(width, height, data));
+    const ms = performance.now() - t0;
+    const runs = this.#tracker.lastRuns();
+    return { time: t, width, height, hands, ms, runs: [runs[0], runs[1]] };
+  }
+
+  async reset() {
+    this.#tracker?.reset();
+  }
+
+  close() {
+    this.#tracker?.free();
+    this.#tracker = null;
+  }
+}
+
+class WorkerTracker {
+  #rpc;
+  #opts;
+  constructor(worker, opts) {
+    this.#rpc = new WorkerClient(worker, {
+      failure: (message) => new Error(`the tracker worker failed: ${message || 'its script (worker.js, next to index.js) could not be loaded or run'}`),
+      afterClose: () => new Error('tracker: used after close()'),
+    });
+    this.#opts = opts;
+  }
+  get inWorker() { return true; }
+  get options() { return this.#opts; }
+  /** Frames sent and not answered yet. */
+  get pending() { return this.#rpc.pending; }
+
+  call(msg, transfer = []) {
+    return this.#rpc.call(msg, transfer);
+  }
+
+  async process(source, { time } = {}) {
+    const t = frameTime(source, time);
+    if (isRgba(source)) {
+      const data = new Uint8Array(checkRgba(source)); // a copy: the caller's buffer stays usable
+      return this.call({ type: 'frame', time: t, width: source.width, height: source.height, data }, [data.buffer]);
+    }
+    const [w, h] = sourceSize(source);
+    if (!(w > 0 && h > 0)) throw new TypeError('process: the source has no pixels yet (a video before its first frame?)');
+    const { width, height } = scaledSize(w, h, this.#opts.maxSide);
+    const opts = width === w && height === h ? {} : { resizeWidth: width, resizeHeight: height, resizeQuality: 'medium' };
+    const bitmap = await createImageBitmap(source, opts);
+    return this.call({ type: 'frame', time: t, bitmap }, [bitmap]);
+  }
+
+  reset() {
+    return this.call({ type: 'reset' });
+  }
+
+  close() {
+    this.#rpc.close(new Error('tracker: closed'));
+  }
+}
+
+/**
+ * The per-frame hand estimator Ψ (MediaPipe's palm + landmark models in wasm). `model`: "full"
+ * (default) or "lite"; `mirrored`: the frames are a selfie view; `maxHands` (2); `staticMode`:
+ * detect palms on every frame (photos); `maxSide`: frames are scaled down to this longest side
+ * (1280); `worker`: run in a module worker (default in browsers; Node has none); `models`:
+ * {palm, landmark} sources instead of the package's. Resolves once the models are loaded.
+ */
+export async function createTracker(options = {}) {
+  needsFull('createTracker');
+  const opts = trackerOptions(options);
+  const useWorker = (options.worker ?? true) && !isNode && typeof Worker !== 'undefined' && typeof OffscreenCanvas !== 'undefined';
+  const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
+  const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
+  if (!useWorker) {
+    const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model'), loadBytes(landmarkSrc, 'landmark model')]);
+    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery), opts);
+  }
+  // URLs go to the worker (it fetches the models itself); bytes and Responses are read here
+  const asMessage = async (src, what) => (src instanceof URL || typeof src === 'string' ? toUrl(src).href : loadBytes(src, what));
+  const base = { type: 'init', palm: await asMessage(palmSrc, 'palm model'), landmark: await asMessage(landmarkSrc, 'landmark model'), options: opts };
+  const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
+  const tracker = new WorkerTracker(worker, opts);
+  try {
+    try {
+      await tracker.call({ ...base, module: wasmModule });
+    } catch (e) {
+      // a browser that cannot post a WebAssembly.Module compiles the build itself
+      if (!(e instanceof DOMException) || !wasmSource) throw e;
+      await tracker.call({ ...base, wasm: wasmSource });
+    }
+  } catch (e) {
+    tracker.close();
+    throw e;
+  }
+  return tracker;
+}
