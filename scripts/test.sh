@@ -42,6 +42,11 @@ fi
 stage "build the npm package (pkg/: SIMD and non-SIMD wasm, models)"
 WASM_PROFILE=wasm-dev bash scripts/build-package.sh
 
+# house rule: the package's types (pkg/index.d.ts and the wasm-bindgen declarations it imports)
+# under tsc --strict, through a client that uses every part of the API (tests/types/client.ts)
+stage "tsc --strict -p tests/types (the npm package's types)"
+node_modules/.bin/tsc -p tests/types
+
 # both JS suites run even when the first fails, so one run shows every failure
 failed=()
 stage "node --test tests/node/ (wasm API and npm package in Node)"
