@@ -30,6 +30,7 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
         let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
         eprintln!("{name}: learned / LPF root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm());
         assert!(rel <= 1.0, "{name}: the shipped joint flow is {rel:.3}× LPF root-relative");
-        assert!(abs <= 1.02, "{name}: the shipped joint flow is {abs:.3}× LPF absolute");
+        // the global translation is the WLS fit's (joint_flow::Translation::Fit): never worse than LPF
+        assert!(abs <= 1.0, "{name}: the shipped joint flow is {abs:.3}× LPF absolute");
     }
 }

@@ -433,7 +433,8 @@ fn run(cli: Cli) -> AnyResult<()> {
                 t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
             }
             let net = learn_cli::joint_flow_net(&joint_flow)?;
-            print!("{}", learn_cli::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps)?);
+            let own = learn_cli::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
+            print!("{}", learn_cli::real_pixels(&photos, &mut reference, &mut tracker, &net, &own, clips, frames, fps)?);
         }
         #[cfg(feature = "psi")]
         Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
@@ -460,7 +461,8 @@ fn run(cli: Cli) -> AnyResult<()> {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn_cli::joint_flow_net(&joint_flow)?;
             if ood {
-                print!("{}", learn_cli::ood_table(&noise, &net, sequences, frames)?);
+                let own = learn_cli::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
+                print!("{}", learn_cli::ood_table(&noise, &net, &own, sequences, frames)?);
                 return Ok(());
             }
             let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
@@ -776,31 +778,42 @@ mod learn_cli {
         ]
     }
 
-    pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
+    /// `net`: the shipped network (translation from the WLS fit); `own`: the same network keeping its
+    /// own translation, for the comparison row.
+    pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
         let mut s = String::new();
         writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
         writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
         for (name, sc) in ood_scenarios() {
             let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
             let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
-            for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+            let [_, _, lrn_own] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(own))?;
+            for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("learned, the network's own translation", &lrn_own)] {
                 let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
                 writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
             }
-            eprintln!("[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm(), lrn.mpjpe_rel_mm(), lrn.mpjpe_abs_mm());
+            eprintln!(
+                "[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm (own translation {:.2} / {:.2})",
+                lpf.mpjpe_rel_mm(),
+                lpf.mpjpe_abs_mm(),
+                lrn.mpjpe_rel_mm(),
+                lrn.mpjpe_abs_mm(),
+                lrn_own.mpjpe_rel_mm(),
+                lrn_own.mpjpe_abs_mm()
+            );
         }
         Ok(s)
     }
 
     /// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
-    pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, tracker: &mut HandTracker, net: &dyn WindowRefiner, clips: u64, frames: usize, fps: f64) -> AnyResult<String> {
+    pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, tracker: &mut HandTracker, net: &dyn WindowRefiner, own: &dyn WindowRefiner, clips: u64, frames: usize, fps: f64) -> AnyResult<String> {
         use fourier_hand_flow::dataset::real_pixels::{error_spectrum, intrinsics, make_clip, project, Errors2d, Warp};
         use fourier_hand_flow::dataset::{flow_predictions, raw_predictions};
         use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
         use fourier_hand_flow::HandFlow;
         let mut made = Vec::new();
-        let mut errs: [Errors2d; 3] = Default::default();
-        let mut depths: Vec<(f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned
+        let mut errs: [Errors2d; 4] = Default::default();
+        let mut depths: Vec<(f32, f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned, learned (own translation)
         let median = |mut v: Vec<f32>| {
             v.sort_by(f32::total_cmp);
             v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
@@ -824,17 +837,20 @@ mod learn_cli {
                 let opts = FitOptions::default();
                 let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, &opts)?, clip.side, frames);
                 let lrn = flow_predictions(&HandFlow::fit(&seq, &opts, Some(net))?, clip.side, frames);
-                for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
+                let lrn_own = flow_predictions(&HandFlow::fit(&seq, &opts, Some(own))?, clip.side, frames);
+                for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn, &lrn_own]) {
                     e.add(&project(&k, pred), &clip.truth);
                 }
                 let wrist = |p: &[Option<Joints>]| median(p.iter().flatten().map(|j| j[0].z).collect());
-                depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn)));
+                depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn), wrist(&lrn_own)));
+                let d = depths.last().unwrap();
                 eprintln!(
-                    "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2})",
+                    "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2}, own translation {:.2})",
                     path.file_name().unwrap_or_default().to_string_lossy(),
-                    depths.last().unwrap().0,
-                    depths.last().unwrap().1,
-                    depths.last().unwrap().2
+                    d.0,
+                    d.1,
+                    d.2,
+                    d.3
                 );
                 made.push(clip);
             }
@@ -855,11 +871,18 @@ mod learn_cli {
         }
         writeln!(s, "\n| method | 2D error (px) | 2D accel. error (px/frame²) | error / raw | accel. / raw |")?;
         writeln!(s, "|---|---:|---:|---:|---:|")?;
-        for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)"].iter().zip(&errs) {
+        for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)", "learned, the network's own translation"].iter().zip(&errs) {
             writeln!(s, "| {name} | {:.2} | {:.3} | {:.2}× | {:.2}× |", e.px(), e.accel(), e.px() / errs[0].px(), e.accel() / errs[0].accel())?;
         }
-        let mean = |f: fn(&(f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
-        writeln!(s, "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m.", mean(|d| d.0), mean(|d| d.1), mean(|d| d.2))?;
+        let mean = |f: fn(&(f32, f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
+        writeln!(
+            s,
+            "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m, learned with its own translation {:.3} m.",
+            mean(|d| d.0),
+            mean(|d| d.1),
+            mean(|d| d.2),
+            mean(|d| d.3)
+        )?;
         Ok(s)
     }
 
