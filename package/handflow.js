@@ -46,6 +46,14 @@ export class HandFlow {
     return [inner, t - this.#offset, trackIndex(inner, track)];
   }
 
+  /** The wasm HandFlow's `name`(t − timeOffset, track index): a Float32Array, or null when the hand is absent. */
+  #take(name, t, track) {
+    const [f, tt, i] = this.#at(t, track);
+    if (i < 0) return null;
+    const out = f[name](tt, i);
+    return out.length ? out : null;
+  }
+
   /** The wasm HandFlow (for wasm.Renderer#setFlow); its times are t − timeOffset. */
   get raw() { return this.#live(); }
   /** Absolute time of the flow's own t = 0. */
@@ -73,34 +81,23 @@ export class HandFlow {
 
   /** 21 joints (63 floats, metres, camera frame) at t. */
   joints(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const j = f.jointPositions(tt, i);
-    return j.length ? j : null;
+    return this.#take('jointPositions', t, track);
   }
 
   /** Skinned vertex positions (3·V floats) at t, with shape flow where the flow has it. */
   positions(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const p = f.meshPositions(tt, i);
-    return p.length ? p : null;
+    return this.#take('meshPositions', t, track);
   }
 
   /** Unit vertex normals (3·V floats) at t. */
   normals(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const n = f.meshNormals(tt, i);
-    return n.length ? n : null;
+    return this.#take('meshNormals', t, track);
   }
 
   /** Positions and normals from one skinning pass: {positions, normals}. */
   mesh(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const m = f.mesh(tt, i);
-    if (!m.length) return null;
+    const m = this.#take('mesh', t, track);
+    if (!m) return null;
     const half = m.length / 2;
     return { positions: m.subarray(0, half), normals: m.subarray(half) };
   }
@@ -111,10 +108,7 @@ export class HandFlow {
    * without shape flow. Feed a three.js SkinnedMesh whose bind matrix and bone inverses are identity.
    */
   boneMatrices(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const m = f.boneMatrices(tt, i);
-    return m.length ? m : null;
+    return this.#take('boneMatrices', t, track);
   }
 
   /**
@@ -123,10 +117,7 @@ export class HandFlow {
    * every frame for the full hand (zeros for flows without shape flow); null when the hand is absent.
    */
   bindDisplacements(t, track = 0) {
-    const [f, tt, i] = this.#at(t, track);
-    if (i < 0) return null;
-    const d = f.bindDisplacements(tt, i);
-    return d.length ? d : null;
+    return this.#take('bindDisplacements', t, track);
   }
 
   /** Every hand present at t: [{track, handedness, joints}]. */
