@@ -38,13 +38,13 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   if (method !== 'lpf' && (stride !== undefined || harmonics !== undefined)) {
     throw new TypeError(`${what}: stride and harmonics are for method "lpf" (the networks are trained for stride 3, 6 harmonics)`);
   }
-  const { doc, timeOffset } = jointsDocument(frames, fps, what);
+  const { doc, timeOffset, merged } = jointsDocument(frames, fps, what);
   const text = JSON.stringify(doc);
   let inner;
   if (method === 'lpf') inner = wasm.HandFlow.fitJoints(text, stride, harmonics);
   else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow);
   else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow);
-  return new HandFlow(inner, timeOffset);
+  return new HandFlow(inner, timeOffset, merged);
 }
 
 /**

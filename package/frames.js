@@ -39,10 +39,18 @@ function medianStep(times) {
   return d[d.length >> 1];
 }
 
+/** The core's frame-rate range (joints_json.rs MIN_FPS / MAX_FPS). */
+export const MIN_FPS = 0.001;
+export const MAX_FPS = 10_000;
+/** At most this many grid slots (frames and the gaps between them) in one fit: 9.3 h at 30 fps. */
+export const MAX_SLOTS = 1_000_000;
+
 /**
- * Frames (each `{time?, hands}`) → the core's joints document on a uniform grid at `fps`, and the
- * absolute time of its frame 0. Frames with times are placed at round((time − t₀)·fps) (missing
- * slots stay empty and are bridged by the fit); without times frame i is at i / fps.
+ * Frames (each `{time?, hands}`) → the core's joints document on a uniform grid at `fps`, the
+ * absolute time of its frame 0, and how many frames were merged into a slot another frame already
+ * had (`merged`). Frames with times are placed at round((time − t₀)·fps) (missing slots stay empty
+ * and are bridged by the fit); without times frame i is at i / fps. Two frames in one slot keep,
+ * per side, the hand with the higher score (as the core does for two hands of one side in a frame).
  */
 export function jointsDocument(frames, fps, what = 'fit') {
   if (frames && !Array.isArray(frames) && Array.isArray(frames.frames)) {
@@ -62,14 +70,32 @@ export function jointsDocument(frames, fps, what = 'fit') {
     fps = 1 / medianStep(frames.map((f) => f.time));
     if (!Number.isFinite(fps)) throw new TypeError(`${what}: cannot tell the frame rate from the frame times; pass { fps }`);
   }
-  if (!(Number.isFinite(fps) && fps > 0)) throw new RangeError(`${what}: fps must be a positive number, got ${fps}`);
+  if (!(Number.isFinite(fps) && fps >= MIN_FPS && fps <= MAX_FPS)) {
+    throw new RangeError(`${what}: fps must be ${MIN_FPS} to ${MAX_FPS} frames per second, got ${fps}${timed ? ' (from the frame times)' : ''}`);
+  }
   const t0 = timed ? frames[0].time : 0;
-  const out = [];
+  const slots = timed ? Math.round((frames[frames.length - 1].time - t0) * fps) + 1 : frames.length;
+  if (!(slots <= MAX_SLOTS)) {
+    throw new RangeError(`${what}: ${frames.length} frames over ${timed ? (frames[frames.length - 1].time - t0).toFixed(3) : '?'} s at ${fps} fps make ${slots} grid slots, more than ${MAX_SLOTS}; fit shorter pieces or pass a lower { fps }`);
+  }
+  const out = Array.from({ length: slots }, () => null);
+  let merged = 0;
   frames.forEach((f, i) => {
     if (!f || !Array.isArray(f.hands)) throw new TypeError(`${what}: frame ${i} must be {hands: [...]}`);
     const slot = timed ? Math.round((f.time - t0) * fps) : i;
-    while (out.length <= slot) out.push({ hands: [] });
-    out[slot] = { hands: f.hands.map((h, k) => checkHand(h, `${what}: frame ${i}, hand ${k}`)) };
+    const hands = f.hands.map((h, k) => checkHand(h, `${what}: frame ${i}, hand ${k}`));
+    if (out[slot] === null) {
+      out[slot] = { hands };
+      return;
+    }
+    merged++;
+    const bySide = new Map();
+    for (const h of [...out[slot].hands, ...hands]) {
+      const had = bySide.get(h.handedness);
+      if (!had || h.score > had.score) bySide.set(h.handedness, h);
+    }
+    out[slot] = { hands: [...bySide.values()] };
   });
-  return { doc: { fps, frames: out }, timeOffset: t0 };
+  for (let i = 0; i < slots; i++) out[i] ??= { hands: [] };
+  return { doc: { fps, frames: out }, timeOffset: t0, merged };
 }

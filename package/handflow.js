@@ -19,13 +19,21 @@ function trackIndex(flow, track) {
 export class HandFlow {
   #inner;
   #offset;
+  #merged;
 
   /** @internal Wraps a wasm HandFlow (use fit() or HandFlow.fromJSON()). */
-  constructor(inner, timeOffset = 0) {
+  constructor(inner, timeOffset = 0, mergedFrames = 0) {
     if (!(inner instanceof wasm.HandFlow)) throw new TypeError('HandFlow: use fit() or HandFlow.fromJSON()');
     this.#inner = inner;
     this.#offset = timeOffset;
+    this.#merged = mergedFrames;
   }
+
+  /**
+   * Input frames that landed on a grid slot another frame already had (times closer than 1 / fps)
+   * and were merged into it, keeping the higher-scored hand per side; 0 for a flow read from JSON.
+   */
+  get mergedFrames() { return this.#merged; }
 
   /** Reads a HandFlow document (string or object, as written by toJSON()). */
   static fromJSON(doc) {

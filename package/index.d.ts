@@ -239,6 +239,8 @@ export class HandFlow {
   /** The wasm HandFlow (e.g. for wasm.Renderer#setFlow); its times are t − timeOffset. */
   readonly raw: WasmApi.HandFlow;
   readonly timeOffset: number;
+  /** Input frames merged into a grid slot another frame already had (closer than 1 / fps; the higher-scored hand per side kept). */
+  readonly mergedFrames: number;
   readonly startTime: number;
   readonly endTime: number;
   readonly duration: number;

@@ -452,10 +452,30 @@ test('fit refuses bad frames with clear Errors', async () => {
     ['a bad score', { fps: 30, frames: [{ hands: [{ ...hand, score: 2 }] }] }, {}, /score must be in \[0, 1\]/],
     ['one frame', { fps: 30, frames: [{ hands: [hand] }] }, {}, /frame/i],
     ['harmonics with learned', sample, { method: 'learned', harmonics: 4 }, /stride and harmonics are for method "lpf"/],
+    // a grid the size of the times' span: frames 0.1 ms apart (fps 10⁴), then one 200 s later, would be 2,000,001 slots
+    ['a huge grid', [0, 1e-4, 2e-4, 200].map((time) => ({ time, hands: [hand] })), { fps: 1e4 }, /2000001 grid slots, more than 1000000/],
+    ['fps from µs-apart times', [0, 1e-5, 2e-5, 20].map((time) => ({ time, hands: [hand] })), {}, /fps must be 0\.001 to 10000 .*from the frame times/],
+    ['fps out of range', { fps: 1e5, frames: [{ hands: [hand] }, { hands: [hand] }] }, {}, /fps must be 0\.001 to 10000/],
+    ['fps too low', [{ time: 0, hands: [hand] }, { time: 5000, hands: [hand] }], {}, /fps must be 0\.001 to 10000 .*from the frame times/],
   ];
   for (const [what, frames, opts, pattern] of cases) {
     await assert.rejects(fit(frames, opts), (e) => e instanceof Error && pattern.test(e.message), what);
   }
+  // frames closer than 1 / fps share a slot: per side the higher-scored hand is kept, and the flow says how many merged
+  const base = sample.frames.slice(0, 30).map((f, i) => ({ time: i / 30, hands: f.hands }));
+  const right = (f) => f.hands.find((h) => h.handedness === 'right');
+  const off = { ...right(base[10]), score: 0.2, joints: right(base[10]).joints.map(([x, y, z]) => [x + 0.5, y, z]) };
+  const dup = [...base.slice(0, 11), { time: 10 / 30 + 0.001, hands: [off] }, ...base.slice(11)];
+  const clean = await fit(base, { fps: 30 });
+  const merged = await fit(dup, { fps: 30 });
+  assert.equal(clean.mergedFrames, 0);
+  assert.equal(merged.mergedFrames, 1, 'one frame merged into an occupied slot');
+  const near = (a, b) => a.every((v, i) => Math.abs(v - b[i]) < 1e-5);
+  assert.ok(near(merged.joints(10 / 30, 'right'), clean.joints(10 / 30, 'right')), 'the lower-scored duplicate did not replace the hand');
+  const better = [...base.slice(0, 11), { time: 10 / 30 + 0.001, hands: [{ ...off, score: 1 }] }, ...base.slice(11)];
+  const replaced = await fit(better, { fps: 30 });
+  assert.ok(!near(replaced.joints(10 / 30, 'right'), clean.joints(10 / 30, 'right')), 'a higher-scored duplicate replaces it');
+  for (const x of [clean, merged, replaced]) x.free();
   // Float32Array(63) joints are accepted
   const flat = { fps: 30, frames: sample.frames.slice(0, 30).map((f) => ({ hands: f.hands.map((h) => ({ ...h, joints: Float32Array.from(h.joints.flat()) })) })) };
   const f = await fit(flat);

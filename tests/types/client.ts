@@ -36,6 +36,7 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   const bones = flow.boneMatrices(t, 0);
   if (bones && bones.length !== 16 * BONE_COUNT) throw new Error('bones');
   if (joints && joints.length !== 3 * JOINT_COUNT) throw new Error('joints');
+  if (flow.mergedFrames > 0) console.warn(`${flow.mergedFrames} frames shared a slot`);
   const copy = HandFlow.fromJSON(JSON.stringify(flow));
   copy.free();
   flow.free();
