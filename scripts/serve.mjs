@@ -24,43 +24,82 @@ const MIME = {
   '.map': 'application/json; charset=utf-8',
 };
 
+/** Headers on every answer: no MIME sniffing (a .txt is never run as script). */
+const COMMON = { 'X-Content-Type-Options': 'nosniff' };
+
 function send(res, status, body, headers = {}) {
-  res.writeHead(status, { 'Content-Type': 'text/plain; charset=utf-8', ...headers });
+  if (res.headersSent) return res.destroy();
+  res.writeHead(status, { 'Content-Type': 'text/plain; charset=utf-8', ...COMMON, ...headers });
   res.end(body);
 }
 
-/** Request handler serving files under `root`. */
-export function handler(root = ROOT) {
-  return (req, res) => {
-    if (req.method !== 'GET' && req.method !== 'HEAD') {
-      return send(res, 405, 'method not allowed\n', { Allow: 'GET, HEAD' });
-    }
-    let rel;
+/** Host names a loopback dev server answers to (DNS rebinding: another name pointing here is refused). */
+function loopbackHost(header, extra) {
+  if (typeof header !== 'string' || header === '') return false;
+  let name;
+  try {
+    name = new URL(`http://${header}`).hostname.toLowerCase();
+  } catch {
+    return false;
+  }
+  return name === 'localhost' || name.endsWith('.localhost') || name === '127.0.0.1' || name === '[::1]' || extra.has(name);
+}
+
+/**
+ * Request handler serving files under `root`: GET and HEAD only; paths with a NUL byte are 400;
+ * a path (or a symlink in it) that resolves outside the root is 403; a Host header that is not a
+ * loopback name (or one of `hosts`) is 403; any other failure answers 500 and the server goes on.
+ */
+export function handler(root = ROOT, { hosts = [] } = {}) {
+  const extra = new Set(hosts.map((h) => h.toLowerCase()));
+  let realRoot = null;
+  const rootReal = () => (realRoot ??= fs.promises.realpath(root));
+  return async (req, res) => {
     try {
-      rel = decodeURIComponent(new URL(req.url, 'http://localhost').pathname);
-    } catch {
-      return send(res, 400, 'bad request\n');
-    }
-    let file = path.join(root, path.normalize(rel));
-    if (file !== root && !file.startsWith(root + path.sep)) {
-      return send(res, 403, 'forbidden\n');
-    }
-    fs.stat(file, (err, st) => {
-      if (!err && st.isDirectory()) {
-        file = path.join(file, 'index.html');
-        return fs.stat(file, (err2, st2) => (err2 ? send(res, 404, 'not found\n') : stream(file, st2)));
+      if (!loopbackHost(req.headers.host, extra)) return send(res, 403, 'forbidden host\n');
+      if (req.method !== 'GET' && req.method !== 'HEAD') {
+        return send(res, 405, 'method not allowed\n', { Allow: 'GET, HEAD' });
       }
-      if (err || !st.isFile()) return send(res, 404, 'not found\n');
-      stream(file, st);
-    });
-    function stream(f, st) {
+      let rel;
+      try {
+        rel = decodeURIComponent(new URL(req.url, 'http://localhost').pathname);
+      } catch {
+        return send(res, 400, 'bad request\n');
+      }
+      if (rel.includes('\0')) return send(res, 400, 'bad request\n');
+      const base = await rootReal();
+      let file = path.join(base, path.normalize(rel));
+      if (file !== base && !file.startsWith(base + path.sep)) return send(res, 403, 'forbidden\n');
+      let real;
+      try {
+        real = await fs.promises.realpath(file);
+      } catch {
+        return send(res, 404, 'not found\n');
+      }
+      // a symlink inside the root may point out of it
+      const inside = (p) => p === base || p.startsWith(base + path.sep);
+      if (!inside(real)) return send(res, 403, 'forbidden\n');
+      let st = await fs.promises.stat(real);
+      if (st.isDirectory()) {
+        try {
+          real = await fs.promises.realpath(path.join(real, 'index.html'));
+          st = await fs.promises.stat(real);
+        } catch {
+          return send(res, 404, 'not found\n');
+        }
+        if (!inside(real)) return send(res, 403, 'forbidden\n');
+      }
+      if (!st.isFile()) return send(res, 404, 'not found\n');
       res.writeHead(200, {
-        'Content-Type': MIME[path.extname(f).toLowerCase()] ?? 'application/octet-stream',
+        'Content-Type': MIME[path.extname(real).toLowerCase()] ?? 'application/octet-stream',
         'Content-Length': st.size,
         'Cache-Control': 'no-cache',
+        ...COMMON,
       });
       if (req.method === 'HEAD') return res.end();
-      fs.createReadStream(f).on('error', () => res.destroy()).pipe(res);
+      fs.createReadStream(real).on('error', () => res.destroy()).pipe(res);
+    } catch (e) {
+      send(res, 500, `server error: ${e?.message ?? e}\n`);
     }
   };
 }
@@ -71,7 +110,7 @@ export function handler(root = ROOT) {
  * `http://127.0.0.1:${server.address().port}/`.
  */
 export function serve(port = 8080, { root = ROOT, host = '127.0.0.1' } = {}) {
-  const server = http.createServer(handler(root));
+  const server = http.createServer(handler(root, { hosts: [host] }));
   server.ready = new Promise((resolve, reject) => {
     server.once('error', reject);
     server.once('listening', () => {
