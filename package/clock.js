@@ -54,11 +54,11 @@ export class DisplayClock {
     const bound = this.#newest + lead; // the flow's extrapolation horizon, never passed
     const limit = Math.min(now, bound); // nor is real time
     const before = this.#shown;
+    const dt = this.#at === null ? 0 : Math.max(0, now - this.#at);
     if (this.#shown === null || this.#spans.length === 0) {
       // nothing to steer from: start at the target
       this.#shown = Math.max(this.#shown ?? -Infinity, Math.min(now - this.target, limit));
     } else {
-      const dt = Math.max(0, now - this.#at);
       // proportional steering, clamped: behind the target → up to catchUp faster than real time
       // (a delay left from a slow start goes in a few seconds), ahead → up to slew slower
       const rate = 1 + Math.max(-slew, Math.min(catchUp, (now - this.target - this.#shown) / settle));
@@ -72,7 +72,6 @@ export class DisplayClock {
       }
       this.#shown = Math.max(this.#shown, Math.min(next, limit));
     }
-    const dt = this.#at === null ? 0 : now - this.#at;
     this.#at = now;
     this.delay = now - this.#shown;
     this.step = dt > 0 && before !== null ? (this.#shown - before) / dt : 1;

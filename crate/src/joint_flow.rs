@@ -79,27 +79,15 @@ impl JointFlowNet {
         self.translation = translation;
         self
     }
-
-    /// Whose translation it keeps.
-    #[must_use]
-    pub fn translation(&self) -> Translation {
-        self.translation
-    }
 }
 
-/// `out`'s change to the points' centroid against `init`, per coefficient (both point-major,
-/// `per_point` coefficients a point).
-fn centroid_shift(out: &[f32], init: &[f32], per_point: usize) -> Vec<f32> {
-    let points = out.len() / per_point;
-    (0..per_point)
-        .map(|k| (0..points).map(|p| out[p * per_point + k] - init[p * per_point + k]).sum::<f32>() / points as f32)
-        .collect()
-}
-
-/// Removes from `out` its change to the points' centroid against `init`: the centroid trajectory
-/// becomes `init`'s.
+/// Removes from `out` its change to the points' centroid against `init`, per coefficient (both
+/// point-major, `per_point` coefficients a point): the centroid trajectory becomes `init`'s.
 fn keep_centroid(out: &mut [f32], init: &[f32], per_point: usize) {
-    let shift = centroid_shift(out, init, per_point);
+    let points = out.len() / per_point;
+    let shift: Vec<f32> = (0..per_point)
+        .map(|k| (0..points).map(|p| out[p * per_point + k] - init[p * per_point + k]).sum::<f32>() / points as f32)
+        .collect();
     for (i, v) in out.iter_mut().enumerate() {
         *v -= shift[i % per_point];
     }
