@@ -99,3 +99,133 @@ fn synth_fit_export_glb() {
         assert!(err.starts_with("error: ") && err.contains(want) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn outputs_are_atomic_and_never_an_input() {
+    // an interrupted write leaves the old file or the whole new one: kill `fhf synth` the moment
+    // its output changes (a plain write truncates first and would be caught half-written)
+    let out = tmp("atomic.json");
+    let big = ["synth", "--seconds", "60", "--fps", "120", "--two-hands", "--out", out.to_str().unwrap()];
+    let mut caught = 0;
+    for attempt in 0..4 {
+        std::fs::write(&out, "old").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fhf")).args(big).stderr(std::process::Stdio::null()).spawn().unwrap();
+        let t0 = std::time::Instant::now();
+        loop {
+            let changed = std::fs::metadata(&out).map(|m| m.len() != 3).unwrap_or(true);
+            if changed || t0.elapsed().as_secs() > 120 {
+                child.kill().ok();
+                break;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        child.wait().unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        if text != "old" {
+            caught += 1;
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("attempt {attempt}: a half-written output ({} bytes): {e}", text.len()));
+            assert_eq!(v["frames"].as_array().unwrap().len(), 7201);
+        }
+    }
+    assert!(caught > 0, "the output never changed");
+    // an output that is an input, or two outputs that are one file: refused before anything runs
+    let joints = tmp("in.json");
+    let (code, _, err) = fhf(&["synth", "--seconds", "2", "--out", joints.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let before = std::fs::read(&joints).unwrap();
+    let same = joints.parent().unwrap().join(".").join("in.json");
+    for args in [
+        vec!["fit", "--joints", joints.to_str().unwrap(), "--out", same.to_str().unwrap()],
+        vec!["synth", "--out", joints.to_str().unwrap(), "--truth", same.to_str().unwrap()],
+    ] {
+        let (code, _, err) = fhf(&args);
+        assert_eq!(code, 1, "{args:?}");
+        assert!(err.contains("refusing to overwrite") || err.contains("are the same file"), "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read(&joints).unwrap(), before, "the input is intact");
+    // absurd numbers are errors, not overflow panics
+    let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", tmp("o2.json").to_str().unwrap(), "--stride", "18446744073709551615"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("not usable") && !err.contains("panicked"), "{err}");
+}
+
+/// ffmpeg, which `scripts/ensure-tools.sh` installs for the test suite.
+#[cfg(feature = "psi")]
+fn ffmpeg(args: &[&str]) {
+    let s = Command::new("ffmpeg").args(["-y", "-v", "error"]).args(args).status().expect("ffmpeg (apt-get install ffmpeg; scripts/ensure-tools.sh does)");
+    assert!(s.success(), "ffmpeg {args:?}");
+}
+
+#[cfg(feature = "psi")]
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[cfg(feature = "psi")]
+#[test]
+fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
+    let photo = root().join("tests/data/photos/nocurl.jpg");
+    let (up, stored, rotated) = (tmp("up.mp4"), tmp("stored.mp4"), tmp("rotated.mp4"));
+    ffmpeg(&["-loop", "1", "-i", photo.to_str().unwrap(), "-t", "1", "-r", "10", "-vf", "scale=320:-2", "-pix_fmt", "yuv420p", up.to_str().unwrap()]);
+    // a portrait phone video: pixels stored turned a quarter, a display rotation that turns them back
+    ffmpeg(&["-loop", "1", "-i", photo.to_str().unwrap(), "-t", "1", "-r", "10", "-vf", "scale=320:-2,transpose=1", "-pix_fmt", "yuv420p", stored.to_str().unwrap()]);
+    ffmpeg(&["-i", stored.to_str().unwrap(), "-c", "copy", "-metadata:s:v:0", "rotate=90", rotated.to_str().unwrap()]);
+    let track = |v: &PathBuf, name: &str| {
+        let out = tmp(name);
+        let (code, _, err) = fhf(&["track", "--video", v.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        v
+    };
+    let (a, b) = (track(&up, "up.json"), track(&rotated, "rotated.json"));
+    assert_eq!(a["fps"], 10.0);
+    assert_eq!(a["frames"].as_array().unwrap().len(), 10);
+    assert_eq!(b["frames"].as_array().unwrap().len(), 10);
+    let wrist = |v: &serde_json::Value, f: usize| -> Vec<f64> {
+        let h = &v["frames"][f]["hands"][0]["joints"][0];
+        (0..3).map(|k| h[k].as_f64().unwrap_or_else(|| panic!("frame {f}: no hand in {v}"))).collect()
+    };
+    for f in [0, 5, 9] {
+        let (p, q) = (wrist(&a, f), wrist(&b, f));
+        let d = p.iter().zip(&q).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 0.01, "frame {f}: the rotated video's wrist is {d} m off the upright one's");
+    }
+    // a truncated file: ffmpeg decodes part and stops on an error; that is an error, not a short clip
+    let whole = tmp("whole.mp4");
+    ffmpeg(&["-f", "lavfi", "-i", "testsrc2=size=320x240:rate=30", "-t", "3", "-pix_fmt", "yuv420p", "-movflags", "+faststart", whole.to_str().unwrap()]);
+    let bytes = std::fs::read(&whole).unwrap();
+    let cut = tmp("cut.mp4");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let (code, _, err) = fhf(&["track", "--video", cut.to_str().unwrap(), "--out", tmp("cut.json").to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("could not be decoded to the end"), "{err}");
+}
+
+#[cfg(feature = "psi")]
+#[test]
+fn track_frames_in_natural_order_keeping_unreadable_frames_as_empty() {
+    let dir = tmp("frames");
+    std::fs::create_dir_all(&dir).unwrap();
+    let photo = root().join("tests/data/photos/nocurl.jpg");
+    // frame2 has the hand; frame1 and frame10 are blank; frame3 is not an image
+    std::fs::copy(&photo, dir.join("frame2.jpg")).unwrap();
+    for n in ["frame1.png", "frame10.png"] {
+        ffmpeg(&["-f", "lavfi", "-i", "color=c=gray:s=320x240", "-frames:v", "1", dir.join(n).to_str().unwrap()]);
+    }
+    std::fs::write(dir.join("frame3.png"), b"not a png").unwrap();
+    let out = tmp("frames.json");
+    let (code, _, err) = fhf(&["track", "--frames", dir.to_str().unwrap(), "--out", out.to_str().unwrap(), "--fps", "5"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("cannot decode") && err.contains("frame3.png"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let hands: Vec<usize> = v["frames"].as_array().unwrap().iter().map(|f| f["hands"].as_array().unwrap().len()).collect();
+    assert_eq!(hands, [0, 1, 0, 0], "frame1, frame2 (the hand), frame3 (unreadable), frame10");
+    for fps in ["0", "nan", "1e9"] {
+        let (code, _, err) = fhf(&["track", "--frames", dir.to_str().unwrap(), "--out", out.to_str().unwrap(), "--fps", fps]);
+        assert_eq!(code, 1, "--fps {fps}");
+        assert!(err.contains("--fps must be"), "{err}");
+    }
+}

@@ -1,7 +1,9 @@
 //! HandFlow: a whole clip as overlapping Fourier windows, sampled continuously at any t.
 //!
-//! Per handedness, frames with that hand form a *track*; gaps longer than
-//! [`FitOptions::max_gap`] split it into *segments* (short gaps are bridged by the fit). A segment
+//! Observations are grouped into hands by spatial continuity ([`crate::association`]: a flipped
+//! handedness label or a hand reported twice is not a second hand), each hand one *track* whose
+//! side is its frames' vote; gaps longer than [`FitOptions::max_gap`] split it into *segments*
+//! (short gaps are bridged by the fit). A segment
 //! is covered by windows of `(window − 1) × stride` frames (17 samples at stride 3 = 48 frames,
 //! 1.6 s at 30 fps, as in the authors' training). Window starts are spread evenly with a hop
 //! between half and one window length, so at most two windows overlap at any t.
@@ -17,6 +19,7 @@
 //! sampled joints ([`crate::skeleton::bone_transforms`], with the track's hand scale), and the
 //! optional per-vertex displacement coefficients (shape flow) are added after skinning.
 
+use crate::association::associate;
 use crate::error::{Error, Result};
 use crate::fourier::{fit_wls, Basis, FourierFlow, DEFAULT_HARMONICS, MAX_HARMONICS};
 use crate::joints_json::{HandObservation, JointSequence};
@@ -58,7 +61,7 @@ impl FitOptions {
         if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
             return Err(Error::Argument(format!("harmonics must be 1..={MAX_HARMONICS}, got {}", self.harmonics)));
         }
-        if self.window < 2 || self.stride == 0 || self.window * self.stride > 100_000 {
+        if self.window < 2 || self.stride == 0 || self.window.checked_mul(self.stride).is_none_or(|n| n > 100_000) {
             return Err(Error::Argument(format!("window {} × stride {} is not usable", self.window, self.stride)));
         }
         for (name, v) in [("ridge", self.ridge), ("max_gap", self.max_gap), ("extrapolation", self.extrapolation)] {
@@ -185,7 +188,9 @@ pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, bas
     let mut taus = Vec::new();
     let mut samples = Vec::new();
     let mut weights = Vec::new();
-    for (f, h) in run.iter().filter(|(f, _)| (*f as f64) >= start - 1e-9 && (*f as f64) <= end + 1e-9) {
+    // the run is sorted by frame: only the frames inside are visited (O(window), not O(run))
+    let first = run.partition_point(|(f, _)| (*f as f64) < start - 1e-9);
+    for (f, h) in run[first..].iter().take_while(|(f, _)| (*f as f64) <= end + 1e-9) {
         taus.push(((*f as f64 - start) / span) as f32);
         samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
         weights.push(h.score.max(1e-3));
@@ -351,38 +356,22 @@ impl HandFlow {
         opts.validate()?;
         let basis = Basis::new(opts.harmonics);
         let mut tracks = Vec::new();
-        let mut best = 0usize;
-        for side in [Handedness::Left, Handedness::Right] {
-            let present: Vec<(usize, &HandObservation)> = seq
-                .frames
-                .iter()
-                .enumerate()
-                .filter_map(|(f, hands)| hands.iter().find(|h| h.handedness == side && h.score >= opts.min_score).map(|h| (f, h)))
-                .collect();
-            best = best.max(present.len());
-            if present.len() < 2 {
-                continue;
-            }
+        // observations to hands by spatial continuity, each hand's side by its frames' votes
+        // (crate::association): a flipped label or a hand reported twice is not a second track
+        let max_gap_frames = (opts.max_gap * seq.fps).max(1.0);
+        let (hands, best) = associate(seq, opts.min_score, max_gap_frames);
+        for hand in hands {
+            let side = hand.handedness;
             let canonical = *HandTemplate::builtin_ref(side).joints();
-            let mut scales: Vec<f32> = present.iter().map(|(_, h)| estimate_scale(&canonical, &h.joints)).collect();
+            let mut scales: Vec<f32> = hand.runs.iter().flatten().map(|(_, h)| estimate_scale(&canonical, &h.joints)).collect();
             scales.sort_by(f32::total_cmp);
             let scale = scales[scales.len() / 2];
-            let max_gap_frames = (opts.max_gap * seq.fps).max(1.0);
-            let mut runs: Vec<Vec<(usize, &HandObservation)>> = vec![vec![present[0]]];
-            for w in present.windows(2) {
-                if (w[1].0 - w[0].0) as f64 > max_gap_frames {
-                    runs.push(Vec::new());
-                }
-                runs.last_mut().expect("non-empty").push(w[1]);
-            }
             let mut segments = Vec::new();
-            for run in runs.iter().filter(|r| r.len() >= 2) {
+            for run in &hand.runs {
                 let learned = Learned { refiner, shaper, side, scale };
                 segments.push(Self::fit_segment(seq.fps, run, basis, opts, &learned)?);
             }
-            if !segments.is_empty() {
-                tracks.push(Track { handedness: side, scale, segments });
-            }
+            tracks.push(Track { handedness: side, scale, segments });
         }
         if tracks.is_empty() {
             return Err(Error::TooFewFrames { found: best, needed: 2 });
@@ -457,20 +446,29 @@ impl HandFlow {
     }
 
     /// Window blend of `track` at `t`, if the track is present (or extrapolable) then.
+    ///
+    /// O(log n) in the segments and windows (binary searches; segments and windows are sorted by
+    /// time and at most two windows overlap), so sampling a clip costs O(frames · log windows).
     #[must_use]
     pub fn blend_at(&self, track: usize, t: f64) -> Option<(usize, Blend)> {
         let tr = self.tracks.get(track)?;
-        let seg_i = tr.segments.iter().position(|s| t >= s.t_start - self.extrapolation && t <= s.t_end + self.extrapolation)?;
-        let seg = &tr.segments[seg_i];
+        // the first segment that has not ended (with extrapolation) by t, if it has begun
+        let seg_i = tr.segments.partition_point(|s| s.t_end + self.extrapolation < t);
+        let seg = tr.segments.get(seg_i).filter(|s| t >= s.t_start - self.extrapolation)?;
         let n = seg.windows.len();
-        let mut picks: Vec<(usize, f64)> = seg
-            .windows
-            .iter()
-            .enumerate()
-            .map(|(i, w)| (i, window_weight(i, n, w.tau(t))))
-            .filter(|&(_, w)| w > 0.0)
-            .collect();
-        picks.sort_by(|a, b| b.1.total_cmp(&a.1));
+        // the windows whose clip time of t is inside (0, 1): from the first that has not ended by t,
+        // at most two (three checked for rounding); and the first/last, held at 1 outside
+        let first = seg.windows.partition_point(|w| w.tau(t) >= 1.0);
+        let mut picks: Vec<(usize, f64)> = Vec::with_capacity(5);
+        for i in (first..n.min(first + 3)).chain([0, n.saturating_sub(1)]) {
+            if i < n && !picks.iter().any(|p| p.0 == i) {
+                let w = window_weight(i, n, seg.windows[i].tau(t));
+                if w > 0.0 {
+                    picks.push((i, w));
+                }
+            }
+        }
+        picks.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
         picks.truncate(2);
         let total: f64 = picks.iter().map(|p| p.1).sum();
         if total <= 0.0 {
@@ -662,6 +660,126 @@ mod tests {
         let ahead = flow.sample_track(0, end + 0.1).unwrap().observation.joints;
         assert!((last[0] - ahead[0]).length() < 0.05);
         assert!(flow.sample_track(0, end + 1.0).is_none());
+    });
+
+    /// The linear scan `blend_at` was before it searched (the reference its answers must equal).
+    fn blend_at_by_scan(flow: &HandFlow, track: usize, t: f64) -> Option<(usize, Blend)> {
+        let tr = flow.tracks.get(track)?;
+        let seg_i = tr.segments.iter().position(|s| t >= s.t_start - flow.extrapolation && t <= s.t_end + flow.extrapolation)?;
+        let seg = &tr.segments[seg_i];
+        let n = seg.windows.len();
+        let mut picks: Vec<(usize, f64)> = seg.windows.iter().enumerate().map(|(i, w)| (i, window_weight(i, n, w.tau(t)))).filter(|&(_, w)| w > 0.0).collect();
+        picks.sort_by(|a, b| b.1.total_cmp(&a.1));
+        picks.truncate(2);
+        let total: f64 = picks.iter().map(|p| p.1).sum();
+        if total <= 0.0 {
+            return None;
+        }
+        let mut blend = Blend { windows: [picks[0].0; 2], weights: [1.0, 0.0] };
+        for (k, &(i, w)) in picks.iter().enumerate() {
+            blend.windows[k] = i;
+            blend.weights[k] = (w / total) as f32;
+        }
+        Some((seg_i, blend))
+    }
+
+    crate::core_test!(blend_search_equals_the_scan_everywhere, {
+        // a clip with gaps (several segments) and many windows; every frame time, between and
+        // around them, and past both ends
+        let mut seq = clip(40.0, true);
+        for f in (300..340).chain(700..760) {
+            seq.frames[f].clear();
+        }
+        let flow = HandFlow::fit_lpf(&seq, &FitOptions::default()).unwrap();
+        assert!(flow.tracks[0].segments.len() >= 3 && flow.tracks[0].segments[0].windows.len() >= 5);
+        for k in -100..(40 * 30 * 4 + 100) {
+            let t = f64::from(k) / 120.0 + 0.0037;
+            for tr in 0..flow.tracks.len() {
+                assert_eq!(flow.blend_at(tr, t), blend_at_by_scan(&flow, tr, t), "track {tr}, t = {t}");
+            }
+        }
+    });
+
+    /// One hand of a clip, its labels flipped on the given frames.
+    fn one_hand(seconds: f64) -> JointSequence {
+        let o = SynthOptions { seconds, fps: 30.0, seed: 5, two_hands: false, noise: true, ..SynthOptions::default() };
+        synthesize(&o).observed
+    }
+
+    fn flip(h: Handedness) -> Handedness {
+        if h == Handedness::Left { Handedness::Right } else { Handedness::Left }
+    }
+
+    crate::core_test!(flipped_labels_stay_one_hand_of_the_voted_side, {
+        let seq = one_hand(6.0);
+        let side = seq.frames.iter().flatten().next().unwrap().handedness;
+        let clean = HandFlow::fit_lpf(&seq, &FitOptions::default()).unwrap();
+        assert_eq!(clean.tracks.len(), 1);
+        // a third of the frames labelled the other side, in runs and single frames (as the full
+        // landmark model does on real pixels)
+        let mut flipped = seq.clone();
+        let mut rng = fastrand::Rng::with_seed(9);
+        for (f, hands) in flipped.frames.iter_mut().enumerate() {
+            if (40..70).contains(&f) || rng.f32() < 0.2 {
+                for h in hands.iter_mut() {
+                    h.handedness = flip(h.handedness);
+                }
+            }
+        }
+        let n_flipped = flipped.frames.iter().flatten().filter(|h| h.handedness != side).count();
+        assert!(n_flipped > flipped.frames.len() / 4, "{n_flipped} flipped");
+        let flow = HandFlow::fit_lpf(&flipped, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks.len(), 1, "one hand, not a ghost track of the flipped frames");
+        assert_eq!(flow.tracks[0].handedness, side, "the majority label wins");
+        for k in 0..150 {
+            let t = 0.1 + f64::from(k) * 0.038;
+            let (a, b) = (clean.sample(t), flow.sample(t));
+            assert_eq!(a.len(), b.len(), "t = {t}");
+            for (x, y) in a.iter().zip(&b) {
+                for j in 0..NUM_JOINTS {
+                    assert!((x.observation.joints[j] - y.observation.joints[j]).length() < 1e-5, "t = {t}");
+                }
+            }
+        }
+    });
+
+    crate::core_test!(a_hand_reported_twice_is_one_hand_and_two_hands_stay_two, {
+        let seq = one_hand(4.0);
+        let side = seq.frames.iter().flatten().next().unwrap().handedness;
+        // on 20 frames a second report of the same hand, a third of a palm length off, labelled
+        // the other side (as two ROIs on one small fist)
+        let mut twice = seq.clone();
+        for f in (10..110).step_by(5) {
+            let Some(h) = twice.frames[f].first().cloned() else { continue };
+            let palm = (h.joints[9] - h.joints[0]).length();
+            let mut ghost = h.clone();
+            ghost.handedness = flip(side);
+            ghost.score = h.score * 0.9;
+            for j in &mut ghost.joints {
+                *j += Vec3::new(0.33 * palm, 0.0, 0.0);
+            }
+            twice.frames[f].push(ghost);
+        }
+        let flow = HandFlow::fit_lpf(&twice, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks.len(), 1, "a duplicate report is not a second hand");
+        assert_eq!(flow.tracks[0].handedness, side);
+        // two real hands at once stay two tracks, of their own sides
+        let two = clip(4.0, true);
+        let flow = HandFlow::fit_lpf(&two, &FitOptions::default()).unwrap();
+        let mut sides: Vec<_> = flow.tracks.iter().map(|t| t.handedness).collect();
+        sides.sort_by_key(|s| s.as_str());
+        assert_eq!(sides, [Handedness::Left, Handedness::Right]);
+        // …even when both are labelled the same side all along
+        let mut same = two.clone();
+        for hands in &mut same.frames {
+            hands.sort_by_key(|h| h.handedness.as_str());
+            for h in hands.iter_mut() {
+                h.handedness = Handedness::Right;
+            }
+        }
+        let flow = HandFlow::fit_lpf(&same, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks.len(), 2, "two hands seen at once are two tracks");
+        assert_ne!(flow.tracks[0].handedness, flow.tracks[1].handedness);
     });
 
     crate::core_test!(too_few_frames_is_an_error, {

@@ -19,8 +19,9 @@
 //! ```
 //!
 //! Layers: the math (`fourier`, `skeleton`, `skinning`, `flow`) knows nothing of the web; the
-//! WebGL2 renderer and the wasm-bindgen API live in `web` (wasm32 only); the CLI is `src/bin/fhf.rs`.
+//! WebGL2 renderer and the wasm-bindgen API live in `web` (wasm32 only); the CLI is `src/bin/fhf/`.
 
+pub mod association;
 #[cfg(all(feature = "psi", not(target_arch = "wasm32")))]
 pub mod dataset;
 pub mod error;

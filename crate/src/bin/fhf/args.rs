@@ -1,0 +1,270 @@
+//! The command line's arguments: every subcommand and option of `fhf` (clap derive).
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "fhf", version, about = "FourierHandFlow: continuous 4D hands from per-frame joints")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum Method {
+    /// The full model: learned joint flow plus the shape flow network's per-vertex displacement
+    /// (models/shape_flow/shape_flow.onnx).
+    Full,
+    /// The joint flow network refines each window's fit (models/joint_flow/joint_flow.onnx).
+    Learned,
+    /// Weighted least-squares Fourier fit per window (low-pass filter baseline).
+    Lpf,
+}
+
+pub const DEFAULT_JOINT_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/joint_flow/joint_flow.onnx");
+pub const DEFAULT_SHAPE_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/shape_flow/shape_flow.onnx");
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum Model {
+    Full,
+    Lite,
+}
+
+pub const DEFAULT_MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/psi");
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum What {
+    Joints,
+    Mesh,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum Format {
+    Json,
+    Obj,
+}
+
+/// The synthetic sequences a training data set is made of (`fhf dataset`, `fhf shape-dataset`).
+#[cfg(feature = "psi")]
+#[derive(clap::Args)]
+pub struct WindowsArgs {
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 300)]
+    pub sequences: u64,
+    #[arg(long, default_value_t = 0)]
+    pub seed_base: u64,
+    #[arg(long, default_value_t = 180)]
+    pub frames: usize,
+    /// The noise model of Ψ (from `fhf psi-noise`).
+    #[arg(long)]
+    pub noise: PathBuf,
+    /// Extra dropout rate (robustness).
+    #[arg(long, default_value_t = 0.1)]
+    pub dropout: f32,
+    /// Draw each sequence from the wide distribution (`dataset::Scenario::wide`: 15–60 fps, 0.5–2×
+    /// motion, 0.75–1.25 hand scale, 0.2–1.5 m, white or AR(1) noise, ×0.5–2 bias) instead of the
+    /// narrow one the shipped networks were first trained on (30 fps, 0.35–0.6 m, white noise).
+    #[arg(long)]
+    pub wide: bool,
+}
+
+#[derive(Subcommand)]
+pub enum Cmd {
+    /// Fit a HandFlow to per-frame joints.
+    Fit {
+        #[arg(long)]
+        joints: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// How the windows are fitted. LPF is the default because it is what the measurements
+        /// support: the learned stages lose to it out of their training distribution (README,
+        /// "Learned joint flow": `fhf eval --ood`, `fhf real-pixels`).
+        #[arg(long, value_enum, default_value = "lpf")]
+        method: Method,
+        /// The joint flow network (ONNX) for --method learned and full.
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+        /// The shape flow network (ONNX) for --method full.
+        #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
+        shape_flow: PathBuf,
+        /// Source frames between the 17 samples of a window.
+        #[arg(long, default_value_t = 3)]
+        stride: usize,
+        /// Fourier harmonics N.
+        #[arg(long, default_value_t = 6)]
+        harmonics: usize,
+    },
+    /// Print the joints or the skinned mesh at time t (seconds).
+    Sample {
+        #[arg(long)]
+        flow: PathBuf,
+        #[arg(long = "t", allow_negative_numbers = true)]
+        t: f64,
+        #[arg(long, value_enum, default_value = "joints")]
+        what: What,
+        #[arg(long, value_enum, default_value = "json")]
+        format: Format,
+    },
+    /// Write the animated, skinned hand mesh(es) as glTF binary (.glb); glTF time 0 = the flow's start time.
+    Export {
+        #[arg(long)]
+        flow: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Animation keys per second.
+        #[arg(long, default_value_t = 60.0)]
+        fps: f64,
+        /// Morph frames per second for shape flow [default: min(fps, 30)].
+        #[arg(long)]
+        morph_fps: Option<f64>,
+        /// The track index to export, or "all".
+        #[arg(long, default_value = "all")]
+        track: String,
+    },
+    /// Write a synthetic per-frame joints clip of the template (the demo's sample).
+    Synth {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 8.0)]
+        seconds: f64,
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        two_hands: bool,
+        #[arg(long)]
+        no_noise: bool,
+        /// Also write the noise-free ground truth here.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+    },
+    /// Ψ on one image: JSON with, per hand, image landmarks (px), joints (m), handedness, score.
+    #[cfg(feature = "psi")]
+    Landmarks {
+        #[arg(long)]
+        image: PathBuf,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        /// The image is mirrored (selfie view).
+        #[arg(long)]
+        mirrored: bool,
+    },
+    /// Ψ with tracking over a folder of frames or a video: writes the per-frame joints JSON.
+    #[cfg(feature = "psi")]
+    Track {
+        /// Folder of images, taken in name order.
+        #[arg(long, conflicts_with = "video", required_unless_present = "video")]
+        frames: Option<PathBuf>,
+        /// A video file (decoded by ffmpeg).
+        #[arg(long)]
+        video: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        /// Frame rate of a folder of frames (a video's own rate is used otherwise).
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        #[arg(long)]
+        mirrored: bool,
+    },
+    /// Real-pixel clips: real photos moved by smooth similarity warps (so the true 2D track is
+    /// exact), Ψ on every frame; Ψ's error spectrum over time and the 2D error of raw Ψ, LPF and
+    /// learned against the exact track (Markdown on stdout).
+    #[cfg(feature = "psi")]
+    RealPixels {
+        /// Photos with one hand each.
+        #[arg(long, num_args = 1.., default_values = [concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/fullcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/halfcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/handSrc.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/nocurl.jpg")])]
+        photos: Vec<PathBuf>,
+        /// Clips per photo (each its own random warp).
+        #[arg(long, default_value_t = 2)]
+        clips: u64,
+        #[arg(long, default_value_t = 150)]
+        frames: usize,
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        #[arg(long, value_enum, default_value = "lite")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+    },
+    /// Render synthetic sequences, run Ψ on them and fit the noise model of Ψ to its errors.
+    #[cfg(feature = "psi")]
+    PsiNoise {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 24)]
+        sequences: u64,
+        #[arg(long, default_value_t = 90)]
+        frames: usize,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        /// Also save every 15th rendered frame (PNG) with Ψ's landmarks here.
+        #[arg(long)]
+        save_frames: Option<PathBuf>,
+    },
+    /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
+    #[cfg(feature = "psi")]
+    Dataset {
+        #[command(flatten)]
+        windows: WindowsArgs,
+    },
+    /// Write shape flow training windows: fit with the frozen joint flow network, pose flow of
+    /// every refined window, ground-truth vertices (see models/shape_flow/README.md).
+    #[cfg(feature = "psi")]
+    ShapeDataset {
+        #[command(flatten)]
+        windows: WindowsArgs,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+    },
+    /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences; with the shape
+    /// flow network also the meshes (L1-Corr, Chamfer-L1, IoU).
+    #[cfg(feature = "psi")]
+    Eval {
+        #[arg(long)]
+        noise: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+        /// The shape flow network (ONNX); `none` skips the mesh table.
+        #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
+        shape_flow: PathBuf,
+        /// Mesh metrics on every k-th frame.
+        #[arg(long, default_value_t = 6)]
+        mesh_every: usize,
+        /// The w/o-pose-flow ablation network (`train.py --no-pose-flow`), if trained.
+        #[arg(long)]
+        shape_flow_without_pose: Option<PathBuf>,
+        #[arg(long, default_value_t = 40)]
+        sequences: u64,
+        #[arg(long, default_value_t = 180)]
+        frames: usize,
+        /// Comma-separated extra dropout rates.
+        #[arg(long, default_value = "0,0.1,0.3")]
+        dropout: String,
+        /// Also evaluate LPF with N = 4 and 8 harmonics.
+        #[arg(long)]
+        ablations: bool,
+        /// Only the out-of-distribution suite: each row moves one range out of the training
+        /// distribution (noise family, frame rate, depth, hand size, motion speed).
+        #[arg(long)]
+        ood: bool,
+    },
+    /// Convert the WebXR generic hand (right.glb) into the template asset.
+    ConvertTemplate {
+        #[arg(long)]
+        glb: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}

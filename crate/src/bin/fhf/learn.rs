@@ -1,0 +1,318 @@
+//! Data set, noise model and evaluation plumbing for the joint flow network.
+use crate::files::AnyResult;
+use fourier_hand_flow::dataset::noise::NoiseModel;
+use fourier_hand_flow::dataset::noise::NoiseVariant;
+use fourier_hand_flow::dataset::{evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE};
+use fourier_hand_flow::joints_json::JointSequence;
+use fourier_hand_flow::flow::WindowRefiner;
+use fourier_hand_flow::psi::HandTracker;
+use fourier_hand_flow::skeleton::Joints;
+use fourier_hand_flow::FitOptions;
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Option<&Path>) -> AnyResult<NoiseModel> {
+    if let Some(dir) = save {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut pairs: Vec<Vec<(Joints, Option<Joints>)>> = Vec::new();
+    for s in 0..sequences {
+        // seeds of their own, apart from training and test
+        let seq = make_sequence(2_000_000 + s, frames, 30.0, 0.0);
+        t.reset();
+        let (side, truth) = &seq.truth()[0];
+        let mut run = Vec::new();
+        for f in 0..frames {
+            let img = seq.render(f);
+            let hands = t.process(&img)?;
+            // Ψ's handedness can be wrong on renders: take the detection nearest the hand
+            let best = hands.iter().min_by(|a, b| {
+                let d = |h: &fourier_hand_flow::psi::HandLandmarks| (h.joints[9] - truth[f][9]).length();
+                d(a).total_cmp(&d(b))
+            });
+            run.push((truth[f], best.filter(|h| (h.joints[9] - truth[f][9]).length() < 0.25).map(|h| h.joints)));
+            if let (Some(dir), true) = (save, f % 15 == 0) {
+                let mut img = img.clone();
+                for h in &hands {
+                    for p in &h.image_landmarks {
+                        let (x, y) = (p[0].round() as i64, p[1].round() as i64);
+                        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)] {
+                            if let Some(px) = img.get_pixel_mut_checked((x + dx).max(0) as u32, (y + dy).max(0) as u32) {
+                                *px = image::Rgb([0, 255, 0]);
+                            }
+                        }
+                    }
+                }
+                img.save(dir.join(format!("seq{s:03}_f{f:03}_{}.png", side.as_str())))?;
+            }
+        }
+        pairs.push(run);
+        eprint!("\rsequence {}/{sequences}", s + 1);
+    }
+    eprintln!();
+    let n: usize = pairs.iter().map(Vec::len).sum();
+    NoiseModel::fit(&pairs, format!("fitted by `fhf psi-noise` to Ψ (MediaPipe models in tract) on {n} rendered frames of {sequences} synthetic sequences"))
+        .ok_or_else(|| "Ψ detected no hand in any rendered frame; no noise model can be fitted".into())
+}
+
+/// Training sequence `s` and its Ψ-like observations: the narrow distribution (30 fps, the
+/// fitted noise) or, `wide`, a draw of `Scenario::wide`. Extra dropout 0, ½ or 1 × `dropout`.
+fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> (Sequence, JointSequence) {
+    let rate = dropout * (s % 3) as f32 / 2.0;
+    if wide {
+        let sc = Scenario::wide(&mut fastrand::Rng::with_seed(s ^ 0x00D1_57), rate);
+        let seq = make_sequence_in(s, frames, &sc.scene, 0.3);
+        let obs = observe_variant(&seq, noise, &sc.variant, s, rate);
+        (seq, obs)
+    } else {
+        let seq = make_sequence(s, frames, 30.0, 0.3);
+        let obs = observe(&seq, noise, s, rate);
+        (seq, obs)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> AnyResult<usize> {
+    if seed_base.checked_add(sequences).is_none_or(|end| end > TEST_SEED_BASE) {
+        return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
+    }
+    let opts = FitOptions::default();
+    let mut w = WindowWriter::create(out)?;
+    for s in seed_base..seed_base + sequences {
+        let (seq, obs) = training_sequence(s, frames, noise, dropout, wide);
+        w.add(&obs, &seq.truth(), &opts, 8)?;
+        eprint!("\rsequence {}/{sequences}: {} windows", s - seed_base + 1, w.count());
+    }
+    eprintln!();
+    let n = w.finish()?;
+    let meta = serde_json::json!({
+        "count": n, "T": opts.window, "J": 21, "harmonics": opts.harmonics, "stride": opts.stride,
+        "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) },
+        "dropout": dropout, "wide": wide, "noise_model": noise.source, "made_by": "fhf dataset",
+    });
+    crate::files::write(&out.join("meta.json"), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    Ok(n)
+}
+
+pub fn joint_flow_net(path: &Path) -> AnyResult<fourier_hand_flow::joint_flow::JointFlowNet> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, 17, 6)?)
+}
+
+pub fn shape_flow_net(path: &Path) -> AnyResult<fourier_hand_flow::shape_flow::ShapeFlowNet> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(fourier_hand_flow::shape_flow::ShapeFlowNet::from_bytes(&bytes, 17, 6)?)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, net: &dyn WindowRefiner, dropout: f32, wide: bool) -> AnyResult<usize> {
+    use fourier_hand_flow::dataset::shape::{ShapeWindowWriter, QUERIES_PER_WINDOW};
+    if seed_base.checked_add(sequences).is_none_or(|end| end > TEST_SEED_BASE) {
+        return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
+    }
+    let opts = FitOptions::default();
+    let mut w = ShapeWindowWriter::create(out, seed_base)?;
+    for s in seed_base..seed_base + sequences {
+        let (seq, obs) = training_sequence(s, frames, noise, dropout, wide);
+        if let Ok(flow) = fourier_hand_flow::HandFlow::fit(&obs, &opts, Some(net)) {
+            w.add(&seq, &flow)?;
+        }
+        eprint!("\rsequence {}/{sequences}: {} windows", s - seed_base + 1, w.count());
+    }
+    eprintln!();
+    let n = w.finish()?;
+    let meta = serde_json::json!({
+        "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::flow::QUERY_FEATURES,
+        "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
+        "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide,
+        "noise_model": noise.source, "made_by": "fhf shape-dataset",
+        "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
+    });
+    crate::files::write(&out.join("meta.json"), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    Ok(n)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn mesh_table(
+    noise: &NoiseModel,
+    net: &dyn WindowRefiner,
+    shaper: &dyn fourier_hand_flow::flow::WindowShaper,
+    ablation: Option<&dyn fourier_hand_flow::flow::WindowShaper>,
+    sequences: u64,
+    frames: usize,
+    every: usize,
+    rates: &[f32],
+) -> AnyResult<String> {
+    use fourier_hand_flow::dataset::shape::{evaluate_meshes, MESH_METHODS};
+    let mut s = String::new();
+    writeln!(s, "| dropout | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr abs. (mm) | frames |")?;
+    writeln!(s, "|---:|---|---:|---:|---:|---:|---:|")?;
+    for &r in rates {
+        let errs = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + sequences, frames, every, noise, r, net, shaper, ablation)?;
+        for (name, e) in MESH_METHODS.iter().zip(&errs).filter(|(_, e)| e.frames() > 0) {
+            writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.1} | {:.2} | {} |", 100.0 * r, e.corr_mm(), e.chamfer_mm(), e.iou_percent(), e.corr_abs_mm(), e.frames())?;
+        }
+    }
+    Ok(s)
+}
+
+/// The out-of-distribution scenarios of `fhf eval --ood`: one range moved at a time (against the
+/// wide training distribution of `dataset::Scenario::wide`), the same clip duration (`frames` at
+/// 30 fps) at every frame rate. Errors are drawn from the Ψ noise model (simulated).
+pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
+    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+    let scene = |f: &dyn Fn(&mut Scene)| {
+        let mut s = base;
+        f(&mut s.scene);
+        s
+    };
+    vec![
+        // the narrow distribution the first network was trained on; inside the wide one
+        ("narrow: 30 fps, 0.35–0.6 m, scale 0.85–1.15, fitted white noise", base),
+        // noise families held out of the wide training distribution (AR(1) ρ ≤ 0.8, bias ×0.5–2)
+        ("AR(1) noise, ρ = 0.9 per frame (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
+        ("depth bias ×3 (held out)", Scenario { variant: NoiseVariant { bias_scale: 3.0, ..NoiseVariant::FITTED }, ..base }),
+        // the edges of the wide ranges
+        ("15 fps", scene(&|s| s.fps = 15.0)),
+        ("60 fps", scene(&|s| s.fps = 60.0)),
+        ("far: 0.8–1.5 m", scene(&|s| s.depth = (0.8, 1.5))),
+        // outside every training range
+        ("10 fps (below the trained 15–60)", scene(&|s| s.fps = 10.0)),
+        ("90 fps (above the trained 15–60)", scene(&|s| s.fps = 90.0)),
+        ("very near: 0.1–0.18 m (below the trained 0.2)", scene(&|s| s.depth = (0.1, 0.18))),
+        ("very far: 1.6–2.5 m (beyond the trained 1.5)", scene(&|s| s.depth = (1.6, 2.5))),
+        ("small hands: scale 0.6–0.72 (below the trained 0.75)", scene(&|s| s.scale = (0.6, 0.72))),
+        ("large hands: scale 1.28–1.45 (above the trained 1.25)", scene(&|s| s.scale = (1.28, 1.45))),
+        ("fast motion: 3× (above the trained 2×)", scene(&|s| s.speed = 3.0)),
+        ("slow motion: 0.3× (below the trained 0.5×)", scene(&|s| s.speed = 0.3)),
+    ]
+}
+
+/// `net`: the shipped network (translation from the WLS fit); `own`: the same network keeping its
+/// own translation, for the comparison row.
+pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
+    let mut s = String::new();
+    writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
+    writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
+    for (name, sc) in ood_scenarios() {
+        let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
+        let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
+        let [_, _, lrn_own] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(own))?;
+        for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("learned, the network's own translation", &lrn_own)] {
+            let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
+            writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
+        }
+        eprintln!(
+            "[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm (own translation {:.2} / {:.2})",
+            lpf.mpjpe_rel_mm(),
+            lpf.mpjpe_abs_mm(),
+            lrn.mpjpe_rel_mm(),
+            lrn.mpjpe_abs_mm(),
+            lrn_own.mpjpe_rel_mm(),
+            lrn_own.mpjpe_abs_mm()
+        );
+    }
+    Ok(s)
+}
+
+/// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
+pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, tracker: &mut HandTracker, net: &dyn WindowRefiner, own: &dyn WindowRefiner, clips: u64, frames: usize, fps: f64) -> AnyResult<String> {
+    use fourier_hand_flow::dataset::real_pixels::{error_spectrum, intrinsics, make_clip, project, Errors2d, Warp};
+    use fourier_hand_flow::dataset::{flow_predictions, raw_predictions};
+    use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
+    use fourier_hand_flow::HandFlow;
+    let mut made = Vec::new();
+    let mut errs: [Errors2d; 4] = Default::default();
+    let mut depths: Vec<(f32, f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned, learned (own translation)
+    let median = |mut v: Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
+    };
+    for (i, path) in photos.iter().enumerate() {
+        let photo = image::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?.to_rgb8();
+        for c in 0..clips {
+            let mut rng = fastrand::Rng::with_seed(1000 * i as u64 + c);
+            let warp = Warp::random(&mut rng);
+            let Some(clip) = make_clip(&photo, reference, tracker, &warp, frames, fps)? else {
+                eprintln!("[real-pixels] {}: no hand in the photo, skipped", path.display());
+                break;
+            };
+            let seq = JointSequence {
+                fps,
+                frames: clip.psi.iter().map(|p| p.iter().map(|(_, j)| HandObservation { handedness: clip.side, score: 1.0, joints: *j }).collect()).collect(),
+            };
+            let detected = clip.psi.iter().filter(|p| p.is_some()).count();
+            let k = intrinsics(clip.size);
+            let raw = raw_predictions(&seq, clip.side);
+            let opts = FitOptions::default();
+            let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, &opts)?, clip.side, frames);
+            let lrn = flow_predictions(&HandFlow::fit(&seq, &opts, Some(net))?, clip.side, frames);
+            let lrn_own = flow_predictions(&HandFlow::fit(&seq, &opts, Some(own))?, clip.side, frames);
+            for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn, &lrn_own]) {
+                e.add(&project(&k, pred), &clip.truth);
+            }
+            let wrist = |p: &[Option<Joints>]| median(p.iter().flatten().map(|j| j[0].z).collect());
+            depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn), wrist(&lrn_own)));
+            let d = depths.last().unwrap();
+            eprintln!(
+                "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2}, own translation {:.2})",
+                path.file_name().unwrap_or_default().to_string_lossy(),
+                d.0,
+                d.1,
+                d.2,
+                d.3
+            );
+            made.push(clip);
+        }
+    }
+    if made.is_empty() {
+        return Err("Ψ found no hand in any photo".into());
+    }
+    let edges = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0, fps / 2.0 + 1e-9];
+    let sp = error_spectrum(&made, &edges);
+    let total: f64 = sp.bands.iter().map(|b| b.2).sum();
+    let mut s = String::new();
+    writeln!(s, "Real-pixel clips: {} clips of {frames} frames at {fps} fps from {} photos (smooth similarity warps; the exact 2D track is the photo's static-mode landmarks moved by the warp).\n", made.len(), photos.len())?;
+    writeln!(s, "Ψ's 2D error about its per-clip mean, power per frequency band (px², mean over joints and axes; lag-1 autocorrelation {:.2}; the fixed per-clip offset is {:.1} px² more):\n", sp.lag1, sp.offset_power)?;
+    writeln!(s, "| band (Hz) | power (px²) | share |")?;
+    writeln!(s, "|---|---:|---:|")?;
+    for (a, b, p) in &sp.bands {
+        writeln!(s, "| {a:.1}–{b:.1} | {p:.3} | {:.1} % |", 100.0 * p / total.max(1e-12))?;
+    }
+    writeln!(s, "\n| method | 2D error (px) | 2D accel. error (px/frame²) | error / raw | accel. / raw |")?;
+    writeln!(s, "|---|---:|---:|---:|---:|")?;
+    for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)", "learned, the network's own translation"].iter().zip(&errs) {
+        writeln!(s, "| {name} | {:.2} | {:.3} | {:.2}× | {:.2}× |", e.px(), e.accel(), e.px() / errs[0].px(), e.accel() / errs[0].accel())?;
+    }
+    let mean = |f: fn(&(f32, f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
+    writeln!(
+        s,
+        "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m, learned with its own translation {:.3} m.",
+        mean(|d| d.0),
+        mean(|d| d.1),
+        mean(|d| d.2),
+        mean(|d| d.3)
+    )?;
+    Ok(s)
+}
+
+pub fn eval_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, rates: &[f32], ablations: bool) -> AnyResult<String> {
+    let mut s = String::new();
+    writeln!(s, "| dropout | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | coverage |")?;
+    writeln!(s, "|---:|---|---:|---:|---:|---:|")?;
+    let seeds = || TEST_SEED_BASE..TEST_SEED_BASE + sequences;
+    for &r in rates {
+        let [raw, lpf, lrn] = evaluate(seeds(), frames, noise, r, &FitOptions::default(), Some(net))?;
+        for (name, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+            writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm(), 100.0 * e.coverage())?;
+        }
+        if ablations {
+            for n in [4usize, 8] {
+                let o = FitOptions { harmonics: n, ..FitOptions::default() };
+                let [_, lpf, _] = evaluate(seeds(), frames, noise, r, &o, None)?;
+                writeln!(s, "| {:.0} % | LPF (N = {n}) | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm(), lpf.accel_mm(), 100.0 * lpf.coverage())?;
+            }
+        }
+    }
+    Ok(s)
+}
