@@ -1,7 +1,8 @@
 //! Flow benchmark (native): the learned stages per window (joint flow network, pose-flow inputs of
 //! the shape flow, shape flow network, all in tract), whole fits of the demo clip (LPF, learned,
 //! full), and CPU sampling of the skinned mesh with shape flow (vertex-samples per second) against
-//! the memory-bandwidth bound (a 64 MiB copy).
+//! the memory-bandwidth bound (a 64 MiB copy), and the joints sampled at every frame of a 10-second
+//! and a 10-minute clip (the cost per sample must not grow with the clip).
 //! Prints one JSON object for `bash bench/run.sh`. Run: `cargo bench --bench flow`.
 
 use fourier_hand_flow::flow::{ShapeInputs, WindowRefiner, WindowShaper};
@@ -53,6 +54,34 @@ fn main() {
     out.insert("sample/mesh_cpu_ms".into(), per_mesh.into());
     out.insert("sample/vertex_samples_per_s".into(), (v as f64 / (per_mesh * 1e-3)).into());
     out.insert("sample/vertices".into(), v.into());
+    // sampling cost against clip length: every frame time of a 10-minute and a 10-second clip
+    // (one hand, 30 fps, LPF); with binary searches the per-sample cost barely grows with length
+    for (name, seconds) in [("10s", 10.0), ("10min", 600.0)] {
+        let o = fourier_hand_flow::synth::SynthOptions { seconds, fps: 30.0, seed: 2, two_hands: false, noise: true, ..Default::default() };
+        let clip = HandFlow::fit_lpf(&fourier_hand_flow::synth::synthesize(&o).observed, &opts).unwrap();
+        let n = clip.frame_count;
+        let ms = median_ms(runs.clamp(3, 10), || {
+            for f in 0..n {
+                std::hint::black_box(clip.sample(f as f64 / 30.0));
+            }
+        });
+        let windows: usize = clip.tracks.iter().flat_map(|t| &t.segments).map(|s| s.windows.len()).sum();
+        out.insert(format!("sample_clip/{name}_windows"), windows.into());
+        // the window lookup alone: HandFlow::blend_at (binary search) against the linear scan it was
+        let search = median_ms(runs.clamp(3, 10), || {
+            for f in 0..n {
+                std::hint::black_box(clip.blend_at(0, f as f64 / 30.0));
+            }
+        });
+        let scan = median_ms(runs.clamp(3, 10), || {
+            for f in 0..n {
+                std::hint::black_box(scan_weights(&clip, f as f64 / 30.0));
+            }
+        });
+        out.insert(format!("sample_clip/{name}_blend_search_ns"), (1e6 * search / n as f64).into());
+        out.insert(format!("sample_clip/{name}_blend_scan_ns"), (1e6 * scan / n as f64).into());
+        out.insert(format!("sample_clip/{name}_us_per_sample"), (1e3 * ms / n as f64).into());
+    }
     // the memory-bandwidth bound of that sampling: a sample has to read at least one window's
     // shape-flow coefficients of its vertex (3 × (2N + 1) f32) and write its position (3 f32);
     // the bandwidth is a 64 MiB copy (read + write counted), well past the caches
@@ -69,4 +98,22 @@ fn main() {
     out.insert("sample/min_bytes_per_vertex".into(), min_bytes.into());
     out.insert("sample/bandwidth_bound_vertex_samples_per_s".into(), (gb_s * 1e9 / min_bytes as f64).into());
     println!("{}", serde_json::Value::Object(out));
+}
+
+/// The linear scan `HandFlow::blend_at` replaced: the weight of every window of track 0's
+/// segment at t (the lookup's cost, for comparison).
+fn scan_weights(flow: &HandFlow, t: f64) -> f64 {
+    let tr = &flow.tracks[0];
+    let Some(seg) = tr.segments.iter().find(|s| t >= s.t_start - flow.extrapolation && t <= s.t_end + flow.extrapolation) else { return 0.0 };
+    let n = seg.windows.len();
+    seg.windows
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let tau = w.tau(t);
+            let inside = if tau > 0.0 && tau < 1.0 { (std::f64::consts::PI * tau).sin().powi(2) } else { 0.0 };
+            if (i == 0 && tau <= 0.5) || (i + 1 == n && tau >= 0.5) { 1.0 } else { inside }
+        })
+        .filter(|&w| w > 0.0)
+        .sum()
 }
