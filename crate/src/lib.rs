@@ -22,6 +22,7 @@
 //! WebGL2 renderer and the wasm-bindgen API live in `web` (wasm32 only); the CLI is `src/bin/fhf/`.
 
 pub mod association;
+pub mod camera;
 #[cfg(all(feature = "psi", not(target_arch = "wasm32")))]
 pub mod dataset;
 pub mod error;

@@ -10,7 +10,7 @@
 //! score the flows' 2D reprojection and 2D acceleration against the exact track
 //! (`fhf real-pixels`, README).
 
-use crate::psi::camera::{Intrinsics, DEFAULT_HFOV_DEG};
+use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
 use crate::psi::{HandTracker, PsiError};
 use crate::template::Handedness;
 use crate::skeleton::Joints;

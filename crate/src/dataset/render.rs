@@ -6,7 +6,7 @@
 //! kept crate rasterises a skinned mesh into an `image::RgbImage` without a GPU; it is ~100 lines
 //! and only feeds the data generator.
 
-use crate::psi::camera::Intrinsics;
+use crate::camera::Intrinsics;
 use glam::{Vec2, Vec3};
 use image::{Rgb, RgbImage};
 

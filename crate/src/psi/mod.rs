@@ -4,11 +4,12 @@
 //!
 //! * [`palm`]: anchors, decoding, weighted NMS (pure math);
 //! * [`roi`]: rotated ROIs, crops (imageproc bilinear warp) and projection back to the image;
-//! * [`camera`]: metric joints in the camera frame from world + image landmarks;
+//! * [`camera`]: metric joints in the camera frame from world + image landmarks (`crate::camera`,
+//!   re-exported: it needs no tract);
 //! * [`models`]: the tract plans (the only module that uses tract);
 //! * [`tracker`]: the per-frame pipeline with tracking.
 
-pub mod camera;
+pub use crate::camera;
 pub mod models;
 pub mod palm;
 pub mod roi;

@@ -438,10 +438,9 @@ impl JsHandTracker {
 /// that best projects them onto `image` (63 floats: 21 × [x px, y px, z], z unused) through a
 /// pinhole of `hfovDeg` (60) horizontal field of view centred on a `width × height` image, then
 /// each joint put on its own image ray at its placed depth. Returns 63 floats.
-#[cfg(feature = "psi")]
 #[wasm_bindgen(js_name = placeJoints)]
 pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>) -> Result<Float32Array, JsError> {
-    use crate::psi::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
+    use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
     if world.len() != 63 || image.len() != 63 {
         return Err(JsError::new(&format!("placeJoints needs 63 world and 63 image floats, got {} and {}", world.len(), image.len())));
     }
@@ -458,8 +457,7 @@ pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, #[was
     let w: [[f32; 3]; 21] = std::array::from_fn(|i| [world[3 * i], world[3 * i + 1], world[3 * i + 2]]);
     let im: [[f32; 3]; 21] = std::array::from_fn(|i| [image[3 * i], image[3 * i + 1], image[3 * i + 2]]);
     let k = Intrinsics::from_fov(width, height, hfov);
-    // the tracker's fallback when the placement is degenerate: half a metre in front of the camera
-    let joints = place_in_camera(&w, &im, &k).unwrap_or_else(|| std::array::from_fn(|i| glam::Vec3::from(w[i]) + glam::Vec3::Z * 0.5));
+    let joints = place_or_fallback(&w, &im, &k);
     Ok(Float32Array::from(bytemuck::cast_slice::<_, f32>(&joints)))
 }
 

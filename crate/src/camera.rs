@@ -1,4 +1,7 @@
-//! From Ψ's outputs to metric joints in camera space.
+//! The camera model: from a hand landmark model's outputs to metric joints in camera space.
+//!
+//! Pure glam, no tract: the tracker (Ψ), the data set and the npm package (`placeJoints`, which
+//! `fromMediaPipe` uses) share it, fallback included ([`place_or_fallback`]).
 //!
 //! The landmark model gives world landmarks in metres around the hand's centre (already rotated
 //! into image orientation: x right, y down, z away from the camera) and image landmarks in pixels.
@@ -103,4 +106,12 @@ mod tests {
             assert!((p[0] - image[i][0]).abs() < 1e-2 && (p[1] - image[i][1]).abs() < 1e-2);
         }
     });
+}
+
+/// [`place_in_camera`], or where that is degenerate (landmarks on one point, a solve that is not
+/// finite) the world landmarks half a metre in front of the camera: the one fallback every user
+/// of the camera model shares.
+#[must_use]
+pub fn place_or_fallback(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intrinsics) -> [Vec3; 21] {
+    place_in_camera(world, image, k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5))
 }
