@@ -353,6 +353,52 @@ impl HandFlow {
     /// The full model: learned joint flow, pose flow, and (with a `shaper`, on windows the joint
     /// flow network refined) the shape flow network's per-vertex displacement flow.
     pub fn fit_full(seq: &JointSequence, opts: &FitOptions, refiner: Option<&dyn WindowRefiner>, shaper: Option<&dyn WindowShaper>) -> Result<Self> {
+        let method = match (refiner, shaper) {
+            (Some(_), Some(_)) => "full",
+            (Some(_), None) => "learned",
+            _ => "lpf",
+        };
+        let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
+        Self::fit_tracks(seq, opts, method, |run, side, scale| {
+            let learned = Learned { refiner, shaper, side, scale };
+            Self::fit_segment(seq.fps, run, basis, opts, &learned)
+        })
+    }
+
+    /// "raw": the per-frame joints themselves as a flow, no temporal model — one constant window
+    /// per observation (a₀ = the joints), 1.02 frames long and one frame apart, so at most two
+    /// overlap (the renderer's limit) and each frame's joints are drawn exactly around its time;
+    /// the hands and their sides are the fit's ([`crate::association`]), extrapolation half a
+    /// frame. What a viewer compares the temporal models against.
+    pub fn fit_raw(seq: &JointSequence, opts: &FitOptions) -> Result<Self> {
+        let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
+        let fps = seq.fps;
+        let mut flow = Self::fit_tracks(seq, opts, "raw", |run, _, _| {
+            let mut windows = Vec::with_capacity(run.len());
+            for &(f, h) in run {
+                let mut joints = FourierFlow::zeros(basis, NUM_JOINTS);
+                let per = basis.per_coord();
+                for (j, p) in h.joints.iter().enumerate() {
+                    for (d, v) in p.to_array().into_iter().enumerate() {
+                        joints.coeffs_mut()[(3 * j + d) * per] = v;
+                    }
+                }
+                windows.push(Window { t0: (f as f64 - 0.51) / fps, span: 1.02 / fps, score: h.score, joints, vertices: None });
+            }
+            Ok(Segment { t_start: run[0].0 as f64 / fps, t_end: run[run.len() - 1].0 as f64 / fps, windows })
+        })?;
+        flow.extrapolation = 0.5 / fps;
+        Ok(flow)
+    }
+
+    /// The tracks of a fit: observations associated to hands ([`crate::association`]), each
+    /// hand's scale, and every run of frames made a segment by `segment(run, side, scale)`.
+    fn fit_tracks(
+        seq: &JointSequence,
+        opts: &FitOptions,
+        method: &str,
+        mut segment: impl FnMut(&[(usize, &HandObservation)], Handedness, f32) -> Result<Segment>,
+    ) -> Result<Self> {
         opts.validate()?;
         let basis = Basis::new(opts.harmonics);
         let mut tracks = Vec::new();
@@ -366,23 +412,14 @@ impl HandFlow {
             let mut scales: Vec<f32> = hand.runs.iter().flatten().map(|(_, h)| estimate_scale(&canonical, &h.joints)).collect();
             scales.sort_by(f32::total_cmp);
             let scale = scales[scales.len() / 2];
-            let mut segments = Vec::new();
-            for run in &hand.runs {
-                let learned = Learned { refiner, shaper, side, scale };
-                segments.push(Self::fit_segment(seq.fps, run, basis, opts, &learned)?);
-            }
+            let segments = hand.runs.iter().map(|run| segment(run, side, scale)).collect::<Result<Vec<_>>>()?;
             tracks.push(Track { handedness: side, scale, segments });
         }
         if tracks.is_empty() {
             return Err(Error::TooFewFrames { found: best, needed: 2 });
         }
         Ok(HandFlow {
-            method: match (refiner, shaper) {
-                (Some(_), Some(_)) => "full",
-                (Some(_), None) => "learned",
-                _ => "lpf",
-            }
-            .into(),
+            method: method.into(),
             fps: seq.fps,
             frame_count: seq.frames.len(),
             basis,
@@ -780,6 +817,33 @@ mod tests {
         let flow = HandFlow::fit_lpf(&same, &FitOptions::default()).unwrap();
         assert_eq!(flow.tracks.len(), 2, "two hands seen at once are two tracks");
         assert_ne!(flow.tracks[0].handedness, flow.tracks[1].handedness);
+    });
+
+    crate::core_test!(raw_flow_draws_each_frame_s_joints_at_its_time, {
+        let mut seq = clip(3.0, true);
+        seq.frames[40].clear();
+        let flow = HandFlow::fit_raw(&seq, &FitOptions::default()).unwrap();
+        assert_eq!(flow.method, "raw");
+        assert_eq!(flow.tracks.len(), 2);
+        for (tr, track) in flow.tracks.iter().enumerate() {
+            for (f, hands) in seq.frames.iter().enumerate() {
+                let t = f as f64 / seq.fps;
+                let got = flow.sample_track(tr, t);
+                match hands.iter().find(|h| h.handedness == track.handedness) {
+                    Some(h) => {
+                        let got = got.unwrap_or_else(|| panic!("frame {f}: no sample"));
+                        for j in 0..NUM_JOINTS {
+                            assert!((got.observation.joints[j] - h.joints[j]).length() < 1e-6, "frame {f}");
+                        }
+                        // a quarter frame later the same joints (held, not blended)
+                        let later = flow.sample_track(tr, t + 0.25 / seq.fps).unwrap();
+                        assert!((later.observation.joints[8] - h.joints[8]).length() < 1e-6);
+                    }
+                    // a missing frame has no raw hand
+                    None => assert!(got.is_none(), "frame {f}"),
+                }
+            }
+        }
     });
 
     crate::core_test!(too_few_frames_is_an_error, {

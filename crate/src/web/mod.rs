@@ -206,6 +206,15 @@ impl JsHandFlow {
         Ok(JsHandFlow { inner: HandFlow::fit_lpf(&seq, &opts).map_err(js)? })
     }
 
+    /// "raw": the per-frame joints themselves as a flow (no temporal model; one constant window per
+    /// observation, the hands and sides of the fit), what a viewer compares the flows against.
+    /// Throws as `fitJoints` does.
+    #[wasm_bindgen(js_name = fitRaw)]
+    pub fn fit_raw(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str) -> Result<JsHandFlow, JsError> {
+        let seq = JointSequence::from_json(joints_json).map_err(js)?;
+        Ok(JsHandFlow { inner: HandFlow::fit_raw(&seq, &FitOptions::default()).map_err(js)? })
+    }
+
     /// Fits the learned joint flow: every full-length window's LPF fit refined by the network.
     #[cfg(feature = "psi")]
     #[wasm_bindgen(js_name = fitLearned)]
