@@ -1,4 +1,4 @@
-// fourier-hand-flow: fit() — per-frame hands → HandFlow by LPF (least squares per window), the
+// fourier-hand-flow: fit() — per-frame hands → HandFlow: raw (the frames themselves), LPF (least squares per window), the
 // learned joint flow, or joint + shape flow; the learned networks are loaded once.
 import { loadBytes, modelUrl, needsFull, ready, wasm } from './core.js';
 import { jointsDocument } from './frames.js';
@@ -30,18 +30,19 @@ export async function loadFlowModels({ jointFlow, shapeFlow, shape = true } = {}
   return { jointFlow: !!nets.jointFlow, shapeFlow: !!nets.shapeFlow };
 }
 
-const METHODS = new Set(['lpf', 'learned', 'full']);
+const METHODS = new Set(['raw', 'lpf', 'learned', 'full']);
 
 export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, what = 'fit') {
   ready(what);
-  if (!METHODS.has(method)) throw new TypeError(`${what}: method must be "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
+  if (!METHODS.has(method)) throw new TypeError(`${what}: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
   if (method !== 'lpf' && (stride !== undefined || harmonics !== undefined)) {
     throw new TypeError(`${what}: stride and harmonics are for method "lpf" (the networks are trained for stride 3, 6 harmonics)`);
   }
   const { doc, timeOffset, merged } = jointsDocument(frames, fps, what);
   const text = JSON.stringify(doc);
   let inner;
-  if (method === 'lpf') inner = wasm.HandFlow.fitJoints(text, stride, harmonics);
+  if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
+  else if (method === 'lpf') inner = wasm.HandFlow.fitJoints(text, stride, harmonics);
   else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow);
   else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow);
   return new HandFlow(inner, timeOffset, merged);
@@ -50,7 +51,8 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
 /**
  * Fits a HandFlow to per-frame hands. `frames`: [{time?, hands: [{handedness, score?, joints}]}]
  * (what tracker.process() and fromMediaPipe() return) or a joints document {fps, frames}.
- * `method`: "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
+ * `method`: "raw" (the per-frame joints themselves, no temporal model: what the flows are compared
+ * against), "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
  * (+ the shape flow network). `fps`: the grid the frames are placed on (default: from their times).
  */
 export async function fit(frames, options = {}) {
