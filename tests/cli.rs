@@ -153,18 +153,18 @@ fn outputs_are_atomic_and_never_an_input() {
 }
 
 /// ffmpeg, which `scripts/ensure-tools.sh` installs for the test suite.
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 fn ffmpeg(args: &[&str]) {
     let s = Command::new("ffmpeg").args(["-y", "-v", "error"]).args(args).status().expect("ffmpeg (apt-get install ffmpeg; scripts/ensure-tools.sh does)");
     assert!(s.success(), "ffmpeg {args:?}");
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[test]
 fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
     let photo = root().join("tests/data/photos/nocurl.jpg");
@@ -204,7 +204,7 @@ fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
     assert!(err.contains("could not be decoded to the end"), "{err}");
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[test]
 fn track_frames_in_natural_order_keeping_unreadable_frames_as_empty() {
     let dir = tmp("frames");

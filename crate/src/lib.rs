@@ -23,7 +23,7 @@
 
 pub mod association;
 pub mod camera;
-#[cfg(all(feature = "psi", not(target_arch = "wasm32")))]
+#[cfg(all(feature = "tract", not(target_arch = "wasm32")))]
 pub mod dataset;
 pub mod error;
 pub mod flow;
@@ -31,12 +31,12 @@ pub mod flow_json;
 pub mod fourier;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod gltf_export;
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 pub mod joint_flow;
 pub mod joints_json;
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 pub mod psi;
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 pub mod shape_flow;
 pub mod skeleton;
 pub mod skinning;

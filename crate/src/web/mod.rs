@@ -137,7 +137,7 @@ impl JsHandTemplate {
 
 /// Refuses ONNX bytes whose model does not have `want` inputs before a network sets its input
 /// facts (tract indexes inputs unchecked there: another model would be a wasm abort).
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 fn check_inputs(what: &'static str, onnx: &[u8], want: usize) -> Result<(), JsError> {
     let (inputs, _) = crate::psi::models::onnx_io_counts(what, onnx).map_err(js)?;
     if inputs != want {
@@ -147,13 +147,13 @@ fn check_inputs(what: &'static str, onnx: &[u8], want: usize) -> Result<(), JsEr
 }
 
 /// The learned joint flow network (ONNX bytes of models/joint_flow/joint_flow.onnx).
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_name = JointFlow)]
 pub struct JsJointFlow {
     inner: crate::joint_flow::JointFlowNet,
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_class = JointFlow)]
 impl JsJointFlow {
     /// Loads the network; throws on corrupt bytes or another model.
@@ -166,13 +166,13 @@ impl JsJointFlow {
 
 /// The learned shape flow network (ONNX bytes of models/shape_flow/shape_flow.onnx), planned
 /// for the built-in template's vertices.
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_name = ShapeFlow)]
 pub struct JsShapeFlow {
     inner: crate::shape_flow::ShapeFlowNet,
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_class = ShapeFlow)]
 impl JsShapeFlow {
     /// Loads the network; throws on corrupt bytes or another model.
@@ -216,7 +216,7 @@ impl JsHandFlow {
     }
 
     /// Fits the learned joint flow: every full-length window's LPF fit refined by the network.
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitLearned)]
     pub fn fit_learned(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
@@ -225,7 +225,7 @@ impl JsHandFlow {
 
     /// Fits the full model: the learned joint flow, and on every window it refined the shape
     /// flow network's per-vertex displacement flow (sampled by `meshPositions` and the renderer).
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitFull)]
     pub fn fit_full(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow, shape: &JsShapeFlow) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
@@ -374,13 +374,13 @@ impl JsHandFlow {
 }
 
 /// Ψ: MediaPipe's palm + landmark models in tract, with tracking across frames.
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_name = HandTracker)]
 pub struct JsHandTracker {
     inner: crate::psi::HandTracker,
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_class = HandTracker)]
 impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
@@ -471,14 +471,14 @@ pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, #[was
 }
 
 /// One ONNX model in tract, for benchmarks and diagnostics: runs on a constant input.
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_name = ModelBench)]
 pub struct JsModelBench {
     model: crate::psi::models::OnnxModel,
     input: Vec<f32>,
 }
 
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[wasm_bindgen(js_class = ModelBench)]
 impl JsModelBench {
     /// Loads a model with one `[1, side, side, 3]` input and `outputs` outputs.

@@ -45,7 +45,7 @@ pub enum Format {
 }
 
 /// The synthetic sequences a training data set is made of (`fhf dataset`, `fhf shape-dataset`).
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 #[derive(clap::Args)]
 pub struct WindowsArgs {
     #[arg(long)]
@@ -141,7 +141,7 @@ pub enum Cmd {
         truth: Option<PathBuf>,
     },
     /// Ψ on one image: JSON with, per hand, image landmarks (px), joints (m), handedness, score.
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     Landmarks {
         #[arg(long)]
         image: PathBuf,
@@ -154,7 +154,7 @@ pub enum Cmd {
         mirrored: bool,
     },
     /// Ψ with tracking over a folder of frames or a video: writes the per-frame joints JSON.
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     Track {
         /// Folder of images, taken in name order.
         #[arg(long, conflicts_with = "video", required_unless_present = "video")]
@@ -177,7 +177,7 @@ pub enum Cmd {
     /// Real-pixel clips: real photos moved by smooth similarity warps (so the true 2D track is
     /// exact), Ψ on every frame; Ψ's error spectrum over time and the 2D error of raw Ψ, LPF and
     /// learned against the exact track (Markdown on stdout).
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     RealPixels {
         /// Photos with one hand each.
         #[arg(long, num_args = 1.., default_values = [concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/fullcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/halfcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/handSrc.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/nocurl.jpg")])]
@@ -197,7 +197,7 @@ pub enum Cmd {
         joint_flow: PathBuf,
     },
     /// Render synthetic sequences, run Ψ on them and fit the noise model of Ψ to its errors.
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     PsiNoise {
         #[arg(long)]
         out: PathBuf,
@@ -214,14 +214,14 @@ pub enum Cmd {
         save_frames: Option<PathBuf>,
     },
     /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     Dataset {
         #[command(flatten)]
         windows: WindowsArgs,
     },
     /// Write shape flow training windows: fit with the frozen joint flow network, pose flow of
     /// every refined window, ground-truth vertices (see models/shape_flow/README.md).
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     ShapeDataset {
         #[command(flatten)]
         windows: WindowsArgs,
@@ -230,7 +230,7 @@ pub enum Cmd {
     },
     /// Evaluate raw Ψ, LPF and learned joint flow on held-out synthetic sequences; with the shape
     /// flow network also the meshes (L1-Corr, Chamfer-L1, IoU).
-    #[cfg(feature = "psi")]
+    #[cfg(feature = "tract")]
     Eval {
         #[arg(long)]
         noise: PathBuf,

@@ -18,9 +18,9 @@
 
 mod args;
 mod files;
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 mod learn;
-#[cfg(feature = "psi")]
+#[cfg(feature = "tract")]
 mod track;
 
 use args::{Cli, Cmd, Format, Method, What};
@@ -141,14 +141,14 @@ fn run(cli: Cli) -> AnyResult<()> {
             }
             eprintln!("wrote {} frames → {}", s.observed.frames.len(), out.display());
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::Landmarks { image, model, models, mirrored } => {
             let mut tracker = track::tracker(&models, model, true, mirrored)?;
             let img = image::open(&image).map_err(|e| format!("cannot decode {}: {e}", image.display()))?.to_rgb8();
             let hands = tracker.process(&img)?;
             println!("{}", track::landmarks_json(img.width(), img.height(), &hands));
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::Track { frames, video, out, model, models, fps, mirrored } => {
             distinct(&[frames.as_deref(), video.as_deref()].into_iter().flatten().collect::<Vec<_>>(), &[&out])?;
             if frames.is_some() {
@@ -164,7 +164,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             write(&out, seq.to_json().as_bytes())?;
             eprintln!("tracked {} frames ({with_hand} with a hand) → {}", seq.frames.len(), out.display());
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::RealPixels { photos, clips, frames, fps, model, models, joint_flow } => {
             let mut reference = track::tracker(&models, model, true, false)?;
             let mut tracker = track::tracker(&models, model, false, false)?;
@@ -175,27 +175,27 @@ fn run(cli: Cli) -> AnyResult<()> {
             let own = learn::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
             print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, &own, clips, frames, fps)?);
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
             let mut tracker = track::tracker(&models, model, false, false)?;
             let noise = learn::psi_noise(&mut tracker, sequences, frames, save_frames.as_deref())?;
             write(&out, (serde_json::to_string_pretty(&noise)? + "\n").as_bytes())?;
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
             let n = learn::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout, w.wide)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::ShapeDataset { windows: w, joint_flow } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             let n = learn::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout, w.wide)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
-        #[cfg(feature = "psi")]
+        #[cfg(feature = "tract")]
         Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations, ood } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
