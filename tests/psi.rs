@@ -129,3 +129,179 @@ fn redetect_every_spaces_out_the_palm_model_while_a_hand_is_tracked() {
     // every 3rd frame once a hand is tracked; the hand itself is tracked on every frame
     assert_eq!(runs(3), vec![1, 0, 0, 1, 0, 0, 1]);
 }
+
+/// Tiny ONNX models written by hand (protobuf wire format; no Python `onnx` here): one
+/// `[1, side, side, 3]` f32 input `x`, and per requested output `n` an output of shape
+/// `[1, 1, 1, n]` (the input's mean tiled n times), cast to int64 where `ints` says so.
+mod fake_onnx {
+    fn varint(out: &mut Vec<u8>, mut v: u64) {
+        while v >= 0x80 {
+            out.push((v as u8) | 0x80);
+            v >>= 7;
+        }
+        out.push(v as u8);
+    }
+    fn int(out: &mut Vec<u8>, field: u64, v: u64) {
+        varint(out, field << 3);
+        varint(out, v);
+    }
+    fn bytes(out: &mut Vec<u8>, field: u64, b: &[u8]) {
+        varint(out, (field << 3) | 2);
+        varint(out, b.len() as u64);
+        out.extend_from_slice(b);
+    }
+    fn ints_attr(name: &str, values: &[i64]) -> Vec<u8> {
+        let mut a = Vec::new();
+        bytes(&mut a, 1, name.as_bytes());
+        for &v in values {
+            int(&mut a, 8, v as u64);
+        }
+        int(&mut a, 20, 7); // AttributeProto.type = INTS
+        a
+    }
+    fn int_attr(name: &str, v: i64) -> Vec<u8> {
+        let mut a = Vec::new();
+        bytes(&mut a, 1, name.as_bytes());
+        int(&mut a, 3, v as u64);
+        int(&mut a, 20, 2); // INT
+        a
+    }
+    fn node(op: &str, inputs: &[&str], output: &str, attrs: &[Vec<u8>]) -> Vec<u8> {
+        let mut n = Vec::new();
+        for i in inputs {
+            bytes(&mut n, 1, i.as_bytes());
+        }
+        bytes(&mut n, 2, output.as_bytes());
+        bytes(&mut n, 4, op.as_bytes());
+        for a in attrs {
+            bytes(&mut n, 5, a);
+        }
+        n
+    }
+    /// ValueInfoProto of a tensor of `elem` type (1 f32, 7 i64) and, if given, a fixed shape.
+    fn value_info(name: &str, elem: u64, shape: Option<&[u64]>) -> Vec<u8> {
+        let mut tensor = Vec::new();
+        int(&mut tensor, 1, elem);
+        if let Some(dims) = shape {
+            let mut s = Vec::new();
+            for &d in dims {
+                let mut dim = Vec::new();
+                int(&mut dim, 1, d);
+                bytes(&mut s, 1, &dim);
+            }
+            bytes(&mut tensor, 2, &s);
+        }
+        let mut ty = Vec::new();
+        bytes(&mut ty, 1, &tensor);
+        let mut v = Vec::new();
+        bytes(&mut v, 1, name.as_bytes());
+        bytes(&mut v, 2, &ty);
+        v
+    }
+    fn int64_initializer(name: &str, values: &[i64]) -> Vec<u8> {
+        let mut t = Vec::new();
+        int(&mut t, 1, values.len() as u64); // dims
+        int(&mut t, 2, 7); // INT64
+        let mut packed = Vec::new();
+        for &v in values {
+            varint(&mut packed, v as u64);
+        }
+        bytes(&mut t, 7, &packed);
+        bytes(&mut t, 8, name.as_bytes());
+        t
+    }
+
+    /// The model's bytes: outputs `(values, as int64)`.
+    pub fn model(side: u64, outputs: &[(i64, bool)]) -> Vec<u8> {
+        let mut g = Vec::new();
+        bytes(&mut g, 1, &node("ReduceMean", &["x"], "m", &[ints_attr("axes", &[1, 2, 3]), int_attr("keepdims", 1)]));
+        for (i, &(n, as_int)) in outputs.iter().enumerate() {
+            let reps = format!("reps{i}");
+            let tiled = if as_int { format!("t{i}") } else { format!("y{i}") };
+            bytes(&mut g, 1, &node("Tile", &["m", &reps], &tiled, &[]));
+            if as_int {
+                bytes(&mut g, 1, &node("Cast", &[&tiled], &format!("y{i}"), &[int_attr("to", 7)]));
+            }
+            bytes(&mut g, 5, &int64_initializer(&reps, &[1, 1, 1, n]));
+        }
+        bytes(&mut g, 2, b"fake");
+        bytes(&mut g, 11, &value_info("x", 1, Some(&[1, side, side, 3])));
+        for (i, &(_, as_int)) in outputs.iter().enumerate() {
+            bytes(&mut g, 12, &value_info(&format!("y{i}"), if as_int { 7 } else { 1 }, None));
+        }
+        let mut m = Vec::new();
+        int(&mut m, 1, 7); // ir_version
+        let mut opset = Vec::new();
+        bytes(&mut opset, 1, b"");
+        int(&mut opset, 2, 13);
+        bytes(&mut m, 8, &opset);
+        bytes(&mut m, 7, &g);
+        m
+    }
+}
+
+#[test]
+fn fake_models_with_the_right_outputs_load_and_run() {
+    // the builder itself: the shapes the tracker wants load, and run with them
+    let m = OnnxModel::with_output_sizes("hand landmark", &fake_onnx::model(224, &[(63, false), (1, false), (1, false), (63, false)]), 224, &[63, 1, 1, 63]).unwrap();
+    let out = m.run(vec![0.25; 224 * 224 * 3]).unwrap();
+    assert_eq!(out.iter().map(Vec::len).collect::<Vec<_>>(), [63, 1, 1, 63]);
+    assert!((out[0][5] - 0.25).abs() < 1e-6);
+    let palm = fake_onnx::model(192, &[(2016 * 18, false), (2016, false)]);
+    assert!(OnnxModel::with_output_sizes("palm detection", &palm, 192, &[2016 * 18, 2016]).is_ok());
+}
+
+// issue #16: a landmark model whose outputs are smaller than MediaPipe's loaded, and the first
+// frame with a hand indexed past them (project_landmarks, rotate_world, out[2][0]): a panic, in
+// wasm a trap. Now the tracker refuses it at load.
+#[test]
+fn models_with_outputs_of_the_wrong_size_are_refused_at_load() {
+    let palm = model("palm_detection_lite");
+    let landmark = model("hand_landmark_lite");
+    let photo = image::open(root().join("tests/data/photos/halfcurl.jpg")).unwrap().to_rgb8();
+    let opts = || TrackerOptions { static_mode: true, ..TrackerOptions::default() };
+    for outs in [
+        vec![(60, false), (1, false), (1, false), (63, false)],  // too few image landmarks
+        vec![(63, false), (0, false), (1, false), (63, false)],  // no presence value
+        vec![(63, false), (1, false), (1, false), (3, false)],   // one world landmark
+        vec![(63, false), (1, false), (1, true), (63, false)],   // int64 handedness
+        vec![(63, false), (1, false), (1, false), (63, false), (1, false)], // a fifth output
+    ] {
+        let bad = fake_onnx::model(224, &outs);
+        match HandTracker::from_bytes(&palm, &bad, opts()) {
+            Err(e) => {
+                assert!(matches!(e, PsiError::Model { name: "hand landmark", .. }), "{outs:?}: {e}");
+                assert!(e.to_string().contains("expected"), "{outs:?}: {e}");
+            }
+            Ok(mut t) => panic!("{outs:?} loaded; the first hand gives {:?}", t.process(&photo).map(|h| h.len())),
+        }
+    }
+    for outs in [vec![(2016 * 18, false), (2015, false)], vec![(18, false), (2016, false)], vec![(2016 * 18, false), (2016, true)]] {
+        let bad = fake_onnx::model(192, &outs);
+        match HandTracker::from_bytes(&bad, &landmark, opts()) {
+            Err(e) => assert!(matches!(e, PsiError::Model { name: "palm detection", .. }), "{outs:?}: {e}"),
+            Ok(mut t) => panic!("{outs:?} loaded; a frame gives {:?}", t.process(&photo).map(|h| h.len())),
+        }
+    }
+    // the same models through OnnxModel: the output and the sizes are named
+    let bad = fake_onnx::model(224, &[(63, false), (1, false), (1, false), (3, false)]);
+    let e = OnnxModel::with_output_sizes("hand landmark", &bad, 224, &[63, 1, 1, 63]).unwrap_err().to_string();
+    assert!(e.contains("output 3") && e.contains("3 values") && e.contains("63 values expected"), "{e}");
+    // without sizes (benchmarks) it loads, and runs with the outputs as they are
+    let m = OnnxModel::from_bytes("bench", &bad, 224, 4).unwrap();
+    assert_eq!(m.run(vec![0.0; 224 * 224 * 3]).unwrap()[3].len(), 3);
+}
+
+// the realistic mistake: the two model files swapped (or one given twice)
+#[test]
+fn a_palm_model_given_as_the_landmark_model_and_vice_versa_is_an_error() {
+    for v in ["lite", "full"] {
+        let palm = model(&format!("palm_detection_{v}"));
+        let landmark = model(&format!("hand_landmark_{v}"));
+        for (p, l, which) in [(&landmark, &palm, "palm detection"), (&palm, &palm, "hand landmark"), (&landmark, &landmark, "palm detection")] {
+            let Err(e) = HandTracker::from_bytes(p, l, TrackerOptions::default()) else { panic!("{v}: swapped models loaded") };
+            assert!(matches!(&e, PsiError::Model { name, .. } if *name == which), "{v}: {e}");
+            assert!(e.to_string().contains("the two files swapped?"), "{v}: {e}");
+        }
+    }
+}

@@ -69,6 +69,10 @@ impl FitOptions {
                 return Err(Error::Argument(format!("{name} must be finite and ≥ 0, got {v}")));
             }
         }
+        // what the flow JSON reads back (flow_json::MAX_TIME)
+        if self.extrapolation > crate::flow_json::MAX_TIME {
+            return Err(Error::Argument(format!("extrapolation must be at most {:e} s, got {}", crate::flow_json::MAX_TIME, self.extrapolation)));
+        }
         Ok(())
     }
 }

@@ -46,6 +46,12 @@
 //! the mesh about 90 kB per hand, and morph targets `morph frames × vertices × 12` bytes per
 //! hand (1360 vertices: 16 kB per morph frame, 2 MB per hand for 4 s at 30 morph fps). Viewers
 //! upload every morph target, so long clips with shape flow want a lower `morph_fps`.
+//!
+//! Limits: the key and morph frame counts and an upper bound of the file size follow from the
+//! flow's time span and the rates alone, and are checked before anything is sampled or allocated
+//! (a small HandFlow JSON can name any time span): at most [`MAX_KEYS`] animation keys,
+//! [`MAX_MORPH_FRAMES`] morph frames and [`MAX_GLB_BYTES`] bytes, else an [`Error::Export`] that
+//! says which rate to lower, and to what.
 
 use crate::error::{Error, Result};
 use crate::flow::HandFlow;
@@ -69,6 +75,18 @@ pub const DEFAULT_MAX_MORPH_FPS: f64 = 30.0;
 /// Largest relative residual `|s·R − L| / s` accepted when a bone's linear part is split into
 /// a rotation R and a uniform scale s.
 pub const MAX_SIMILARITY_RESIDUAL: f32 = 1e-3;
+
+/// Most animation keys an export writes, shared by every hand: 2¹⁹ = 524 288 (2 h 25 min at
+/// 60 fps). Each key costs 812 bytes per hand and one sample of the flow.
+pub const MAX_KEYS: usize = 1 << 19;
+/// Most morph frames of a hand with shape flow: 4096 (2 min 16 s at the default 30 morph fps).
+/// Each is a morph target that viewers upload (16 kB with the built-in template), and the one-hot
+/// weights accessor holds `frames²` values: sparse in the file, but expanded by viewers (three.js:
+/// 4096² floats = 64 MiB). Longer clips with shape flow want a lower `morph_fps`.
+pub const MAX_MORPH_FRAMES: usize = 4096;
+/// Largest `.glb` written, 512 MiB: the file is built in memory (and copied once into the
+/// container), so the limit bounds the export's memory to about 1 GiB.
+pub const MAX_GLB_BYTES: u64 = 512 << 20;
 
 /// Camera frame (y down, z forward) → glTF (y up, −z forward): 180° about x.
 const CAMERA_TO_GLTF: Quat = Quat::from_xyzw(1.0, 0.0, 0.0, 0.0);
@@ -111,6 +129,69 @@ fn time_grid(start: f64, end: f64, fps: f64) -> Vec<f64> {
         t.push(end);
     }
     t
+}
+
+/// The number of keys of [`time_grid`], in f64 (a huge span must not wrap a usize).
+fn grid_len(start: f64, end: f64, fps: f64) -> f64 {
+    let n = ((end - start) * fps + 1e-6).floor().max(0.0);
+    n + if end - (start + n / fps) > 1e-6 / fps { 2.0 } else { 1.0 }
+}
+
+/// What an export will hold, computed from the time span before anything is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Plan {
+    /// Animation keys (at most).
+    keys: f64,
+    /// Morph frames per hand with shape flow (at most).
+    morph_frames: f64,
+    /// Bytes of the `.glb` (an upper bound).
+    bytes: f64,
+}
+
+impl Plan {
+    /// The plan of `tracks` (whether each has shape flow) over `[start, end]`, or an
+    /// [`Error::Export`] when it passes [`MAX_KEYS`], [`MAX_MORPH_FRAMES`] or [`MAX_GLB_BYTES`].
+    fn new(start: f64, end: f64, fps: f64, morph_fps: f64, shape: &[bool]) -> Result<Plan> {
+        let span = end - start;
+        let keys = grid_len(start, end, fps);
+        let morph_frames = if shape.iter().any(|&s| s) { grid_len(start, end, morph_fps) } else { 0.0 };
+        let template = HandTemplate::builtin_ref(crate::template::Handedness::Right);
+        let (v, tris) = (template.vertex_count() as f64, template.triangles().len() as f64);
+        // JSON per accessor, view, sampler or node, generously (names included)
+        let json = 600.0;
+        let per_hand = |shape: bool| {
+            let bones = keys * (NUM_BONES as f64 * 40.0 + 12.0) + (3.0 * NUM_BONES as f64 + 1.0) * 2.0 * json;
+            let mesh = v * 52.0 + tris * 12.0 + NUM_BONES as f64 * (64.0 + json) + 20.0 * json;
+            let morphs = if shape { morph_frames * (v * 12.0 + 12.0 + 2.0 * json) + 4.0 * json } else { 0.0 };
+            bones + mesh + morphs
+        };
+        let bytes = 4096.0 + keys * 4.0 + shape.iter().map(|&s| per_hand(s)).sum::<f64>();
+        // the rate that keeps `limit` keys over the span (grid_len adds at most 2 to span × rate)
+        let at_most = |limit: usize, rate: f64| {
+            let r = ((limit as f64 - 2.0) / span.max(1e-9) * 0.999).min(rate);
+            if r >= 0.01 { format!("{r:.3}") } else { format!("{r:.3e}") }
+        };
+        if keys > MAX_KEYS as f64 {
+            return Err(Error::Export(format!(
+                "{keys:.0} animation keys ({span:.1} s at {fps} fps) is over the limit of {MAX_KEYS}; lower fps to {} or less",
+                at_most(MAX_KEYS, fps)
+            )));
+        }
+        if morph_frames > MAX_MORPH_FRAMES as f64 {
+            return Err(Error::Export(format!(
+                "{morph_frames:.0} morph frames ({span:.1} s at {morph_fps} morph fps) is over the limit of {MAX_MORPH_FRAMES}; lower morph fps to {} or less",
+                at_most(MAX_MORPH_FRAMES, morph_fps)
+            )));
+        }
+        if bytes > MAX_GLB_BYTES as f64 {
+            return Err(Error::Export(format!(
+                "the file would be about {:.0} MB, over the limit of {} MB; lower fps or morph fps, or export one track",
+                bytes / 1e6,
+                MAX_GLB_BYTES / 1_000_000
+            )));
+        }
+        Ok(Plan { keys, morph_frames, bytes })
+    }
 }
 
 /// Splits a similarity into (uniform scale, rotation), with the relative residual of the split.
@@ -321,15 +402,9 @@ pub fn export_glb(flow: &HandFlow, opts: &ExportOptions) -> Result<Exported> {
     if !(start.is_finite() && end.is_finite() && end >= start) {
         return Err(Error::Argument("the flow has no segment to export".into()));
     }
-    // refuse sizes past the GLB limit (u32 lengths) before allocating anything
-    let keys = (end - start) * opts.fps + 2.0;
-    let morphs = (end - start) * morph_fps + 2.0;
-    let per_hand = |shape: bool| keys * (NUM_BONES as f64 * 40.0 + 16.0) + 2e5 + if shape { morphs * (12.0 * 1360.0 + 8.0) } else { 0.0 };
-    let estimate: f64 = tracks.iter().map(|&i| per_hand(has_shape_flow(flow, i))).sum();
-    if estimate > f64::from(u32::MAX) - 1e6 {
-        return Err(Error::Export(format!("the file would be about {:.1} GB, over the 4 GB GLB limit; lower fps or morph fps", estimate / 1e9)));
-    }
-
+    // counts and bytes from the flow's time span alone, refused before anything is allocated
+    let shape: Vec<bool> = tracks.iter().map(|&i| has_shape_flow(flow, i)).collect();
+    let plan = Plan::new(start, end, opts.fps, morph_fps, &shape)?;
     let times = time_grid(start, end, opts.fps);
     let rel: Vec<f32> = times.iter().map(|t| (t - start) as f32).collect();
     let mut b = Builder { root: json::Root::default(), bin: Vec::new() };
@@ -519,6 +594,8 @@ pub fn export_glb(flow: &HandFlow, opts: &ExportOptions) -> Result<Exported> {
         bin: Some(Cow::Owned(b.bin)),
     };
     let glb = glb.to_vec().map_err(|e| Error::Export(format!("cannot write the GLB container: {e}")))?;
+    debug_assert!(times.len() as f64 <= plan.keys && morph_counts.iter().all(|&m| m as f64 <= plan.morph_frames), "{plan:?}");
+    debug_assert!(glb.len() as f64 <= plan.bytes, "{} bytes, planned {plan:?}", glb.len());
     Ok(Exported { glb, frames: times.len(), morph_targets: morph_counts, max_similarity_residual: worst })
 }
 
@@ -757,5 +834,70 @@ mod tests {
         assert!(matches!(export_glb(&long, &ExportOptions { fps: 1000.0, ..ExportOptions::default() }), Err(Error::Export(_))));
         assert!(split_similarity(Mat3::from_diagonal(Vec3::new(1.0, 2.0, 1.0))).2 > 0.1);
         assert!(split_similarity(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0))).2.is_infinite());
+    }
+
+    /// `flow` with every segment stretched to `span` seconds from its start (the windows stay: a
+    /// small document over a long time, as a HandFlow JSON can be).
+    fn stretched(flow: &HandFlow, span: f64) -> HandFlow {
+        let mut long = flow.clone();
+        for tr in &mut long.tracks {
+            let s = tr.segments.last_mut().unwrap();
+            s.t_end = s.t_start + span;
+        }
+        long
+    }
+
+    // issue #16: the only bound was the 4 GB GLB limit, estimated after the fact: a one-second
+    // flow stretched over minutes built GBs of keys, or thousands of morph targets (up to 263 k
+    // before the one-hot weights overflowed). Counts and bytes are now refused up front.
+    #[test]
+    fn long_time_spans_are_refused_before_anything_is_built() {
+        let flow = test_flow(1.0, Some(1e-3));
+        let span = (MAX_MORPH_FRAMES + 100) as f64 / 30.0; // 4196 morph frames at the default rate
+        let long = stretched(&flow, span);
+        let opts = ExportOptions { fps: 30.0, ..ExportOptions::default() };
+        let e = export_glb(&long, &opts).unwrap_err();
+        assert!(matches!(&e, Error::Export(m) if m.contains("4197 morph frames") && m.contains("limit of 4096; lower morph fps to 29.")), "{e}");
+        // the suggested rate is under the limit
+        let Error::Export(m) = &e else { unreachable!() };
+        let suggested: f64 = m.rsplit("lower morph fps to ").next().unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!(grid_len(long.start_time(), long.end_time(), suggested) <= MAX_MORPH_FRAMES as f64, "{m}");
+        assert!(Plan::new(long.start_time(), long.end_time(), 30.0, suggested, &[true, true]).is_ok(), "{m}");
+        // the same span is fine with fewer morph frames, or without shape flow
+        let e = export_glb(&long, &ExportOptions { morph_fps: Some(2.0), tracks: Some(vec![0]), ..opts.clone() }).unwrap();
+        assert_eq!(e.morph_targets, vec![grid_len(long.start_time(), long.end_time(), 2.0) as usize]);
+        assert!(e.morph_targets[0] > 250);
+        let mut pose = long.clone();
+        pose.tracks.iter_mut().flat_map(|t| &mut t.segments).flat_map(|s| &mut s.windows).for_each(|w| w.vertices = None);
+        assert_eq!(export_glb(&pose, &ExportOptions { tracks: Some(vec![1]), ..opts.clone() }).unwrap().morph_targets, vec![0]);
+        // keys: 10⁴ s at 60 fps (the old estimate, 1 GB, was under 4 GB)
+        let e = export_glb(&stretched(&pose.clone(), 1e4), &ExportOptions::default()).unwrap_err();
+        assert!(matches!(&e, Error::Export(m) if m.contains("600001 animation keys") && m.contains("lower fps to")), "{e}");
+        // bytes: 400 k keys for two hands is 650 MB (one hand would be 325 MB)
+        let e = export_glb(&stretched(&pose, 400.0), &ExportOptions { fps: 1000.0, ..ExportOptions::default() }).unwrap_err();
+        assert!(matches!(&e, Error::Export(m) if m.contains("MB, over the limit of 536 MB")), "{e}");
+        // whatever the span, the plan is computed in f64 and refused
+        for end in [1e12, 1e300, f64::MAX, f64::INFINITY] {
+            assert!(matches!(Plan::new(0.0, end, 1000.0, 30.0, &[true, true]), Err(Error::Export(_))), "{end}");
+        }
+        let p = Plan::new(2.0, 2.0, 60.0, 30.0, &[false]).unwrap();
+        assert_eq!((p.keys, p.morph_frames), (1.0, 0.0));
+        for (a, b, fps) in [(0.0, 1.0, 30.0), (0.3, 2.05, 60.0), (1.0 / 3.0, 7.0, 7.0), (0.0, 0.0, 1.0)] {
+            assert_eq!(grid_len(a, b, fps), time_grid(a, b, fps).len() as f64, "{a}..{b} at {fps}");
+        }
+    }
+
+    // the plan's byte count bounds the real file (also a debug assertion in every export above)
+    #[test]
+    fn the_planned_size_bounds_the_file() {
+        let flow = test_flow(2.0, Some(1e-3));
+        for (fps, morph) in [(30.0, Some(30.0)), (60.0, None), (7.0, Some(1.0))] {
+            let e = export_glb(&flow, &ExportOptions { fps, morph_fps: morph, tracks: None }).unwrap();
+            let shape = [true, true];
+            let p = Plan::new(flow.start_time(), flow.end_time(), fps, morph.unwrap_or(fps.min(30.0)), &shape).unwrap();
+            eprintln!("{fps} fps, morph {morph:?}: {} bytes, planned {p:?}", e.glb.len());
+            assert!(e.glb.len() as f64 <= p.bytes && p.bytes < 1.2 * e.glb.len() as f64 + 300e3, "{} bytes, planned {p:?}", e.glb.len());
+            assert!(e.frames as f64 <= p.keys && e.morph_targets.iter().all(|&m| m as f64 <= p.morph_frames));
+        }
     }
 }

@@ -15,7 +15,7 @@ pub mod shape;
 use crate::flow::{window_data, FitOptions, HandFlow, WindowRefiner};
 use crate::fourier::Basis;
 use crate::joints_json::{HandObservation, JointSequence};
-use crate::psi::camera::{Intrinsics, DEFAULT_HFOV_DEG};
+use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
 use crate::skeleton::{Joints, NUM_JOINTS};
 use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
@@ -158,18 +158,42 @@ pub fn observe_variant(seq: &Sequence, noise: &NoiseModel, variant: &NoiseVarian
     JointSequence { fps: seq.fps, frames: out }
 }
 
+/// Name of a data set's completeness marker, written by the caller once the writer finished.
+pub const META_FILE: &str = "meta.json";
+/// Suffix of the temporary name a data file has until [`WindowWriter::finish`] renames it.
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
 /// A set of raw little-endian f32 files written side by side, one record per window.
+///
+/// A data set is complete when its `meta.json` exists (the caller writes it after `finish`). So
+/// that an interrupted run cannot pass for a complete one: `create` removes an existing
+/// `meta.json` first; the data goes to `<name>.partial` files, which `finish` flushes, syncs and
+/// renames into place; dropped without `finish`, the partial files are removed. The previous data
+/// files stay as they were until `finish` replaces them, never half-written.
 pub(crate) struct F32Files {
+    dir: std::path::PathBuf,
+    names: Vec<String>,
     files: Vec<std::io::BufWriter<std::fs::File>>,
     count: usize,
 }
 
 impl F32Files {
-    /// Creates `names` in `dir`.
+    /// Removes `dir`'s `meta.json` and creates the partial files of `names` in `dir`.
     pub(crate) fn create(dir: &Path, names: &[&str]) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let files = names.iter().map(|n| Ok(std::io::BufWriter::new(std::fs::File::create(dir.join(n))?))).collect::<std::io::Result<_>>()?;
-        Ok(F32Files { files, count: 0 })
+        match std::fs::remove_file(dir.join(META_FILE)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+            _ => {}
+        }
+        let mut out = F32Files { dir: dir.to_path_buf(), names: names.iter().map(|n| (*n).to_string()).collect(), files: Vec::new(), count: 0 };
+        for n in names {
+            out.files.push(std::io::BufWriter::new(std::fs::File::create(out.partial(n))?));
+        }
+        Ok(out)
+    }
+
+    fn partial(&self, name: &str) -> std::path::PathBuf {
+        self.dir.join(format!("{name}{PARTIAL_SUFFIX}"))
     }
 
     /// Appends `records[i]` to file i and counts one window.
@@ -186,22 +210,43 @@ impl F32Files {
         self.count
     }
 
-    /// Flushes the files.
+    /// Flushes and syncs the partial files and renames them into place.
     pub(crate) fn finish(mut self) -> std::io::Result<usize> {
-        for f in &mut self.files {
-            f.flush()?;
+        for f in std::mem::take(&mut self.files) {
+            f.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
         }
+        for n in &self.names {
+            std::fs::rename(self.partial(n), self.dir.join(n))?;
+        }
+        self.names.clear();
         Ok(self.count)
     }
 }
 
-/// Training windows written as raw little-endian f32 files (see models/joint_flow/README.md).
+impl Drop for F32Files {
+    /// Unfinished: the partial files go (best effort; `finish` leaves none).
+    fn drop(&mut self) {
+        self.files.clear();
+        for n in &self.names {
+            let _ = std::fs::remove_file(self.partial(n));
+        }
+    }
+}
+
+/// Training windows written as raw little-endian f32 files (see models/joint_flow/README.md):
+/// `joints.f32`, `weights.f32`, `init.f32`, `truth.f32`.
+///
+/// Interrupted runs: [`WindowWriter::create`] removes the directory's `meta.json` (the caller
+/// writes it after [`WindowWriter::finish`]) and the data goes to `<name>.partial` until `finish`
+/// renames it into place; dropped without `finish`, the partial files are removed. A directory
+/// without `meta.json` is not a complete data set, and its data files are the previous run's,
+/// whole, or absent.
 pub struct WindowWriter {
     files: F32Files,
 }
 
 impl WindowWriter {
-    /// Creates the files in `dir`.
+    /// Creates the partial files in `dir` (made if missing), after removing its `meta.json`.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
         Ok(WindowWriter { files: F32Files::create(dir, &["joints.f32", "weights.f32", "init.f32", "truth.f32"])? })
     }
@@ -233,7 +278,7 @@ impl WindowWriter {
         self.files.count()
     }
 
-    /// Flushes the files.
+    /// Flushes the files and renames them into place; returns the window count.
     pub fn finish(self) -> std::io::Result<usize> {
         self.files.finish()
     }
@@ -442,5 +487,49 @@ mod tests {
         let [raw, lpf, _] = evaluate(TEST_SEED_BASE..TEST_SEED_BASE + 3, 120, &noise, 0.0, &FitOptions::default(), None).unwrap();
         assert!(lpf.accel_mm() < raw.accel_mm() * 0.5, "{} vs {}", lpf.accel_mm(), raw.accel_mm());
         assert!(lpf.coverage() > 0.95);
+    }
+
+    /// The files of `dir` and their bytes.
+    pub(crate) fn snapshot(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap()).map(|e| (e.file_name().into_string().unwrap(), std::fs::read(e.path()).unwrap())).collect()
+    }
+
+    // issue #16: the writer truncated the old files at create and left the old meta.json, so an
+    // interrupted run over a complete data set looked complete, with half-new data
+    #[test]
+    fn an_interrupted_run_cannot_pass_for_a_complete_data_set() {
+        let dir = std::env::temp_dir().join(format!("fhf-windows-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let noise = NoiseModel::default_model();
+        let opts = FitOptions::default();
+        let write = |seed: u64, finish: bool| {
+            let seq = make_sequence(seed, 100, 30.0, 0.0);
+            let mut w = WindowWriter::create(&dir).unwrap();
+            assert!(!dir.join(META_FILE).exists(), "meta.json is removed at create");
+            w.add(&observe(&seq, &noise, seed, 0.0), &seq.truth(), &opts, 8).unwrap();
+            assert!(w.count() > 0);
+            if finish {
+                let n = w.finish().unwrap();
+                std::fs::write(dir.join(META_FILE), format!("{{\"count\": {n}}}")).unwrap();
+            }
+        };
+        write(3, true);
+        let old = snapshot(&dir);
+        assert_eq!(old.len(), 5, "{:?}", old.keys());
+        assert!(old["joints.f32"].len() > 1000);
+        // a new run over it, interrupted after writing windows: no meta.json, the old data whole
+        write(4, false);
+        let after = snapshot(&dir);
+        assert!(!after.contains_key(META_FILE), "{:?}", after.keys());
+        assert_eq!(after.len(), 4, "no partial file is left: {:?}", after.keys());
+        for (name, bytes) in &after {
+            assert!(old[name] == *bytes, "{name} changed");
+        }
+        // a finished run replaces the data
+        write(5, true);
+        let new = snapshot(&dir);
+        assert_eq!(new.keys().collect::<Vec<_>>(), old.keys().collect::<Vec<_>>());
+        assert!(new["truth.f32"] != old["truth.f32"]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

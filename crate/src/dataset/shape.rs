@@ -30,8 +30,12 @@ use std::path::Path;
 pub const QUERIES_PER_WINDOW: usize = 192;
 
 /// Writes `query.f32` [N, S, 23], `posed.f32`/`normals.f32`/`truth.f32` [N, T, S, 3],
-/// `joints.f32` (the joint flow) and `truth_joints.f32` [N, T, 21, 3] and `side.f32` [N] (see
+/// `joints.f32` (the joint flow) and `truth_joints.f32` [N, T, 21, 3] and `side.f32` `[N]` (see
 /// models/shape_flow/README.md).
+///
+/// Interrupted runs as [`super::WindowWriter`]: `create` removes the directory's `meta.json`, the
+/// data goes to `<name>.partial` until `finish` renames it into place, and a writer dropped
+/// without `finish` removes its partial files; the previous data files stay whole until then.
 pub struct ShapeWindowWriter {
     files: F32Files,
     query: Vec<f32>,
@@ -41,7 +45,7 @@ pub struct ShapeWindowWriter {
 const FILES: [&str; 7] = ["query.f32", "posed.f32", "normals.f32", "truth.f32", "joints.f32", "side.f32", "truth_joints.f32"];
 
 impl ShapeWindowWriter {
-    /// Creates the files in `dir`.
+    /// Creates the partial files in `dir` (made if missing), after removing its `meta.json`.
     pub fn create(dir: &Path, seed: u64) -> std::io::Result<Self> {
         let query = ShapeInputs::query_descriptors(HandTemplate::builtin_ref(Handedness::Right));
         Ok(ShapeWindowWriter { files: F32Files::create(dir, &FILES)?, query, rng: fastrand::Rng::with_seed(seed) })
@@ -91,7 +95,7 @@ impl ShapeWindowWriter {
         self.files.count()
     }
 
-    /// Flushes the files.
+    /// Flushes the files and renames them into place; returns the window count.
     pub fn finish(self) -> std::io::Result<usize> {
         self.files.finish()
     }
@@ -316,6 +320,38 @@ mod tests {
         assert_eq!(len("joints.f32"), n * 17 * 21 * 3);
         assert_eq!(len("truth_joints.f32"), n * 17 * 21 * 3);
         assert_eq!(len("side.f32"), n);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    // issue #16: as the joint flow windows, an interrupted shape run over a complete data set
+    // kept its meta.json and truncated its data
+    #[test]
+    fn an_interrupted_shape_run_cannot_pass_for_a_complete_data_set() {
+        use crate::dataset::{tests::snapshot, META_FILE};
+        let dir = std::env::temp_dir().join(format!("fhf-shape-interrupted-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let write = |seed: u64, finish: bool| {
+            let seq = make_sequence(seed, 60, 30.0, 0.0);
+            let obs = observe(&seq, &NoiseModel::default_model(), seed, 0.0);
+            let flow = HandFlow::fit(&obs, &FitOptions::default(), Some(&Keep)).unwrap();
+            let mut w = ShapeWindowWriter::create(&dir, seed).unwrap();
+            assert!(!dir.join(META_FILE).exists(), "meta.json is removed at create");
+            w.add(&seq, &flow).unwrap();
+            assert!(w.count() > 0);
+            if finish {
+                let n = w.finish().unwrap();
+                std::fs::write(dir.join(META_FILE), format!("{{\"count\": {n}}}")).unwrap();
+            }
+        };
+        write(6, true);
+        let old = snapshot(&dir);
+        assert_eq!(old.len(), FILES.len() + 1, "{:?}", old.keys());
+        write(7, false);
+        let after = snapshot(&dir);
+        assert!(!after.contains_key(META_FILE) && after.len() == FILES.len(), "{:?}", after.keys());
+        for (name, bytes) in &after {
+            assert!(old[name] == *bytes, "{name} changed");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -3,6 +3,12 @@
 //! Models are loaded from bytes (native, Node and browser share this path), optimised once and
 //! kept as runnable plans. Inputs are NHWC float tensors; outputs are taken by position (tf2onnx
 //! renames them).
+//!
+//! A model file is the user's to choose, so its outputs are checked before anything indexes them:
+//! [`OnnxModel::with_output_sizes`] refuses at load a model whose outputs are not f32 or do not
+//! hold the expected number of values (from the optimised plan's output facts, or, where a shape
+//! is only known at run time, from one run on a zero input), and [`OnnxModel::run`] checks the
+//! sizes again on every run. A wrong model is a [`PsiError`], never a panic (in wasm a trap).
 
 use super::PsiError;
 use std::io::Cursor;
@@ -17,6 +23,8 @@ pub struct OnnxModel {
     plan: Plan,
     side: usize,
     outputs: usize,
+    /// Values each output must hold (`None`: any, only the output count is checked).
+    sizes: Option<Vec<usize>>,
 }
 
 impl std::fmt::Debug for OnnxModel {
@@ -27,8 +35,20 @@ impl std::fmt::Debug for OnnxModel {
 
 impl OnnxModel {
     /// Loads and optimises a model whose single input is `[1, side, side, 3]` f32 and that has
-    /// `outputs` outputs. Corrupt or truncated bytes and other shapes are a [`PsiError::Model`].
+    /// `outputs` f32 outputs of any size. Corrupt or truncated bytes and other shapes are a
+    /// [`PsiError::Model`]. Callers that index the outputs want [`OnnxModel::with_output_sizes`].
     pub fn from_bytes(name: &'static str, bytes: &[u8], side: usize, outputs: usize) -> Result<Self, PsiError> {
+        Self::load(name, bytes, side, outputs, None)
+    }
+
+    /// [`OnnxModel::from_bytes`] for a model whose output `i` holds exactly `sizes[i]` f32 values
+    /// (any shape of that volume): another model (a wrong file, two files swapped) is a
+    /// [`PsiError::Model`] at load, and every [`OnnxModel::run`] checks the sizes again.
+    pub fn with_output_sizes(name: &'static str, bytes: &[u8], side: usize, sizes: &[usize]) -> Result<Self, PsiError> {
+        Self::load(name, bytes, side, sizes.len(), Some(sizes.to_vec()))
+    }
+
+    fn load(name: &'static str, bytes: &[u8], side: usize, outputs: usize, sizes: Option<Vec<usize>>) -> Result<Self, PsiError> {
         let err = |e: TractError| PsiError::Model { name, reason: format!("{e:#}") };
         let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
         // tract indexes its inputs unchecked when a fact is set: a model without one would panic
@@ -39,9 +59,31 @@ impl OnnxModel {
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
         let got = plan.model().outputs.len();
         if got != outputs {
-            return Err(PsiError::Model { name, reason: format!("{got} outputs, {outputs} expected") });
+            return Err(PsiError::Model { name, reason: format!("{got} outputs, {outputs} expected (is it another model?)") });
         }
-        Ok(OnnxModel { name, plan, side, outputs })
+        let mut unknown = false;
+        for i in 0..got {
+            let fact = plan.model().output_fact(i).map_err(err)?;
+            if fact.datum_type != f32::datum_type() {
+                return Err(PsiError::Model { name, reason: format!("output {i} is {:?}, f32 expected (is it another model?)", fact.datum_type) });
+            }
+            match (fact.shape.as_concrete(), &sizes) {
+                (Some(shape), Some(sizes)) if shape.iter().product::<usize>() != sizes[i] => {
+                    return Err(PsiError::Model {
+                        name,
+                        reason: format!("output {i} has shape {shape:?} ({} values), {} values expected (is it another model?)", shape.iter().product::<usize>(), sizes[i]),
+                    });
+                }
+                (None, _) => unknown = true,
+                _ => {}
+            }
+        }
+        let model = OnnxModel { name, plan, side, outputs, sizes };
+        // a shape tract could not resolve at load: one run on zeros tells, before a caller relies on it
+        if unknown && model.sizes.is_some() {
+            model.run(vec![0.0; side * side * 3]).map_err(|e| PsiError::Model { name, reason: e.to_string() })?;
+        }
+        Ok(model)
     }
 
     /// Input side in pixels.
@@ -50,7 +92,8 @@ impl OnnxModel {
         self.side
     }
 
-    /// Runs on an NHWC tensor of `side × side × 3` floats; returns each output flattened.
+    /// Runs on an NHWC tensor of `side × side × 3` floats; returns each output flattened, as many
+    /// as the model was loaded with, each of its checked size (else a [`PsiError::Inference`]).
     pub fn run(&self, input: Vec<f32>) -> Result<Vec<Vec<f32>>, PsiError> {
         let want = self.side * self.side * 3;
         if input.len() != want {
@@ -59,8 +102,24 @@ impl OnnxModel {
         let err = |e: TractError| PsiError::Inference { name: self.name, reason: format!("{e:#}") };
         let tensor = Tensor::from_shape(&[1, self.side, self.side, 3], &input).map_err(err)?;
         let out = self.plan.run(tvec!(tensor.into_tvalue())).map_err(err)?;
-        out.iter().map(|t| Ok(t.to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect())).collect()
+        let out: Vec<Vec<f32>> =
+            out.iter().map(|t| Ok(t.to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect())).collect::<Result<_, PsiError>>()?;
+        check_outputs(self.name, &out, self.outputs, self.sizes.as_deref())?;
+        Ok(out)
     }
+}
+
+/// The run-time check of [`OnnxModel::run`]: `outputs` outputs, output `i` of `sizes[i]` values.
+fn check_outputs(name: &'static str, out: &[Vec<f32>], outputs: usize, sizes: Option<&[usize]>) -> Result<(), PsiError> {
+    if out.len() != outputs {
+        return Err(PsiError::Inference { name, reason: format!("{} outputs, {outputs} expected", out.len()) });
+    }
+    if let Some(sizes) = sizes {
+        if let Some((i, (o, want))) = out.iter().zip(sizes).enumerate().find(|(_, (o, want))| o.len() != **want) {
+            return Err(PsiError::Inference { name, reason: format!("output {i} holds {} values, {want} expected (is it another model?)", o.len()) });
+        }
+    }
+    Ok(())
 }
 
 /// The number of inputs and outputs of an ONNX model, without planning it: lets a caller check the
@@ -85,5 +144,17 @@ mod tests {
         assert!(e.contains("0 inputs, 1 expected"), "{e}");
         assert_eq!(onnx_io_counts("x", &empty_graph).unwrap(), (0, 0));
         assert!(matches!(onnx_io_counts("x", &[0xff; 16]), Err(PsiError::Model { .. })));
+    });
+
+    // issue #16: the run-time half of the output check (the load-time half, with ONNX models of
+    // the wrong output shapes, is in tests/psi.rs)
+    crate::core_test!(outputs_of_the_wrong_count_or_size_are_inference_errors, {
+        let out = vec![vec![0.0; 63], vec![0.5], vec![0.5], vec![0.0; 63]];
+        assert!(check_outputs("hand landmark", &out, 4, Some(&[63, 1, 1, 63])).is_ok());
+        assert!(check_outputs("bench", &out, 4, None).is_ok());
+        let e = check_outputs("hand landmark", &out, 4, Some(&[63, 1, 1, 62])).unwrap_err();
+        assert!(matches!(&e, PsiError::Inference { name: "hand landmark", reason } if reason.contains("output 3 holds 63 values, 62 expected")), "{e}");
+        assert!(matches!(check_outputs("x", &out[..3], 4, None), Err(PsiError::Inference { .. })));
+        assert!(matches!(check_outputs("x", &out, 3, Some(&[63, 1, 1])), Err(PsiError::Inference { .. })));
     });
 }

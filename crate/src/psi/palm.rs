@@ -6,12 +6,16 @@
 //! Scores are `sigmoid(clamp(logit, ±100))`; boxes above the threshold are merged by weighted
 //! non-maximum suppression (IoU > 0.3: score-weighted average of boxes and keypoints).
 
+use super::PsiError;
+
 /// Input side of the palm model.
 pub const PALM_INPUT: usize = 192;
 /// Anchors of the palm model.
 pub const NUM_ANCHORS: usize = 2016;
 /// Regressors per anchor: 4 box values and 7 keypoints × 2.
 pub const NUM_REGRESSORS: usize = 18;
+/// Values in each output of the palm model: regressors `[1, 2016, 18]`, logits `[1, 2016, 1]`.
+pub const PALM_OUTPUT_SIZES: [usize; 2] = [NUM_ANCHORS * NUM_REGRESSORS, NUM_ANCHORS];
 
 /// A palm: box and keypoints in normalised coordinates of the model input (0..1).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,13 +64,26 @@ pub fn anchors() -> Vec<[f32; 2]> {
     out
 }
 
-/// Decodes raw outputs (`NUM_ANCHORS × 18` regressors, `NUM_ANCHORS` logits) into the
-/// detections scoring at least `threshold`.
-#[must_use]
-pub fn decode(raw: &[f32], logits: &[f32], anchors: &[[f32; 2]], threshold: f32) -> Vec<PalmDetection> {
+/// Decodes raw outputs (`anchors.len() × 18` regressors, `anchors.len()` logits) into the
+/// detections scoring at least `threshold`. Outputs of other sizes (another model's) are a
+/// [`PsiError::Inference`], not a partial decode.
+pub fn decode(raw: &[f32], logits: &[f32], anchors: &[[f32; 2]], threshold: f32) -> Result<Vec<PalmDetection>, PsiError> {
+    if raw.len() != anchors.len() * NUM_REGRESSORS || logits.len() != anchors.len() {
+        return Err(PsiError::Inference {
+            name: "palm detection",
+            reason: format!(
+                "{} regressors and {} scores for {} anchors, {} and {} expected",
+                raw.len(),
+                logits.len(),
+                anchors.len(),
+                anchors.len() * NUM_REGRESSORS,
+                anchors.len()
+            ),
+        });
+    }
     let s = PALM_INPUT as f32;
     let mut out = Vec::new();
-    for (i, a) in anchors.iter().enumerate().take(logits.len().min(raw.len() / NUM_REGRESSORS)) {
+    for (i, a) in anchors.iter().enumerate() {
         let score = 1.0 / (1.0 + (-logits[i].clamp(-100.0, 100.0)).exp());
         if score < threshold || !score.is_finite() {
             continue;
@@ -78,7 +95,7 @@ pub fn decode(raw: &[f32], logits: &[f32], anchors: &[[f32; 2]], threshold: f32)
             out.push(d);
         }
     }
-    out
+    Ok(out)
 }
 
 /// Weighted non-maximum suppression at IoU `threshold`, best first.
@@ -119,6 +136,18 @@ mod tests {
         assert_eq!(a[1], a[0]);
         assert_eq!(a[1152], [0.5 / 12.0, 0.5 / 12.0]);
         assert_eq!(a[NUM_ANCHORS - 1], [11.5 / 12.0, 11.5 / 12.0]);
+    });
+
+    // issue #16: outputs of another size were decoded as far as they went (a wrong model found
+    // no palm, silently); now they are an error naming the sizes
+    crate::core_test!(outputs_of_the_wrong_size_are_an_error, {
+        let a = anchors();
+        let (raw, logits) = (vec![0.0; NUM_ANCHORS * NUM_REGRESSORS], vec![10.0; NUM_ANCHORS]);
+        assert_eq!(decode(&raw, &logits, &a, 0.5).unwrap().len(), 0, "zero-size boxes are dropped");
+        for (r, l) in [(18, NUM_ANCHORS), (raw.len(), NUM_ANCHORS - 1), (raw.len() + 18, NUM_ANCHORS + 1), (0, 0)] {
+            let e = decode(&raw.iter().copied().cycle().take(r).collect::<Vec<_>>(), &logits.iter().copied().cycle().take(l).collect::<Vec<_>>(), &a, 0.5);
+            assert!(matches!(&e, Err(PsiError::Inference { name: "palm detection", .. })), "{r}, {l}: {e:?}");
+        }
     });
 
     crate::core_test!(nms_merges_overlaps_by_score, {

@@ -12,6 +12,7 @@
 //! with bilinear sampling (imageproc); outside the image the border is replicated for landmark crops
 //! and black for the palm letterbox, as MediaPipe's `ImageToTensorCalculator` does.
 
+use super::PsiError;
 use image::{Rgb, Rgb32FImage};
 use imageproc::geometric_transformations::{warp_into_with, Border as ImBorder, Interpolation};
 
@@ -201,23 +202,32 @@ pub fn letterbox_rect(width: u32, height: u32) -> RotatedRect {
     RotatedRect { cx: width as f32 / 2.0, cy: height as f32 / 2.0, w: side, h: side, rotation: 0.0 }
 }
 
-/// Landmarks from crop pixels (`size` units) to image pixels; z scaled like x.
-#[must_use]
-pub fn project_landmarks(raw: &[f32], rect: &RotatedRect, size: f32) -> [[f32; 3]; 21] {
-    std::array::from_fn(|i| {
-        let p = rect.to_image(raw[3 * i] / size, raw[3 * i + 1] / size);
-        [p[0], p[1], raw[3 * i + 2] / size * rect.w]
-    })
+/// Values of one landmark output: 21 landmarks × (x, y, z).
+pub const LANDMARK_VALUES: usize = 63;
+
+/// The 21 landmarks of a landmark model output, or a [`PsiError::Inference`] for an output of
+/// another size (another model's).
+fn landmark_triples(raw: &[f32], what: &str) -> Result<[[f32; 3]; 21], PsiError> {
+    if raw.len() != LANDMARK_VALUES {
+        return Err(PsiError::Inference { name: "hand landmark", reason: format!("{} {what} values, {LANDMARK_VALUES} expected", raw.len()) });
+    }
+    Ok(std::array::from_fn(|i| [raw[3 * i], raw[3 * i + 1], raw[3 * i + 2]]))
 }
 
-/// World landmarks (metres, crop orientation) rotated into image orientation.
-#[must_use]
-pub fn rotate_world(raw: &[f32], rotation: f32) -> [[f32; 3]; 21] {
+/// Landmarks from crop pixels (`size` units) to image pixels; z scaled like x. `raw` holds the
+/// 63 values of the landmark model's first output (else a [`PsiError::Inference`]).
+pub fn project_landmarks(raw: &[f32], rect: &RotatedRect, size: f32) -> Result<[[f32; 3]; 21], PsiError> {
+    Ok(landmark_triples(raw, "image landmark")?.map(|[x, y, z]| {
+        let p = rect.to_image(x / size, y / size);
+        [p[0], p[1], z / size * rect.w]
+    }))
+}
+
+/// World landmarks (metres, crop orientation) rotated into image orientation. `raw` holds the
+/// 63 values of the landmark model's last output (else a [`PsiError::Inference`]).
+pub fn rotate_world(raw: &[f32], rotation: f32) -> Result<[[f32; 3]; 21], PsiError> {
     let (s, c) = rotation.sin_cos();
-    std::array::from_fn(|i| {
-        let (x, y) = (raw[3 * i], raw[3 * i + 1]);
-        [c * x - s * y, s * x + c * y, raw[3 * i + 2]]
-    })
+    Ok(landmark_triples(raw, "world landmark")?.map(|[x, y, z]| [c * x - s * y, s * x + c * y, z]))
 }
 
 #[cfg(test)]
@@ -260,12 +270,26 @@ mod tests {
     crate::core_test!(projection_inverts_the_crop_mapping, {
         let rect = RotatedRect { cx: 100.0, cy: 80.0, w: 60.0, h: 60.0, rotation: 0.7 };
         let raw: Vec<f32> = (0..63).map(|i| (i * 7 % 224) as f32).collect();
-        let p = project_landmarks(&raw, &rect, 224.0);
+        let p = project_landmarks(&raw, &rect, 224.0).unwrap();
         let q = rect.to_image(raw[0] / 224.0, raw[1] / 224.0);
         assert_eq!([p[0][0], p[0][1]], q);
+        assert_eq!([p[20][0], p[20][1]], rect.to_image(raw[60] / 224.0, raw[61] / 224.0));
+        let w = rotate_world(&raw, std::f32::consts::FRAC_PI_2).unwrap();
+        assert!((w[1][0] + raw[4]).abs() < 1e-4 && (w[1][1] - raw[3]).abs() < 1e-4 && w[1][2] == raw[5]);
         // the rect centre maps to itself and 90° rotations swap the axes
         assert_eq!(rect.to_image(0.5, 0.5), [100.0, 80.0]);
         assert!((normalize_radians(3.0 * std::f32::consts::PI) + std::f32::consts::PI).abs() < 1e-5);
+    });
+
+    // issue #16: a landmark output of another size was indexed unchecked (a panic, in wasm a trap)
+    crate::core_test!(landmark_outputs_of_the_wrong_size_are_errors, {
+        let rect = RotatedRect { cx: 100.0, cy: 80.0, w: 60.0, h: 60.0, rotation: 0.7 };
+        for n in [0, 3, 60, 62, 64, 126] {
+            let raw = vec![1.0; n];
+            assert!(matches!(project_landmarks(&raw, &rect, 224.0), Err(PsiError::Inference { .. })), "{n} values");
+            let e = rotate_world(&raw, 0.3).unwrap_err().to_string();
+            assert!(e.contains(&format!("{n} world landmark values, 63 expected")), "{e}");
+        }
     });
 
     crate::core_test!(landmark_rect_is_upright_for_an_upright_hand, {

@@ -8,10 +8,10 @@
 //! tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
 //! whose presence falls below `min_presence` is lost and its ROI forgotten.
 
-use super::camera::{place_in_camera, Intrinsics, DEFAULT_HFOV_DEG};
-use super::models::OnnxModel;
-use super::palm::{anchors, decode, weighted_nms, PALM_INPUT};
-use super::roi::{crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect};
+use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
+use super::models::{onnx_io_counts, OnnxModel};
+use super::palm::{anchors, decode, weighted_nms, PALM_INPUT, PALM_OUTPUT_SIZES};
+use super::roi::{crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES};
 use super::PsiError;
 use crate::template::Handedness;
 use glam::Vec3;
@@ -19,6 +19,9 @@ use image::{Rgb32FImage, RgbImage};
 
 /// Landmark model input side.
 pub const LANDMARK_INPUT: usize = 224;
+/// Values in each output of the landmark model: image landmarks `[1, 63]`, presence `[1, 1]`,
+/// handedness `[1, 1]`, world landmarks `[1, 63]`.
+pub const LANDMARK_OUTPUT_SIZES: [usize; 4] = [LANDMARK_VALUES, 1, 1, LANDMARK_VALUES];
 
 /// Which MediaPipe model pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,11 +101,25 @@ pub struct HandTracker {
 }
 
 impl HandTracker {
-    /// A tracker from the ONNX bytes of a palm and a landmark model.
+    /// A tracker from the ONNX bytes of a palm and a landmark model. Each model's outputs are
+    /// checked at load ([`PALM_OUTPUT_SIZES`], [`LANDMARK_OUTPUT_SIZES`]): another model, or the
+    /// two files swapped, is a [`PsiError::Model`] naming the model it was loaded as.
     pub fn from_bytes(palm: &[u8], landmark: &[u8], opts: TrackerOptions) -> Result<Self, PsiError> {
-        let palm = OnnxModel::from_bytes("palm detection", palm, PALM_INPUT, 2)?;
-        let landmark = OnnxModel::from_bytes("hand landmark", landmark, LANDMARK_INPUT, 4)?;
+        let palm = Self::load("palm detection", palm, PALM_INPUT, &PALM_OUTPUT_SIZES, ("hand landmark", LANDMARK_OUTPUT_SIZES.len()))?;
+        let landmark = Self::load("hand landmark", landmark, LANDMARK_INPUT, &LANDMARK_OUTPUT_SIZES, ("palm detection", PALM_OUTPUT_SIZES.len()))?;
         Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), last: FrameTiming::default(), since_detect: 0 })
+    }
+
+    /// One model with its output sizes; a refused file that has the other model's output count
+    /// (`other`) is said to be that model (files swapped, or one given twice).
+    fn load(name: &'static str, bytes: &[u8], side: usize, sizes: &[usize], other: (&str, usize)) -> Result<OnnxModel, PsiError> {
+        OnnxModel::with_output_sizes(name, bytes, side, sizes).map_err(|e| match (e, onnx_io_counts(name, bytes)) {
+            (PsiError::Model { name, reason }, Ok((1, n))) if n == other.1 => {
+                let reason = reason.trim_end_matches(" (is it another model?)");
+                PsiError::Model { name, reason: format!("{reason}: this file looks like the {} model (the two files swapped?)", other.0) }
+            }
+            (e, _) => e,
+        })
     }
 
     /// Options in force.
@@ -134,7 +151,8 @@ impl HandTracker {
         let lb = letterbox_rect(w, h);
         let input = crop(image, &lb, PALM_INPUT as u32, Border::Zero);
         let out = self.palm.run(input)?;
-        let dets = weighted_nms(decode(&out[0], &out[1], &self.anchors, self.opts.min_detection), 0.3);
+        let [raw, logits] = &out[..] else { return Err(output_count("palm detection", out.len(), 2)) };
+        let dets = weighted_nms(decode(raw, logits, &self.anchors, self.opts.min_detection)?, 0.3);
         // letterbox-normalised → image-normalised
         let side = lb.w;
         let (ox, oy) = ((side - w as f32) / 2.0, (side - h as f32) / 2.0);
@@ -158,21 +176,26 @@ impl HandTracker {
     /// The landmark model on an already cropped ROI of a `w × h` frame.
     fn landmarks_from_crop(&self, input: Vec<f32>, roi: &RotatedRect, (w, h): (u32, u32)) -> Result<HandLandmarks, PsiError> {
         let out = self.landmark.run(input)?;
-        let image_landmarks = project_landmarks(&out[0], roi, LANDMARK_INPUT as f32);
-        let world = rotate_world(&out[3], roi.rotation);
-        let p_left_label = out[2][0];
+        // OnnxModel checks the sizes on every run; these are checked too, so that no output of
+        // another model is indexed unchecked (a panic, in wasm a trap)
+        let [image, presence, label, world] = &out[..] else { return Err(output_count("hand landmark", out.len(), 4)) };
+        let image_landmarks = project_landmarks(image, roi, LANDMARK_INPUT as f32)?;
+        let world = rotate_world(world, roi.rotation)?;
+        let (Some(&p_left_label), Some(&score)) = (label.first(), presence.first()) else {
+            return Err(PsiError::Inference { name: "hand landmark", reason: "no presence or handedness score".into() });
+        };
         // MediaPipe's label is for mirrored input; raw camera frames swap it
         let label_left = p_left_label > 0.5;
         let handedness = if label_left != self.opts.mirrored { Handedness::Right } else { Handedness::Left };
         let k = self.opts.intrinsics.unwrap_or_else(|| Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG));
-        let joints = place_in_camera(&world, &image_landmarks, &k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5));
+        let joints = place_or_fallback(&world, &image_landmarks, &k);
         Ok(HandLandmarks {
             image_landmarks,
             world,
             joints,
             handedness,
             handedness_score: p_left_label.max(1.0 - p_left_label),
-            score: out[1][0],
+            score,
             roi: *roi,
         })
     }
@@ -217,8 +240,9 @@ impl HandTracker {
                 continue;
             }
             let next = rect_from_landmarks(&hand.image_landmarks);
-            // two ROIs that converged on one hand: keep the more confident
-            if let Some(i) = hands.iter().position(|o| rect_from_landmarks(&o.image_landmarks).bbox_iou(&next) > 0.5) {
+            // two ROIs that converged on one hand (boxes overlapping, or palms within a fraction of a
+            // hand of each other, as the fit's association judges): keep the more confident
+            if let Some(i) = hands.iter().position(|o| rect_from_landmarks(&o.image_landmarks).bbox_iou(&next) > 0.5 || same_palm(&o.image_landmarks, &hand.image_landmarks)) {
                 if hands[i].score < hand.score {
                     hands[i] = hand;
                 }
@@ -235,6 +259,21 @@ impl HandTracker {
     pub fn process_rgba(&mut self, width: u32, height: u32, rgba: &[u8]) -> Result<Vec<HandLandmarks>, PsiError> {
         self.process(&rgba_to_rgb(width, height, rgba)?)
     }
+}
+
+fn output_count(name: &'static str, got: usize, want: usize) -> PsiError {
+    PsiError::Inference { name, reason: format!("{got} outputs, {want} expected") }
+}
+
+/// Whether two landmark sets are one hand seen twice: palm centres (wrist and finger bases) within
+/// [`crate::association::DUPLICATE`] palm lengths (wrist to middle finger base) in the image. Two
+/// ROIs on one small fist can land a third of a hand apart with boxes overlapping less than half.
+#[must_use]
+pub fn same_palm(a: &[[f32; 3]; 21], b: &[[f32; 3]; 21]) -> bool {
+    let centre = |l: &[[f32; 3]; 21]| [0, 5, 9, 13, 17].iter().fold(glam::Vec2::ZERO, |c, &i| c + glam::Vec2::new(l[i][0], l[i][1])) / 5.0;
+    let palm = |l: &[[f32; 3]; 21]| glam::Vec2::new(l[9][0] - l[0][0], l[9][1] - l[0][1]).length();
+    let size = 0.5 * (palm(a) + palm(b));
+    size > 0.0 && (centre(a) - centre(b)).length() < crate::association::DUPLICATE * size
 }
 
 /// Largest frame Ψ takes, in pixels (4096 × 4096; a 4K video frame is 8.3 M): the f32 copy of a
@@ -262,6 +301,16 @@ pub fn rgba_to_rgb(width: u32, height: u32, rgba: &[u8]) -> Result<RgbImage, Psi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    crate::core_test!(a_hand_seen_twice_is_one_palm_and_two_hands_are_two, {
+        // a hand 100 px from wrist to middle finger base
+        let hand: [[f32; 3]; 21] = std::array::from_fn(|i| [200.0 + 10.0 * (i % 5) as f32, 300.0 - 100.0 * (i as f32 / 20.0), 0.0]);
+        let palm = (glam::Vec2::new(hand[9][0], hand[9][1]) - glam::Vec2::new(hand[0][0], hand[0][1])).length();
+        let moved = |dx: f32| hand.map(|p| [p[0] + dx, p[1], p[2]]);
+        assert!(same_palm(&hand, &moved(0.33 * palm)), "a third of a palm off: the same hand");
+        assert!(!same_palm(&hand, &moved(1.5 * palm)), "a palm and a half off: two hands");
+        assert!(!same_palm(&[[0.0; 3]; 21], &[[0.0; 3]; 21]), "degenerate landmarks are not a match");
+    });
 
     crate::core_test!(rgba_buffers_of_the_wrong_size_are_errors, {
         assert_eq!(rgba_to_rgb(2, 2, &[7; 16]).unwrap().dimensions(), (2, 2));

@@ -4,8 +4,9 @@
 //! triangles. Per frame the CPU samples the joint flow at t (21 joints per hand), turns it into
 //! the 20-bone palette (`HandFlow::bones`) and sets uniforms; the vertex shader evaluates the
 //! per-vertex Fourier shape flow (coefficients in an RGBA32F texture holding the two windows that
-//! are blended at t) and applies linear blend skinning. No vertex is touched on the CPU, so
-//! playback at any frame rate costs 20 matrices per hand. `capture_positions` reads the same
+//! are blended at t; only a track with shape flow gets one, 0.6–1.5 MB, the others share a 1×1
+//! placeholder that the shader never reads) and applies linear blend skinning. No vertex is
+//! touched on the CPU, so playback at any frame rate costs 20 matrices per hand. `capture_positions` reads the same
 //! vertex shader's output back through transform feedback, to check it against the CPU path.
 //!
 //! Texture transfer: the template's UVs (attribute 2, `a_uv`) go to the fragment shader, which
@@ -76,7 +77,8 @@ struct Mesh {
 }
 
 struct TrackGpu {
-    texture: WebGlTexture,
+    /// The shape-flow coefficients of two windows (`None`: the track has no shape flow).
+    texture: Option<WebGlTexture>,
     slots: [Option<(usize, usize)>; 2],
 }
 
@@ -93,6 +95,9 @@ pub struct Renderer {
     feedback_buf: WebGlBuffer,
     flow: Option<HandFlow>,
     tracks: Vec<TrackGpu>,
+    /// 1×1 RGBA32F texture bound to the coefficient sampler for hands without shape flow (the
+    /// shader reads it only when `u_has_shape`, but a sampler wants a complete texture bound).
+    no_shape: WebGlTexture,
     rows_per_slot: usize,
     texels: usize,
     target: Vec3,
@@ -219,6 +224,17 @@ fn albedo_texture(gl: &Gl, width: u32, height: u32, rgba: &[u8], anisotropy: f32
     Ok(tex)
 }
 
+/// An RGBA32F texture of `width × height` texels (unfiltered) for shape-flow coefficients.
+fn coefficient_texture(gl: &Gl, width: i32, height: i32) -> Result<WebGlTexture, GlError> {
+    let texture = gl.create_texture().ok_or(GlError::Resource("texture"))?;
+    gl.bind_texture(Gl::TEXTURE_2D, Some(&texture));
+    for p in [Gl::TEXTURE_MIN_FILTER, Gl::TEXTURE_MAG_FILTER] {
+        gl.tex_parameteri(Gl::TEXTURE_2D, p, Gl::NEAREST as i32);
+    }
+    gl.tex_storage_2d(Gl::TEXTURE_2D, 1, Gl::RGBA32F, width, height);
+    Ok(texture)
+}
+
 fn side_index(side: Handedness) -> usize {
     match side {
         Handedness::Left => 0,
@@ -266,6 +282,7 @@ impl Renderer {
             _ => 1.0,
         };
         let albedo = albedo_texture(&gl, 1, 1, &[255; 4], 1.0)?;
+        let no_shape = coefficient_texture(&gl, 1, 1)?;
         Ok(Renderer {
             gl,
             hand,
@@ -278,6 +295,7 @@ impl Renderer {
             feedback_buf,
             flow: None,
             tracks: Vec::new(),
+            no_shape,
             rows_per_slot: v.div_ceil(VERTS_PER_ROW),
             texels: 2 * crate::fourier::DEFAULT_HARMONICS + 1,
             target: Vec3::new(0.0, 0.0, 0.5),
@@ -295,36 +313,28 @@ impl Renderer {
         })
     }
 
-    /// Replaces the flow that is drawn; allocates the shape-flow textures.
+    /// Replaces the flow that is drawn; allocates a shape-flow texture for each track that has
+    /// shape flow (a track without gets none). A flow whose shape flow does not fit the template
+    /// is refused and the current flow stays.
     pub fn set_flow(&mut self, flow: HandFlow) -> Result<(), GlError> {
+        let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
+        for w in flow.tracks.iter().flat_map(|t| &t.segments).flat_map(|s| &s.windows) {
+            if let Some(vf) = w.vertices.as_ref().filter(|vf| vf.points() != v) {
+                return Err(crate::error::Error::Argument(format!("shape flow has {} points, the template {v} vertices", vf.points())).into());
+            }
+        }
         let gl = &self.gl;
         for t in self.tracks.drain(..) {
-            gl.delete_texture(Some(&t.texture));
+            gl.delete_texture(t.texture.as_ref());
         }
+        // until every texture is made (a failure leaves no flow, so nothing indexes a missing track)
+        self.flow = None;
         self.texels = flow.basis.per_coord();
         let width = (VERTS_PER_ROW * self.texels) as i32;
         let height = (2 * self.rows_per_slot) as i32;
-        let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
         for tr in &flow.tracks {
-            for s in &tr.segments {
-                for w in &s.windows {
-                    if let Some(vf) = &w.vertices {
-                        if vf.points() != v {
-                            return Err(crate::error::Error::Argument(format!(
-                                "shape flow has {} points, the template {v} vertices",
-                                vf.points()
-                            ))
-                            .into());
-                        }
-                    }
-                }
-            }
-            let texture = gl.create_texture().ok_or(GlError::Resource("texture"))?;
-            gl.bind_texture(Gl::TEXTURE_2D, Some(&texture));
-            for p in [Gl::TEXTURE_MIN_FILTER, Gl::TEXTURE_MAG_FILTER] {
-                gl.tex_parameteri(Gl::TEXTURE_2D, p, Gl::NEAREST as i32);
-            }
-            gl.tex_storage_2d(Gl::TEXTURE_2D, 1, Gl::RGBA32F, width, height);
+            let shape = tr.segments.iter().flat_map(|s| &s.windows).any(|w| w.vertices.is_some());
+            let texture = if shape { Some(coefficient_texture(gl, width, height)?) } else { None };
             self.tracks.push(TrackGpu { texture, slots: [None, None] });
         }
         // orbit around the mean wrist of the clip
@@ -475,7 +485,9 @@ impl Renderer {
                 }
             }
             let gl = &self.gl;
-            gl.bind_texture(Gl::TEXTURE_2D, Some(&gpu.texture));
+            // a window with shape flow has a track texture (set_flow made one)
+            let texture = gpu.texture.as_ref().ok_or(GlError::Resource("shape-flow texture"))?;
+            gl.bind_texture(Gl::TEXTURE_2D, Some(texture));
             // WebGL wants a Float32Array for FLOAT data (a Uint8Array view is refused)
             let view = js_sys::Float32Array::from(&data[..]);
             gl.tex_sub_image_2d_with_i32_and_i32_and_u32_and_type_and_opt_array_buffer_view(
@@ -520,7 +532,7 @@ impl Renderer {
         gl.use_program(Some(prog));
         gl.uniform_matrix4fv_with_f32_array(self.loc(prog, "u_bones").as_ref(), false, &palette);
         gl.active_texture(Gl::TEXTURE0);
-        gl.bind_texture(Gl::TEXTURE_2D, Some(&self.tracks[hand.track].texture));
+        gl.bind_texture(Gl::TEXTURE_2D, Some(self.tracks[hand.track].texture.as_ref().unwrap_or(&self.no_shape)));
         gl.uniform1i(self.loc(prog, "u_coeffs").as_ref(), 0);
         gl.uniform1i(self.loc(prog, "u_rows_per_slot").as_ref(), self.rows_per_slot as i32);
         gl.uniform1i(self.loc(prog, "u_texels").as_ref(), self.texels as i32);
