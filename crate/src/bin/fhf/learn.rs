@@ -90,7 +90,7 @@ pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise:
         "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) },
         "dropout": dropout, "wide": wide, "noise_model": noise.source, "made_by": "fhf dataset",
     });
-    crate::files::write(&out.join("meta.json"), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    crate::files::write(&out.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     Ok(n)
 }
 
@@ -128,7 +128,7 @@ pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, 
         "noise_model": noise.source, "made_by": "fhf shape-dataset",
         "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
     });
-    crate::files::write(&out.join("meta.json"), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    crate::files::write(&out.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     Ok(n)
 }
 
