@@ -26,6 +26,16 @@ else
   rustup target add wasm32-unknown-unknown
 fi
 
+# the house rules' tools (npm test runs cargo fmt --check and cargo clippy -D warnings)
+for c in rustfmt clippy; do
+  if rustup component list --installed 2>/dev/null | grep -q "^$c"; then
+    echo "[setup] rust component $c: present"
+  else
+    echo "[setup] rustup component add $c"
+    rustup component add "$c"
+  fi
+done
+
 have_bindgen="$(wasm-bindgen --version 2>/dev/null | awk '{print $2}' || true)"
 if [ "$have_bindgen" = "$WASM_BINDGEN_VERSION" ] && command -v wasm-bindgen-test-runner >/dev/null 2>&1; then
   echo "[setup] wasm-bindgen-cli $WASM_BINDGEN_VERSION: present"

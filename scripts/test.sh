@@ -10,6 +10,13 @@ stage() { echo; echo "==> [test] $*"; }
 stage "ensure tools"
 bash scripts/ensure-tools.sh
 
+# house rules: rustfmt (rustfmt.toml) and clippy with warnings as errors (lints in Cargo.toml), natively
+# and for wasm32 (the web layer compiles only there)
+stage "cargo fmt --check; cargo clippy -D warnings (native and wasm32)"
+cargo fmt --all -- --check
+flock /tmp/cargo.lock cargo clippy --all-targets -- -D warnings
+RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock cargo clippy --lib --target wasm32-unknown-unknown -- -D warnings
+
 stage "cargo test --all-targets (native)"
 flock /tmp/cargo.lock cargo test --all-targets
 

@@ -126,7 +126,8 @@ fn outputs_are_atomic_and_never_an_input() {
         let text = std::fs::read_to_string(&out).unwrap();
         if text != "old" {
             caught += 1;
-            let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("attempt {attempt}: a half-written output ({} bytes): {e}", text.len()));
+            let v: serde_json::Value =
+                serde_json::from_str(&text).unwrap_or_else(|e| panic!("attempt {attempt}: a half-written output ({} bytes): {e}", text.len()));
             assert_eq!(v["frames"].as_array().unwrap().len(), 7201);
         }
     }
@@ -171,7 +172,21 @@ fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
     let (up, stored, rotated) = (tmp("up.mp4"), tmp("stored.mp4"), tmp("rotated.mp4"));
     ffmpeg(&["-loop", "1", "-i", photo.to_str().unwrap(), "-t", "1", "-r", "10", "-vf", "scale=320:-2", "-pix_fmt", "yuv420p", up.to_str().unwrap()]);
     // a portrait phone video: pixels stored turned a quarter, a display rotation that turns them back
-    ffmpeg(&["-loop", "1", "-i", photo.to_str().unwrap(), "-t", "1", "-r", "10", "-vf", "scale=320:-2,transpose=1", "-pix_fmt", "yuv420p", stored.to_str().unwrap()]);
+    ffmpeg(&[
+        "-loop",
+        "1",
+        "-i",
+        photo.to_str().unwrap(),
+        "-t",
+        "1",
+        "-r",
+        "10",
+        "-vf",
+        "scale=320:-2,transpose=1",
+        "-pix_fmt",
+        "yuv420p",
+        stored.to_str().unwrap(),
+    ]);
     ffmpeg(&["-i", stored.to_str().unwrap(), "-c", "copy", "-metadata:s:v:0", "rotate=90", rotated.to_str().unwrap()]);
     let track = |v: &PathBuf, name: &str| {
         let out = tmp(name);

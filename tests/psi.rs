@@ -25,10 +25,14 @@ fn png_tensor(rel: &str) -> Vec<f32> {
 }
 
 fn floats(v: &Value) -> Vec<f32> {
-    v.as_array().unwrap().iter().flat_map(|x| match x.as_array() {
-        Some(a) => a.iter().map(|y| y.as_f64().unwrap() as f32).collect::<Vec<_>>(),
-        None => vec![x.as_f64().unwrap() as f32],
-    }).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|x| match x.as_array() {
+            Some(a) => a.iter().map(|y| y.as_f64().unwrap() as f32).collect::<Vec<_>>(),
+            None => vec![x.as_f64().unwrap() as f32],
+        })
+        .collect()
 }
 
 fn worst(a: &[f32], b: &[f32]) -> f32 {
@@ -50,9 +54,14 @@ fn model_outputs_match_onnxruntime() {
                 let boxes: Vec<f32> = top.iter().flat_map(|&i| out[0][i * 18..(i + 1) * 18].to_vec()).collect();
                 e_scores.max(worst(&boxes, &floats(&case["top_boxes"])))
             } else {
-                [worst(&out[0], &floats(&case["landmarks"])), (out[1][0] - case["presence"].as_f64().unwrap() as f32).abs(),
-                 (out[2][0] - case["handedness"].as_f64().unwrap() as f32).abs(), worst(&out[3], &floats(&case["world"]))]
-                    .into_iter().fold(0.0, f32::max)
+                [
+                    worst(&out[0], &floats(&case["landmarks"])),
+                    (out[1][0] - case["presence"].as_f64().unwrap() as f32).abs(),
+                    (out[2][0] - case["handedness"].as_f64().unwrap() as f32).abs(),
+                    worst(&out[3], &floats(&case["world"])),
+                ]
+                .into_iter()
+                .fold(0.0, f32::max)
             };
             println!("{name} {}: max relative difference to onnxruntime {err:.2e}", case["input"]);
             assert!(err <= 1e-3, "{name} {}: {err}", case["input"]);
@@ -78,16 +87,23 @@ fn photos_match_mediapipe_within_2px() {
         assert_eq!(got.len(), want.len(), "{key}: hand count");
         for w in want {
             let wl = floats(&w["image_landmarks"]);
-            let h = got.iter().min_by(|a, b| {
-                let d = |h: &fourier_hand_flow::psi::HandLandmarks| (h.image_landmarks[0][0] - wl[0]).hypot(h.image_landmarks[0][1] - wl[1]);
-                d(a).total_cmp(&d(b))
-            }).unwrap();
+            let h = got
+                .iter()
+                .min_by(|a, b| {
+                    let d = |h: &fourier_hand_flow::psi::HandLandmarks| (h.image_landmarks[0][0] - wl[0]).hypot(h.image_landmarks[0][1] - wl[1]);
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap();
             let err = (0..21).map(|i| (h.image_landmarks[i][0] - wl[3 * i]).hypot(h.image_landmarks[i][1] - wl[3 * i + 1])).fold(0.0, f32::max);
             // MediaPipe labels for mirrored input; the tracker reports the real hand of a raw photo
             let label_right = w["label"] == "Right";
             let ours_right = h.handedness == fourier_hand_flow::Handedness::Right;
             let mean = (0..21).map(|i| (h.image_landmarks[i][0] - wl[3 * i]).hypot(h.image_landmarks[i][1] - wl[3 * i + 1])).sum::<f32>() / 21.0;
-            println!("{key}: landmark distance to mediapipe max {err:.2} px, mean {mean:.2} px; handedness {} (mediapipe label {})", h.handedness.as_str(), w["label"]);
+            println!(
+                "{key}: landmark distance to mediapipe max {err:.2} px, mean {mean:.2} px; handedness {} (mediapipe label {})",
+                h.handedness.as_str(),
+                w["label"]
+            );
             if err > 2.0 {
                 failures.push(format!("{key}: {err:.2} px"));
             }
@@ -243,7 +259,8 @@ mod fake_onnx {
 #[test]
 fn fake_models_with_the_right_outputs_load_and_run() {
     // the builder itself: the shapes the tracker wants load, and run with them
-    let m = OnnxModel::with_output_sizes("hand landmark", &fake_onnx::model(224, &[(63, false), (1, false), (1, false), (63, false)]), 224, &[63, 1, 1, 63]).unwrap();
+    let m = OnnxModel::with_output_sizes("hand landmark", &fake_onnx::model(224, &[(63, false), (1, false), (1, false), (63, false)]), 224, &[63, 1, 1, 63])
+        .unwrap();
     let out = m.run(vec![0.25; 224 * 224 * 3]).unwrap();
     assert_eq!(out.iter().map(Vec::len).collect::<Vec<_>>(), [63, 1, 1, 63]);
     assert!((out[0][5] - 0.25).abs() < 1e-6);
@@ -261,10 +278,10 @@ fn models_with_outputs_of_the_wrong_size_are_refused_at_load() {
     let photo = image::open(root().join("tests/data/photos/halfcurl.jpg")).unwrap().to_rgb8();
     let opts = || TrackerOptions { static_mode: true, ..TrackerOptions::default() };
     for outs in [
-        vec![(60, false), (1, false), (1, false), (63, false)],  // too few image landmarks
-        vec![(63, false), (0, false), (1, false), (63, false)],  // no presence value
-        vec![(63, false), (1, false), (1, false), (3, false)],   // one world landmark
-        vec![(63, false), (1, false), (1, true), (63, false)],   // int64 handedness
+        vec![(60, false), (1, false), (1, false), (63, false)],             // too few image landmarks
+        vec![(63, false), (0, false), (1, false), (63, false)],             // no presence value
+        vec![(63, false), (1, false), (1, false), (3, false)],              // one world landmark
+        vec![(63, false), (1, false), (1, true), (63, false)],              // int64 handedness
         vec![(63, false), (1, false), (1, false), (63, false), (1, false)], // a fifth output
     ] {
         let bad = fake_onnx::model(224, &outs);

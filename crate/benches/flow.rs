@@ -40,7 +40,7 @@ fn main() {
     out.insert("window/shape_flow_ms".into(), median_ms(runs, || drop(sf.shape(&inputs).unwrap())).into());
     out.insert("fit/lpf_ms".into(), median_ms(runs, || drop(HandFlow::fit_lpf(&seq, &opts).unwrap())).into());
     out.insert("fit/learned_ms".into(), median_ms(runs, || drop(HandFlow::fit(&seq, &opts, Some(&jf)).unwrap())).into());
-    out.insert("fit/full_ms".into(), median_ms(runs.min(5).max(1), || drop(HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap())).into());
+    out.insert("fit/full_ms".into(), median_ms(runs.clamp(1, 5), || drop(HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap())).into());
     // CPU sampling: one skinned mesh with shape flow at a time between frames
     let v = template.vertex_count();
     let mut pos = vec![0.0f32; 3 * v];
@@ -112,7 +112,11 @@ fn scan_weights(flow: &HandFlow, t: f64) -> f64 {
         .map(|(i, w)| {
             let tau = w.tau(t);
             let inside = if tau > 0.0 && tau < 1.0 { (std::f64::consts::PI * tau).sin().powi(2) } else { 0.0 };
-            if (i == 0 && tau <= 0.5) || (i + 1 == n && tau >= 0.5) { 1.0 } else { inside }
+            if (i == 0 && tau <= 0.5) || (i + 1 == n && tau >= 0.5) {
+                1.0
+            } else {
+                inside
+            }
         })
         .filter(|&w| w > 0.0)
         .sum()

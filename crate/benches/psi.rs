@@ -15,12 +15,9 @@ fn main() {
     let runs = runs();
     let read = |n: &str| std::fs::read(root.join("models/psi").join(n)).unwrap();
     let mut out = serde_json::Map::new();
-    for (name, side, outputs) in [
-        ("palm_detection_full", 192, 2),
-        ("palm_detection_lite", 192, 2),
-        ("hand_landmark_full", 224, 4),
-        ("hand_landmark_lite", 224, 4),
-    ] {
+    for (name, side, outputs) in
+        [("palm_detection_full", 192, 2), ("palm_detection_lite", 192, 2), ("hand_landmark_full", 224, 4), ("hand_landmark_lite", 224, 4)]
+    {
         let m = OnnxModel::from_bytes("bench", &read(&format!("{name}.onnx")), side, outputs).unwrap();
         let input = vec![0.5f32; side * side * 3];
         out.insert(format!("model/{name}"), median_ms(runs, || drop(m.run(input.clone()).unwrap())).into());

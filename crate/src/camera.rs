@@ -59,10 +59,9 @@ pub fn place_in_camera(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intri
         let du = f64::from(px[0] - k.cx);
         let dv = f64::from(px[1] - k.cy);
         // rows: [fx, 0, -du]·T = du·wz − fx·wx ;  [0, fy, -dv]·T = dv·wz − fy·wy
-        for (row, rhs) in [
-            (DVec3::new(f64::from(k.fx), 0.0, -du), du * wz - f64::from(k.fx) * wx),
-            (DVec3::new(0.0, f64::from(k.fy), -dv), dv * wz - f64::from(k.fy) * wy),
-        ] {
+        for (row, rhs) in
+            [(DVec3::new(f64::from(k.fx), 0.0, -du), du * wz - f64::from(k.fx) * wx), (DVec3::new(0.0, f64::from(k.fy), -dv), dv * wz - f64::from(k.fy) * wy)]
+        {
             a += DMat3::from_cols(row * row.x, row * row.y, row * row.z);
             b += row * rhs;
         }
@@ -79,6 +78,14 @@ pub fn place_in_camera(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intri
         let z = (world[i][2] + t.z).max(0.01);
         Vec3::new((image[i][0] - k.cx) / k.fx * z, (image[i][1] - k.cy) / k.fy * z, z)
     }))
+}
+
+/// [`place_in_camera`], or where that is degenerate (landmarks on one point, a solve that is not
+/// finite) the world landmarks half a metre in front of the camera: the one fallback every user
+/// of the camera model shares.
+#[must_use]
+pub fn place_or_fallback(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intrinsics) -> [Vec3; 21] {
+    place_in_camera(world, image, k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5))
 }
 
 #[cfg(test)]
@@ -106,12 +113,4 @@ mod tests {
             assert!((p[0] - image[i][0]).abs() < 1e-2 && (p[1] - image[i][1]).abs() < 1e-2);
         }
     });
-}
-
-/// [`place_in_camera`], or where that is degenerate (landmarks on one point, a solve that is not
-/// finite) the world landmarks half a metre in front of the camera: the one fallback every user
-/// of the camera model shares.
-#[must_use]
-pub fn place_or_fallback(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Intrinsics) -> [Vec3; 21] {
-    place_in_camera(world, image, k).unwrap_or_else(|| std::array::from_fn(|i| Vec3::from(world[i]) + Vec3::Z * 0.5))
 }

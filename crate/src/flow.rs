@@ -434,13 +434,7 @@ impl HandFlow {
         })
     }
 
-    fn fit_segment(
-        fps: f64,
-        run: &[(usize, &HandObservation)],
-        basis: Basis,
-        opts: &FitOptions,
-        learned: &Learned<'_>,
-    ) -> Result<Segment> {
+    fn fit_segment(fps: f64, run: &[(usize, &HandObservation)], basis: Basis, opts: &FitOptions, learned: &Learned<'_>) -> Result<Segment> {
         let (fa, fb) = (run[0].0, run[run.len() - 1].0);
         let len = (fb - fa) as f64;
         let l = ((opts.window - 1) * opts.stride) as f64;
@@ -626,7 +620,6 @@ impl HandFlow {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -748,7 +741,11 @@ mod tests {
     }
 
     fn flip(h: Handedness) -> Handedness {
-        if h == Handedness::Left { Handedness::Right } else { Handedness::Left }
+        if h == Handedness::Left {
+            Handedness::Right
+        } else {
+            Handedness::Left
+        }
     }
 
     crate::core_test!(flipped_labels_stay_one_hand_of_the_voted_side, {

@@ -346,20 +346,56 @@ mod tests {
             (Box::new(|d| d["stride"] = json!(u32::MAX)), "window", "≤ 100000"),
             (Box::new(|d| d["extrapolation"] = json!(-0.1)), "extrapolation", "0 to 1e12"),
             (Box::new(|d| d["extrapolation"] = json!(2e12)), "extrapolation", "0 to 1e12"),
-            (Box::new(|d| { let t = d["tracks"][0].clone(); d["tracks"] = json!(vec![t; MAX_TRACKS + 1]); }), "tracks", "17 tracks, at most 16"),
+            (
+                Box::new(|d| {
+                    let t = d["tracks"][0].clone();
+                    d["tracks"] = json!(vec![t; MAX_TRACKS + 1]);
+                }),
+                "tracks",
+                "17 tracks, at most 16",
+            ),
             (Box::new(|d| d["tracks"][0]["scale"] = json!(1e8)), "track 0", "scale must be positive and at most 1e7"),
             (Box::new(|d| d["tracks"][1]["segments"][0]["t_end"] = json!(1.5e12)), "track 1, segment 0", "within ±1e12"),
             (Box::new(|d| d["tracks"][0]["segments"][0]["t_start"] = json!(-1e300)), "track 0, segment 0", "within ±1e12"),
             (Box::new(|d| d["tracks"][0]["segments"][0]["windows"][0]["t0"] = json!(-2e12)), "track 0, segment 0, window 0", "t0 within"),
             (Box::new(|d| d["tracks"][0]["segments"][0]["windows"][0]["span"] = json!(1e-7)), "track 0, segment 0, window 0", "span 1e-6"),
             (Box::new(|d| d["tracks"][0]["segments"][0]["windows"][0]["span"] = json!(5e-324)), "track 0, segment 0, window 0", "span 1e-6"),
-            (Box::new(|d| d["tracks"][0]["segments"][0]["windows"][1]["joints"][5] = json!(3.4e38)), "track 0, segment 0, window 1", "joints coefficient 5 is 340000000000000000000000000000000000000"),
+            (
+                Box::new(|d| d["tracks"][0]["segments"][0]["windows"][1]["joints"][5] = json!(3.4e38)),
+                "track 0, segment 0, window 1",
+                "joints coefficient 5 is 340000000000000000000000000000000000000",
+            ),
             (Box::new(|d| d["tracks"][1]["segments"][0]["windows"][0]["joints"][0] = json!(1.0001e7)), "track 1, segment 0, window 0", "within ±1e7"),
-            (Box::new(|d| d["tracks"][0]["segments"][0]["windows"][0]["vertices"] = json!(vec![2e7; 39])), "track 0, segment 0, window 0", "vertices coefficient 0 is 20000000"),
+            (
+                Box::new(|d| d["tracks"][0]["segments"][0]["windows"][0]["vertices"] = json!(vec![2e7; 39])),
+                "track 0, segment 0, window 0",
+                "vertices coefficient 0 is 20000000",
+            ),
             // blend_at's binary searches need sorted windows and segments
-            (Box::new(|d| { let w = d["tracks"][0]["segments"][0]["windows"][0].clone(); d["tracks"][0]["segments"][0]["windows"][1]["t0"] = json!(w["t0"].as_f64().unwrap() - 0.01); }), "track 0, segment 0, window 1", "sorted by t0"),
-            (Box::new(|d| { let sp = d["tracks"][0]["segments"][0]["windows"][0]["span"].as_f64().unwrap(); d["tracks"][0]["segments"][0]["windows"][1]["span"] = json!(sp / 100.0); }), "track 0, segment 0, window 1", "by t0 + span"),
-            (Box::new(|d| { let s = d["tracks"][0]["segments"][0].clone(); d["tracks"][0]["segments"] = json!([s.clone(), s]); }), "track 0, segment 1", "segments must be sorted"),
+            (
+                Box::new(|d| {
+                    let w = d["tracks"][0]["segments"][0]["windows"][0].clone();
+                    d["tracks"][0]["segments"][0]["windows"][1]["t0"] = json!(w["t0"].as_f64().unwrap() - 0.01);
+                }),
+                "track 0, segment 0, window 1",
+                "sorted by t0",
+            ),
+            (
+                Box::new(|d| {
+                    let sp = d["tracks"][0]["segments"][0]["windows"][0]["span"].as_f64().unwrap();
+                    d["tracks"][0]["segments"][0]["windows"][1]["span"] = json!(sp / 100.0);
+                }),
+                "track 0, segment 0, window 1",
+                "by t0 + span",
+            ),
+            (
+                Box::new(|d| {
+                    let s = d["tracks"][0]["segments"][0].clone();
+                    d["tracks"][0]["segments"] = json!([s.clone(), s]);
+                }),
+                "track 0, segment 1",
+                "segments must be sorted",
+            ),
         ];
         for (edit, location, want) in cases {
             let e = edited(edit).unwrap_err();

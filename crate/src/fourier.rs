@@ -122,11 +122,7 @@ impl FourierFlow {
     /// Wraps coefficients; their length must be a multiple of `basis.per_point()`.
     pub fn from_coeffs(basis: Basis, coeffs: Vec<f32>) -> Result<Self> {
         if coeffs.len() % basis.per_point() != 0 {
-            return Err(Error::Argument(format!(
-                "{} coefficients is not a multiple of {} per point",
-                coeffs.len(),
-                basis.per_point()
-            )));
+            return Err(Error::Argument(format!("{} coefficients is not a multiple of {} per point", coeffs.len(), basis.per_point())));
         }
         if let Some(i) = coeffs.iter().position(|c| !c.is_finite()) {
             return Err(Error::input(format!("coefficient {i}"), "not a finite number"));
@@ -225,22 +221,10 @@ impl FourierFlow {
 ///   is translation-equivariant: `fit(x + d) = fit(x) + d` for any offset d, whatever the weights
 ///   (a penalised a₀ pulled gappy windows towards the camera origin and leaked absolute depth into
 ///   the harmonics).
-pub fn fit_wls(
-    basis: Basis,
-    taus: &[f32],
-    samples: &[f32],
-    weights: Option<&[f32]>,
-    points: usize,
-    ridge: f64,
-) -> Result<FourierFlow> {
+pub fn fit_wls(basis: Basis, taus: &[f32], samples: &[f32], weights: Option<&[f32]>, points: usize, ridge: f64) -> Result<FourierFlow> {
     let frames = taus.len();
     if samples.len() != frames * points * 3 {
-        return Err(Error::Argument(format!(
-            "{} samples given, {} frames × {} points × 3 expected",
-            samples.len(),
-            frames,
-            points
-        )));
+        return Err(Error::Argument(format!("{} samples given, {} frames × {} points × 3 expected", samples.len(), frames, points)));
     }
     if let Some(w) = weights {
         if w.len() != frames {

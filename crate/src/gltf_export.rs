@@ -169,7 +169,11 @@ impl Plan {
         // the rate that keeps `limit` keys over the span (grid_len adds at most 2 to span × rate)
         let at_most = |limit: usize, rate: f64| {
             let r = ((limit as f64 - 2.0) / span.max(1e-9) * 0.999).min(rate);
-            if r >= 0.01 { format!("{r:.3}") } else { format!("{r:.3e}") }
+            if r >= 0.01 {
+                format!("{r:.3}")
+            } else {
+                format!("{r:.3e}")
+            }
         };
         if keys > MAX_KEYS as f64 {
             return Err(Error::Export(format!(
@@ -323,7 +327,15 @@ impl Builder {
         }))
     }
 
-    fn sampler(&mut self, anim: &mut json::Animation, input: Index<json::Accessor>, output: Index<json::Accessor>, interp: Interpolation, node: Index<json::Node>, path: Property) {
+    fn sampler(
+        &mut self,
+        anim: &mut json::Animation,
+        input: Index<json::Accessor>,
+        output: Index<json::Accessor>,
+        interp: Interpolation,
+        node: Index<json::Node>,
+        path: Property,
+    ) {
         let sampler = Index::new(anim.samplers.len() as u32);
         anim.samplers.push(json::animation::Sampler { input, output, interpolation: Valid(interp), extensions: None, extras: Default::default() });
         anim.channels.push(json::animation::Channel {
@@ -429,8 +441,7 @@ pub fn export_glb(flow: &HandFlow, opts: &ExportOptions) -> Result<Exported> {
         let name = side.as_str();
         let template = HandTemplate::builtin_ref(side);
         let frames = bone_frames(template.joints())?;
-        let rest: [BoneTransform; NUM_BONES] =
-            std::array::from_fn(|k| BoneTransform { linear: frames[k], translation: template.joints()[bone_parent(k)] });
+        let rest: [BoneTransform; NUM_BONES] = std::array::from_fn(|k| BoneTransform { linear: frames[k], translation: template.joints()[bone_parent(k)] });
 
         // skeleton: bone nodes at rest, under the root
         let mut joints = Vec::with_capacity(NUM_BONES);
@@ -535,9 +546,12 @@ pub fn export_glb(flow: &HandFlow, opts: &ExportOptions) -> Result<Exported> {
         // bone and presence channels
         let (keys, w) = bone_keys(flow, ti, &rest, &times)?;
         worst = worst.max(w);
-        let fill = keys.iter().flatten().next().copied().unwrap_or_else(|| {
-            std::array::from_fn(|k| Trs { t: rest[k].translation, r: Quat::from_mat3(&rest[k].linear).normalize(), s: 1.0 })
-        });
+        let fill = keys
+            .iter()
+            .flatten()
+            .next()
+            .copied()
+            .unwrap_or_else(|| std::array::from_fn(|k| Trs { t: rest[k].translation, r: Quat::from_mat3(&rest[k].linear).normalize(), s: 1.0 }));
         let mut held = Vec::with_capacity(keys.len());
         let mut last = fill;
         for k in &keys {
@@ -726,11 +740,8 @@ mod tests {
                     continue;
                 };
                 assert_eq!(sk[&root.index()][k], [1.0; 3]);
-                let jm: Vec<Mat4> = joints
-                    .iter()
-                    .zip(&ibm)
-                    .map(|(j, inv)| root_m * trs(tk[&j.index()][k], rk[&j.index()][k], sk[&j.index()][k]) * *inv)
-                    .collect();
+                let jm: Vec<Mat4> =
+                    joints.iter().zip(&ibm).map(|(j, inv)| root_m * trs(tk[&j.index()][k], rk[&j.index()][k], sk[&j.index()][k]) * *inv).collect();
                 // morph weights at tt: linear between the keys around it
                 let mut mw = vec![0.0f32; targets.len()];
                 if let Some((mt, w)) = wk.get(&node.index()) {

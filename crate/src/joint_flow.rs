@@ -51,9 +51,7 @@ impl JointFlowNet {
     pub fn from_bytes(bytes: &[u8], window: usize, harmonics: usize) -> Result<Self> {
         let err = |e: TractError| Error::Argument(format!("cannot load the joint flow network: {e:#}"));
         let per_point = 3 * (2 * harmonics + 1);
-        let model = tract_onnx::onnx()
-            .model_for_read(&mut Cursor::new(bytes))
-            .map_err(err)?;
+        let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
         // tract indexes inputs unchecked when a fact is set: another model would panic
         if model.inputs.len() != 3 || model.outputs.len() != 1 {
             return Err(Error::Argument(format!(
@@ -85,9 +83,7 @@ impl JointFlowNet {
 /// point-major, `per_point` coefficients a point): the centroid trajectory becomes `init`'s.
 fn keep_centroid(out: &mut [f32], init: &[f32], per_point: usize) {
     let points = out.len() / per_point;
-    let shift: Vec<f32> = (0..per_point)
-        .map(|k| (0..points).map(|p| out[p * per_point + k] - init[p * per_point + k]).sum::<f32>() / points as f32)
-        .collect();
+    let shift: Vec<f32> = (0..per_point).map(|k| (0..points).map(|p| out[p * per_point + k] - init[p * per_point + k]).sum::<f32>() / points as f32).collect();
     for (i, v) in out.iter_mut().enumerate() {
         *v -= shift[i % per_point];
     }

@@ -42,11 +42,11 @@ pub mod skeleton;
 pub mod skinning;
 pub mod synth;
 pub mod template;
-pub mod texture;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod template_convert;
 #[doc(hidden)]
 pub mod testing;
+pub mod texture;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 

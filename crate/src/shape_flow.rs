@@ -43,9 +43,7 @@ impl ShapeFlowNet {
         let err = |e: TractError| Error::Argument(format!("cannot load the shape flow network: {e:#}"));
         let v = template.vertex_count();
         let basis = Basis::new(harmonics);
-        let model = tract_onnx::onnx()
-            .model_for_read(&mut Cursor::new(bytes))
-            .map_err(err)?;
+        let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
         // tract indexes inputs unchecked when a fact is set: another model would panic
         if model.inputs.len() != 5 || model.outputs.len() != 1 {
             return Err(Error::Argument(format!(
@@ -74,7 +72,12 @@ impl ShapeFlowNet {
 impl WindowShaper for ShapeFlowNet {
     fn shape(&self, inputs: &ShapeInputs) -> Result<FourierFlow> {
         let (t, v) = (self.window, self.vertices);
-        if inputs.window != t || inputs.vertices != v || inputs.posed.len() != t * v * 3 || inputs.normals.len() != t * v * 3 || inputs.joints.len() != t * NUM_JOINTS * 3 {
+        if inputs.window != t
+            || inputs.vertices != v
+            || inputs.posed.len() != t * v * 3
+            || inputs.normals.len() != t * v * 3
+            || inputs.joints.len() != t * NUM_JOINTS * 3
+        {
             return Err(Error::Argument(format!("shape flow network inputs of the wrong size (planned for T = {t}, V = {v})")));
         }
         let err = |e: TractError| Error::Fit(format!("shape flow network failed: {e:#}"));

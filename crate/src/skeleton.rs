@@ -24,14 +24,31 @@ pub const NUM_JOINTS: usize = 21;
 pub const NUM_BONES: usize = 20;
 
 /// Parent of each joint (the wrist is its own parent).
-pub const PARENT: [usize; NUM_JOINTS] =
-    [0, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19];
+pub const PARENT: [usize; NUM_JOINTS] = [0, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19];
 
 /// Joint names in MediaPipe order.
 pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
-    "wrist", "thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip", "index_mcp", "index_pip",
-    "index_dip", "index_tip", "middle_mcp", "middle_pip", "middle_dip", "middle_tip", "ring_mcp",
-    "ring_pip", "ring_dip", "ring_tip", "pinky_mcp", "pinky_pip", "pinky_dip", "pinky_tip",
+    "wrist",
+    "thumb_cmc",
+    "thumb_mcp",
+    "thumb_ip",
+    "thumb_tip",
+    "index_mcp",
+    "index_pip",
+    "index_dip",
+    "index_tip",
+    "middle_mcp",
+    "middle_pip",
+    "middle_dip",
+    "middle_tip",
+    "ring_mcp",
+    "ring_pip",
+    "ring_dip",
+    "ring_tip",
+    "pinky_mcp",
+    "pinky_pip",
+    "pinky_dip",
+    "pinky_tip",
 ];
 
 /// The joint that bone `b` ends at.
@@ -83,12 +100,7 @@ impl BoneTransform {
     /// As a column-major 4×4 matrix (the GPU bone palette layout).
     #[must_use]
     pub fn to_mat4(&self) -> Mat4 {
-        Mat4::from_cols(
-            self.linear.x_axis.extend(0.0),
-            self.linear.y_axis.extend(0.0),
-            self.linear.z_axis.extend(0.0),
-            self.translation.extend(1.0),
-        )
+        Mat4::from_cols(self.linear.x_axis.extend(0.0), self.linear.y_axis.extend(0.0), self.linear.z_axis.extend(0.0), self.translation.extend(1.0))
     }
 }
 
@@ -106,9 +118,7 @@ pub fn bone_frames(j: &Joints) -> Result<[Mat3; NUM_BONES]> {
         return Err(Error::input(format!("joint {i}"), "not a finite position"));
     }
     let dir = |b: usize| {
-        unit(j[bone_child(b)] - j[bone_parent(b)], || {
-            format!("bone {b} ({} → {}) has zero length", JOINT_NAMES[bone_parent(b)], JOINT_NAMES[bone_child(b)])
-        })
+        unit(j[bone_child(b)] - j[bone_parent(b)], || format!("bone {b} ({} → {}) has zero length", JOINT_NAMES[bone_parent(b)], JOINT_NAMES[bone_child(b)]))
     };
     let tri = |a: usize, b: usize| (j[a] - j[0]).cross(j[b] - j[0]);
     let palm = [tri(5, 9), tri(9, 13), tri(13, 17)];
@@ -179,12 +189,7 @@ pub fn bone_transforms(canonical: &Joints, posed: &Joints, scale: f32) -> Result
 
 /// Forward kinematics: transforms from bone rotations, with the wrist placed at `wrist`.
 #[must_use]
-pub fn transforms_from_rotations(
-    canonical: &Joints,
-    wrist: Vec3,
-    rot: &[Mat3; NUM_BONES],
-    scale: f32,
-) -> [BoneTransform; NUM_BONES] {
+pub fn transforms_from_rotations(canonical: &Joints, wrist: Vec3, rot: &[Mat3; NUM_BONES], scale: f32) -> [BoneTransform; NUM_BONES] {
     let mut placed = [Vec3::ZERO; NUM_JOINTS];
     placed[0] = wrist;
     let mut out = [BoneTransform::IDENTITY; NUM_BONES];

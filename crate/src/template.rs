@@ -73,9 +73,11 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8]> {
-        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or_else(|| {
-            Error::Template(format!("truncated: {what} needs {n} bytes at offset {}, file has {}", self.at, self.bytes.len()))
-        })?;
+        let end = self
+            .at
+            .checked_add(n)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| Error::Template(format!("truncated: {what} needs {n} bytes at offset {}, file has {}", self.at, self.bytes.len())))?;
         let s = &self.bytes[self.at..end];
         self.at = end;
         Ok(s)
@@ -86,10 +88,7 @@ impl<'a> Reader<'a> {
     fn f32s<const K: usize>(&mut self, count: usize, what: &str) -> Result<Vec<[f32; K]>> {
         let n = count.checked_mul(K * 4).ok_or_else(|| Error::Template(format!("{what}: count overflows")))?;
         let raw = self.take(n, what)?;
-        let v: Vec<[f32; K]> = raw
-            .chunks_exact(4 * K)
-            .map(|c| std::array::from_fn(|k| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap())))
-            .collect();
+        let v: Vec<[f32; K]> = raw.chunks_exact(4 * K).map(|c| std::array::from_fn(|k| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap()))).collect();
         if let Some(i) = v.iter().position(|a| a.iter().any(|x| !x.is_finite())) {
             return Err(Error::Template(format!("{what} {i} is not finite")));
         }
@@ -140,17 +139,14 @@ impl HandTemplate {
         let positions = r.f32s::<3>(v, "position")?;
         let normals = r.f32s::<3>(v, "normal")?;
         let uvs = r.f32s::<2>(v, "uv")?;
-        let bone_indices: Vec<[u8; 4]> =
-            r.take(v * 4, "bone indices")?.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        let bone_indices: Vec<[u8; 4]> = r.take(v * 4, "bone indices")?.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         let mut bone_weights = r.f32s::<4>(v, "bone weight")?;
         let tri_raw = r.take(f.saturating_mul(12), "triangles")?;
         if r.at != bytes.len() {
             return Err(Error::Template(format!("{} trailing bytes", bytes.len() - r.at)));
         }
-        let triangles: Vec<[u32; 3]> = tri_raw
-            .chunks_exact(12)
-            .map(|c| std::array::from_fn(|k| u32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap())))
-            .collect();
+        let triangles: Vec<[u32; 3]> =
+            tri_raw.chunks_exact(12).map(|c| std::array::from_fn(|k| u32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap()))).collect();
         if let Some(t) = triangles.iter().position(|t| t.iter().any(|&i| i as usize >= v)) {
             return Err(Error::Template(format!("triangle {t} indexes past {v} vertices")));
         }

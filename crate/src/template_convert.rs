@@ -15,11 +15,31 @@ use glam::{Mat4, Vec3};
 
 /// MediaPipe joint of each WebXR joint (`None` for the finger metacarpals).
 const WEBXR_TO_MEDIAPIPE: [Option<usize>; 25] = [
-    Some(0), Some(1), Some(2), Some(3), Some(4),
-    None, Some(5), Some(6), Some(7), Some(8),
-    None, Some(9), Some(10), Some(11), Some(12),
-    None, Some(13), Some(14), Some(15), Some(16),
-    None, Some(17), Some(18), Some(19), Some(20),
+    Some(0),
+    Some(1),
+    Some(2),
+    Some(3),
+    Some(4),
+    None,
+    Some(5),
+    Some(6),
+    Some(7),
+    Some(8),
+    None,
+    Some(9),
+    Some(10),
+    Some(11),
+    Some(12),
+    None,
+    Some(13),
+    Some(14),
+    Some(15),
+    Some(16),
+    None,
+    Some(17),
+    Some(18),
+    Some(19),
+    Some(20),
 ];
 
 /// Our bone (0..20) that each WebXR joint's skin weights go to.
@@ -27,9 +47,7 @@ const WEBXR_TO_BONE: [u8; 25] = [
     8, // wrist → palm bone 0→9
     1, 2, 3, 3, // thumb metacarpal → 1→2, proximal → 2→3, distal and tip → 3→4
     4, 5, 6, 7, 7, // index metacarpal → 0→5, proximal → 5→6, intermediate → 6→7, distal/tip → 7→8
-    8, 9, 10, 11, 11,
-    12, 13, 14, 15, 15,
-    16, 17, 18, 19, 19,
+    8, 9, 10, 11, 11, 12, 13, 14, 15, 15, 16, 17, 18, 19, 19,
 ];
 
 /// Joints of the WebXR hand skin.
@@ -98,14 +116,20 @@ pub fn convert_webxr_hand(glb: &[u8]) -> Result<HandTemplate> {
         return Err(Error::Template("index count is not a multiple of 3".into()));
     }
     if wj.len() != positions.len() || ww.len() != positions.len() {
-        return Err(Error::Template(format!("{} vertices, {} JOINTS_0 and {} WEIGHTS_0: per-vertex arrays differ in length", positions.len(), wj.len(), ww.len())));
+        return Err(Error::Template(format!(
+            "{} vertices, {} JOINTS_0 and {} WEIGHTS_0: per-vertex arrays differ in length",
+            positions.len(),
+            wj.len(),
+            ww.len()
+        )));
     }
     let mut bone_indices = Vec::with_capacity(wj.len());
     let mut bone_weights = Vec::with_capacity(wj.len());
     for (v, (j, w)) in wj.iter().zip(&ww).enumerate() {
         let mut acc = [0.0f32; NUM_BONES];
         for k in 0..4 {
-            let b = *WEBXR_TO_BONE.get(j[k] as usize).ok_or_else(|| Error::Template(format!("vertex {v}: joint index {} past the skin's {WEBXR_JOINTS}", j[k])))?;
+            let b =
+                *WEBXR_TO_BONE.get(j[k] as usize).ok_or_else(|| Error::Template(format!("vertex {v}: joint index {} past the skin's {WEBXR_JOINTS}", j[k])))?;
             acc[b as usize] += w[k];
         }
         let mut order: Vec<usize> = (0..NUM_BONES).collect();
@@ -135,11 +159,30 @@ mod tests {
     /// WebXR hand joint names, in skin order.
     const WEBXR_NAMES: [&str; 25] = [
         "wrist",
-        "thumb-metacarpal", "thumb-phalanx-proximal", "thumb-phalanx-distal", "thumb-tip",
-        "index-finger-metacarpal", "index-finger-phalanx-proximal", "index-finger-phalanx-intermediate", "index-finger-phalanx-distal", "index-finger-tip",
-        "middle-finger-metacarpal", "middle-finger-phalanx-proximal", "middle-finger-phalanx-intermediate", "middle-finger-phalanx-distal", "middle-finger-tip",
-        "ring-finger-metacarpal", "ring-finger-phalanx-proximal", "ring-finger-phalanx-intermediate", "ring-finger-phalanx-distal", "ring-finger-tip",
-        "pinky-finger-metacarpal", "pinky-finger-phalanx-proximal", "pinky-finger-phalanx-intermediate", "pinky-finger-phalanx-distal", "pinky-finger-tip",
+        "thumb-metacarpal",
+        "thumb-phalanx-proximal",
+        "thumb-phalanx-distal",
+        "thumb-tip",
+        "index-finger-metacarpal",
+        "index-finger-phalanx-proximal",
+        "index-finger-phalanx-intermediate",
+        "index-finger-phalanx-distal",
+        "index-finger-tip",
+        "middle-finger-metacarpal",
+        "middle-finger-phalanx-proximal",
+        "middle-finger-phalanx-intermediate",
+        "middle-finger-phalanx-distal",
+        "middle-finger-tip",
+        "ring-finger-metacarpal",
+        "ring-finger-phalanx-proximal",
+        "ring-finger-phalanx-intermediate",
+        "ring-finger-phalanx-distal",
+        "ring-finger-tip",
+        "pinky-finger-metacarpal",
+        "pinky-finger-phalanx-proximal",
+        "pinky-finger-phalanx-intermediate",
+        "pinky-finger-phalanx-distal",
+        "pinky-finger-tip",
     ];
 
     /// What a minimal WebXR-like hand glb holds; tests break one part at a time.
@@ -227,16 +270,9 @@ mod tests {
             let jw = accessor(&mut root, bytemuck::cast_slice(&self.weights), self.weights.len(), ComponentType::F32, Type::Vec4, None);
             attributes.insert(Valid(json::mesh::Semantic::Weights(0)), jw);
             let idx = accessor(&mut root, bytemuck::cast_slice(&self.indices), self.indices.len(), ComponentType::U32, Type::Scalar, None);
-            let joints: Vec<Index<json::Node>> =
-                self.names.iter().map(|n| root.push(json::Node { name: Some(n.clone()), ..Default::default() })).collect();
-            let skin = root.push(json::Skin {
-                extensions: None,
-                extras: Default::default(),
-                inverse_bind_matrices: Some(ibm),
-                joints,
-                name: None,
-                skeleton: None,
-            });
+            let joints: Vec<Index<json::Node>> = self.names.iter().map(|n| root.push(json::Node { name: Some(n.clone()), ..Default::default() })).collect();
+            let skin =
+                root.push(json::Skin { extensions: None, extras: Default::default(), inverse_bind_matrices: Some(ibm), joints, name: None, skeleton: None });
             let mesh = root.push(json::Mesh {
                 extensions: None,
                 extras: Default::default(),
@@ -259,7 +295,11 @@ mod tests {
             root.push(json::Buffer { byte_length: USize64::from(bin.len()), name: None, uri: None, extensions: None, extras: Default::default() });
             let text = json::serialize::to_string(&root).unwrap();
             let length = (12 + 8 + text.len().next_multiple_of(4) + 8 + bin.len()) as u32;
-            let glb = gltf::binary::Glb { header: gltf::binary::Header { magic: *b"glTF", version: 2, length }, json: Cow::Owned(text.into_bytes()), bin: Some(Cow::Owned(bin)) };
+            let glb = gltf::binary::Glb {
+                header: gltf::binary::Header { magic: *b"glTF", version: 2, length },
+                json: Cow::Owned(text.into_bytes()),
+                bin: Some(Cow::Owned(bin)),
+            };
             glb.to_vec().unwrap()
         }
     }
@@ -285,25 +325,37 @@ mod tests {
         let cases: [(&str, Edit, &str); 12] = [
             ("26 inverse bind matrices", |p| p.ibm.push(Mat4::IDENTITY.to_cols_array()), "26 inverse bind matrices for the 25 joints"),
             ("40 inverse bind matrices", |p| p.ibm.extend(vec![Mat4::IDENTITY.to_cols_array(); 15]), "40 inverse bind matrices for the 25 joints"),
-            ("24 inverse bind matrices", |p| {
-                p.ibm.pop();
-            }, "24 inverse bind matrices for the 25 joints"),
+            (
+                "24 inverse bind matrices",
+                |p| {
+                    p.ibm.pop();
+                },
+                "24 inverse bind matrices for the 25 joints",
+            ),
             ("no inverse bind matrix", |p| p.ibm.clear(), "the inverse bind matrices accessor is empty"),
             ("a singular inverse bind matrix", |p| p.ibm[3] = [0.0; 16], "joint 3 is not finite"),
             ("26 joints", |p| p.names.push("extra".into()), "25 WebXR hand joints"),
             ("a joint index past the skin", |p| p.joints[1][2] = 25, "vertex 1: joint index 25 past the skin's 25"),
             ("a triangle past the vertices", |p| p.indices[2] = 3, "triangle 0 indexes past 3 vertices"),
-            ("no vertex", |p| {
-                p.positions.clear();
-                p.normals.clear();
-                p.uvs.clear();
-                p.joints.clear();
-                p.weights.clear();
-                p.indices.clear();
-            }, "the POSITION accessor is empty"),
-            ("fewer weights than joints", |p| {
-                p.weights.pop();
-            }, "3 vertices, 3 JOINTS_0 and 2 WEIGHTS_0"),
+            (
+                "no vertex",
+                |p| {
+                    p.positions.clear();
+                    p.normals.clear();
+                    p.uvs.clear();
+                    p.joints.clear();
+                    p.weights.clear();
+                    p.indices.clear();
+                },
+                "the POSITION accessor is empty",
+            ),
+            (
+                "fewer weights than joints",
+                |p| {
+                    p.weights.pop();
+                },
+                "3 vertices, 3 JOINTS_0 and 2 WEIGHTS_0",
+            ),
             ("a vertex without weight", |p| p.weights[2] = [0.0; 4], "vertex 2 has skin weights"),
             ("a NaN position", |p| p.positions[1][2] = f32::NAN, "position 1 is not finite"),
         ];

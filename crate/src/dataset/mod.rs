@@ -12,10 +12,10 @@ pub mod real_pixels;
 pub mod render;
 pub mod shape;
 
+use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
 use crate::flow::{window_data, FitOptions, HandFlow, WindowRefiner};
 use crate::fourier::Basis;
 use crate::joints_json::{HandObservation, JointSequence};
-use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
 use crate::skeleton::{Joints, NUM_JOINTS};
 use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
@@ -142,7 +142,7 @@ pub fn observe(seq: &Sequence, noise: &NoiseModel, seed: u64, extra_dropout: f32
 /// depth ([`NoiseVariant::at_depth`]).
 #[must_use]
 pub fn observe_variant(seq: &Sequence, noise: &NoiseModel, variant: &NoiseVariant, seed: u64, extra_dropout: f32) -> JointSequence {
-    let mut rng = fastrand::Rng::with_seed(seed ^ 0x0B5E_4E);
+    let mut rng = fastrand::Rng::with_seed(seed ^ 0x0B_5E4E);
     let frames = seq.hands[0].1.len();
     let mut out: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
     for (side, truth) in seq.truth() {

@@ -225,9 +225,8 @@ mod tests {
         let truth: Vec<Joints> = (0..400).map(|i| HandTemplate::builtin_ref(Handedness::Right).joints().map(|p| p + Vec3::X * (i as f32 * 1e-3))).collect();
         let model = NoiseModel { outlier_rate: 0.0, ..NoiseModel::default_model() };
         let mut rng = fastrand::Rng::with_seed(4);
-        let seqs: Vec<Vec<(Joints, Option<Joints>)>> = (0..30)
-            .map(|_| model.apply(&mut rng, &truth, 0.0).into_iter().zip(&truth).map(|(o, t)| (*t, o.map(|(j, _)| j))).collect())
-            .collect();
+        let seqs: Vec<Vec<(Joints, Option<Joints>)>> =
+            (0..30).map(|_| model.apply(&mut rng, &truth, 0.0).into_iter().zip(&truth).map(|(o, t)| (*t, o.map(|(j, _)| j))).collect()).collect();
         let fit = NoiseModel::fit(&seqs, "test".into()).unwrap();
         // per-joint jitter minus the shared offset's share: within 15 %
         assert!((fit.jitter_xy[5] / model.jitter_xy[5] - 1.0).abs() < 0.15, "{}", fit.jitter_xy[5]);

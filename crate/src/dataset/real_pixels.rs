@@ -12,8 +12,8 @@
 
 use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
 use crate::psi::{HandTracker, PsiError};
-use crate::template::Handedness;
 use crate::skeleton::Joints;
+use crate::template::Handedness;
 use image::{Rgb, RgbImage};
 use imageproc::geometric_transformations::{warp, Border, Interpolation, Projection};
 use std::f32::consts::TAU;
@@ -86,7 +86,14 @@ pub struct Clip {
 /// Makes a clip of `frames` frames at `fps` from `photo` (one hand in it) and runs Ψ on it.
 /// `reference` is a tracker in static mode for the photo itself; `tracker` (tracking mode, one
 /// hand) runs the clip, reset first. Returns `None` when Ψ finds no hand in the photo.
-pub fn make_clip(photo: &RgbImage, reference: &mut HandTracker, tracker: &mut HandTracker, warp_motion: &Warp, frames: usize, fps: f64) -> Result<Option<Clip>, PsiError> {
+pub fn make_clip(
+    photo: &RgbImage,
+    reference: &mut HandTracker,
+    tracker: &mut HandTracker,
+    warp_motion: &Warp,
+    frames: usize,
+    fps: f64,
+) -> Result<Option<Clip>, PsiError> {
     let (w, h) = photo.dimensions();
     let Some(refs) = reference.process(photo)?.into_iter().next() else { return Ok(None) };
     let l0: [[f32; 2]; 21] = refs.image_landmarks.map(|p| [p[0], p[1]]);

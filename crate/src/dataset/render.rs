@@ -26,14 +26,7 @@ pub struct Look {
 impl Look {
     /// A random look for `hands` hands.
     pub fn random(rng: &mut fastrand::Rng, hands: usize) -> Self {
-        const TONES: [[f32; 3]; 6] = [
-            [0.96, 0.80, 0.69],
-            [0.92, 0.72, 0.58],
-            [0.84, 0.62, 0.47],
-            [0.70, 0.50, 0.36],
-            [0.55, 0.38, 0.26],
-            [0.40, 0.27, 0.19],
-        ];
+        const TONES: [[f32; 3]; 6] = [[0.96, 0.80, 0.69], [0.92, 0.72, 0.58], [0.84, 0.62, 0.47], [0.70, 0.50, 0.36], [0.55, 0.38, 0.26], [0.40, 0.27, 0.19]];
         let light = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.2, 0.6 + 0.4 * rng.f32()).normalize();
         Look {
             light,
@@ -77,14 +70,7 @@ fn background(w: u32, h: u32, seed: u64) -> RgbImage {
 
 /// Renders hands (vertices and normals, `3 × V` each, camera frame) with shared triangles.
 #[must_use]
-pub fn render(
-    k: &Intrinsics,
-    width: u32,
-    height: u32,
-    hands: &[(&[f32], &[f32])],
-    triangles: &[[u32; 3]],
-    look: &Look,
-) -> RgbImage {
+pub fn render(k: &Intrinsics, width: u32, height: u32, hands: &[(&[f32], &[f32])], triangles: &[[u32; 3]], look: &Look) -> RgbImage {
     let mut img = background(width, height, look.background_seed);
     let mut depth = vec![f32::INFINITY; (width * height) as usize];
     for (hi, (verts, normals)) in hands.iter().enumerate() {

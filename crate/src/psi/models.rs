@@ -71,7 +71,11 @@ impl OnnxModel {
                 (Some(shape), Some(sizes)) if shape.iter().product::<usize>() != sizes[i] => {
                     return Err(PsiError::Model {
                         name,
-                        reason: format!("output {i} has shape {shape:?} ({} values), {} values expected (is it another model?)", shape.iter().product::<usize>(), sizes[i]),
+                        reason: format!(
+                            "output {i} has shape {shape:?} ({} values), {} values expected (is it another model?)",
+                            shape.iter().product::<usize>(),
+                            sizes[i]
+                        ),
                     });
                 }
                 (None, _) => unknown = true,
@@ -126,9 +130,7 @@ fn check_outputs(name: &'static str, out: &[Vec<f32>], outputs: usize, sizes: Op
 /// model before setting input facts, which tract does by unchecked indexing (a panic, in wasm an
 /// abort, for a model with fewer inputs). Unreadable bytes are a [`PsiError::Model`].
 pub fn onnx_io_counts(name: &'static str, bytes: &[u8]) -> Result<(usize, usize), PsiError> {
-    let model = tract_onnx::onnx()
-        .model_for_read(&mut Cursor::new(bytes))
-        .map_err(|e| PsiError::Model { name, reason: format!("{e:#}") })?;
+    let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(|e| PsiError::Model { name, reason: format!("{e:#}") })?;
     Ok((model.inputs.len(), model.outputs.len()))
 }
 

@@ -128,8 +128,7 @@ pub fn rect_from_landmarks(lm: &[[f32; 3]; 21]) -> RotatedRect {
     }
     let (pcx, pcy) = ((px0 + px1) / 2.0, (py0 + py1) / 2.0);
     let (s, c) = rotation.sin_cos();
-    RotatedRect { cx: pcx * c - pcy * s + acx, cy: pcx * s + pcy * c + acy, w: px1 - px0, h: py1 - py0, rotation }
-        .transformed(2.0, 0.0, -0.1)
+    RotatedRect { cx: pcx * c - pcy * s + acx, cy: pcx * s + pcy * c + acy, w: px1 - px0, h: py1 - py0, rotation }.transformed(2.0, 0.0, -0.1)
 }
 
 /// Border handling of a crop.

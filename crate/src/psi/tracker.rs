@@ -8,11 +8,13 @@
 //! tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
 //! whose presence falls below `min_presence` is lost and its ROI forgotten.
 
-use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
 use super::models::{onnx_io_counts, OnnxModel};
 use super::palm::{anchors, decode, weighted_nms, PALM_INPUT, PALM_OUTPUT_SIZES};
-use super::roi::{crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES};
+use super::roi::{
+    crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES,
+};
 use super::PsiError;
+use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
 use crate::template::Handedness;
 use glam::Vec3;
 use image::{Rgb32FImage, RgbImage};
@@ -189,15 +191,7 @@ impl HandTracker {
         let handedness = if label_left != self.opts.mirrored { Handedness::Right } else { Handedness::Left };
         let k = self.opts.intrinsics.unwrap_or_else(|| Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG));
         let joints = place_or_fallback(&world, &image_landmarks, &k);
-        Ok(HandLandmarks {
-            image_landmarks,
-            world,
-            joints,
-            handedness,
-            handedness_score: p_left_label.max(1.0 - p_left_label),
-            score,
-            roi: *roi,
-        })
+        Ok(HandLandmarks { image_landmarks, world, joints, handedness, handedness_score: p_left_label.max(1.0 - p_left_label), score, roi: *roi })
     }
 
     /// Processes one frame (tracking across calls unless in static mode).
@@ -242,7 +236,9 @@ impl HandTracker {
             let next = rect_from_landmarks(&hand.image_landmarks);
             // two ROIs that converged on one hand (boxes overlapping, or palms within a fraction of a
             // hand of each other, as the fit's association judges): keep the more confident
-            if let Some(i) = hands.iter().position(|o| rect_from_landmarks(&o.image_landmarks).bbox_iou(&next) > 0.5 || same_palm(&o.image_landmarks, &hand.image_landmarks)) {
+            if let Some(i) =
+                hands.iter().position(|o| rect_from_landmarks(&o.image_landmarks).bbox_iou(&next) > 0.5 || same_palm(&o.image_landmarks, &hand.image_landmarks))
+            {
                 if hands[i].score < hand.score {
                     hands[i] = hand;
                 }

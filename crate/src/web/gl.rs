@@ -16,16 +16,16 @@
 //! every sequence (left hands mirror the template, texture included). UV convention: glTF's
 //! (top-left origin), rows uploaded top first without a flip; see [`super::texture`].
 
-use crate::texture::{self, TextureError};
 use crate::flow::{HandFlow, HandSample};
 use crate::skeleton::{bone_child, bone_parent, NUM_BONES};
 use crate::template::{HandTemplate, Handedness};
+use crate::texture::{self, TextureError};
 use glam::{Mat4, Vec3};
 use thiserror::Error;
 use wasm_bindgen::{JsCast, JsValue};
 use web_sys::{
-    HtmlCanvasElement, WebGl2RenderingContext as Gl, WebGlBuffer, WebGlProgram, WebGlShader, WebGlTexture,
-    WebGlTransformFeedback, WebGlUniformLocation, WebGlVertexArrayObject,
+    HtmlCanvasElement, WebGl2RenderingContext as Gl, WebGlBuffer, WebGlProgram, WebGlShader, WebGlTexture, WebGlTransformFeedback, WebGlUniformLocation,
+    WebGlVertexArrayObject,
 };
 
 /// Errors of the rendering layer.
@@ -254,10 +254,7 @@ impl Renderer {
         let hand = link(&gl, vs, include_str!("shaders/hand.frag"), "hand", None)?;
         let capture = link(&gl, vs, include_str!("shaders/capture.frag"), "capture", Some("v_world"))?;
         let lines = link(&gl, include_str!("shaders/lines.vert"), include_str!("shaders/lines.frag"), "lines", None)?;
-        let meshes = [
-            upload_mesh(&gl, HandTemplate::builtin_ref(Handedness::Left))?,
-            upload_mesh(&gl, HandTemplate::builtin_ref(Handedness::Right))?,
-        ];
+        let meshes = [upload_mesh(&gl, HandTemplate::builtin_ref(Handedness::Left))?, upload_mesh(&gl, HandTemplate::builtin_ref(Handedness::Right))?];
         let line_vao = gl.create_vertex_array().ok_or(GlError::Resource("vertex array"))?;
         gl.bind_vertex_array(Some(&line_vao));
         let line_buf = buffer(&gl, Gl::ARRAY_BUFFER, &[0u8; 12], Gl::DYNAMIC_DRAW)?;
@@ -268,17 +265,9 @@ impl Renderer {
         let v = HandTemplate::builtin_ref(Handedness::Right).vertex_count();
         let feedback_buf = buffer(&gl, Gl::ARRAY_BUFFER, &vec![0u8; v * 12], Gl::DYNAMIC_READ)?;
         gl.bind_buffer(Gl::ARRAY_BUFFER, None);
-        let max_texture_size = gl
-            .get_parameter(Gl::MAX_TEXTURE_SIZE)
-            .ok()
-            .and_then(|v| v.as_f64())
-            .map_or(2048, |v| v as u32); // WebGL2 guarantees at least 2048
+        let max_texture_size = gl.get_parameter(Gl::MAX_TEXTURE_SIZE).ok().and_then(|v| v.as_f64()).map_or(2048, |v| v as u32); // WebGL2 guarantees at least 2048
         let anisotropy = match gl.get_extension("EXT_texture_filter_anisotropic") {
-            Ok(Some(_)) => gl
-                .get_parameter(MAX_TEXTURE_MAX_ANISOTROPY)
-                .ok()
-                .and_then(|v| v.as_f64())
-                .map_or(1.0, |m| m.min(8.0) as f32),
+            Ok(Some(_)) => gl.get_parameter(MAX_TEXTURE_MAX_ANISOTROPY).ok().and_then(|v| v.as_f64()).map_or(1.0, |m| m.min(8.0) as f32),
             _ => 1.0,
         };
         let albedo = albedo_texture(&gl, 1, 1, &[255; 4], 1.0)?;

@@ -15,7 +15,6 @@
 
 pub mod gl;
 
-
 use crate::flow::{FitOptions, HandFlow};
 use crate::joints_json::{frame_json, JointSequence};
 use crate::template::{HandTemplate, Handedness};
@@ -448,7 +447,13 @@ impl JsHandTracker {
 /// pinhole of `hfovDeg` (60) horizontal field of view centred on a `width × height` image, then
 /// each joint put on its own image ray at its placed depth. Returns 63 floats.
 #[wasm_bindgen(js_name = placeJoints)]
-pub fn place_joints(world: &[f32], image: &[f32], width: u32, height: u32, #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>) -> Result<Float32Array, JsError> {
+pub fn place_joints(
+    world: &[f32],
+    image: &[f32],
+    width: u32,
+    height: u32,
+    #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>,
+) -> Result<Float32Array, JsError> {
     use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
     if world.len() != 63 || image.len() != 63 {
         return Err(JsError::new(&format!("placeJoints needs 63 world and 63 image floats, got {} and {}", world.len(), image.len())));

@@ -2,9 +2,11 @@
 use crate::files::AnyResult;
 use fourier_hand_flow::dataset::noise::NoiseModel;
 use fourier_hand_flow::dataset::noise::NoiseVariant;
-use fourier_hand_flow::dataset::{evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE};
-use fourier_hand_flow::joints_json::JointSequence;
+use fourier_hand_flow::dataset::{
+    evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE,
+};
 use fourier_hand_flow::flow::WindowRefiner;
+use fourier_hand_flow::joints_json::JointSequence;
 use fourier_hand_flow::psi::HandTracker;
 use fourier_hand_flow::skeleton::Joints;
 use fourier_hand_flow::FitOptions;
@@ -60,7 +62,7 @@ pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Optio
 fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> (Sequence, JointSequence) {
     let rate = dropout * (s % 3) as f32 / 2.0;
     if wide {
-        let sc = Scenario::wide(&mut fastrand::Rng::with_seed(s ^ 0x00D1_57), rate);
+        let sc = Scenario::wide(&mut fastrand::Rng::with_seed(s ^ 0x00_D157), rate);
         let seq = make_sequence_in(s, frames, &sc.scene, 0.3);
         let obs = observe_variant(&seq, noise, &sc.variant, s, rate);
         (seq, obs)
@@ -105,7 +107,16 @@ pub fn shape_flow_net(path: &Path) -> AnyResult<fourier_hand_flow::shape_flow::S
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn shape_dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, net: &dyn WindowRefiner, dropout: f32, wide: bool) -> AnyResult<usize> {
+pub fn shape_dataset(
+    out: &Path,
+    seed_base: u64,
+    sequences: u64,
+    frames: usize,
+    noise: &NoiseModel,
+    net: &dyn WindowRefiner,
+    dropout: f32,
+    wide: bool,
+) -> AnyResult<usize> {
     use fourier_hand_flow::dataset::shape::{ShapeWindowWriter, QUERIES_PER_WINDOW};
     if seed_base.checked_add(sequences).is_none_or(|end| end > TEST_SEED_BASE) {
         return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
@@ -150,7 +161,16 @@ pub fn mesh_table(
     for &r in rates {
         let errs = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + sequences, frames, every, noise, r, net, shaper, ablation)?;
         for (name, e) in MESH_METHODS.iter().zip(&errs).filter(|(_, e)| e.frames() > 0) {
-            writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.1} | {:.2} | {} |", 100.0 * r, e.corr_mm(), e.chamfer_mm(), e.iou_percent(), e.corr_abs_mm(), e.frames())?;
+            writeln!(
+                s,
+                "| {:.0} % | {name} | {:.2} | {:.2} | {:.1} | {:.2} | {} |",
+                100.0 * r,
+                e.corr_mm(),
+                e.chamfer_mm(),
+                e.iou_percent(),
+                e.corr_abs_mm(),
+                e.frames()
+            )?;
         }
     }
     Ok(s)
@@ -198,7 +218,9 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRe
         let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
         let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
         let [_, _, lrn_own] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(own))?;
-        for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("learned, the network's own translation", &lrn_own)] {
+        for (method, e) in
+            [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("learned, the network's own translation", &lrn_own)]
+        {
             let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
             writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
         }
@@ -216,7 +238,16 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRe
 }
 
 /// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
-pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, tracker: &mut HandTracker, net: &dyn WindowRefiner, own: &dyn WindowRefiner, clips: u64, frames: usize, fps: f64) -> AnyResult<String> {
+pub fn real_pixels(
+    photos: &[std::path::PathBuf],
+    reference: &mut HandTracker,
+    tracker: &mut HandTracker,
+    net: &dyn WindowRefiner,
+    own: &dyn WindowRefiner,
+    clips: u64,
+    frames: usize,
+    fps: f64,
+) -> AnyResult<String> {
     use fourier_hand_flow::dataset::real_pixels::{error_spectrum, intrinsics, make_clip, project, Errors2d, Warp};
     use fourier_hand_flow::dataset::{flow_predictions, raw_predictions};
     use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
@@ -281,7 +312,10 @@ pub fn real_pixels(photos: &[std::path::PathBuf], reference: &mut HandTracker, t
     }
     writeln!(s, "\n| method | 2D error (px) | 2D accel. error (px/frame²) | error / raw | accel. / raw |")?;
     writeln!(s, "|---|---:|---:|---:|---:|")?;
-    for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)", "learned, the network's own translation"].iter().zip(&errs) {
+    for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)", "learned, the network's own translation"]
+        .iter()
+        .zip(&errs)
+    {
         writeln!(s, "| {name} | {:.2} | {:.3} | {:.2}× | {:.2}× |", e.px(), e.accel(), e.px() / errs[0].px(), e.accel() / errs[0].accel())?;
     }
     let mean = |f: fn(&(f32, f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
@@ -304,13 +338,29 @@ pub fn eval_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, f
     for &r in rates {
         let [raw, lpf, lrn] = evaluate(seeds(), frames, noise, r, &FitOptions::default(), Some(net))?;
         for (name, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
-            writeln!(s, "| {:.0} % | {name} | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm(), 100.0 * e.coverage())?;
+            writeln!(
+                s,
+                "| {:.0} % | {name} | {:.2} | {:.2} | {:.3} | {:.1} % |",
+                100.0 * r,
+                e.mpjpe_rel_mm(),
+                e.mpjpe_abs_mm(),
+                e.accel_mm(),
+                100.0 * e.coverage()
+            )?;
         }
         if ablations {
             for n in [4usize, 8] {
                 let o = FitOptions { harmonics: n, ..FitOptions::default() };
                 let [_, lpf, _] = evaluate(seeds(), frames, noise, r, &o, None)?;
-                writeln!(s, "| {:.0} % | LPF (N = {n}) | {:.2} | {:.2} | {:.3} | {:.1} % |", 100.0 * r, lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm(), lpf.accel_mm(), 100.0 * lpf.coverage())?;
+                writeln!(
+                    s,
+                    "| {:.0} % | LPF (N = {n}) | {:.2} | {:.2} | {:.3} | {:.1} % |",
+                    100.0 * r,
+                    lpf.mpjpe_rel_mm(),
+                    lpf.mpjpe_abs_mm(),
+                    lpf.accel_mm(),
+                    100.0 * lpf.coverage()
+                )?;
             }
         }
     }

@@ -126,7 +126,12 @@ fn run(cli: Cli) -> AnyResult<()> {
             write(&out, &e.glb)?;
             eprintln!(
                 "exported {} hand(s), {} keys over {:.2} s, morph targets {:?}, {} bytes → {}",
-                e.morph_targets.len(), e.frames, flow.end_time() - flow.start_time(), e.morph_targets, e.glb.len(), out.display()
+                e.morph_targets.len(),
+                e.frames,
+                flow.end_time() - flow.start_time(),
+                e.morph_targets,
+                e.glb.len(),
+                out.display()
             );
         }
         Cmd::Synth { out, seconds, fps, seed, two_hands, no_noise, truth } => {

@@ -136,7 +136,16 @@ pub fn video_info(probe_json: &str) -> Result<VideoInfo, String> {
 /// error (a truncated or damaged file) is an error naming the frame it stopped at, not a shorter clip.
 pub fn track_video(t: &mut HandTracker, video: &Path) -> AnyResult<JointSequence> {
     let probe = Command::new("ffprobe")
-        .args(["-v", "error", "-select_streams", "v:0", "-show_entries", "stream=width,height,r_frame_rate,avg_frame_rate:stream_side_data=rotation:stream_tags=rotate", "-of", "json"])
+        .args([
+            "-v",
+            "error",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=width,height,r_frame_rate,avg_frame_rate:stream_side_data=rotation:stream_tags=rotate",
+            "-of",
+            "json",
+        ])
         .arg(video)
         .output()
         .map_err(|e| format!("cannot run ffprobe (apt-get install ffmpeg): {e}"))?;
@@ -199,7 +208,12 @@ pub fn track_video(t: &mut HandTracker, video: &Path) -> AnyResult<JointSequence
     result?;
     if !status.success() || partial > 0 {
         let last = errors.lines().rfind(|l| !l.trim().is_empty()).unwrap_or("no message");
-        return Err(format!("{} could not be decoded to the end (ffmpeg {status} after {} frames: {last}); re-encode or trim it", video.display(), frames.len()).into());
+        return Err(format!(
+            "{} could not be decoded to the end (ffmpeg {status} after {} frames: {last}); re-encode or trim it",
+            video.display(),
+            frames.len()
+        )
+        .into());
     }
     if frames.is_empty() {
         return Err(format!("{} has no decodable frames", video.display()).into());
@@ -213,7 +227,9 @@ mod tests {
 
     #[test]
     fn video_info_rotates_picks_the_average_rate_and_bounds_sizes() {
-        let doc = |w: u64, h: u64, extra: &str| format!("{{\"streams\":[{{\"width\":{w},\"height\":{h},\"r_frame_rate\":\"90000/1\",\"avg_frame_rate\":\"30000/1001\"{extra}}}]}}");
+        let doc = |w: u64, h: u64, extra: &str| {
+            format!("{{\"streams\":[{{\"width\":{w},\"height\":{h},\"r_frame_rate\":\"90000/1\",\"avg_frame_rate\":\"30000/1001\"{extra}}}]}}")
+        };
         let i = video_info(&doc(1920, 1080, "")).unwrap();
         assert_eq!((i.width, i.height, i.rate.as_str()), (1920, 1080, "30000/1001"));
         assert!((i.fps - 29.97).abs() < 0.01);
