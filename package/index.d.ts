@@ -135,6 +135,13 @@ export interface TrackerOptions {
   models?: { palm?: ModelSource; landmark?: ModelSource };
 }
 
+/**
+ * Ψ on frames. Bad input (a wrong-size buffer, a frame without pixels) rejects with an Error and the
+ * tracker stays usable. A crash — a trap in the wasm (WebAssembly.RuntimeError, e.g. a Rust panic)
+ * — leaves Ψ stopped mid-frame: that call and every later process() / reset() reject with an Error
+ * "the tracker crashed (…) and cannot be used again: close it and create a new one" (in a worker the
+ * frames are no longer sent); close() it and createTracker() again (a worker: a fresh wasm instance).
+ */
 export interface Tracker {
   /** Whether Ψ runs in a worker. */
   readonly inWorker: boolean;
@@ -192,7 +199,11 @@ export interface FromMediaPipeOptions {
   hfov?: number;
 }
 
-/** Per-frame hands (joints in metres, camera frame) from a MediaPipe result (plain JS: no init() needed). Throws TypeError on malformed input. */
+/**
+ * Per-frame hands (joints in metres, camera frame) from a MediaPipe result (plain JS: no init() needed).
+ * Throws a TypeError naming the first malformed field (a hole, NaN, a wrong type, a non-finite `time`),
+ * a RangeError for more than 64 hands or coordinates beyond float32 (every number returned is finite).
+ */
 export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions): Frame & { hands: Array<Hand & { joints: Vec3[]; imageLandmarks: Vec3[] }> };
 
 export type FitMethod = 'lpf' | 'learned' | 'full';
@@ -216,7 +227,11 @@ export interface FitOptions {
   models?: FlowModels;
 }
 
-/** Fits a HandFlow; frames are tracker/fromMediaPipe frames or a joints document {fps, frames}. */
+/**
+ * Fits a HandFlow; frames are tracker/fromMediaPipe frames or a joints document {fps, frames}.
+ * Rejects with a TypeError naming the first malformed frame or hand, a RangeError for an fps out of
+ * 0.001–10⁴, more than 10⁶ frames or grid slots, or more than 64 hands in a frame.
+ */
 export function fit(frames: Frame[] | { fps: number; frames: Frame[] }, options?: FitOptions): Promise<HandFlow>;
 
 /** Loads the learned networks now (fit() does it when first needed). */

@@ -1,6 +1,9 @@
 // fourier-hand-flow: fromMediaPipe() — MediaPipe HandLandmarker results (tasks-vision or the
 // legacy solution) as the package's per-frame hands, placed in the camera frame like the tracker.
+// Like frames.js it reads caller-made objects: index loops (holes are refused, not skipped), lengths
+// bounded before looping, bad values shown with shown(), and every number it returns finite.
 import { JOINT_COUNT } from './core.js';
+import { MAX_HANDS, shown } from './frames.js';
 
 /**
  * Metric joints in the camera frame, as the package's tracker makes them (psi::camera in the Rust
@@ -35,22 +38,24 @@ function placeJoints(world, image, width, height, hfov) {
     if (!(t.every(Number.isFinite) && t[2] > 0)) t = null;
   }
   const out = new Float32Array(3 * JOINT_COUNT);
-  for (let i = 0; i < JOINT_COUNT; i++) {
-    if (!t) {
-      out.set([world[3 * i], world[3 * i + 1], world[3 * i + 2] + 0.5], 3 * i);
-      continue;
+  if (t) {
+    for (let i = 0; i < JOINT_COUNT; i++) {
+      const z = Math.max(world[3 * i + 2] + t[2], 0.01);
+      out.set([((image[3 * i] - cx) / f) * z, ((image[3 * i + 1] - cy) / f) * z, z], 3 * i);
     }
-    const z = Math.max(world[3 * i + 2] + t[2], 0.01);
-    out.set([((image[3 * i] - cx) / f) * z, ((image[3 * i + 1] - cy) / f) * z, z], 3 * i);
+    if (out.every(Number.isFinite)) return out;
+    // a nearly singular system: T so far out that the joints overflow float32, as degenerate
   }
+  for (let i = 0; i < JOINT_COUNT; i++) out.set([world[3 * i], world[3 * i + 1], world[3 * i + 2] + 0.5], 3 * i);
   return out;
 }
 
 function checkLandmarks(list, at, n = JOINT_COUNT) {
   if (!Array.isArray(list) || list.length !== n) throw new TypeError(`${at} must be ${n} landmarks {x, y, z}, got ${Array.isArray(list) ? list.length : typeof list}`);
-  list.forEach((p, i) => {
+  for (let i = 0; i < n; i++) {
+    const p = list[i];
     if (!p || !Number.isFinite(p.x) || !Number.isFinite(p.y) || !(p.z === undefined || Number.isFinite(p.z))) throw new TypeError(`${at}[${i}] must be {x, y, z} of finite numbers`);
-  });
+  }
   return list;
 }
 
@@ -68,7 +73,8 @@ export function fromMediaPipe(results, { width, height, time, mirrored = false, 
   if (!(Number.isFinite(width) && width > 0 && Number.isFinite(height) && height > 0)) {
     throw new TypeError('fromMediaPipe: pass the image size, fromMediaPipe(results, { width, height }) (pixels)');
   }
-  if (!(Number.isFinite(hfov) && hfov > 1 && hfov < 179)) throw new RangeError(`fromMediaPipe: hfov must be in (1, 179) degrees, got ${hfov}`);
+  if (!(Number.isFinite(hfov) && hfov > 1 && hfov < 179)) throw new RangeError(`fromMediaPipe: hfov must be in (1, 179) degrees, got ${shown(hfov)}`);
+  if (time !== undefined && !Number.isFinite(time)) throw new TypeError(`fromMediaPipe: time must be a finite number of seconds, got ${shown(time)}`);
   const legacy = results.multiHandLandmarks !== undefined;
   const image = legacy ? results.multiHandLandmarks : results.landmarks;
   const world = legacy ? results.multiHandWorldLandmarks : results.worldLandmarks;
@@ -80,21 +86,27 @@ export function fromMediaPipe(results, { width, height, time, mirrored = false, 
   if (image.length !== world.length || image.length !== sides.length) {
     throw new TypeError(`fromMediaPipe: results.${names[0]}, ${names[1]} and ${names[2]} must have one entry per hand (got ${image.length}, ${world.length}, ${sides.length})`);
   }
-  const hands = image.map((lm, h) => {
+  if (image.length > MAX_HANDS) throw new RangeError(`fromMediaPipe: results.${names[0]} has ${image.length} hands, more than ${MAX_HANDS}`);
+  const hands = Array.from({ length: image.length }, (_, h) => {
+    const lm = image[h];
     checkLandmarks(lm, `fromMediaPipe: results.${names[0]}[${h}]`);
     checkLandmarks(world[h], `fromMediaPipe: results.${names[1]}[${h}]`);
     const cat = legacy ? sides[h] : Array.isArray(sides[h]) ? sides[h][0] : sides[h];
     const label = cat?.categoryName ?? cat?.label ?? cat?.displayName;
-    if (label !== 'Left' && label !== 'Right') throw new TypeError(`fromMediaPipe: results.${names[2]}[${h}] must carry a category "Left" or "Right", got ${JSON.stringify(label)}`);
+    if (label !== 'Left' && label !== 'Right') throw new TypeError(`fromMediaPipe: results.${names[2]}[${h}] must carry a category "Left" or "Right", got ${shown(label)}`);
     const score = cat.score ?? 1;
-    if (!(Number.isFinite(score) && score >= 0 && score <= 1)) throw new TypeError(`fromMediaPipe: results.${names[2]}[${h}] score must be in [0, 1], got ${cat.score}`);
+    if (!(Number.isFinite(score) && score >= 0 && score <= 1)) throw new TypeError(`fromMediaPipe: results.${names[2]}[${h}] score must be in [0, 1], got ${shown(cat.score)}`);
     const px = new Float32Array(3 * JOINT_COUNT);
     const w = new Float32Array(3 * JOINT_COUNT);
     for (let i = 0; i < JOINT_COUNT; i++) {
       px.set([lm[i].x * width, lm[i].y * height, (lm[i].z ?? 0) * width], 3 * i);
       w.set([world[h][i].x, world[h][i].y, world[h][i].z ?? 0], 3 * i);
     }
+    // finite doubles past float32's range (1e300 m, or pixels of a 1e308-pixel image) are Infinity here
+    if (!px.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[0]}[${h}] × the image size (${width} × ${height}) is beyond float32 pixels`);
+    if (!w.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[1]}[${h}] is beyond float32 metres`);
     const j = placeJoints(w, px, width, height, hfov);
+    if (!j.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[1]}[${h}] cannot be placed in front of the camera (beyond float32 metres)`);
     // MediaPipe labels a mirrored (selfie) image: the real hand of a raw frame is the other one
     const seen = label.toLowerCase();
     const handedness = mirrored ? seen : seen === 'left' ? 'right' : 'left';

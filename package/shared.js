@@ -45,11 +45,42 @@ export function pixelsOf(image, width, height, cache = {}) {
 }
 
 /**
+ * Whether `e` is a trap of the wasm code (WebAssembly.RuntimeError: a Rust panic is `unreachable`,
+ * or an out-of-bounds access): the instance stopped in the middle of a call, so its objects (a
+ * borrowed tracker, a half-written buffer) cannot be trusted again. A plain Error thrown by the
+ * bindings (bad input) is not one: the object stays usable.
+ */
+export function isTrap(e) {
+  return typeof WebAssembly !== 'undefined' && typeof WebAssembly.RuntimeError === 'function' && e instanceof WebAssembly.RuntimeError;
+}
+
+/** The message every call to a tracker whose wasm trapped gets (the trapping call and every later one). */
+export function crashedMessage(trap) {
+  return `the tracker crashed (${trap?.name ?? 'RuntimeError'}: ${trap?.message ?? trap}) and cannot be used again: close it and create a new one`;
+}
+
+/** Closes what a call meant to transfer but did not (an ImageBitmap or VideoFrame holds its pixels until closed). */
+function closeUnsent(transfer) {
+  for (const t of transfer) {
+    if (t && typeof t.close === 'function' && !(t instanceof ArrayBuffer)) {
+      try {
+        t.close();
+      } catch {
+        // already closed or detached: nothing held
+      }
+    }
+  }
+}
+
+/**
  * Requests to a worker and their answers: call() posts `{ ...msg, id }` and settles with the answer
  * of that id (`{ id, ok: true, result }`, or `{ id, ok: false, error }` as an Error). When the worker
  * fails (a script that does not load raises a plain Event, without a message), every pending call
- * and every later one rejects with `failure(message)`; after close(reason) the worker is gone,
- * pending calls reject with `reason` and later ones with `afterClose`.
+ * and every later one rejects with `failure(message)`; so do they after an answer flagged
+ * `crashed` (the worker's wasm trapped: nothing it holds can be used again), with that answer's
+ * error. A message that cannot be deserialized on either side (`messageerror`; it has no id)
+ * rejects the calls pending then. After close(reason) the worker is gone, pending calls reject with
+ * `reason` and later ones with `afterClose`. What a refused call meant to transfer is closed.
  */
 export class WorkerClient {
   #worker;
@@ -62,13 +93,21 @@ export class WorkerClient {
   constructor(worker, { failure, afterClose }) {
     this.#worker = worker;
     this.#afterClose = afterClose;
+    // neither kind of messageerror says which request it was: every one waiting could be it, and
+    // would otherwise wait for ever
+    const unreadable = (where) => this.#rejectAll(failure(`${where} could not be deserialized (messageerror); the requests waiting for an answer were dropped`));
     worker.onmessage = ({ data }) => {
+      if (data?.messageError) return unreadable('a request sent to the worker');
+      if (data?.crashed && !this.#failed) this.#failed = new Error(data.error);
       const p = this.#pending.get(data?.id);
-      if (!p) return;
-      this.#pending.delete(data.id);
-      if (data.ok) p.resolve(data.result);
-      else p.reject(new Error(data.error));
+      if (p) {
+        this.#pending.delete(data.id);
+        if (data.ok) p.resolve(data.result);
+        else p.reject(data.crashed ? this.#failed : new Error(data.error));
+      }
+      if (data?.crashed) this.#rejectAll(this.#failed);
     };
+    worker.onmessageerror = () => unreadable("an answer from the worker");
     worker.onerror = (e) => {
       e.preventDefault?.();
       this.#failed = failure(e.message);
@@ -81,13 +120,28 @@ export class WorkerClient {
     return this.#pending.size;
   }
 
+  /** Why every call rejects now (the worker failed or its wasm crashed), else null. */
+  get failed() {
+    return this.#failed;
+  }
+
   call(msg, transfer = []) {
-    if (this.#closed) return Promise.reject(this.#afterClose());
-    if (this.#failed) return Promise.reject(this.#failed);
+    const refused = this.#closed ? this.#afterClose() : this.#failed;
+    if (refused) {
+      closeUnsent(transfer);
+      return Promise.reject(refused);
+    }
     const id = this.#next++;
     return new Promise((resolve, reject) => {
       this.#pending.set(id, { resolve, reject });
-      this.#worker.postMessage({ ...msg, id }, transfer);
+      try {
+        this.#worker.postMessage({ ...msg, id }, transfer);
+      } catch (e) {
+        // e.g. a DataCloneError: nothing was sent
+        this.#pending.delete(id);
+        closeUnsent(transfer);
+        reject(e);
+      }
     });
   }
 

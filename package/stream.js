@@ -1,7 +1,7 @@
 // fourier-hand-flow: createStream() — a live HandStream that keeps the last seconds of frames,
 // refits them on every push and samples a lead past the newest frame.
 import { MAX_LEAD, ready } from './core.js';
-import { checkHand } from './frames.js';
+import { checkHands } from './frames.js';
 import { fitNow, loadFlowModels } from './fit.js';
 
 /**
@@ -55,7 +55,7 @@ export class HandStream {
     const last = this.lastFrameTime;
     if (last !== null && !(frame.time > last)) throw new RangeError(`push: frame times must increase (${frame.time} after ${last})`);
     if (!Array.isArray(frame.hands)) throw new TypeError('push: a frame needs hands: [...]');
-    this.#frames.push({ time: frame.time, hands: frame.hands.map((h, k) => checkHand(h, `push: hand ${k}`)) });
+    this.#frames.push({ time: frame.time, hands: checkHands(frame.hands, 'push: the frame') });
     while (this.#frames.length > 2 && frame.time - this.#frames[0].time > this.#opts.span) this.#frames.shift();
     return this.refit();
   }

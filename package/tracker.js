@@ -2,7 +2,7 @@
 // frames from videos, images, canvases, VideoFrames or RGBA bytes; in a module worker (worker.js)
 // in browsers, on the calling thread in Node.
 import { isNode, loadBytes, modelUrl, needsFull, toUrl, wasm, wasmModule, wasmSource } from './core.js';
-import { handsFromTracker, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
+import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
 function sourceSize(src) {
   if (typeof HTMLVideoElement !== 'undefined' && src instanceof HTMLVideoElement) return [src.videoWidth, src.videoHeight];
@@ -35,6 +35,7 @@ class Tracker {
   #tracker;
   #opts;
   #canvas = {};
+  #crashed = null; // the Error every call gets once the wasm trapped in one
   constructor(tracker, opts) {
     this.#tracker = tracker;
     this.#opts = opts;
@@ -46,9 +47,26 @@ class Tracker {
     return this.processSync(source, { time });
   }
 
+  /**
+   * `fn(tracker)` on the wasm tracker. A trap in it (WebAssembly.RuntimeError) stopped the wasm in
+   * the middle of the call: the tracker may be left borrowed or half-updated, so this one is never
+   * used again and every call, that one included, throws the same Error (close it, create another).
+   */
+  #use(fn) {
+    if (this.#crashed) throw this.#crashed;
+    if (!this.#tracker) throw new Error('tracker: used after close()');
+    try {
+      return fn(this.#tracker);
+    } catch (e) {
+      if (!isTrap(e)) throw e;
+      this.#crashed = new Error(crashedMessage(e), { cause: e });
+      throw this.#crashed;
+    }
+  }
+
   /** The same, synchronously (main thread / Node only). */
   processSync(source, { time } = {}) {
-    if (!this.#tracker) throw new Error('tracker: used after close()');
+    this.#use(() => {}); // crashed or closed: say so before looking at the frame
     const t = frameTime(source, time);
     let width;
     let height;
@@ -63,20 +81,24 @@ class Tracker {
       ({ width, height } = scaledSize(w, h, this.#opts.maxSide));
       data = pixelsOf(source, width, height, this.#canvas);
     }
-    const t0 = performance.now();
-    const hands = handsFromTracker(this.#tracker.processRgba(width, height, data));
-    const ms = performance.now() - t0;
-    const runs = this.#tracker.lastRuns();
-    return { time: t, width, height, hands, ms, runs: [runs[0], runs[1]] };
+    return this.#use((tracker) => {
+      const t0 = performance.now();
+      const hands = handsFromTracker(tracker.processRgba(width, height, data));
+      const ms = performance.now() - t0;
+      const runs = tracker.lastRuns();
+      return { time: t, width, height, hands, ms, runs: [runs[0], runs[1]] };
+    });
   }
 
   async reset() {
-    this.#tracker?.reset();
+    if (this.#tracker) this.#use((tracker) => tracker.reset());
   }
 
   close() {
-    this.#tracker?.free();
+    const tracker = this.#tracker;
     this.#tracker = null;
+    if (this.#crashed) return; // never touched again: free() would run on the stopped instance
+    tracker?.free();
   }
 }
 

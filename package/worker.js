@@ -6,10 +6,20 @@
 //               {id, type: 'frame', time, bitmap} | {id, type: 'frame', time, width, height, data}
 //               {id, type: 'reset'}
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
+//               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
+//               {ok: false, error, messageError: true}: a request could not be deserialized
+//
+// One worker holds one tracker: a second init is refused (it would leak the first). A trap
+// (WebAssembly.RuntimeError: a Rust panic, an out-of-bounds access) leaves the instance stopped
+// mid-call, its tracker possibly borrowed or half-updated: the worker answers that request and
+// every later one with the crash (the client, WorkerClient in shared.js, then refuses to send
+// more), and a fresh worker (createTracker) is the way on.
 import initWasm, { HandTracker } from './wasm/simd/fourier_hand_flow.js'; // Ψ is in the SIMD build only
-import { handsFromTracker, pixelsOf } from './shared.js';
+import { crashedMessage, handsFromTracker, isTrap, pixelsOf } from './shared.js';
 
 let tracker = null;
+let starting = false; // an init is under way (it awaits the wasm and the models)
+let crashed = null; // the crash message once the wasm trapped, else null
 const canvas = {};
 
 async function bytes(src) {
@@ -22,10 +32,16 @@ async function bytes(src) {
 async function handle(msg) {
   switch (msg.type) {
     case 'init': {
-      await initWasm({ module_or_path: msg.module ?? msg.wasm });
-      const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
-      const o = msg.options;
-      tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery);
+      if (tracker || starting) throw new Error('the worker already has a tracker: a second init would leak the first (create another worker instead)');
+      starting = true;
+      try {
+        await initWasm({ module_or_path: msg.module ?? msg.wasm });
+        const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
+        const o = msg.options;
+        tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery);
+      } finally {
+        starting = false; // a failed init may be retried
+      }
       return { ready: true };
     }
     case 'frame': {
@@ -56,10 +72,30 @@ async function handle(msg) {
 
 self.onmessage = async (e) => {
   const msg = e.data;
+  if (crashed) {
+    msg.bitmap?.close?.();
+    if (msg.type === 'close') self.postMessage({ id: msg.id, ok: true, result: {} });
+    else self.postMessage({ id: msg.id, ok: false, error: crashed, crashed: true });
+    return;
+  }
   try {
     self.postMessage({ id: msg.id, ok: true, result: await handle(msg) });
   } catch (err) {
     msg.bitmap?.close?.();
+    if (isTrap(err)) {
+      // never touched again (not even freed: free() would run on the stopped instance); the
+      // worker's memory goes when the client terminates it
+      crashed = crashedMessage(err);
+      tracker = null;
+      self.postMessage({ id: msg.id, ok: false, error: crashed, crashed: true });
+      return;
+    }
     self.postMessage({ id: msg.id, ok: false, error: err instanceof Error ? err.message : String(err) });
   }
+};
+
+// a request that cannot be deserialized here carries no id to answer: say so, and the client
+// rejects what is waiting (else that call would wait for ever)
+self.onmessageerror = () => {
+  self.postMessage({ ok: false, messageError: true, error: 'a request could not be deserialized in the worker (messageerror)' });
 };

@@ -7,7 +7,7 @@
 // Exposes window.__fhf for tests and debugging.
 import init, * as wasm from './pkg/fourier_hand_flow.js';
 import { DisplayClock } from './pkg/clock.js';
-import { handsFromTracker, scaledSize, WorkerClient } from './pkg/shared.js';
+import { crashedMessage, handsFromTracker, isTrap, scaledSize, WorkerClient } from './pkg/shared.js';
 
 const { HandFlow, Renderer, HandTracker } = wasm;
 const $ = (id) => document.getElementById(id);
@@ -1161,8 +1161,10 @@ async function selectSource(source, { files = null } = {}) {
   const session = ++state.session;
   stopWebcam();
   if (['models', 'reading', 'tracking', 'fitting'].includes(state.upload.status)) {
-    // an upload still in progress is abandoned (its loop sees the new session and stops)
+    // an upload still in progress is abandoned (its loop sees the new session and stops, and closes
+    // the photos it decoded; a result already made, while fitting, is let go here)
     state.upload.status = 'idle';
+    closeStills(state.upload.result);
     state.upload.result = null;
   }
   setPlaying(false);
@@ -1386,6 +1388,11 @@ class WorkerPsi {
     return true;
   }
 
+  /** Its wasm crashed (or the worker failed): every call rejects, a new one is needed. */
+  get broken() {
+    return this.#rpc.failed !== null;
+  }
+
   static async create(palm, landmark, staticMode, redetectEvery) {
     const worker = new Worker(new URL('./pkg/worker.js', import.meta.url), { type: 'module', name: 'Ψ (hand estimator)' });
     const psi = new WorkerPsi(worker);
@@ -1415,8 +1422,14 @@ class WorkerPsi {
   }
 }
 
-/** Ψ on the main thread (browsers without module workers or OffscreenCanvas), same interface. */
+/**
+ * Ψ on the main thread (browsers without module workers or OffscreenCanvas), same interface. A
+ * trap in the wasm (a RuntimeError) leaves the tracker stopped mid-frame: it is never used again,
+ * every later call rejects with the crash, like the worker's (pkg/worker.js).
+ */
 class InlinePsi {
+  #crashed = null;
+
   constructor(tracker) {
     this.tracker = tracker;
   }
@@ -1425,21 +1438,31 @@ class InlinePsi {
     return false;
   }
 
+  get broken() {
+    return this.#crashed !== null;
+  }
+
   async track(source, w, h) {
+    if (this.#crashed) throw this.#crashed;
     const { data } = grabFrame(source, w, h);
-    const t0 = performance.now();
-    const hands = handsFromTracker(this.tracker.processRgba(w, h, data));
-    const ms = performance.now() - t0;
-    const runs = this.tracker.lastRuns();
-    return { width: w, height: h, hands, ms, runs: [runs[0], runs[1]] };
+    try {
+      const t0 = performance.now();
+      const hands = handsFromTracker(this.tracker.processRgba(w, h, data));
+      const ms = performance.now() - t0;
+      const runs = this.tracker.lastRuns();
+      return { width: w, height: h, hands, ms, runs: [runs[0], runs[1]] };
+    } catch (e) {
+      if (isTrap(e)) this.#crashed = new Error(crashedMessage(e), { cause: e });
+      throw this.#crashed ?? e;
+    }
   }
 
   reset() {
-    this.tracker.reset();
+    if (!this.#crashed) this.tracker.reset();
   }
 
   free() {
-    this.tracker.free();
+    if (!this.#crashed) this.tracker.free(); // a crashed one is not touched (its wasm stopped mid-call)
   }
 }
 
@@ -1459,7 +1482,13 @@ async function getTracker(variant, staticMode, session, report, { live = false }
   // landmark runs); uploads are offline and keep MediaPipe's every frame
   const redetectEvery = live ? 4 : 1;
   const key = `${variant}:${staticMode}:${redetectEvery}`;
-  if (trackers.has(key)) return trackers.get(key);
+  const cached = trackers.get(key);
+  if (cached && !cached.broken) return cached;
+  if (cached) {
+    // it crashed: the next upload or webcam start gets a new one rather than the same error again
+    cached.free();
+    trackers.delete(key);
+  }
   if (!HandTracker) throw new Error('this build of the wasm core has no hand estimator (HandTracker): rebuild it with scripts/build-wasm.sh');
   const [palm, landmark] = await loadModels(variant, report);
   if (session !== state.session) throw new Cancelled();
@@ -1790,7 +1819,7 @@ async function trackFiles(fileList, session) {
   const images = files.filter((f) => !isVideo(f) && isImage(f));
   const old = state.upload;
   if (old.url) URL.revokeObjectURL(old.url);
-  old.result?.stills?.forEach((s) => s.bitmap.close?.());
+  closeStills(old.result);
   const up = (state.upload = newUpload());
   up.files = files;
   if (videos.length > 1 || (videos.length && images.length)) {
@@ -1946,26 +1975,56 @@ async function trackVideo(file, tracker, session) {
   tracker.reset();
   const hands = [];
   let size = null;
+  let error = null;
   for (let i = 0; i < total; i++) {
     if (session !== state.session) return null;
     if (up.cancel) break;
-    // the middle of frame i: the frame whose timestamp is i / fps
-    await seekAndWait(v, Math.min((i + 0.5) / fps, Math.max(0, duration - 1e-3)));
-    if (session !== state.session) return null;
-    const { w, h } = frameSize(v.videoWidth, v.videoHeight);
-    size = { w, h };
-    const r = await tracker.track(v, w, h);
+    let r;
+    try {
+      // the middle of frame i: the frame whose timestamp is i / fps
+      await seekAndWait(v, Math.min((i + 0.5) / fps, Math.max(0, duration - 1e-3)));
+      if (session !== state.session) return null;
+      size = frameSize(v.videoWidth, v.videoHeight);
+      r = await tracker.track(v, size.w, size.h);
+    } catch (e) {
+      // a frame that cannot be decoded (or a crashed tracker) ends the tracking, as Cancel does:
+      // the frames tracked so far are kept, fitted and shown, with the error
+      if (session !== state.session || e instanceof Cancelled || !hands.length) throw e;
+      error = messageOf(e);
+      break;
+    }
     if (session !== state.session) return null;
     const found = r.hands;
     up.modelMs = r.ms;
     hands.push(found);
     if (found.length) up.handFrames++;
     up.done = i + 1;
-    drawLandmarks(found, w, h);
+    drawLandmarks(found, size.w, size.h);
     taskShow(`Tracking hands: frame ${i + 1} / ${total} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms/frame`, (i + 1) / total, { cancel: true });
     refreshHud();
   }
-  return { kind: 'video', fps, hold: 1, hands, width: size?.w ?? v.videoWidth, height: size?.h ?? v.videoHeight, duration, cancelled: up.cancel };
+  return { kind: 'video', fps, hold: 1, hands, width: size?.w ?? v.videoWidth, height: size?.h ?? v.videoHeight, duration, cancelled: up.cancel, error };
+}
+
+/** The photos of an upload that the page holds (their bitmaps) let go. */
+function closeStills(result) {
+  for (const still of result?.stills ?? []) still.bitmap.close();
+}
+
+/**
+ * A photo decoded for the page: its bitmap at the size Ψ sees (frameSize: at most MAX_SIDE a side),
+ * the full-resolution decode closed at once (a 12 MP photo holds 48 MB until it is).
+ */
+async function decodeStill(file) {
+  const full = await createImageBitmap(file, { imageOrientation: 'from-image' });
+  const { w, h } = frameSize(full.width, full.height);
+  if (w === full.width && h === full.height) return { bitmap: full, width: w, height: h, name: file.name };
+  try {
+    const bitmap = await createImageBitmap(full, { resizeWidth: w, resizeHeight: h, resizeQuality: 'high' });
+    return { bitmap, width: w, height: h, name: file.name };
+  } finally {
+    full.close();
+  }
 }
 
 async function trackImages(files, tracker, session) {
@@ -1979,45 +2038,73 @@ async function trackImages(files, tracker, session) {
   const stills = [];
   const hands = [];
   const skipped = [];
-  for (let i = 0; i < files.length; i++) {
-    if (session !== state.session) return null;
-    if (up.cancel) break;
-    taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model`, i / files.length, { cancel: true });
-    let bitmap;
-    try {
-      bitmap = await createImageBitmap(files[i], { imageOrientation: 'from-image' });
-    } catch {
-      skipped.push(files[i].name);
+  let error = null;
+  let kept = false; // the stills went into the result; else (abandoned, or an error) they are closed below
+  try {
+    for (let i = 0; i < files.length; i++) {
+      if (session !== state.session) return null;
+      if (up.cancel) break;
+      taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model`, i / files.length, { cancel: true });
+      let still;
+      try {
+        still = await decodeStill(files[i]);
+      } catch {
+        skipped.push(files[i].name);
+        up.done = i + 1;
+        continue;
+      }
+      if (session !== state.session) {
+        still.bitmap.close();
+        return null;
+      }
+      let r;
+      try {
+        r = await tracker.track(still.bitmap, still.width, still.height);
+      } catch (e) {
+        still.bitmap.close();
+        // a crashed tracker ends the tracking, as Cancel does: the photos tracked so far are kept
+        if (session !== state.session || e instanceof Cancelled || !hands.length) throw e;
+        error = messageOf(e);
+        break;
+      }
+      stills.push(still);
+      if (session !== state.session) return null;
+      const found = r.hands;
+      up.modelMs = r.ms;
+      hands.push(found);
+      if (found.length) up.handFrames++;
       up.done = i + 1;
-      continue;
+      setMediaSize(still.width, still.height);
+      paintStill(still);
+      drawLandmarks(found, still.width, still.height);
+      taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms`, (i + 1) / files.length, { cancel: true });
+      refreshHud();
+      await nextFrame();
     }
-    if (session !== state.session) return null;
-    const { w, h } = frameSize(bitmap.width, bitmap.height);
-    const r = await tracker.track(bitmap, w, h);
-    if (session !== state.session) return null;
-    const found = r.hands;
-    up.modelMs = r.ms;
-    const still = { bitmap, width: w, height: h, name: files[i].name };
-    stills.push(still);
-    hands.push(found);
-    if (found.length) up.handFrames++;
-    up.done = i + 1;
-    setMediaSize(w, h);
-    paintStill(still);
-    drawLandmarks(found, w, h);
-    taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms`, (i + 1) / files.length, { cancel: true });
-    refreshHud();
-    await nextFrame();
+    if (skipped.length) notify(`Not decodable as images, skipped: ${skipped.join(', ')}`);
+    if (!stills.length && !up.cancel) throw new Error('none of the files could be decoded as an image');
+    kept = true;
+    return { kind: 'images', fps: IMAGE_FPS, hold: IMAGE_HOLD, hands, stills, skipped, cancelled: up.cancel, error };
+  } finally {
+    if (!kept) closeStills({ stills });
   }
-  if (skipped.length) notify(`Not decodable as images, skipped: ${skipped.join(', ')}`);
-  if (!stills.length && !up.cancel) throw new Error('none of the files could be decoded as an image');
-  return { kind: 'images', fps: IMAGE_FPS, hold: IMAGE_HOLD, hands, stills, skipped, cancelled: up.cancel };
 }
 
 function paintStill(still) {
   const c = ui.still;
   const g = c.getContext('2d');
   g.drawImage(still.bitmap, 0, 0, c.width, c.height);
+}
+
+/**
+ * Why fewer frames were tracked than the upload has, or '': Cancel, or an error (a frame that cannot
+ * be decoded, a crashed tracker) that ended the tracking but kept the frames before it.
+ */
+function stoppedNote(r, up) {
+  const of = `${r.hands.length} of ${up.total} ${r.kind === 'video' ? 'frames' : 'images'}`;
+  if (r.error) return `Tracking stopped after ${of} (${r.error})`;
+  if (r.cancelled) return `Stopped after ${of}`;
+  return '';
 }
 
 /** Fits the tracked upload and shows it (also when coming back to Upload). */
@@ -2046,6 +2133,8 @@ async function showUploadResult(session) {
   }
   layoutMedia();
   const what = r.kind === 'video' ? `${r.hands.length} frames` : `${r.hands.length} image${r.hands.length === 1 ? '' : 's'}`;
+  const stopped = stoppedNote(r, up);
+  up.error = r.error ?? null;
   if (!up.handFrames) {
     up.status = 'no-hands';
     taskHide();
@@ -2053,7 +2142,7 @@ async function showUploadResult(session) {
     if (r.kind === 'video') seekVideoTo(0);
     else paintStill(r.stills[0]);
     clear2d();
-    notify(`No hands found in ${up.name} (${what}, ${up.variant} model). Try a brighter, closer, less occluded hand, or the other model.`);
+    notify(`${stopped ? `${stopped}. ` : ''}No hands found in ${up.name} (${what}, ${up.variant} model). Try a brighter, closer, less occluded hand, or the other model.`);
     return;
   }
   up.status = 'fitting';
@@ -2092,7 +2181,7 @@ async function showUploadResult(session) {
   compareFit(up.fitDoc);
   taskHide();
   setControlsEnabled(true);
-  if (r.cancelled) notify(`Stopped after ${r.hands.length} of ${up.total} ${r.kind === 'video' ? 'frames' : 'images'}: showing those.`);
+  if (stopped) notify(`${stopped}: showing those.`);
   applyView();
   draw();
 }

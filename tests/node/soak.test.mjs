@@ -5,7 +5,17 @@
 // last 30 frames of joints are refitted (HandFlow.fitJoints), sampled, meshed and freed. After a
 // warm-up the wasm memory (memory.buffer.byteLength) must not grow by more than WASM_SLACK and the JS
 // heap (after a forced GC) by more than HEAP_SLACK; the numbers are printed.
-// Needs www/pkg (scripts/build-wasm.sh), models/psi/*_lite.onnx and ffmpeg.
+// Two more loops through the npm package (pkg/, its own wasm instance), with the same bounds:
+//   - a live HandStream with the learned method: FHF_SOAK_PUSHES frames (default FHF_SOAK_FRAMES / 40,
+//     at least 100: once the 2 s window is full every push refits it with the joint flow network)
+//     of the bundled sample's two hands, a hand leaving and coming back, each push sampled as a page
+//     draws (sample, positions, boneMatrices at the display time); warm-up: the window filling up
+//     and a quarter of the rest;
+//   - a renderer's per-frame sampling of one fitted flow (the full method where the shape flow
+//     network ships, else learned): FHF_SOAK_FRAMES animation frames of boneMatrices,
+//     bindDisplacements, mesh, positions, joints and sample over its whole span.
+// Needs www/pkg (scripts/build-wasm.sh), pkg/ (scripts/build-package.sh), models/psi/*_lite.onnx,
+// www/sample/joints.json and ffmpeg.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -13,13 +23,14 @@ import path from 'node:path';
 import v8 from 'node:v8';
 import vm from 'node:vm';
 import { execFileSync } from 'node:child_process';
-import { fileURLToPath } from 'node:url';
+import { fileURLToPath, pathToFileURL } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
 const { initSync, HandTracker, HandFlow } = await import(path.join(pkg, 'fourier_hand_flow.js'));
 
 const FRAMES = Number(process.env.FHF_SOAK_FRAMES ?? 10_000);
+const PUSHES = Number(process.env.FHF_SOAK_PUSHES ?? Math.max(100, Math.round(FRAMES / 40)));
 const WARMUP = Math.min(500, Math.floor(FRAMES / 5)); // every path has run many times by then
 const WASM_SLACK = 1 << 20; // bytes of wasm memory growth allowed after warm-up (16 pages)
 const HEAP_SLACK = 8 << 20; // bytes of JS heap growth allowed after warm-up
@@ -125,4 +136,105 @@ test(`soak: ${FRAMES} frames through HandTracker keep wasm and JS memory flat`, 
   assert.ok(fits > 0, 'refits ran');
   assert.ok(end.wasm - warm.wasm <= WASM_SLACK, `wasm memory grew ${end.wasm - warm.wasm} bytes after warm-up (allowed ${WASM_SLACK})`);
   assert.ok(end.heap - warm.heap <= HEAP_SLACK, `JS heap grew ${MiB(end.heap - warm.heap)} after warm-up (allowed ${MiB(HEAP_SLACK)})`);
+});
+
+// ---------------------------------------------------------------------------------------------
+// the npm package: a live learned stream, a renderer's sampling loop
+
+const fhf = await import(pathToFileURL(path.join(repo, 'pkg/index.js')).href);
+const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+
+/** Memory of the package's wasm instance and the JS heap, after a GC. */
+function packageSnap() {
+  gc();
+  return { wasm: fhf.wasm.initSync().memory.buffer.byteLength, heap: process.memoryUsage().heapUsed };
+}
+
+/** Asserts the growth after warm-up is within the slack, and prints the numbers. */
+function flat(label, start, warm, end) {
+  console.log(
+    `# soak (${label}): wasm memory ${MiB(start.wasm)} → ${MiB(warm.wasm)} after warm-up → ${MiB(end.wasm)} (growth after warm-up ${end.wasm - warm.wasm} bytes); ` +
+      `JS heap ${MiB(start.heap)} → ${MiB(warm.heap)} → ${MiB(end.heap)} (growth after warm-up ${MiB(end.heap - warm.heap)})`,
+  );
+  assert.ok(end.wasm - warm.wasm <= WASM_SLACK, `${label}: wasm memory grew ${end.wasm - warm.wasm} bytes after warm-up (allowed ${WASM_SLACK})`);
+  assert.ok(end.heap - warm.heap <= HEAP_SLACK, `${label}: JS heap grew ${MiB(end.heap - warm.heap)} after warm-up (allowed ${MiB(HEAP_SLACK)})`);
+}
+
+test(`soak: a learned HandStream pushed ${PUSHES} frames keeps wasm and JS memory flat`, { timeout: 3_600_000 }, async () => {
+  assert.ok(Number.isInteger(PUSHES) && PUSHES >= 100, `FHF_SOAK_PUSHES=${process.env.FHF_SOAK_PUSHES} (at least 100)`);
+  const info = await fhf.init();
+  assert.equal(info.learned, true, 'the SIMD build (the learned networks)');
+  const stream = await fhf.createStream({ method: 'learned', window: 2 });
+  const full = 2 * sample.fps + 1; // pushes until the window is full (the network runs from then on)
+  const warmup = full + Math.floor((PUSHES - full) / 4);
+  const n = sample.frames.length;
+  let flows = 0;
+  let drawn = 0;
+  let absent = 0;
+  let start;
+  let warm;
+  const t0 = performance.now();
+  try {
+    for (let i = 0; i < PUSHES; i++) {
+      if (i === 0) start = packageSnap();
+      if (i === warmup) warm = packageSnap();
+      const time = i / sample.fps;
+      // the clip plays back and forth (no jump); every 90 frames the right hand leaves for 20
+      const k = Math.floor(i / (n - 1)) % 2 ? n - 1 - (i % (n - 1)) : i % (n - 1);
+      let hands = sample.frames[k].hands;
+      if (i % 90 >= 70) hands = hands.filter((h) => h.handedness.toLowerCase() !== 'right');
+      const flow = stream.push({ time, hands });
+      if (flow) flows++;
+      // a page's draw at this time (a little after the newest frame: the lead)
+      const shown = stream.sample(time + 0.05);
+      if (shown.hands.length) drawn++;
+      for (const side of ['left', 'right']) {
+        const p = stream.positions(time + 0.05, side);
+        const b = stream.boneMatrices(time + 0.05, side);
+        if (!p) absent++;
+        else assert.equal(b.length, 320);
+      }
+    }
+  } finally {
+    stream.free();
+  }
+  const end = packageSnap();
+  const ms = performance.now() - t0;
+  console.log(`# soak (stream): ${PUSHES} learned pushes in ${(ms / 1000).toFixed(1)} s (${(ms / PUSHES).toFixed(0)} ms each, last refit ${stream.fitMs.toFixed(0)} ms); ${flows} flows, ${drawn} draws with hands, ${absent} absent hand samples`);
+  assert.ok(flows >= PUSHES - 2, `a flow after (nearly) every push: ${flows}`);
+  assert.ok(absent > 0, 'the right hand was absent for a while');
+  flat('stream', start, warm, end);
+});
+
+test(`soak: ${FRAMES} renderer frames sampling one flow keep wasm and JS memory flat`, { timeout: 3_600_000 }, async () => {
+  await fhf.init();
+  const method = fs.existsSync(path.join(repo, 'pkg/models/shape_flow.onnx')) ? 'full' : 'learned';
+  const flow = await fhf.fit(sample, { method });
+  const warmup = Math.floor(FRAMES / 5);
+  let start;
+  let warm;
+  let floats = 0;
+  const t0 = performance.now();
+  try {
+    const { startTime: a, duration } = flow;
+    for (let i = 0; i < FRAMES; i++) {
+      if (i === 0) start = packageSnap();
+      if (i === warmup) warm = packageSnap();
+      // 60 Hz over the whole span, and a little past both ends (absent: null)
+      const t = a - 0.1 + ((i / 60) % (duration + 0.2));
+      for (let track = 0; track < flow.trackCount; track++) {
+        for (const out of [flow.boneMatrices(t, track), flow.bindDisplacements(t, track), flow.positions(t, track), flow.joints(t, track)]) floats += out?.length ?? 0;
+        const m = flow.mesh(t, track);
+        if (m) floats += m.positions.length + m.normals.length;
+      }
+      floats += flow.sample(t).length;
+    }
+  } finally {
+    flow.free();
+  }
+  const end = packageSnap();
+  const ms = performance.now() - t0;
+  console.log(`# soak (sampling, ${method}): ${FRAMES} frames in ${(ms / 1000).toFixed(1)} s (${(ms / FRAMES).toFixed(2)} ms each), ${(floats / 1e6).toFixed(0)} M floats returned`);
+  assert.ok(floats > FRAMES * 1000, 'meshes were sampled');
+  flat('sampling', start, warm, end);
 });

@@ -1,0 +1,218 @@
+// The npm package's Ψ worker (pkg/worker.js) in Node, on the real wasm: the script is loaded
+// in-process with a stand-in `self` and talks to the real WorkerClient (package/shared.js) through a
+// stand-in Worker. One tracker per worker: a second init is refused with a clear Error and the first
+// tracker keeps working. A trap in the wasm (simulated: HandTracker#processRgba throws a
+// WebAssembly.RuntimeError, as a Rust panic does) is answered as a crash, and every later request
+// (frames, reset) is refused with the same message, whatever the wasm would do now; bitmaps of
+// refused frames are closed. The inline tracker (createTracker in Node) does the same.
+// A request the worker cannot deserialize (messageerror) is reported instead of left unanswered.
+// Needs pkg/ (scripts/build-package.sh) with the lite models.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const pkg = path.join(repo, 'pkg');
+const url = (p) => pathToFileURL(path.join(pkg, p)).href;
+const { WorkerClient } = await import(url('shared.js'));
+const glue = await import(url('wasm/simd/fourier_hand_flow.js')); // the module the worker imports
+const fhf = await import(url('index.js'));
+
+const model = (n) => new Uint8Array(fs.readFileSync(path.join(pkg, 'models', `${n}.onnx`)));
+const OPTIONS = { staticMode: true, mirrored: false, maxHands: 2, redetectEvery: 1 };
+const CRASH_MESSAGE = /^the tracker crashed \(RuntimeError: unreachable\) and cannot be used again: close it and create a new one$/;
+const CRASHED = { message: CRASH_MESSAGE };
+const gray = { width: 64, height: 48, data: new Uint8Array(64 * 48 * 4).fill(128) };
+
+let module;
+let loaded = 0;
+
+before(async () => {
+  module = await WebAssembly.compile(fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')));
+  await fhf.init();
+});
+
+/** Makes HandTracker#processRgba trap (as a Rust panic does) until the returned function is called. */
+function trapping() {
+  const proto = glue.HandTracker.prototype;
+  const real = proto.processRgba;
+  let traps = 0;
+  proto.processRgba = function () {
+    traps++;
+    throw new WebAssembly.RuntimeError('unreachable');
+  };
+  return () => {
+    proto.processRgba = real;
+    return traps;
+  };
+}
+
+/**
+ * A fresh instance of pkg/worker.js (a module per query string) behind a stand-in Worker, and the
+ * WorkerClient talking to it: posts are delivered asynchronously, both ways, until terminate().
+ */
+async function startWorker() {
+  const worker = {
+    onmessage: null,
+    onerror: null,
+    onmessageerror: null,
+    terminated: false,
+    sent: [],
+    postMessage(msg) {
+      this.sent.push(msg);
+      setTimeout(() => this.terminated || scope.onmessage({ data: msg }));
+    },
+    terminate() {
+      this.terminated = true;
+    },
+  };
+  const answers = [];
+  const scope = {
+    postMessage(data) {
+      answers.push(data);
+      setTimeout(() => worker.terminated || worker.onmessage?.({ data }));
+    },
+  };
+  globalThis.self = scope;
+  await import(`${url('worker.js')}?instance=${++loaded}`);
+  assert.equal(typeof scope.onmessage, 'function', 'the worker script listens');
+  const client = new WorkerClient(worker, { failure: (m) => new Error(`the tracker worker failed: ${m}`), afterClose: () => new Error('tracker: used after close()') });
+  return { worker, scope, client, answers };
+}
+
+const init = (client) => client.call({ type: 'init', module, palm: model('palm_detection_lite'), landmark: model('hand_landmark_lite'), options: OPTIONS });
+const frame = (client, f = gray) => client.call({ type: 'frame', time: 0, width: f.width, height: f.height, data: new Uint8Array(f.data) });
+
+const started = [];
+after(() => {
+  for (const w of started) w.client.close(new Error('closed'));
+  delete globalThis.self;
+});
+
+test('the worker runs Ψ on RGBA frames and keeps working after a bad frame (a plain Error)', async () => {
+  const w = await startWorker();
+  started.push(w);
+  assert.deepEqual(await init(w.client), { ready: true });
+  const r = await frame(w.client);
+  assert.deepEqual(r.hands, []);
+  assert.equal(r.width, 64);
+  await assert.rejects(w.client.call({ type: 'frame', time: 0, width: 64, height: 48, data: new Uint8Array(10) }), (e) => e instanceof Error && !/crashed/.test(e.message));
+  assert.deepEqual((await frame(w.client)).hands, [], 'a bad frame is not a crash');
+});
+
+test('a second init is refused with a clear Error, and the first tracker keeps working', async () => {
+  const w = await startWorker();
+  started.push(w);
+  await init(w.client);
+  // before, the second init replaced the tracker and leaked the first one's models in the wasm heap
+  await assert.rejects(init(w.client), { message: 'the worker already has a tracker: a second init would leak the first (create another worker instead)' });
+  assert.deepEqual((await frame(w.client)).hands, [], 'the first tracker still answers');
+  // two inits at once: the second is refused while the first is still loading
+  const w2 = await startWorker();
+  started.push(w2);
+  const [a, b] = await Promise.allSettled([init(w2.client), init(w2.client)]);
+  assert.equal(a.status, 'fulfilled');
+  assert.equal(b.status, 'rejected');
+  assert.match(b.reason.message, /already has a tracker/);
+  // after close the worker may be given a tracker again
+  await w2.client.call({ type: 'close' });
+  assert.deepEqual(await init(w2.client), { ready: true });
+});
+
+test('a trap in the wasm is a crash: that frame and every later request reject, bitmaps of refused frames are closed', async () => {
+  const w = await startWorker();
+  started.push(w);
+  await init(w.client);
+  const restore = trapping();
+  let traps;
+  try {
+    await assert.rejects(frame(w.client), CRASHED);
+  } finally {
+    traps = restore(); // the wasm works again: the worker must not use it anyway
+  }
+  assert.equal(traps, 1);
+  const trapAnswer = w.answers.at(-1);
+  assert.equal(trapAnswer.crashed, true, 'the answer says it crashed');
+  // the client refuses by itself now (nothing more is posted) ...
+  const posted = w.worker.sent.length;
+  await assert.rejects(frame(w.client), CRASHED);
+  await assert.rejects(w.client.call({ type: 'reset' }), CRASHED);
+  assert.equal(w.worker.sent.length, posted, 'the client posts nothing to a crashed worker');
+  // ... and so does the worker, for requests that were already on their way
+  const bitmap = { closed: 0, close() { this.closed++; } };
+  const answers = w.answers.length;
+  w.scope.onmessage({ data: { id: 99, type: 'frame', time: 0, bitmap } });
+  w.scope.onmessage({ data: { id: 100, type: 'frame', time: 0, width: 64, height: 48, data: new Uint8Array(gray.data) } });
+  w.scope.onmessage({ data: { id: 101, type: 'init', module, palm: model('palm_detection_lite'), landmark: model('hand_landmark_lite'), options: OPTIONS } });
+  await new Promise((r) => setTimeout(r, 20));
+  const later = w.answers.slice(answers);
+  assert.deepEqual(later.map((a) => [a.id, a.ok, a.crashed]), [[99, false, true], [100, false, true], [101, false, true]]);
+  for (const a of later) assert.match(a.error, CRASH_MESSAGE);
+  assert.equal(bitmap.closed, 1, "a refused frame's bitmap is closed");
+  // close is still answered (the client terminates the worker)
+  w.scope.onmessage({ data: { id: 102, type: 'close' } });
+  await new Promise((r) => setTimeout(r, 20));
+  assert.deepEqual(w.answers.at(-1), { id: 102, ok: true, result: {} });
+});
+
+test('a frame whose bitmap arrives before the tracker is refused and the bitmap closed', async () => {
+  const w = await startWorker();
+  started.push(w);
+  const bitmap = { closed: 0, close() { this.closed++; } };
+  await assert.rejects(w.client.call({ type: 'frame', time: 0, bitmap }), { message: 'the worker has no tracker yet' });
+  assert.equal(bitmap.closed, 1);
+});
+
+test('a request the worker cannot deserialize (messageerror) is reported: what is pending rejects', async () => {
+  const w = await startWorker();
+  started.push(w);
+  assert.equal(typeof w.scope.onmessageerror, 'function', 'the worker listens for messageerror');
+  // a pending call whose request is the one that could not be read: it would wait for ever
+  const pending = new Promise((resolve, reject) => {
+    w.worker.postMessage = function (msg) {
+      this.sent.push(msg);
+      setTimeout(() => w.scope.onmessageerror({ data: null }));
+    };
+    w.client.call({ type: 'frame' }).then(resolve, reject);
+  });
+  await assert.rejects(pending, /could not be deserialized \(messageerror\)/);
+  assert.equal(w.client.pending, 0);
+});
+
+test('the inline tracker (Node) turns a trap into a crash too: that call and every later one reject; close() does not touch the wasm', async () => {
+  const tracker = await fhf.createTracker({ model: 'lite', staticMode: true });
+  assert.equal(tracker.inWorker, false);
+  assert.deepEqual((await tracker.process(gray, { time: 0 })).hands, []);
+  const restore = trapping();
+  try {
+    await assert.rejects(tracker.process(gray, { time: 1 }), (e) => CRASH_MESSAGE.test(e.message) && e.cause instanceof WebAssembly.RuntimeError);
+  } finally {
+    restore();
+  }
+  // before, the next frame ran on the stopped tracker (here it would even succeed)
+  await assert.rejects(tracker.process(gray, { time: 2 }), CRASHED);
+  assert.throws(() => tracker.processSync(gray, { time: 3 }), CRASHED);
+  await assert.rejects(tracker.reset(), CRASHED);
+  const free = glue.HandTracker.prototype.free;
+  let freed = 0;
+  glue.HandTracker.prototype.free = function () {
+    freed++;
+    return free.call(this);
+  };
+  try {
+    tracker.close();
+  } finally {
+    glue.HandTracker.prototype.free = free;
+  }
+  assert.equal(freed, 0, 'a crashed tracker is not freed (that would run on the stopped instance)');
+  await assert.rejects(tracker.process(gray, { time: 4 }), CRASHED, 'still the crash after close()');
+  // a new tracker works
+  const fresh = await fhf.createTracker({ model: 'lite', staticMode: true });
+  try {
+    assert.deepEqual((await fresh.process(gray, { time: 5 })).hands, []);
+  } finally {
+    fresh.close();
+  }
+});
