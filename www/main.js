@@ -376,36 +376,6 @@ async function netsFor(method) {
   return [];
 }
 
-/**
- * "raw": the per-frame joints themselves, no temporal model. A flow of one constant window per
- * frame (a₀ = the joints, 1.02 frames long, one frame apart: at most two overlap, as the renderer
- * needs), on the tracks and hand scales of the LPF fit (which also validates the document).
- */
-function rawFlow(doc) {
-  const lpf = HandFlow.fitJoints(JSON.stringify(doc));
-  const flowDoc = JSON.parse(lpf.toJson());
-  lpf.free();
-  const per = 2 * flowDoc.harmonics + 1;
-  const fps = doc.fps;
-  for (const track of flowDoc.tracks) {
-    const seen = [];
-    doc.frames.forEach((f, i) => {
-      const mine = f.hands.filter((h) => h.handedness.toLowerCase() === track.handedness);
-      if (!mine.length) return;
-      seen.push([i, mine.reduce((a, b) => ((b.score ?? 1) > (a.score ?? 1) ? b : a))]);
-    });
-    const windows = seen.map(([i, h]) => {
-      const joints = new Array(21 * 3 * per).fill(0);
-      h.joints.forEach((p, j) => p.forEach((v, d) => (joints[(3 * j + d) * per] = v)));
-      return { t0: (i - 0.51) / fps, span: 1.02 / fps, score: h.score ?? 1, joints, vertices: null };
-    });
-    track.segments = [{ t_start: seen[0][0] / fps, t_end: seen[seen.length - 1][0] / fps, windows }];
-  }
-  flowDoc.method = 'raw';
-  flowDoc.extrapolation = 0.5 / fps;
-  return HandFlow.fromJson(JSON.stringify(flowDoc));
-}
-
 /** Fits a joints document ({fps, frames} or its JSON text) with a method (default: the switch's). */
 async function fitJointsDoc(doc, method = state.method) {
   await netsFor(method);
@@ -415,10 +385,9 @@ async function fitJointsDoc(doc, method = state.method) {
 /** fitJointsDoc once the method's networks are loaded (setMethod loads them before switching). */
 function fitNow(doc, method) {
   const text = typeof doc === 'string' ? doc : JSON.stringify(doc);
-  if (method === 'raw') {
-    HandFlow.fitJoints(text).free(); // the core's validation and messages first
-    return rawFlow(typeof doc === 'string' ? JSON.parse(doc) : doc);
-  }
+  // "raw": the per-frame joints themselves (HandFlow::fit_raw in the core: one constant window per
+  // observation, on the fit's hands)
+  if (method === 'raw') return HandFlow.fitRaw(text);
   const net = (name) => {
     if (!nets.has(name)) throw new Error(`the ${NET_FILES[name]} is not loaded`);
     return nets.get(name);

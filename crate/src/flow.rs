@@ -131,6 +131,25 @@ pub struct Blend {
     pub weights: [f32; 2],
 }
 
+impl Blend {
+    /// The (at most) two heaviest of `(window, weight)` picks, weights normalised; ties go to the
+    /// earlier window. `None` when no weight is positive.
+    fn of_heaviest(mut picks: Vec<(usize, f64)>) -> Option<Blend> {
+        picks.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        picks.truncate(2);
+        let total: f64 = picks.iter().map(|p| p.1).sum();
+        if picks.is_empty() || total <= 0.0 {
+            return None;
+        }
+        let mut blend = Blend { windows: [picks[0].0; 2], weights: [1.0, 0.0] };
+        for (k, &(i, w)) in picks.iter().enumerate() {
+            blend.windows[k] = i;
+            blend.weights[k] = (w / total) as f32;
+        }
+        Some(blend)
+    }
+}
+
 /// A sampled hand.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandSample {
@@ -503,18 +522,7 @@ impl HandFlow {
                 }
             }
         }
-        picks.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        picks.truncate(2);
-        let total: f64 = picks.iter().map(|p| p.1).sum();
-        if total <= 0.0 {
-            return None;
-        }
-        let mut blend = Blend { windows: [picks[0].0; 2], weights: [1.0, 0.0] };
-        for (k, &(i, w)) in picks.iter().enumerate() {
-            blend.windows[k] = i;
-            blend.weights[k] = (w / total) as f32;
-        }
-        Some((seg_i, blend))
+        Blend::of_heaviest(picks).map(|b| (seg_i, b))
     }
 
     /// Joints of `track` at `t` (blended windows), if present then.
@@ -702,19 +710,8 @@ mod tests {
         let seg_i = tr.segments.iter().position(|s| t >= s.t_start - flow.extrapolation && t <= s.t_end + flow.extrapolation)?;
         let seg = &tr.segments[seg_i];
         let n = seg.windows.len();
-        let mut picks: Vec<(usize, f64)> = seg.windows.iter().enumerate().map(|(i, w)| (i, window_weight(i, n, w.tau(t)))).filter(|&(_, w)| w > 0.0).collect();
-        picks.sort_by(|a, b| b.1.total_cmp(&a.1));
-        picks.truncate(2);
-        let total: f64 = picks.iter().map(|p| p.1).sum();
-        if total <= 0.0 {
-            return None;
-        }
-        let mut blend = Blend { windows: [picks[0].0; 2], weights: [1.0, 0.0] };
-        for (k, &(i, w)) in picks.iter().enumerate() {
-            blend.windows[k] = i;
-            blend.weights[k] = (w / total) as f32;
-        }
-        Some((seg_i, blend))
+        let picks: Vec<(usize, f64)> = seg.windows.iter().enumerate().map(|(i, w)| (i, window_weight(i, n, w.tau(t)))).filter(|&(_, w)| w > 0.0).collect();
+        Blend::of_heaviest(picks).map(|b| (seg_i, b))
     }
 
     crate::core_test!(blend_search_equals_the_scan_everywhere, {
