@@ -206,7 +206,7 @@ export interface FromMediaPipeOptions {
  */
 export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions): Frame & { hands: Array<Hand & { joints: Vec3[]; imageLandmarks: Vec3[] }> };
 
-export type FitMethod = 'lpf' | 'learned' | 'full';
+export type FitMethod = 'raw' | 'lpf' | 'learned' | 'full';
 
 export interface FlowModels {
   /** The joint flow network (default: the package's models/joint_flow.onnx). */
@@ -216,7 +216,8 @@ export interface FlowModels {
 }
 
 export interface FitOptions {
-  /** "lpf" (default): least squares per window; "learned": + joint flow network; "full": + shape flow network. */
+  /** "lpf" (default): least squares per window; "learned": + joint flow network; "full": + shape flow network;
+   * "raw": the per-frame joints themselves (no temporal model; what the flows are compared against). */
   method?: FitMethod;
   /** Frame rate of the grid the frames are placed on; default: from the frames' times. */
   fps?: number;
@@ -312,7 +313,7 @@ export interface StreamOptions {
   /** Seconds sampled past the newest frame to hide latency, 0..0.25 (1/30: one frame; see the README for measurements). */
   lead?: number;
   /** "lpf" (default), "learned" or "full". */
-  method?: FitMethod;
+  method?: Exclude<FitMethod, 'raw'>;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
   models?: FlowModels;

@@ -482,3 +482,26 @@ test('fit refuses bad frames with clear Errors', async () => {
   assert.equal(f.trackCount, 2);
   f.free();
 });
+
+test('fit method "raw": the per-frame joints themselves, at each frame\'s time, on the fit\'s hands', async () => {
+  const raw = await fit(sample, { method: 'raw' });
+  try {
+    assert.equal(raw.method, 'raw');
+    assert.equal(raw.trackCount, flow.trackCount);
+    for (let track = 0; track < raw.trackCount; track++) {
+      const side = raw.handedness(track);
+      let checked = 0;
+      sample.frames.forEach((f, i) => {
+        const h = f.hands.find((x) => x.handedness.toLowerCase() === side);
+        if (!h) return;
+        const got = raw.joints(i / sample.fps, track);
+        for (let j = 0; j < 21; j++) assert.ok(dist(at(got, j), h.joints[j]) < 1e-5, `frame ${i}, joint ${j}`);
+        checked++;
+      });
+      assert.ok(checked > 10, `${checked} frames of track ${track}`);
+    }
+    await assert.rejects(fit(sample, { method: 'raw', stride: 2 }), /stride and harmonics are for method "lpf"/);
+  } finally {
+    raw.free();
+  }
+});

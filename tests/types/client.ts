@@ -30,6 +30,8 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   tracker.close();
   await loadFlowModels({ shape: false });
   const flow: HandFlow = await fit(frames, { method: 'learned' });
+  const raw: HandFlow = await fit(frames, { method: 'raw' });
+  raw.free();
   const t = (flow.startTime + flow.endTime) / 2;
   const joints = flow.joints(t, 'right');
   const mesh: Mesh | null = flow.mesh(t, 0);
