@@ -86,3 +86,7 @@ export async function openDemo(page, server, problems, { screenshot } = {}) {
     throw new Error(`demo did not become ready: state ${status.state}: ${status.error}\n${problems.join('\n')}`);
   }
 }
+
+/** Waits until the demo's upload has ended: tracked and fitted ("done"), no hand found, or an error. */
+export const uploadFinished = (page) =>
+  page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });

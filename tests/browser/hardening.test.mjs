@@ -17,7 +17,7 @@ import path from 'node:path';
 import { execFileSync } from 'node:child_process';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, PHOTO, watchPage, uploadClip, openDemo as openDemoIn } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, PHOTO, watchPage, uploadClip, openDemo as openDemoIn, uploadFinished } from './fixtures.mjs';
 
 const photo = (name) => path.join(repo, 'tests/data/photos', name);
 
@@ -64,8 +64,6 @@ async function openDemo() {
   return page;
 }
 
-const uploadFinished = (page) =>
-  page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });
 
 /** halfcurl.jpg scaled up to 1500 × 2000 (a phone photo's size class), made once with ffmpeg. */
 function bigPhoto() {

@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, openDemo } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, openDemo, uploadFinished } from './fixtures.mjs';
 
 let server;
 let browser;
@@ -100,7 +100,7 @@ test('the method applies to uploads: a photo fitted with learned, then raw', { t
   await choose('learned');
   await page.click('input[name="source"][value="upload"]');
   await page.setInputFiles('#media-file', path.join(repo, 'tests/data/photos/handSrc.jpg'));
-  await page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });
+  await uploadFinished(page);
   assert.equal(await page.evaluate(() => window.__fhf.upload.status), 'done');
   assert.equal(await page.evaluate(() => window.__fhf.flow.method), 'learned');
   await choose('raw');

@@ -10,7 +10,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serve } from '../../scripts/serve.mjs';
-import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, uploadClip, grayImage, openDemo as openDemoIn } from './fixtures.mjs';
+import { repo, results, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage, webcamClip, uploadClip, grayImage, openDemo as openDemoIn, uploadFinished } from './fixtures.mjs';
 
 const photo = (name) => path.join(repo, 'tests/data/photos', name);
 
@@ -317,8 +317,6 @@ async function watchProgress(page) {
   });
 }
 
-const uploadFinished = (page) =>
-  page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });
 
 test('upload a video: tracked frame by frame with progress, fitted, played over the video', { timeout: 300_000 }, async () => {
   const FRAMES = 8;
