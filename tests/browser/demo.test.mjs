@@ -332,6 +332,68 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
   assert.deepEqual(problems, []);
 });
 
+test('the renderer allocates shape-flow textures only for tracks with shape flow; a refused flow keeps the old one', { timeout: 120_000 }, async () => {
+  const r = await page.evaluate(() => {
+    const { wasm, HandFlow, renderer, flow } = window.__fhf;
+    const RGBA32F = 0x8814;
+    const proto = WebGL2RenderingContext.prototype;
+    const real = proto.texStorage2D;
+    const made = [];
+    proto.texStorage2D = function (target, levels, format, w, h) {
+      if (format === RGBA32F) made.push([w, h]);
+      return real.call(this, target, levels, format, w, h);
+    };
+    try {
+      const doc = JSON.parse(flow.toJson());
+      const V = wasm.templateVertexCount();
+      const per = 2 * doc.harmonics + 1;
+      // shape flow on track 1 only
+      const one = structuredClone(doc);
+      for (const seg of one.tracks[1].segments) for (const w of seg.windows) w.vertices = new Array(V * 3 * per).fill(1e-4);
+      const shaped = HandFlow.fromJson(JSON.stringify(one));
+      made.length = 0;
+      renderer.setFlow(flow);
+      const plain = made.length;
+      made.length = 0;
+      renderer.setFlow(shaped);
+      const withShape = made.slice();
+      // a flow whose vertex coefficients do not match the template: refused, the old flow still drawn
+      const bad = structuredClone(doc);
+      bad.tracks[0].segments[0].windows[0].vertices = new Array(3 * per * 7).fill(0);
+      let refused = null;
+      const badFlow = HandFlow.fromJson(JSON.stringify(bad));
+      try {
+        renderer.setFlow(badFlow);
+      } catch (e) {
+        refused = String(e.message ?? e);
+      } finally {
+        badFlow.free();
+      }
+      const t = (shaped.startTime + shaped.endTime) / 2;
+      const gpu = renderer.capturePositions(t, 1);
+      const cpu = shaped.meshPositions(t, 1);
+      let max = 0;
+      for (let i = 0; i < cpu.length; i++) max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
+      const error = renderer.draw(t) >= 0 ? document.getElementById('view').getContext('webgl2').getError() : -1;
+      renderer.setFlow(flow);
+      shaped.free();
+      window.__fhf.draw();
+      return { plain, withShape, refused, max, error, tracks: doc.tracks.length, harmonics: doc.harmonics, V };
+    } finally {
+      proto.texStorage2D = real;
+    }
+  });
+  console.log(`# float textures: ${r.plain} for a flow without shape flow, ${JSON.stringify(r.withShape)} with shape flow on one of ${r.tracks} tracks; refused: ${r.refused}`);
+  assert.equal(r.plain, 0, 'no float texture for tracks without shape flow');
+  assert.equal(r.withShape.length, 1, 'one texture: the one track with shape flow');
+  assert.equal(r.withShape[0][0], 32 * (2 * r.harmonics + 1));
+  assert.equal(r.withShape[0][1], 2 * Math.ceil(r.V / 32));
+  assert.ok(r.refused, 'a flow with the wrong vertex count is refused');
+  assert.ok(r.max < 1e-4, `after the refusal the previous flow still draws: GPU vs CPU ${r.max} m`);
+  assert.equal(r.error, 0, 'no GL error');
+  assert.deepEqual(problems, []);
+});
+
 test('a bad joints file shows an error in the page and keeps the demo running', { timeout: 60_000 }, async () => {
   await page.setInputFiles('#file', { name: 'broken.json', mimeType: 'application/json', buffer: Buffer.from('{"fps": 30, "frames": [') });
   await page.waitForSelector('#error', { state: 'visible' });
