@@ -25,6 +25,22 @@ fn synth_fit_sample_round_trip() {
     // out of their training distribution)
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&flow).unwrap()).unwrap();
     assert_eq!(doc["method"], "lpf", "fhf fit defaults to --method lpf");
+    // --method raw: the frames themselves (one constant window per observation)
+    let raw = tmp("raw.json");
+    let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", raw.to_str().unwrap(), "--method", "raw"]);
+    assert_eq!(code, 0, "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&raw).unwrap()).unwrap();
+    assert_eq!(doc["method"], "raw");
+    let input: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&joints).unwrap()).unwrap();
+    let (code, out, err) = fhf(&["sample", "--flow", raw.to_str().unwrap(), "--t", &format!("{}", 10.0 / 30.0)]);
+    assert_eq!(code, 0, "{err}");
+    let got: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let want = &input["frames"][10]["hands"];
+    for h in got["hands"].as_array().unwrap() {
+        let w = want.as_array().unwrap().iter().find(|w| w["handedness"] == h["handedness"]).expect("the frame's hand");
+        let d = (h["joints"][8][0].as_f64().unwrap() - w["joints"][8][0].as_f64().unwrap()).abs();
+        assert!(d < 1e-6, "raw at frame 10's time is frame 10's joints: {d}");
+    }
     let (code, out, err) = fhf(&["sample", "--flow", flow.to_str().unwrap(), "--t", "1.2345"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

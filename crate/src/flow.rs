@@ -31,6 +31,47 @@ use glam::Vec3;
 /// Format version of the HandFlow JSON written by this build.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// How a flow was made: its windows' source.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// The per-frame joints themselves, one constant window per observation ([`HandFlow::fit_raw`]).
+    Raw,
+    /// Weighted least-squares Fourier fit per window (the low-pass baseline).
+    Lpf,
+    /// The LPF fit refined by the joint flow network.
+    Learned,
+    /// Learned joint flow plus the shape flow network's per-vertex displacement.
+    Full,
+}
+
+impl Method {
+    /// Every method, in the order above.
+    pub const ALL: [Method; 4] = [Method::Raw, Method::Lpf, Method::Learned, Method::Full];
+
+    /// The name used in the HandFlow JSON, the CLI and the JS API.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Raw => "raw",
+            Method::Lpf => "lpf",
+            Method::Learned => "learned",
+            Method::Full => "full",
+        }
+    }
+
+    /// The method of a name (`as_str`'s inverse).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.as_str() == name)
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Options of a fit.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitOptions {
@@ -168,8 +209,8 @@ pub struct HandSample {
 /// The whole clip's representation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandFlow {
-    /// "lpf", "learned" (joint flow network) or "full" (joint + shape flow networks).
-    pub method: String,
+    /// How the windows were made.
+    pub method: Method,
     /// Frame rate of the source clip.
     pub fps: f64,
     /// Number of source frames.
@@ -377,9 +418,9 @@ impl HandFlow {
     /// flow network refined) the shape flow network's per-vertex displacement flow.
     pub fn fit_full(seq: &JointSequence, opts: &FitOptions, refiner: Option<&dyn WindowRefiner>, shaper: Option<&dyn WindowShaper>) -> Result<Self> {
         let method = match (refiner, shaper) {
-            (Some(_), Some(_)) => "full",
-            (Some(_), None) => "learned",
-            _ => "lpf",
+            (Some(_), Some(_)) => Method::Full,
+            (Some(_), None) => Method::Learned,
+            _ => Method::Lpf,
         };
         let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
         Self::fit_tracks(seq, opts, method, |run, side, scale| {
@@ -396,7 +437,7 @@ impl HandFlow {
     pub fn fit_raw(seq: &JointSequence, opts: &FitOptions) -> Result<Self> {
         let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
         let fps = seq.fps;
-        let mut flow = Self::fit_tracks(seq, opts, "raw", |run, _, _| {
+        let mut flow = Self::fit_tracks(seq, opts, Method::Raw, |run, _, _| {
             let mut windows = Vec::with_capacity(run.len());
             for &(f, h) in run {
                 let mut joints = FourierFlow::zeros(basis, NUM_JOINTS);
@@ -419,7 +460,7 @@ impl HandFlow {
     fn fit_tracks(
         seq: &JointSequence,
         opts: &FitOptions,
-        method: &str,
+        method: Method,
         mut segment: impl FnMut(&[(usize, &HandObservation)], Handedness, f32) -> Result<Segment>,
     ) -> Result<Self> {
         opts.validate()?;
@@ -442,7 +483,7 @@ impl HandFlow {
             return Err(Error::TooFewFrames { found: best, needed: 2 });
         }
         Ok(HandFlow {
-            method: method.into(),
+            method,
             fps: seq.fps,
             frame_count: seq.frames.len(),
             basis,
@@ -821,7 +862,7 @@ mod tests {
         let mut seq = clip(3.0, true);
         seq.frames[40].clear();
         let flow = HandFlow::fit_raw(&seq, &FitOptions::default()).unwrap();
-        assert_eq!(flow.method, "raw");
+        assert_eq!(flow.method, Method::Raw);
         assert_eq!(flow.tracks.len(), 2);
         for (tr, track) in flow.tracks.iter().enumerate() {
             for (f, hands) in seq.frames.iter().enumerate() {

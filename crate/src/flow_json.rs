@@ -36,7 +36,7 @@
 //! 5 × 10⁶ m.
 
 use crate::error::{Error, Result};
-use crate::flow::{HandFlow, Segment, Track, Window, FORMAT_VERSION};
+use crate::flow::{HandFlow, Method, Segment, Track, Window, FORMAT_VERSION};
 use crate::fourier::{Basis, FourierFlow, MAX_HARMONICS};
 use crate::joints_json::{MAX_FPS, MIN_FPS};
 use crate::skeleton::NUM_JOINTS;
@@ -116,7 +116,7 @@ impl HandFlow {
         let doc = Doc {
             format: FORMAT.into(),
             version: FORMAT_VERSION,
-            method: self.method.clone(),
+            method: self.method.as_str().to_string(),
             fps: self.fps,
             frame_count: self.frame_count,
             harmonics: self.basis.harmonics(),
@@ -163,6 +163,8 @@ impl HandFlow {
         if doc.version != FORMAT_VERSION {
             return Err(Error::UnsupportedVersion { found: doc.version, supported: FORMAT_VERSION });
         }
+        let method = Method::from_name(&doc.method)
+            .ok_or_else(|| Error::input("method", format!("must be \"raw\", \"lpf\", \"learned\" or \"full\", got {:?}", doc.method)))?;
         if !(doc.fps.is_finite() && (MIN_FPS..=MAX_FPS).contains(&doc.fps)) {
             return Err(Error::input("fps", format!("must be {MIN_FPS} to {MAX_FPS} frames per second, got {}", doc.fps)));
         }
@@ -232,7 +234,7 @@ impl HandFlow {
             tracks.push(Track { handedness: t.handedness, scale: t.scale, segments });
         }
         Ok(HandFlow {
-            method: doc.method,
+            method,
             fps: doc.fps,
             frame_count: doc.frame_count,
             basis,
@@ -335,6 +337,7 @@ mod tests {
         use serde_json::json;
         type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
         let cases: Vec<(Edit, &str, &str)> = vec![
+            (Box::new(|d| d["method"] = json!("magic")), "method", "must be \"raw\", \"lpf\""),
             (Box::new(|d| d["fps"] = json!(0.0009)), "fps", "0.001 to 10000"),
             (Box::new(|d| d["fps"] = json!(1e300)), "fps", "0.001 to 10000"),
             (Box::new(|d| d["frame_count"] = json!(0)), "frame_count", "1 to 1000000000"),

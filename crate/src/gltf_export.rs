@@ -587,7 +587,7 @@ pub fn export_glb(flow: &HandFlow, opts: &ExportOptions) -> Result<Exported> {
             "fourier_hand_flow": {
                 "time_origin": "glTF time 0 is the flow's start_time",
                 "start_time": start, "end_time": end, "fps": opts.fps, "morph_fps": morph_fps,
-                "method": flow.method, "tracks": tracks,
+                "method": flow.method.as_str(), "tracks": tracks,
                 "axes": "camera frame (x right, y down, z forward) rotated 180° about x by each hand's root node",
             }
         })),

@@ -51,6 +51,6 @@ pub mod texture;
 pub mod web;
 
 pub use error::{Error, Result};
-pub use flow::{FitOptions, HandFlow};
+pub use flow::{FitOptions, HandFlow, Method};
 pub use joints_json::JointSequence;
 pub use template::{HandTemplate, Handedness};

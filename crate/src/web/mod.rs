@@ -275,7 +275,7 @@ impl JsHandFlow {
     #[wasm_bindgen(getter)]
     #[must_use]
     pub fn method(&self) -> String {
-        self.inner.method.clone()
+        self.inner.method.as_str().to_string()
     }
 
     /// Number of tracked hands.

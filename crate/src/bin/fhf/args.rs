@@ -19,6 +19,8 @@ pub enum Method {
     Learned,
     /// Weighted least-squares Fourier fit per window (low-pass filter baseline).
     Lpf,
+    /// The per-frame joints themselves, no temporal model (what the flows are compared against).
+    Raw,
 }
 
 pub const DEFAULT_JOINT_FLOW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/joint_flow/joint_flow.onnx");

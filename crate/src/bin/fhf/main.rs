@@ -81,6 +81,8 @@ fn run(cli: Cli) -> AnyResult<()> {
             HandFlow::fit_lpf(&seq, &opts)?;
             let flow = if method == Method::Lpf {
                 HandFlow::fit_lpf(&seq, &opts)?
+            } else if method == Method::Raw {
+                HandFlow::fit_raw(&seq, &opts)?
             } else {
                 if stride != 3 || harmonics != 6 || opts.window != 17 {
                     return Err("--method learned/full is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
