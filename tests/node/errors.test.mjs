@@ -272,7 +272,7 @@ test('HandFlow.fromJson: malformed, truncated and out-of-range documents are Err
     ['t_end < t_start', edit((d) => (d.tracks[0].segments[0].t_end = -5)), /t_start ≤ t_end/],
     ['a coefficient short', edit((d) => w0(d).joints.pop()), /coefficients/],
     ['a NaN coefficient', edit((d) => (w0(d).joints[3] = NaN)), /malformed/],
-    ['span 0', edit((d) => (w0(d).span = 0)), /span > 0/],
+    ['span 0', edit((d) => (w0(d).span = 0)), /span 1e-6 to 1e12 s/],
     ['vertices not a multiple', edit((d) => (w0(d).vertices = [1, 2, 3])), /multiple/],
     ['windows unsorted', edit((d) => (d.tracks[0].segments[0].windows.reverse())), /sorted/],
   ];

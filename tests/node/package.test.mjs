@@ -443,7 +443,7 @@ test('fit refuses bad frames with clear Errors', async () => {
   const hand = sample.frames[0].hands[0];
   const cases = [
     ['no frames array', 42, {}, /frames must be an array/],
-    ['an unknown method', sample, { method: 'magic' }, /method must be "lpf", "learned" or "full"/],
+    ['an unknown method', sample, { method: 'magic' }, /method must be "raw", "lpf", "learned" or "full"/],
     ['frames without times or fps', [{ hands: [hand] }, { hands: [hand] }], {}, /need \{ fps \}/],
     ['some times missing', [{ time: 0, hands: [hand] }, { hands: [hand] }], {}, /every frame a finite time/],
     ['decreasing times', [{ time: 1, hands: [hand] }, { time: 0.5, hands: [hand] }], {}, /must not decrease/],
