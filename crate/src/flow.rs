@@ -175,9 +175,9 @@ pub struct Blend {
 impl Blend {
     /// The (at most) two heaviest of `(window, weight)` picks, weights normalised; ties go to the
     /// earlier window. `None` when no weight is positive.
-    fn of_heaviest(mut picks: Vec<(usize, f64)>) -> Option<Blend> {
-        picks.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        picks.truncate(2);
+    fn of_heaviest(picks: &mut [(usize, f64)]) -> Option<Blend> {
+        picks.sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let picks = &picks[..picks.len().min(2)];
         let total: f64 = picks.iter().map(|p| p.1).sum();
         if picks.is_empty() || total <= 0.0 {
             return None;
@@ -554,16 +554,19 @@ impl HandFlow {
         // the windows whose clip time of t is inside (0, 1): from the first that has not ended by t,
         // at most two (three checked for rounding); and the first/last, held at 1 outside
         let first = seg.windows.partition_point(|w| w.tau(t) >= 1.0);
-        let mut picks: Vec<(usize, f64)> = Vec::with_capacity(5);
+        // at most five candidates: a stack buffer, no allocation per sample
+        let mut buf = [(0usize, 0.0f64); 5];
+        let mut len = 0;
         for i in (first..n.min(first + 3)).chain([0, n.saturating_sub(1)]) {
-            if i < n && !picks.iter().any(|p| p.0 == i) {
+            if i < n && !buf[..len].iter().any(|p| p.0 == i) {
                 let w = window_weight(i, n, seg.windows[i].tau(t));
                 if w > 0.0 {
-                    picks.push((i, w));
+                    buf[len] = (i, w);
+                    len += 1;
                 }
             }
         }
-        Blend::of_heaviest(picks).map(|b| (seg_i, b))
+        Blend::of_heaviest(&mut buf[..len]).map(|b| (seg_i, b))
     }
 
     /// Joints of `track` at `t` (blended windows), if present then.
@@ -751,8 +754,8 @@ mod tests {
         let seg_i = tr.segments.iter().position(|s| t >= s.t_start - flow.extrapolation && t <= s.t_end + flow.extrapolation)?;
         let seg = &tr.segments[seg_i];
         let n = seg.windows.len();
-        let picks: Vec<(usize, f64)> = seg.windows.iter().enumerate().map(|(i, w)| (i, window_weight(i, n, w.tau(t)))).filter(|&(_, w)| w > 0.0).collect();
-        Blend::of_heaviest(picks).map(|b| (seg_i, b))
+        let mut picks: Vec<(usize, f64)> = seg.windows.iter().enumerate().map(|(i, w)| (i, window_weight(i, n, w.tau(t)))).filter(|&(_, w)| w > 0.0).collect();
+        Blend::of_heaviest(&mut picks).map(|b| (seg_i, b))
     }
 
     crate::core_test!(blend_search_equals_the_scan_everywhere, {
