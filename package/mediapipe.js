@@ -1,54 +1,14 @@
 // fourier-hand-flow: fromMediaPipe() — MediaPipe HandLandmarker results (tasks-vision or the
 // legacy solution) as the package's per-frame hands, placed in the camera frame like the tracker.
+// The placement is the Rust core's (crate/src/camera.rs, `wasm.placeJoints`, in both wasm builds),
+// the same code the tracker runs, so fromMediaPipe needs init() first.
 // Like frames.js it reads caller-made objects: index loops (holes are refused, not skipped), lengths
 // bounded before looping, bad values shown with shown(), and every number it returns finite.
-import { JOINT_COUNT } from './core.js';
+import { JOINT_COUNT, ready, wasm } from './core.js';
 import { MAX_HANDS, shown } from './frames.js';
 
-/**
- * Metric joints in the camera frame, as the package's tracker makes them (psi::camera in the Rust
- * core, ported): `world` (63 floats, metres, image orientation) translated by the T that best
- * projects W + T onto `image` (63 floats, pixels) through a pinhole of `hfov` degrees centred on a
- * width × height image (least squares over fx·(Wx+Tx) = (u−cx)·(Wz+Tz) and the same in y), then
- * each joint on its own image ray at depth Wz + Tz. Degenerate: half a metre in front of the camera.
- */
-function placeJoints(world, image, width, height, hfov) {
-  const f = width / 2 / Math.tan((hfov * Math.PI) / 360);
-  const cx = width / 2;
-  const cy = height / 2;
-  const a = [0, 0, 0, 0, 0, 0, 0, 0, 0];
-  const b = [0, 0, 0];
-  for (let i = 0; i < JOINT_COUNT; i++) {
-    const [wx, wy, wz] = [world[3 * i], world[3 * i + 1], world[3 * i + 2]];
-    const du = image[3 * i] - cx;
-    const dv = image[3 * i + 1] - cy;
-    for (const [row, rhs] of [[[f, 0, -du], du * wz - f * wx], [[0, f, -dv], dv * wz - f * wy]]) {
-      for (let r = 0; r < 3; r++) {
-        for (let c = 0; c < 3; c++) a[3 * r + c] += row[r] * row[c];
-        b[r] += row[r] * rhs;
-      }
-    }
-  }
-  const det3 = (m) => m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
-  const det = det3(a);
-  let t = null;
-  if (Math.abs(det) >= 1e-12) {
-    // Cramer's rule
-    t = [0, 1, 2].map((k) => det3(a.map((v, i) => (i % 3 === k ? b[(i / 3) | 0] : v))) / det);
-    if (!(t.every(Number.isFinite) && t[2] > 0)) t = null;
-  }
-  const out = new Float32Array(3 * JOINT_COUNT);
-  if (t) {
-    for (let i = 0; i < JOINT_COUNT; i++) {
-      const z = Math.max(world[3 * i + 2] + t[2], 0.01);
-      out.set([((image[3 * i] - cx) / f) * z, ((image[3 * i + 1] - cy) / f) * z, z], 3 * i);
-    }
-    if (out.every(Number.isFinite)) return out;
-    // a nearly singular system: T so far out that the joints overflow float32, as degenerate
-  }
-  for (let i = 0; i < JOINT_COUNT; i++) out.set([world[3 * i], world[3 * i + 1], world[3 * i + 2] + 0.5], 3 * i);
-  return out;
-}
+/** The largest image side (px) fromMediaPipe takes: whole numbers up to 2²⁴ are exact in float32. */
+const MAX_SIDE = 1 << 24;
 
 function checkLandmarks(list, at, n = JOINT_COUNT) {
   if (!Array.isArray(list) || list.length !== n) throw new TypeError(`${at} must be ${n} landmarks {x, y, z}, got ${Array.isArray(list) ? list.length : typeof list}`);
@@ -65,15 +25,21 @@ function checkLandmarks(list, at, n = JOINT_COUNT) {
  * multiHandWorldLandmarks, multiHandedness} too). `width`, `height`: the image's size in pixels
  * (needed for the camera model). The world landmarks are placed in the camera frame like the
  * package's own tracker does it (60° horizontal field of view by default, principal point at the
- * centre); MediaPipe's handedness label (which assumes a mirrored selfie image) is swapped unless
+ * centre; the Rust core's camera model, degenerate systems half a metre in front of the camera);
+ * MediaPipe's handedness label (which assumes a mirrored selfie image) is swapped unless
  * `mirrored`. Throws a TypeError naming the first malformed field.
  */
 export function fromMediaPipe(results, { width, height, time, mirrored = false, hfov = 60 } = {}) {
+  ready('fromMediaPipe');
   if (!results || typeof results !== 'object') throw new TypeError('fromMediaPipe: results must be a HandLandmarkerResult object');
   if (!(Number.isFinite(width) && width > 0 && Number.isFinite(height) && height > 0)) {
     throw new TypeError('fromMediaPipe: pass the image size, fromMediaPipe(results, { width, height }) (pixels)');
   }
-  if (!(Number.isFinite(hfov) && hfov > 1 && hfov < 179)) throw new RangeError(`fromMediaPipe: hfov must be in (1, 179) degrees, got ${shown(hfov)}`);
+  if (!(Number.isInteger(width) && Number.isInteger(height) && width <= MAX_SIDE && height <= MAX_SIDE)) {
+    throw new RangeError(`fromMediaPipe: the image size must be whole pixels, at most ${MAX_SIDE} a side, got ${shown(width)} × ${shown(height)}`);
+  }
+  // the core takes float32 degrees: 178.999999 is 179 there
+  if (!(Number.isFinite(hfov) && Math.fround(hfov) > 1 && Math.fround(hfov) < 179)) throw new RangeError(`fromMediaPipe: hfov must be in (1, 179) degrees, got ${shown(hfov)}`);
   if (time !== undefined && !Number.isFinite(time)) throw new TypeError(`fromMediaPipe: time must be a finite number of seconds, got ${shown(time)}`);
   const legacy = results.multiHandLandmarks !== undefined;
   const image = legacy ? results.multiHandLandmarks : results.landmarks;
@@ -105,7 +71,12 @@ export function fromMediaPipe(results, { width, height, time, mirrored = false, 
     // finite doubles past float32's range (1e300 m, or pixels of a 1e308-pixel image) are Infinity here
     if (!px.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[0]}[${h}] × the image size (${width} × ${height}) is beyond float32 pixels`);
     if (!w.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[1]}[${h}] is beyond float32 metres`);
-    const j = placeJoints(w, px, width, height, hfov);
+    let j;
+    try {
+      j = wasm.placeJoints(w, px, width, height, hfov);
+    } catch (e) {
+      throw new RangeError(`fromMediaPipe: results.${names[1]}[${h}] could not be placed: ${e.message}`);
+    }
     if (!j.every(Number.isFinite)) throw new RangeError(`fromMediaPipe: results.${names[1]}[${h}] cannot be placed in front of the camera (beyond float32 metres)`);
     // MediaPipe labels a mirrored (selfie) image: the real hand of a raw frame is the other one
     const seen = label.toLowerCase();

@@ -5,9 +5,8 @@
 //! and a 10-minute clip (the cost per sample must not grow with the clip).
 //! Prints one JSON object for `bash bench/run.sh`. Run: `cargo bench --bench flow`.
 
-use fourier_hand_flow::flow::{ShapeInputs, WindowRefiner, WindowShaper};
-use fourier_hand_flow::joint_flow::JointFlowNet;
-use fourier_hand_flow::shape_flow::ShapeFlowNet;
+use fourier_hand_flow::joint_flow::{JointFlowNet, WindowRefiner};
+use fourier_hand_flow::shape_flow::{ShapeFlowNet, ShapeInputs, WindowShaper};
 use fourier_hand_flow::{FitOptions, HandFlow, HandTemplate, JointSequence};
 use std::path::Path;
 

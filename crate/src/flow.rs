@@ -14,15 +14,19 @@
 //! or last window is used, which is the Fourier extrapolation (allowed for
 //! [`HandFlow::extrapolation`] seconds).
 //!
-//! The LPF fit of a window is [`fit_wls`] over *every* frame inside it, weighted by the
-//! estimator's score (missing frames weigh 0). The bone palette of a hand at t comes from the
+//! The LPF fit of a window is [`crate::fourier::fit_wls`] over *every* frame inside it, weighted by
+//! the estimator's score (missing frames weigh 0; [`crate::joint_flow::window_data`]). A learned fit
+//! refines it with a [`WindowRefiner`] ([`crate::joint_flow`]) and adds a [`WindowShaper`]'s
+//! displacement ([`crate::shape_flow`]). The bone palette of a hand at t comes from the
 //! sampled joints ([`crate::skeleton::bone_transforms`], with the track's hand scale), and the
 //! optional per-vertex displacement coefficients (shape flow) are added after skinning.
 
 use crate::association::associate;
 use crate::error::{Error, Result};
-use crate::fourier::{fit_wls, Basis, FourierFlow, DEFAULT_HARMONICS, MAX_HARMONICS};
+use crate::fourier::{Basis, FourierFlow, DEFAULT_HARMONICS, MAX_HARMONICS};
+use crate::joint_flow::{window_data, WindowRefiner};
 use crate::joints_json::{HandObservation, JointSequence};
+use crate::shape_flow::{ShapeInputs, WindowShaper};
 use crate::skeleton::{bone_transforms, estimate_scale, BoneTransform, NUM_BONES, NUM_JOINTS};
 use crate::skinning::{blended, skin};
 use crate::template::{HandTemplate, Handedness};
@@ -81,7 +85,7 @@ pub struct FitOptions {
     pub window: usize,
     /// Source frames between window samples (3).
     pub stride: usize,
-    /// Ridge of the least-squares fit, see [`fit_wls`] (1e-5).
+    /// Ridge of the least-squares fit, see [`crate::fourier::fit_wls`] (1e-5).
     pub ridge: f64,
     /// Longest gap in seconds that is bridged inside one segment (0.5).
     pub max_gap: f64,
@@ -225,150 +229,6 @@ pub struct HandFlow {
     pub extrapolation: f64,
     /// Tracks.
     pub tracks: Vec<Track>,
-}
-
-/// What a learned joint-flow network needs for one window, and the LPF fit it refines.
-#[derive(Clone, Debug, PartialEq)]
-pub struct WindowData {
-    /// First frame (may be fractional for evenly spread windows).
-    pub start: f64,
-    /// Window length in frames.
-    pub span: f64,
-    /// `T × 21 × 3` joints at the window's T sample times (zeros where no hand).
-    pub samples: Vec<f32>,
-    /// `T` confidences (0 where no hand).
-    pub weights: Vec<f32>,
-    /// The LPF fit over every frame in the window.
-    pub init: FourierFlow,
-    /// Mean confidence over the window.
-    pub score: f32,
-}
-
-/// Inputs of one window starting at frame `start` and `span` frames long, from the frames of a
-/// run (frame index, observation). The LPF fit uses every frame inside; the T samples are the
-/// frames nearest to `start + k·span/(T−1)`.
-pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, basis: Basis, opts: &FitOptions) -> Result<WindowData> {
-    let end = start + span;
-    let mut taus = Vec::new();
-    let mut samples = Vec::new();
-    let mut weights = Vec::new();
-    // the run is sorted by frame: only the frames inside are visited (O(window), not O(run))
-    let first = run.partition_point(|(f, _)| (*f as f64) < start - 1e-9);
-    for (f, h) in run[first..].iter().take_while(|(f, _)| (*f as f64) <= end + 1e-9) {
-        taus.push(((*f as f64 - start) / span) as f32);
-        samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
-        weights.push(h.score.max(1e-3));
-    }
-    let init = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
-    let score = weights.iter().sum::<f32>() / (span as f32 + 1.0);
-    let t = opts.window;
-    let mut s17 = vec![0.0f32; t * NUM_JOINTS * 3];
-    let mut w17 = vec![0.0f32; t];
-    for k in 0..t {
-        let want = (start + k as f64 * span / (t - 1) as f64).round() as usize;
-        if let Ok(i) = run.binary_search_by_key(&want, |(f, _)| *f) {
-            let h = run[i].1;
-            w17[k] = h.score;
-            for (j, p) in h.joints.iter().enumerate() {
-                s17[(k * NUM_JOINTS + j) * 3..(k * NUM_JOINTS + j) * 3 + 3].copy_from_slice(&p.to_array());
-            }
-        }
-    }
-    Ok(WindowData { start, span, samples: s17, weights: w17, init, score })
-}
-
-/// A learned refinement of a window's joint flow (the joint flow network).
-pub trait WindowRefiner {
-    /// Final joint coefficients from the window's samples, weights and LPF fit.
-    fn refine(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> Result<FourierFlow>;
-}
-
-/// Inputs of the shape flow network for one window: the pose flow of every template vertex at the
-/// window's `T` sample times, in the *right-hand frame* (a left hand is mirrored in x, so that one
-/// network serves both hands on the right template's vertices, which the left one mirrors index
-/// for index).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ShapeInputs {
-    /// Pose-flowed (skinned) vertex positions, `[T, V, 3]`, metres.
-    pub posed: Vec<f32>,
-    /// Their unit normals, `[T, V, 3]`.
-    pub normals: Vec<f32>,
-    /// The window's joint flow at the sample times, `[T, 21, 3]`.
-    pub joints: Vec<f32>,
-    /// The hand was a left one (mirrored into the right-hand frame).
-    pub left: bool,
-    /// Samples per window `T`.
-    pub window: usize,
-    /// Vertices `V`.
-    pub vertices: usize,
-}
-
-impl ShapeInputs {
-    /// Samples the pose flow of one window: joints at τ = k/(T−1), bone transforms with the
-    /// track's hand `scale`, skinned `template` (of the hand's own side), mirrored for left hands.
-    pub fn of_window(template: &HandTemplate, joints: &FourierFlow, scale: f32, window: usize) -> Result<Self> {
-        if joints.points() != NUM_JOINTS || window < 2 {
-            return Err(Error::Argument(format!("shape flow inputs need 21 joint flows and T ≥ 2, got {} and {window}", joints.points())));
-        }
-        let v = template.vertex_count();
-        let left = template.side() == Handedness::Left;
-        let (mut posed, mut normals, mut js) = (vec![0.0f32; window * v * 3], vec![0.0f32; window * v * 3], vec![0.0f32; window * NUM_JOINTS * 3]);
-        for k in 0..window {
-            let tau = k as f64 / (window - 1) as f64;
-            let mut j = [Vec3::ZERO; NUM_JOINTS];
-            for (i, p) in j.iter_mut().enumerate() {
-                *p = Vec3::from(joints.position(i, tau));
-            }
-            let bones = bone_transforms(template.joints(), &j, scale)?;
-            let (p, n) = (&mut posed[k * v * 3..(k + 1) * v * 3], &mut normals[k * v * 3..(k + 1) * v * 3]);
-            skin(template, &bones, p, Some(n));
-            for (i, q) in j.iter().enumerate() {
-                js[(k * NUM_JOINTS + i) * 3..][..3].copy_from_slice(&q.to_array());
-            }
-        }
-        if left {
-            for xs in [&mut posed, &mut normals, &mut js] {
-                xs.iter_mut().step_by(3).for_each(|x| *x = -*x);
-            }
-        }
-        Ok(ShapeInputs { posed, normals, joints: js, left, window, vertices: v })
-    }
-
-    /// Features per query point of the shape flow network: the canonical (right-hand) template
-    /// position and its dense skinning weights over the 20 bones, `[V, 3 + 20]`.
-    #[must_use]
-    pub fn query_descriptors(template: &HandTemplate) -> Vec<f32> {
-        let mut out = vec![0.0f32; template.vertex_count() * QUERY_FEATURES];
-        for (v, q) in out.chunks_exact_mut(QUERY_FEATURES).enumerate() {
-            let p = template.positions()[v];
-            let x = if template.side() == Handedness::Left { -p[0] } else { p[0] };
-            q[..3].copy_from_slice(&[x, p[1], p[2]]);
-            let (idx, w) = (template.bone_indices()[v], template.bone_weights()[v]);
-            for k in 0..4 {
-                q[3 + idx[k] as usize] += w[k];
-            }
-        }
-        out
-    }
-
-    /// Displacement coefficients from the right-hand frame back to the hand's own (camera) frame.
-    pub fn unmirror(&self, mut flow: FourierFlow) -> FourierFlow {
-        if self.left {
-            let per = flow.basis().per_coord();
-            flow.coeffs_mut().chunks_exact_mut(3 * per).for_each(|c| c[..per].iter_mut().for_each(|x| *x = -*x));
-        }
-        flow
-    }
-}
-
-/// Features per shape flow query point ([`ShapeInputs::query_descriptors`]).
-pub const QUERY_FEATURES: usize = 3 + NUM_BONES;
-
-/// A learned per-vertex displacement flow of a window (the shape flow network).
-pub trait WindowShaper {
-    /// Displacement coefficients, one Fourier flow per vertex in the right-hand frame (the caller
-    /// mirrors them back with [`ShapeInputs::unmirror`]).
-    fn shape(&self, inputs: &ShapeInputs) -> Result<FourierFlow>;
 }
 
 fn window_weight(index: usize, count: usize, tau: f64) -> f64 {
@@ -926,29 +786,6 @@ mod tests {
             Ok(f)
         }
     }
-
-    crate::core_test!(shape_inputs_are_the_pose_flow_in_the_right_hand_frame, {
-        let flow = HandFlow::fit(&clip(4.0, true), &FitOptions::default(), Some(&Keep)).unwrap();
-        for (ti, tr) in flow.tracks.iter().enumerate() {
-            let template = HandTemplate::builtin_ref(tr.handedness);
-            let w = &tr.segments[0].windows[0];
-            let inputs = ShapeInputs::of_window(template, &w.joints, tr.scale, flow.window).unwrap();
-            assert_eq!(inputs.left, tr.handedness == Handedness::Left);
-            let v = template.vertex_count();
-            // the sample at k = 8 is the window's own pose flow at τ = ½ (a single window there)
-            let t = w.t0 + 0.5 * w.span;
-            let hand = flow.sample_track(ti, t).unwrap();
-            assert_eq!(hand.blend.weights[0], 1.0, "one window at the centre of the first");
-            let mut mesh = vec![0.0; 3 * v];
-            flow.mesh(template, &hand, &mut mesh, None).unwrap();
-            let sign = if inputs.left { -1.0 } else { 1.0 };
-            let posed = &inputs.posed[8 * v * 3..9 * v * 3];
-            for (a, b) in posed.chunks_exact(3).zip(mesh.chunks_exact(3)) {
-                assert!((a[0] * sign - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5 && (a[2] - b[2]).abs() < 1e-5);
-            }
-            assert_eq!(ShapeInputs::query_descriptors(template).len(), v * QUERY_FEATURES);
-        }
-    });
 
     crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {
         let seq = clip(4.0, true);

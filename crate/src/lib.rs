@@ -19,7 +19,9 @@
 //! ```
 //!
 //! Layers: the math (`fourier`, `skeleton`, `skinning`, `flow`) knows nothing of the web; the
-//! WebGL2 renderer and the wasm-bindgen API live in `web` (wasm32 only); the CLI is `src/bin/fhf/`.
+//! learned networks' interfaces (`joint_flow`, `shape_flow`) are always there, their tract
+//! networks with feature `tract` only; the WebGL2 renderer and the wasm-bindgen API live in `web`
+//! (wasm32 only); the CLI is `src/bin/fhf/`.
 
 pub mod association;
 pub mod camera;
@@ -31,12 +33,10 @@ pub mod flow_json;
 pub mod fourier;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod gltf_export;
-#[cfg(feature = "tract")]
 pub mod joint_flow;
 pub mod joints_json;
 #[cfg(feature = "tract")]
 pub mod psi;
-#[cfg(feature = "tract")]
 pub mod shape_flow;
 pub mod skeleton;
 pub mod skinning;

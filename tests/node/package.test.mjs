@@ -66,10 +66,10 @@ test('the package layout: ESM entry, types, worker, both wasm builds, the models
   assert.equal(manifest.exports['.'].types, './index.d.ts');
   assert.ok(manifest.dependencies['wasm-feature-detect']);
   // index.js re-exports one module per concern (package/*.js)
-  for (const name of ['init', 'modelUrl', 'loadModel', 'template', 'HandFlow', 'fit', 'loadFlowModels', 'fromMediaPipe', 'createTracker', 'createStream', 'HandStream', 'DisplayClock']) {
+  for (const name of ['init', 'modelUrl', 'loadModel', 'template', 'HandFlow', 'fit', 'loadFlowModels', 'fromMediaPipe', 'createTracker', 'createStream', 'HandStream', 'DisplayClock', 'createRenderer', 'HandRenderer']) {
     assert.equal(typeof fhf[name], 'function', `the package exports ${name}`);
   }
-  for (const f of ['index.js', 'core.js', 'template.js', 'frames.js', 'handflow.js', 'fit.js', 'mediapipe.js', 'tracker.js', 'stream.js', 'clock.js', 'index.d.ts', 'shared.js', 'worker.js', 'README.md', 'wasm/simd/fourier_hand_flow.js', 'wasm/simd/fourier_hand_flow.d.ts', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow.js', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/palm_detection_lite.onnx', 'models/palm_detection_full.onnx', 'models/hand_landmark_lite.onnx', 'models/hand_landmark_full.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'models/joint_flow.onnx']) {
+  for (const f of ['index.js', 'core.js', 'template.js', 'frames.js', 'handflow.js', 'fit.js', 'mediapipe.js', 'tracker.js', 'stream.js', 'clock.js', 'renderer.js', 'index.d.ts', 'shared.js', 'worker.js', 'README.md', 'wasm/simd/fourier_hand_flow.js', 'wasm/simd/fourier_hand_flow.d.ts', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow.js', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/palm_detection_lite.onnx', 'models/palm_detection_full.onnx', 'models/hand_landmark_lite.onnx', 'models/hand_landmark_full.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'models/joint_flow.onnx']) {
     assert.ok(fs.existsSync(path.join(pkgDir, f)), `pkg/${f}`);
   }
   const simd = fs.readFileSync(path.join(pkgDir, 'wasm/simd/fourier_hand_flow_bg.wasm'));
@@ -245,11 +245,6 @@ test('fromMediaPipe: tasks-vision results become camera-frame joints like our tr
     reproj = Math.max(reproj, Math.hypot(u[0] - g.hands[0].image_landmarks[i][0], u[1] - g.hands[0].image_landmarks[i][1]));
   });
   assert.ok(reproj < 0.05, `reprojection ${reproj} px`);
-  // the JS placement is the Rust core's (psi::camera, exposed by the SIMD build as placeJoints)
-  const px = Float32Array.from(g.hands[0].image_landmarks.flat());
-  const rust = fhf.wasm.placeJoints(Float32Array.from(g.hands[0].world.flat()), px, width, height, 60);
-  const port = Math.max(...hand.joints.flat().map((v, i) => Math.abs(v - rust[i])));
-  assert.ok(port < 1e-5, `JS vs Rust placement: ${port} m`);
   // the same as our tracker's joints on the same photo (its landmarks are within ~2 px of mediapipe's)
   const ours = (await trackersOr(() => createTracker({ model: 'full', staticMode: true }))).processSync(decodeRgba(PHOTO)).hands[0];
   const d = hand.joints.map((j, i) => dist(j, ours.joints[i]));

@@ -19,7 +19,9 @@ import { fileURLToPath, pathToFileURL } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const url = (p) => pathToFileURL(path.join(repo, 'pkg', p)).href;
-const { fromMediaPipe } = await import(url('mediapipe.js'));
+// fromMediaPipe places joints with the core's camera model (wasm.placeJoints): init() first
+const { init, fromMediaPipe } = await import(url('index.js'));
+await init();
 const { jointsDocument, MAX_SLOTS, MIN_FPS, MAX_FPS } = await import(url('frames.js'));
 
 const CASES = Number(process.env.FHF_PROPERTY_CASES ?? 2000);

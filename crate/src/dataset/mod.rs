@@ -13,8 +13,9 @@ pub mod render;
 pub mod shape;
 
 use crate::camera::{Intrinsics, DEFAULT_HFOV_DEG};
-use crate::flow::{window_data, FitOptions, HandFlow, WindowRefiner};
+use crate::flow::{FitOptions, HandFlow};
 use crate::fourier::Basis;
+use crate::joint_flow::{window_data, WindowRefiner};
 use crate::joints_json::{HandObservation, JointSequence};
 use crate::skeleton::{Joints, NUM_JOINTS};
 use crate::template::{HandTemplate, Handedness};

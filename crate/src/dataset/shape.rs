@@ -13,8 +13,10 @@
 use super::mesh_metrics::{chamfer_l1, correspondence_error, surface_samples, volume_iou, Sealer, SURFACE_SAMPLES, VOXEL};
 use super::noise::NoiseModel;
 use super::{make_sequence, observe, raw_predictions, F32Files, Sequence};
-use crate::flow::{FitOptions, HandFlow, ShapeInputs, WindowRefiner, WindowShaper, QUERY_FEATURES};
+use crate::flow::{FitOptions, HandFlow};
+use crate::joint_flow::WindowRefiner;
 use crate::joints_json::JointSequence;
+use crate::shape_flow::{ShapeInputs, WindowShaper, QUERY_FEATURES};
 use crate::skeleton::{bone_transforms, estimate_scale};
 use crate::skinning::skin;
 use crate::template::{HandTemplate, Handedness};

@@ -5,7 +5,7 @@ use fourier_hand_flow::dataset::noise::NoiseVariant;
 use fourier_hand_flow::dataset::{
     evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE,
 };
-use fourier_hand_flow::flow::WindowRefiner;
+use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::JointSequence;
 use fourier_hand_flow::psi::HandTracker;
 use fourier_hand_flow::skeleton::Joints;
@@ -133,7 +133,7 @@ pub fn shape_dataset(
     eprintln!();
     let n = w.finish()?;
     let meta = serde_json::json!({
-        "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::flow::QUERY_FEATURES,
+        "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::shape_flow::QUERY_FEATURES,
         "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
         "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide,
         "noise_model": noise.source, "made_by": "fhf shape-dataset",
@@ -147,8 +147,8 @@ pub fn shape_dataset(
 pub fn mesh_table(
     noise: &NoiseModel,
     net: &dyn WindowRefiner,
-    shaper: &dyn fourier_hand_flow::flow::WindowShaper,
-    ablation: Option<&dyn fourier_hand_flow::flow::WindowShaper>,
+    shaper: &dyn fourier_hand_flow::shape_flow::WindowShaper,
+    ablation: Option<&dyn fourier_hand_flow::shape_flow::WindowShaper>,
     sequences: u64,
     frames: usize,
     every: usize,

@@ -216,7 +216,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             if shape_flow.as_os_str() != "none" {
                 let shaper = learn::shape_flow_net(&shape_flow)?;
                 let ablation = shape_flow_without_pose.as_deref().map(learn::shape_flow_net).transpose()?;
-                let ablation = ablation.as_ref().map(|a| a as &dyn fourier_hand_flow::flow::WindowShaper);
+                let ablation = ablation.as_ref().map(|a| a as &dyn fourier_hand_flow::shape_flow::WindowShaper);
                 print!("\n{}", learn::mesh_table(&noise, &net, &shaper, ablation, sequences, frames, mesh_every, &rates)?);
             }
         }

@@ -1,14 +1,15 @@
-//! The learned shape flow network in tract: per template vertex, a Fourier displacement flow added
-//! to the pose flow (identity and pose-dependent deformation that LBS of the template cannot
-//! express), as the paper's shape flow network. Trained by `models/shape_flow/train.py` with the
-//! joint flow network frozen. ONNX inputs `query` [V, 23] (canonical position, dense skinning
-//! weights), `posed` and `normals` [1, 17, V, 3] (pose flow at the window's samples), `joints`
-//! [1, 17, 21, 3] (joint flow at the samples) and `side` `[1]` (1 = left); output `coeffs` [1, V, 39]
-//! (displacement, metres). All in the right-hand frame ([`ShapeInputs`]). Batched over all
-//! vertices of a window in one run; V is fixed when the network is loaded (any template works).
+//! The learned shape flow network in tract (feature `tract`), behind [`WindowShaper`]: per
+//! template vertex, a Fourier displacement flow added to the pose flow (identity and
+//! pose-dependent deformation that LBS of the template cannot express), as the paper's shape flow
+//! network. Trained by `models/shape_flow/train.py` with the joint flow network frozen. ONNX
+//! inputs `query` [V, 23] (canonical position, dense skinning weights), `posed` and `normals`
+//! [1, 17, V, 3] (pose flow at the window's samples), `joints` [1, 17, 21, 3] (joint flow at the
+//! samples) and `side` `[1]` (1 = left); output `coeffs` [1, V, 39] (displacement, metres). All in
+//! the right-hand frame ([`ShapeInputs`]). Batched over all vertices of a window in one run; V is
+//! fixed when the network is loaded (any template works).
 
+use super::{ShapeInputs, WindowShaper, QUERY_FEATURES};
 use crate::error::{Error, Result};
-use crate::flow::{ShapeInputs, WindowShaper, QUERY_FEATURES};
 use crate::fourier::{Basis, FourierFlow};
 use crate::skeleton::NUM_JOINTS;
 use crate::template::{HandTemplate, Handedness};

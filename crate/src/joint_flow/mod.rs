@@ -1,0 +1,135 @@
+//! The joint flow: what refines a window's LPF Fourier coefficients of the 21 joints. Always
+//! compiled: the interface the fit calls ([`WindowRefiner`]), a window's inputs ([`WindowData`],
+//! [`window_data`]: the T samples, their weights and the LPF fit they refine) and whose global
+//! translation a refined window keeps ([`Translation`]). The network itself, `JointFlowNet`
+//! (`network.rs`), runs in tract and is compiled with feature `tract` only.
+//!
+//! By default the network refines the hand's articulation only: its change to the 21 joints'
+//! centroid trajectory is taken back out, so the global translation (depth included) is the
+//! translation-equivariant WLS fit's ([`Translation::Fit`]). Measured on the out-of-distribution
+//! suite and the real-pixel clips (README, "Learned joint flow"), the network's own translation
+//! carries a depth prior from its training depths that moves hands it was not trained on;
+//! [`Translation::Network`] keeps it (for the comparison rows of `fhf eval --ood`). Keeping only the
+//! fit's mean position and the network's centroid motion was measured too and lost (real pixels
+//! 9.88 px against 7.88 px for the fit's whole centroid trajectory, 10.31 px for the network's).
+
+#[cfg(feature = "tract")]
+mod network;
+#[cfg(feature = "tract")]
+pub use network::JointFlowNet;
+
+use crate::error::Result;
+use crate::flow::FitOptions;
+use crate::fourier::{fit_wls, Basis, FourierFlow};
+use crate::joints_json::HandObservation;
+use crate::skeleton::NUM_JOINTS;
+
+/// A learned refinement of a window's joint flow (the joint flow network).
+pub trait WindowRefiner {
+    /// Final joint coefficients from the window's samples, weights and LPF fit.
+    fn refine(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> Result<FourierFlow>;
+}
+
+/// What a learned joint-flow network needs for one window, and the LPF fit it refines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowData {
+    /// First frame (may be fractional for evenly spread windows).
+    pub start: f64,
+    /// Window length in frames.
+    pub span: f64,
+    /// `T × 21 × 3` joints at the window's T sample times (zeros where no hand).
+    pub samples: Vec<f32>,
+    /// `T` confidences (0 where no hand).
+    pub weights: Vec<f32>,
+    /// The LPF fit over every frame in the window.
+    pub init: FourierFlow,
+    /// Mean confidence over the window.
+    pub score: f32,
+}
+
+/// Inputs of one window starting at frame `start` and `span` frames long, from the frames of a
+/// run (frame index, observation). The LPF fit uses every frame inside; the T samples are the
+/// frames nearest to `start + k·span/(T−1)`.
+pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, basis: Basis, opts: &FitOptions) -> Result<WindowData> {
+    let end = start + span;
+    let mut taus = Vec::new();
+    let mut samples = Vec::new();
+    let mut weights = Vec::new();
+    // the run is sorted by frame: only the frames inside are visited (O(window), not O(run))
+    let first = run.partition_point(|(f, _)| (*f as f64) < start - 1e-9);
+    for (f, h) in run[first..].iter().take_while(|(f, _)| (*f as f64) <= end + 1e-9) {
+        taus.push(((*f as f64 - start) / span) as f32);
+        samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
+        weights.push(h.score.max(1e-3));
+    }
+    let init = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
+    let score = weights.iter().sum::<f32>() / (span as f32 + 1.0);
+    let t = opts.window;
+    let mut s17 = vec![0.0f32; t * NUM_JOINTS * 3];
+    let mut w17 = vec![0.0f32; t];
+    for k in 0..t {
+        let want = (start + k as f64 * span / (t - 1) as f64).round() as usize;
+        if let Ok(i) = run.binary_search_by_key(&want, |(f, _)| *f) {
+            let h = run[i].1;
+            w17[k] = h.score;
+            for (j, p) in h.joints.iter().enumerate() {
+                s17[(k * NUM_JOINTS + j) * 3..(k * NUM_JOINTS + j) * 3 + 3].copy_from_slice(&p.to_array());
+            }
+        }
+    }
+    Ok(WindowData { start, span, samples: s17, weights: w17, init, score })
+}
+
+/// Whose global translation a refined window keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Translation {
+    /// The WLS fit's: the network's change to the joints' centroid (every coefficient, so the
+    /// centroid's whole trajectory) is removed; root-relative poses are the network's.
+    #[default]
+    Fit,
+    /// The network's own output, as trained.
+    Network,
+}
+
+impl Translation {
+    /// Applies this choice to a network's output `coeffs` (the coefficients of `init`'s points,
+    /// point-major, in `init`'s basis), `init` being the LPF fit the network refined.
+    pub fn apply(self, coeffs: &mut [f32], init: &FourierFlow) {
+        match self {
+            Translation::Fit => keep_centroid(coeffs, init.coeffs(), init.basis().per_point()),
+            Translation::Network => {}
+        }
+    }
+}
+
+/// Removes from `out` its change to the points' centroid against `init`, per coefficient (both
+/// point-major, `per_point` coefficients a point): the centroid trajectory becomes `init`'s.
+fn keep_centroid(out: &mut [f32], init: &[f32], per_point: usize) {
+    let points = out.len() / per_point;
+    let shift: Vec<f32> = (0..per_point).map(|k| (0..points).map(|p| out[p * per_point + k] - init[p * per_point + k]).sum::<f32>() / points as f32).collect();
+    for (i, v) in out.iter_mut().enumerate() {
+        *v -= shift[i % per_point];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::keep_centroid;
+
+    crate::core_test!(keep_centroid_restores_the_init_centroid_and_keeps_relative_coefficients, {
+        let per_point = 5;
+        let points = 4;
+        let init: Vec<f32> = (0..points * per_point).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut out: Vec<f32> = init.iter().enumerate().map(|(i, v)| v + 0.1 * (i as f32 * 1.3).cos() + 0.25).collect();
+        let before = out.clone();
+        keep_centroid(&mut out, &init, per_point);
+        for k in 0..per_point {
+            let c = |v: &[f32]| (0..points).map(|p| v[p * per_point + k]).sum::<f32>() / points as f32;
+            assert!((c(&out) - c(&init)).abs() < 1e-6, "centroid coefficient {k}");
+            for p in 1..points {
+                let rel = |v: &[f32]| v[p * per_point + k] - v[k];
+                assert!((rel(&out) - rel(&before)).abs() < 1e-6, "point {p} relative to point 0, coefficient {k}");
+            }
+        }
+    });
+}
