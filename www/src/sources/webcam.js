@@ -1,0 +1,291 @@
+// The webcam source: the camera (start, stop, lost, denied), Ψ on each new frame, the last ~2 s
+// refitted live, and the live flow drawn at the display clock's time.
+import { LIVE_SECONDS, newLive, state, ui } from '../state.js';
+import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
+import { fitNow } from '../methods.js';
+import { clearCanvases, dropFlow, resizeCanvas } from '../view.js';
+import { compareDraw, compareDrop, compareFit } from '../compare.js';
+import { Cancelled, frameSize, getTracker, modelVariant } from '../psi.js';
+import { drawLandmarks, jointsFrame, layoutMedia, setMediaSize } from '../media.js';
+
+function cameraMessage(e) {
+  const name = e?.name ?? '';
+  if (name === 'NotAllowedError' || name === 'SecurityError' || name === 'PermissionDeniedError') {
+    return 'Camera access was denied. Allow the camera for this page (the camera icon in the address bar), then choose Webcam again — or use Sample or Upload.';
+  }
+  if (name === 'NotFoundError' || name === 'DevicesNotFoundError' || name === 'OverconstrainedError') {
+    return 'No camera was found. Connect one and choose Webcam again — or use Sample or Upload.';
+  }
+  if (name === 'NotReadableError' || name === 'TrackStartError' || name === 'AbortError') {
+    return 'The camera could not be started: another application may be using it. Close it and choose Webcam again — or use Sample or Upload.';
+  }
+  return `The webcam could not be started: ${messageOf(e)}`;
+}
+
+export async function startWebcam(session) {
+  const live = (state.live = newLive());
+  live.status = 'starting';
+  ui.sourceName.textContent = 'webcam';
+  ui.still.hidden = true;
+  ui.video.hidden = false;
+  ui.mediaFrame.classList.add('mirrored'); // a selfie view; the frames given to Ψ stay raw
+  if (!navigator.mediaDevices?.getUserMedia) {
+    failWebcam('This browser gives the page no camera (getUserMedia needs https or localhost) — use Sample or Upload.', 'error');
+    return;
+  }
+  const variant = modelVariant('webcam');
+  live.variant = variant;
+  const trackerP = getTracker(variant, false, session, (text, f) => {
+    if (session === state.session && live.status === 'starting') taskShow(text, f);
+  }, { live: true });
+  trackerP.catch(() => {}); // awaited below
+  try {
+    taskShow('Asking for the camera…', 0);
+    const stream = await navigator.mediaDevices.getUserMedia({
+      video: { width: { ideal: 640 }, height: { ideal: 480 }, facingMode: 'user' },
+      audio: false,
+    });
+    if (session !== state.session) {
+      stream.getTracks().forEach((t) => t.stop());
+      return;
+    }
+    live.stream = stream;
+    live.onEnded = () => cameraLost(session);
+    for (const track of stream.getVideoTracks()) track.addEventListener('ended', live.onEnded);
+    const v = ui.video;
+    v.removeAttribute('src');
+    v.srcObject = stream;
+    v.muted = true;
+    await v.play();
+    if (!v.videoWidth) await once(v, 'resize', 3000);
+    if (session !== state.session) return;
+    setMediaSize(v.videoWidth, v.videoHeight);
+    ui.mediaFrame.hidden = false;
+    layoutMedia();
+    const tracker = await trackerP;
+    if (session !== state.session) return;
+    taskHide();
+    tracker.reset();
+    live.tracker = tracker;
+    live.inWorker = tracker.inWorker;
+    live.running = true;
+    live.status = 'running';
+    live.hasRvfc = 'requestVideoFrameCallback' in v;
+    if (live.hasRvfc) {
+      const onFrame = () => {
+        if (session !== state.session || !live.running) return;
+        live.framesSeen++;
+        v.requestVideoFrameCallback(onFrame);
+      };
+      v.requestVideoFrameCallback(onFrame);
+    }
+  } catch (e) {
+    if (session !== state.session || e instanceof Cancelled) return;
+    const isCamera = e instanceof DOMException || e?.name === 'OverconstrainedError';
+    failWebcam(isCamera ? cameraMessage(e) : `The webcam could not be started: ${messageOf(e)}`, e?.name === 'NotAllowedError' ? 'denied' : 'error');
+  }
+}
+
+/** Resolves on `event` (or after `ms`). */
+function once(target, event, ms) {
+  return new Promise((resolve) => {
+    const done = () => {
+      clearTimeout(timer);
+      target.removeEventListener(event, done);
+      resolve();
+    };
+    const timer = setTimeout(done, ms);
+    target.addEventListener(event, done);
+  });
+}
+
+function failWebcam(message, status) {
+  stopWebcam();
+  state.live.status = status;
+  state.live.error = message;
+  taskHide();
+  ui.mediaFrame.hidden = true;
+  ui.mediaStatus.textContent = 'No camera.';
+  ui.mediaStatus.hidden = false;
+  clearCanvases();
+  notify(message);
+}
+
+function cameraLost(session) {
+  if (session !== state.session || state.source !== 'webcam') return;
+  failWebcam('The camera stopped: it was disconnected, or the system or another application took it. Choose Webcam to try again — or use Sample or Upload.', 'ended');
+}
+
+export function stopWebcam() {
+  const live = state.live;
+  live.running = false;
+  if (live.stream) {
+    for (const track of live.stream.getTracks()) {
+      if (live.onEnded) track.removeEventListener('ended', live.onEnded);
+      track.stop();
+    }
+    live.stream = null;
+  }
+  if (ui.video.srcObject) {
+    ui.video.pause();
+    ui.video.srcObject = null;
+  }
+}
+
+/**
+ * Called every animation frame in webcam mode: sends a new camera frame to Ψ when it is free (one
+ * frame in flight: the worker never queues stale frames) and draws the live flow at the display's
+ * rate, `lead` past the newest tracked frame at most (Fourier extrapolation hides Ψ's latency).
+ */
+export function liveTick(now) {
+  const live = state.live;
+  if (!live.running) return;
+  const track = live.stream?.getVideoTracks()[0];
+  if (!track || track.readyState === 'ended') {
+    cameraLost(state.session);
+    return;
+  }
+  const v = ui.video;
+  const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
+  if (!live.pending && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
+    live.framesDone = live.framesSeen;
+    live.lastStep = now;
+    traced('live:step', () => liveStep(v, state.session));
+  }
+  const drawn = live.draws;
+  const counted = live.flowOk && !!state.flow;
+  drawLive(now);
+  if (counted) {
+    live.ticks++;
+    live.interval.ticks++;
+    if (live.clock.step >= 0.25) live.moving++;
+    else if (live.clock.late) live.late++;
+  }
+  if (live.draws !== drawn) live.interval.draws++;
+}
+
+/** Tracks one camera frame (in the worker); its result is fitted and drawn when it arrives. */
+function liveStep(v, session) {
+  const live = state.live;
+  const { w, h } = frameSize(v.videoWidth, v.videoHeight);
+  const captured = performance.now();
+  live.pending = true;
+  live.tracker
+    .track(v, w, h)
+    .then((r) => {
+      if (session !== state.session || !live.running) return;
+      traced('live:result', () => liveResult(live, r, captured));
+    })
+    .catch((e) => {
+      if (session !== state.session || !live.running || e instanceof Cancelled) return;
+      live.pending = false;
+      failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
+    });
+}
+
+/** A Ψ result: counted, buffered, fitted; drawn from the next animation frame on. */
+function liveResult(live, r, captured) {
+  live.pending = false;
+  const arrived = performance.now();
+  live.intervals.push(live.interval);
+  if (live.intervals.length > 256) live.intervals.shift();
+  live.interval = { ticks: 0, draws: 0 };
+  live.modelMs = r.ms;
+  live.latencyMs = arrived - captured;
+  live.last = { width: r.width, height: r.height, hands: r.hands, runs: r.runs, modelMs: r.ms };
+  live.frames++;
+  live.maxHands = Math.max(live.maxHands, r.hands.length);
+  if (r.hands.length) {
+    live.framesWithHands++;
+    live.lastWithHands = live.last;
+  }
+  setMediaSize(r.width, r.height);
+  const time = captured / 1000;
+  live.buffer.push({ time, hands: r.hands });
+  while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
+  live.clock.arrived(captured / 1000, arrived / 1000);
+  live.capturedAt = captured;
+  traced('live:refit', refitLive);
+  traced('live:landmarks', () => drawLandmarks(live.last.hands, live.last.width, live.last.height));
+  live.dirty = true;
+}
+
+/** The fitting method live: as the switch, except that the shape flow is left to the sample and uploads. */
+const liveMethod = () => (state.method === 'full' ? 'learned' : state.method);
+
+/** Fits the last ~2 s of frames (at their measured rate); the newest frame is at `live.t`. */
+function refitLive() {
+  const live = state.live;
+  const buf = live.buffer;
+  const n = buf.length;
+  const span = n >= 2 ? buf[n - 1].time - buf[0].time : 0;
+  live.fps = span > 0 ? (n - 1) / span : 0;
+  live.flowOk = false;
+  if (!(live.fps > 0) || !buf.some((f) => f.hands.length)) {
+    if (state.flow) dropFlow();
+    compareDrop();
+    return;
+  }
+  const doc = liveDoc();
+  const t0 = performance.now();
+  let flow;
+  const method = liveMethod();
+  try {
+    flow = fitNow(doc, method);
+  } catch (e) {
+    live.fitError = messageOf(e); // e.g. a hand seen in one frame only
+    if (state.flow) dropFlow();
+    return;
+  }
+  live.fitMs = performance.now() - t0;
+  live.fitError = null;
+  const old = state.flow;
+  state.renderer.setFlow(flow);
+  state.overlay?.setFlow(flow);
+  state.flow = flow;
+  if (window.__fhf) window.__fhf.flow = flow;
+  if (old) old.free();
+  live.t = (n - 1) / live.fps; // == flow.endTime while the hand is in view
+  state.t = live.t;
+  live.flowOk = true;
+  if (state.compare.on) compareFit(doc);
+}
+
+/** Draws the live flow at the display clock's time (every animation frame while it moves). */
+function drawLive(now = performance.now()) {
+  const live = state.live;
+  if (!live.flowOk || !state.flow) return;
+  // the flow's time axis puts the newest frame (captured at live.capturedAt) at live.t
+  const at = live.clock.shown(now / 1000, state.lead);
+  const t = Math.max(state.flow.startTime, live.t + at - live.capturedAt / 1000);
+  if (t === live.shownT && !live.dirty && !state.dirty) return;
+  resizeCanvas();
+  const t0 = performance.now();
+  state.hands = traced('live:draw', () => compareDraw(t) ?? state.renderer.draw(t));
+  state.drawMs = performance.now() - t0;
+  traced('live:overlay', () => state.overlay?.draw(t));
+  live.shownT = t;
+  live.draws++;
+  // end-to-end latency of this draw: the newest frame's age (capture → drawn), and how far the
+  // drawn time is behind now once the lead is taken off (bench/browser_bench.mjs reads these)
+  const age = now - live.capturedAt;
+  live.lag.push([age, age - 1000 * (t - live.t)]);
+  if (live.lag.length > 4000) live.lag.splice(0, 2000);
+  live.dirty = false;
+  state.dirty = false;
+  state.t = t;
+}
+
+export function redrawLive() {
+  const live = state.live;
+  if (live.last) drawLandmarks(live.last.hands, live.last.width, live.last.height);
+  if (!live.flowOk || !state.flow) {
+    clearCanvases();
+    return;
+  }
+  live.dirty = true;
+  drawLive();
+}
+
+/** The live buffer as a joints document at its measured rate. */
+export const liveDoc = () => ({ fps: state.live.fps, frames: state.live.buffer.map((f) => jointsFrame(f.hands)) });

@@ -1,0 +1,232 @@
+// Shared page state: the element table `ui`, the constants (field of view, frame sizes, the plot's
+// settings, hand bones and colours), and the one mutable `state` object (with newLive / newUpload,
+// the per-session records of the webcam and of an upload) that the other modules read and change.
+import { DisplayClock } from './core.js';
+
+export const $ = (id) => document.getElementById(id);
+export const ui = {
+  canvas: $('view'),
+  loading: $('loading'),
+  loadingText: $('loading-text'),
+  loadingBar: $('loading-bar'),
+  error: $('error'),
+  errorText: $('error-text'),
+  errorDismiss: $('error-dismiss'),
+  notice: $('notice'),
+  noticeText: $('notice-text'),
+  noticeDismiss: $('notice-dismiss'),
+  play: $('play'),
+  scrubber: $('scrubber'),
+  timeNow: $('time-now'),
+  timeEnd: $('time-end'),
+  speed: $('speed'),
+  speedValue: $('speed-value'),
+  rate: $('rate'),
+  resetView: $('reset-view'),
+  showJoints: $('show-joints'),
+  texture: $('texture'),
+  textureFile: $('texture-file'),
+  file: $('file'),
+  sourceName: $('source-name'),
+  sources: [...document.querySelectorAll('input[name="source"]')],
+  model: $('model'),
+  method: $('method'),
+  lead: $('lead'),
+  compare: $('compare'),
+  compareToggle: $('compare-toggle'),
+  viewPane: $('view-pane'),
+  hudT: $('hud-t'),
+  hudFps: $('hud-fps'),
+  hudDraw: $('hud-draw'),
+  hudHands: $('hud-hands'),
+  plotBox: $('plot-box'),
+  plot: $('plot'),
+  showPlot: $('show-plot'),
+  // the video pane
+  media: $('media'),
+  mediaFrame: $('media-frame'),
+  mediaStatus: $('media-status'),
+  mediaEmpty: $('media-empty'),
+  mediaFile: $('media-file'),
+  video: $('video'),
+  still: $('still'),
+  overlayMesh: $('overlay-mesh'),
+  overlay2d: $('overlay-2d'),
+  showLandmarks: $('show-landmarks'),
+  showMesh: $('show-mesh'),
+  hudModelMs: $('hud-model-ms'),
+  hudModelFps: $('hud-model-fps'),
+  hudModelHands: $('hud-model-hands'),
+  hudFitMs: $('hud-fit-ms'),
+  hudLatency: $('hud-latency'),
+  task: $('task'),
+  taskText: $('task-text'),
+  taskProgress: $('task-progress'),
+  taskBar: $('task-bar'),
+  taskCancel: $('task-cancel'),
+};
+
+/** Horizontal field of view the estimator assumes (psi::camera) and the overlay draws with. */
+export const HFOV_DEG = 60;
+/** Seconds of webcam frames refitted on every frame. */
+export const LIVE_SECONDS = 2;
+/** Frames are scaled down to this longest side before Ψ (the camera model is scale-free). */
+export const MAX_SIDE = 1280;
+/** Ψ runs in a worker (`?psi=main` keeps it on the main thread, for comparison). */
+export const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !== 'main';
+/** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
+export const TRACE = new URLSearchParams(location.search).has('trace');
+/**
+ * A set of photos is a clip of one photo per second: fitted as a 30 fps clip with each photo held
+ * for 30 frames, so that the flow matches each photo's pose while it is shown (a single photo, or
+ * photos of different hands, fit too) and moves smoothly from one photo to the next.
+ */
+export const IMAGE_FPS = 1;
+export const IMAGE_HOLD = 30;
+/** The default texture: a UV checker made by scripts/make-texture.mjs. */
+export const DEFAULT_TEXTURE = 'textures/uv-checker.png';
+/** Loaded textures are scaled down to this longest side (and the GPU's MAX_TEXTURE_SIZE). */
+export const MAX_TEXTURE_SIDE = 4096;
+/** Video frame rate when the browser cannot tell (no requestVideoFrameCallback). */
+export const FALLBACK_FPS = 30;
+/** MediaPipe's hand connections. */
+export const BONES = [
+  [0, 1], [1, 2], [2, 3], [3, 4], [0, 5], [5, 6], [6, 7], [7, 8], [5, 9], [9, 10], [10, 11], [11, 12],
+  [9, 13], [13, 14], [14, 15], [15, 16], [13, 17], [17, 18], [18, 19], [19, 20], [0, 17],
+];
+export const HAND_COLOURS = { right: '#f0a35e', left: '#6fb7ff' };
+/**
+ * The trajectory plot (bottom right of the 3D view): the index fingertip (joint 8) of the first
+ * track, its image-vertical coordinate y (camera space, pointing down as image rows do, drawn so),
+ * raw per-frame joints vs the flow sampled every 1/120 s, 2.5 s before to 0.5 s after the current
+ * time. Colours as in the legend (index.html, style.css).
+ */
+export const PLOT = { joint: 8, track: 0, axis: 1, axisName: 'y', before: 2.5, after: 0.5, rate: 120, maxSamples: 20000 };
+export const PLOT_COLOURS = { raw: '#ff5c8a', flow: '#5ee0a0', cursor: 'rgba(230, 234, 242, 0.8)', grid: 'rgba(139, 149, 168, 0.25)' };
+
+export const DEFAULT_VIEW = Object.freeze({ yaw: 0, pitch: 0, distance: 0.45 });
+export const state = {
+  flow: null,
+  renderer: null,
+  /** Renderer of the mesh over the video (camera overlay mode). */
+  overlay: null,
+  t: 0,
+  /** The time last drawn: t, or t held on the output rate's grid (shownTime). */
+  shownT: 0,
+  /** Time range of the scrubber and the playback loop. */
+  range: { start: 0, end: 0 },
+  playing: false,
+  speed: 1,
+  /**
+   * Output frame rate of playback (the rate select): 'display' (sampled at every animation frame),
+   * frames per second as a string ('60', '30', '15': held between), or 'clip' (the clip's frame times).
+   */
+  rate: 'display',
+  view: { ...DEFAULT_VIEW },
+  dirty: true,
+  lastFrame: null,
+  frameTimes: [],
+  drawMs: 0,
+  hands: 0,
+  /** 'sample' | 'webcam' | 'upload' */
+  source: 'sample',
+  /** Bumped on every source change: async work of an older session stops. */
+  session: 0,
+  /** The joints document shown as "Sample": the bundled clip or the last opened file. */
+  joints: null,
+  /** Size (px) of the frames in the video pane. */
+  mediaSize: { w: 0, h: 0 },
+  notice: '',
+  live: newLive(),
+  upload: newUpload(),
+  models: {},
+  /** The albedo texture both renderers use: { name, width, height, rgba, decodeMs, uploadMs }. */
+  texture: null,
+  /** How joints become the flow of the sample and uploads: 'raw' | 'lpf' | 'learned' | 'full'. */
+  method: 'lpf',
+  /** The side-by-side view (raw | LPF | learned): { on, panes: [{ method, renderer, flow, jitter }] }. */
+  compare: { on: false, panes: null },
+  /** Webcam: the most the hand is drawn past the newest tracked frame (s; the `lead` select). */
+  lead: 1 / 30,
+};
+
+export function newLive() {
+  return {
+    status: 'idle', // idle | starting | running | denied | error | ended
+    running: false,
+    stream: null,
+    tracker: null,
+    variant: null,
+    buffer: [], // { time (s), hands }
+    frames: 0,
+    framesWithHands: 0,
+    maxHands: 0,
+    last: null, // { width, height, hands, runs }
+    lastWithHands: null,
+    modelMs: 0,
+    fps: 0,
+    fitMs: 0,
+    fitError: null,
+    flowOk: false,
+    t: 0,
+    error: null,
+    hasRvfc: false,
+    framesSeen: 0,
+    framesDone: 0,
+    lastStep: 0,
+    /** A frame is in Ψ (the worker) now. */
+    pending: false,
+    /** performance.now() at the newest tracked frame's capture, and capture → result (ms). */
+    capturedAt: 0,
+    latencyMs: 0,
+    /** The time last drawn (flow time), how many live draws, a redraw is due. */
+    shownT: 0,
+    draws: 0,
+    dirty: false,
+    /**
+     * The live display clock (package/clock.js): the capture time drawn at each animation frame,
+     * moving between Ψ results, at most `lead` past the newest frame (`clock.delay`: how far, in s,
+     * it ran behind real time at the last draw).
+     */
+    clock: new DisplayClock(),
+    /**
+     * Counted in the page (the browser tests read these, never a wall-clock rate): animation frames
+     * with a live flow (`ticks`); of those, the frames whose shown time moved at ≥ ¼ real time
+     * (`moving`), and those held back by a late Ψ result (`late`: the clock eased into newest +
+     * lead; any other frame is a fault); and per Ψ result the animation frames and live draws
+     * since the previous one (`intervals`: { ticks, draws }, the newest 256).
+     */
+    ticks: 0,
+    moving: 0,
+    late: 0,
+    interval: { ticks: 0, draws: 0 },
+    intervals: [],
+    /** Per live draw: [newest frame's age at the draw (ms), the same less the lead applied (ms)]. */
+    lag: [],
+  };
+}
+
+export function newUpload() {
+  return {
+    status: 'idle', // idle | models | reading | tracking | fitting | done | no-hands | cancelled | error
+    kind: null, // 'video' | 'images'
+    name: '',
+    files: null,
+    done: 0,
+    total: 0,
+    fps: 0,
+    handFrames: 0,
+    modelMs: 0,
+    variant: null,
+    result: null,
+    /** The per-frame joints document of the last fit ({ fps, frames }). */
+    fitDoc: null,
+    url: null,
+    cancel: false,
+    error: null,
+    shownStill: -1,
+  };
+}
+
+/** Whether an uploaded video (not photos) is the source shown. */
+export const isUploadVideo = () => state.source === 'upload' && state.upload.result?.kind === 'video';
