@@ -34,8 +34,8 @@ echo "[bench] the demo in headless Chromium (load, playback, live tracking)"
 node bench/browser_bench.mjs > "$out/browser.json"
 echo "[bench] where the main thread's time goes while live (a Chromium trace of one live second, lead 150 ms)"
 node bench/live_trace.mjs --lead-ms 150 > "$out/live_trace.json"
-ls -l www/pkg/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
-gzip -9 -c www/pkg/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
+ls -l www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
+gzip -9 -c www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
 python3 bench/report.py "$out" "bash bench/run.sh $runs" > BENCHMARKS.md
 echo "[bench] wrote BENCHMARKS.md"
 cat BENCHMARKS.md

@@ -4,11 +4,11 @@
 import fs from 'node:fs';
 import { execFileSync } from 'node:child_process';
 import * as ort from 'onnxruntime-web';
-import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/fourier_hand_flow.js';
+import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 30);
-initSync({ module: fs.readFileSync(root + 'www/pkg/fourier_hand_flow_bg.wasm') });
+initSync({ module: fs.readFileSync(root + 'www/pkg/wasm/simd/fourier_hand_flow_bg.wasm') });
 ort.env.wasm.numThreads = 1;
 ort.env.wasm.simd = true;
 

@@ -57,24 +57,121 @@ export function toUrl(src) {
   return new URL(s, globalThis.location?.href ?? import.meta.url);
 }
 
-/** Bytes of a model or wasm: bytes as given, else fetched (http, data, blob URLs) or read (file URLs, paths). */
-export async function loadBytes(src, what) {
-  if (src instanceof Uint8Array) return src;
-  if (src instanceof ArrayBuffer) return new Uint8Array(src);
-  if (ArrayBuffer.isView(src)) return new Uint8Array(src.buffer, src.byteOffset, src.byteLength);
-  if (typeof Response !== 'undefined' && src instanceof Response) return new Uint8Array(await src.arrayBuffer());
+/**
+ * Bytes of a model or wasm: bytes as given, else fetched (http, data, blob URLs; a Response) or
+ * read (file URLs, paths). `onProgress(loaded, total)`, when given, is called as the bytes come:
+ * first (0, total) once the size is known (the response's headers, the file's stat), then after
+ * every chunk, the last call with loaded === total; total is 0 when the size is not known (no
+ * Content-Length, or a Content-Encoding, whose length is not the body's), and the last call then
+ * has (loaded, 0). Bytes passed in report (n, n) once. Without onProgress a body is read at once.
+ */
+export async function loadBytes(src, what, onProgress) {
+  const done = (bytes) => {
+    onProgress?.(bytes.length, bytes.length);
+    return bytes;
+  };
+  if (src instanceof Uint8Array) return done(src);
+  if (src instanceof ArrayBuffer) return done(new Uint8Array(src));
+  if (ArrayBuffer.isView(src)) return done(new Uint8Array(src.buffer, src.byteOffset, src.byteLength));
+  if (typeof Response !== 'undefined' && src instanceof Response) return readBody(src, what, 'the Response', onProgress);
   if (src == null) throw new TypeError(`${what}: no source`);
   const url = toUrl(src);
   if (url.protocol === 'file:') {
     try {
-      return new Uint8Array(await nodeFs().promises.readFile(url));
+      return onProgress ? await readFileChunked(url, onProgress) : new Uint8Array(await nodeFs().promises.readFile(url));
     } catch (e) {
       throw new Error(`${what}: could not read ${url.href}: ${e.message}`);
     }
   }
   const res = await fetch(url);
   if (!res.ok) throw new Error(`${what}: could not load ${url.href}: HTTP ${res.status} ${res.statusText}`);
-  return new Uint8Array(await res.arrayBuffer());
+  return readBody(res, what, url.href, onProgress);
+}
+
+/** A response's body as bytes; with onProgress, streamed (res.body.getReader()) and counted. */
+async function readBody(res, what, where, onProgress) {
+  try {
+    if (!onProgress) return new Uint8Array(await res.arrayBuffer());
+    const encoding = res.headers.get('Content-Encoding');
+    const length = Number(res.headers.get('Content-Length') ?? NaN);
+    // a compressed body's Content-Length is not the length of the bytes it decodes to
+    const total = (!encoding || encoding === 'identity') && Number.isSafeInteger(length) && length > 0 ? length : 0;
+    onProgress(0, total);
+    let bytes;
+    if (!res.body) {
+      bytes = new Uint8Array(await res.arrayBuffer());
+    } else {
+      const reader = res.body.getReader();
+      const chunks = [];
+      let loaded = 0;
+      for (;;) {
+        const { done, value } = await reader.read();
+        if (done) break;
+        chunks.push(value);
+        loaded += value.length;
+        // past its Content-Length (a server's mistake): the size is not known after all
+        if (total === 0 || loaded > total) onProgress(loaded, 0);
+        else if (loaded < total) onProgress(loaded, total);
+      }
+      bytes = chunks.length === 1 ? chunks[0] : new Uint8Array(loaded);
+      if (chunks.length !== 1) {
+        let at = 0;
+        for (const c of chunks) {
+          bytes.set(c, at);
+          at += c.length;
+        }
+      }
+    }
+    onProgress(bytes.length, bytes.length === total ? total : 0);
+    return bytes;
+  } catch (e) {
+    throw new Error(`${what}: could not load ${where}: ${e?.message ?? e}`, { cause: e });
+  }
+}
+
+/** A file read in 1 MiB chunks, reporting progress (Node). */
+async function readFileChunked(url, onProgress) {
+  const handle = await nodeFs().promises.open(url, 'r');
+  try {
+    const { size } = await handle.stat();
+    const bytes = new Uint8Array(size);
+    onProgress(0, size);
+    let loaded = 0;
+    while (loaded < size) {
+      const { bytesRead } = await handle.read(bytes, loaded, Math.min(1 << 20, size - loaded), loaded);
+      if (bytesRead === 0) throw new Error(`the file ended at ${loaded} of ${size} bytes`);
+      loaded += bytesRead;
+      if (loaded < size) onProgress(loaded, size);
+    }
+    onProgress(size, size);
+    return bytes;
+  } finally {
+    await handle.close();
+  }
+}
+
+/**
+ * The public onProgress over downloads made at once: one loadBytes onProgress per part (all
+ * undefined when `onProgress` is not given; a TypeError naming `caller` when it is not a function).
+ * `onProgress({loaded, total, fraction, what})` counts the bytes of every part together: total is
+ * the sum of the parts' sizes, or 0 when any is not known (fraction is then null); calls start once
+ * every part has said its size (or that it has none), so total does not grow as parts start;
+ * `what` names the part whose bytes just came. The last call (every part done) has loaded ===
+ * total when the sizes are known.
+ */
+export function progressParts(onProgress, whats, caller) {
+  if (onProgress == null) return whats.map(() => undefined);
+  if (typeof onProgress !== 'function') throw new TypeError(`${caller}: onProgress must be a function, got ${onProgress === null ? 'null' : typeof onProgress}`);
+  const loaded = whats.map(() => 0);
+  const totals = whats.map(() => null); // null: not started
+  return whats.map((what, i) => (l, t) => {
+    loaded[i] = l;
+    totals[i] = t;
+    if (totals.includes(null)) return;
+    const total = totals.every((x) => x > 0) ? totals.reduce((a, b) => a + b, 0) : 0;
+    const sum = loaded.reduce((a, b) => a + b, 0);
+    onProgress({ loaded: sum, total, fraction: total > 0 ? Math.min(1, sum / total) : null, what });
+  });
 }
 
 /** Loads a model shipped in the package (`modelUrl(name)`) as bytes. */
@@ -87,8 +184,10 @@ let initInfo = null;
 export let wasmModule = null; // the compiled WebAssembly.Module (sent to workers)
 export let wasmSource = null; // where it came from (a URL string), for workers that cannot take the module
 
-async function compile(src, what) {
+async function compile(src, what, onProgress) {
   if (src instanceof WebAssembly.Module) return src;
+  // with progress the bytes are counted as they come (loadBytes), then compiled
+  if (onProgress) return WebAssembly.compile(await loadBytes(src, what, onProgress));
   const viaFetch = !(src instanceof Uint8Array || src instanceof ArrayBuffer || ArrayBuffer.isView(src)) && !(typeof Response !== 'undefined' && src instanceof Response);
   if (viaFetch) {
     const url = toUrl(src);
@@ -110,8 +209,17 @@ async function compile(src, what) {
  * (the SIMD build, everything) or false (the core build: no Ψ, no learned networks) forces a
  * build; undefined detects SIMD (wasm-feature-detect). `wasm`: where the build is (URL, path,
  * bytes, Response or WebAssembly.Module), or `{simd, core}` for both; default the package's files.
+ * `onProgress({loaded, total, fraction, what})`: called as the wasm file downloads (see
+ * progressParts; total 0 without a Content-Length; not called for a WebAssembly.Module); it is
+ * then compiled once downloaded rather than while streaming. Only the call that starts the load
+ * reports progress: a later one gets the same promise.
  */
-export function init({ wasm: source, simd } = {}) {
+export function init({ wasm: source, simd, onProgress } = {}) {
+  try {
+    progressParts(onProgress, [], 'init'); // checks it
+  } catch (e) {
+    return Promise.reject(e);
+  }
   if (initPromise) {
     if (simd !== undefined && initInfo && initInfo.simd !== !!simd) {
       return Promise.reject(new Error(`fourier-hand-flow is already initialised with simd ${initInfo.simd}; init({ simd: ${simd} }) needs a fresh page or process`));
@@ -127,7 +235,7 @@ export function init({ wasm: source, simd } = {}) {
       src = src[flavour];
     }
     src ??= BUILDS[flavour].url();
-    const [glue, module] = await Promise.all([BUILDS[flavour].glue(), compile(src, `wasm (${flavour} build)`)]);
+    const [glue, module] = await Promise.all([BUILDS[flavour].glue(), compile(src, `wasm (${flavour} build)`, progressParts(onProgress, [`wasm (${flavour} build)`], 'init')[0])]);
     await glue.default({ module_or_path: module });
     wasm = glue;
     wasmModule = module;

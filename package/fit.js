@@ -1,6 +1,6 @@
 // fourier-hand-flow: fit() — per-frame hands → HandFlow: raw (the frames themselves), LPF (least squares per window), the
 // learned joint flow, or joint + shape flow; the learned networks are loaded once.
-import { loadBytes, modelUrl, needsFull, ready, wasm } from './core.js';
+import { loadBytes, modelUrl, needsFull, progressParts, ready, wasm } from './core.js';
 import { jointsDocument } from './frames.js';
 import { HandFlow } from './handflow.js';
 
@@ -9,23 +9,38 @@ const nets = { jointFlow: null, shapeFlow: null };
 /**
  * Loads the learned flow networks once (the package's models unless `jointFlow` / `shapeFlow`
  * sources are given). fit() calls it as needed; call it early to have the first fit fast.
+ * `onProgress({loaded, total, fraction, what})`: called as the networks download, the bytes of
+ * both together (total 0 when a size is not known; the last call has loaded === total when it
+ * is); not called when nothing is to load.
  */
-export async function loadFlowModels({ jointFlow, shapeFlow, shape = true } = {}) {
+export async function loadFlowModels({ jointFlow, shapeFlow, shape = true, onProgress } = {}) {
   needsFull(shape ? 'method "full"' : 'method "learned"');
-  if (!nets.jointFlow || jointFlow) {
-    const bytes = await loadBytes(jointFlow ?? modelUrl('joint_flow'), 'joint flow network (models/joint_flow.onnx)');
+  const JOINT = 'joint flow network (models/joint_flow.onnx)';
+  const SHAPE = 'shape flow network (models/shape_flow.onnx)';
+  const wantJoint = !nets.jointFlow || !!jointFlow;
+  const wantShape = shape && (!nets.shapeFlow || !!shapeFlow);
+  const whats = [wantJoint && JOINT, wantShape && SHAPE].filter(Boolean);
+  const progress = progressParts(onProgress, whats, 'loadFlowModels');
+  const [joint, shapes] = await Promise.allSettled([
+    wantJoint ? loadBytes(jointFlow ?? modelUrl('joint_flow'), JOINT, progress[0]) : null,
+    wantShape
+      ? loadBytes(shapeFlow ?? modelUrl('shape_flow'), SHAPE, progress[whats.indexOf(SHAPE)]).catch((e) => {
+          throw new Error(`method "full" needs the shape flow network, which is not available: ${e.message}`, { cause: e });
+        })
+      : null,
+  ]);
+  // the joint network is kept when only the shape network failed (method "learned" can use it)
+  if (joint.status === 'rejected') throw joint.reason;
+  if (joint.value) {
+    const net = new wasm.JointFlow(joint.value);
     nets.jointFlow?.free();
-    nets.jointFlow = new wasm.JointFlow(bytes);
+    nets.jointFlow = net;
   }
-  if (shape && (!nets.shapeFlow || shapeFlow)) {
-    let bytes;
-    try {
-      bytes = await loadBytes(shapeFlow ?? modelUrl('shape_flow'), 'shape flow network (models/shape_flow.onnx)');
-    } catch (e) {
-      throw new Error(`method "full" needs the shape flow network, which is not available: ${e.message}`);
-    }
+  if (shapes.status === 'rejected') throw shapes.reason;
+  if (shapes.value) {
+    const net = new wasm.ShapeFlow(shapes.value);
     nets.shapeFlow?.free();
-    nets.shapeFlow = new wasm.ShapeFlow(bytes);
+    nets.shapeFlow = net;
   }
   return { jointFlow: !!nets.jointFlow, shapeFlow: !!nets.shapeFlow };
 }
@@ -38,8 +53,20 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   if (method !== 'lpf' && (stride !== undefined || harmonics !== undefined)) {
     throw new TypeError(`${what}: stride and harmonics are for method "lpf" (the networks are trained for stride 3, 6 harmonics)`);
   }
-  const { doc, timeOffset, merged } = jointsDocument(frames, fps, what);
-  const text = JSON.stringify(doc);
+  if ((method === 'learned' || method === 'full') && !nets.jointFlow) throw new Error(`${what}: method "${method}" needs the joint flow network: await loadFlowModels(${method === 'learned' ? '{ shape: false }' : ''}) first (fit() does it)`);
+  if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
+  let text;
+  let timeOffset = 0;
+  let merged = 0;
+  if (typeof frames === 'string') {
+    // a per-frame joints JSON text ({fps, frames: [{hands}]}): the core parses and bounds it as it is
+    if (fps !== undefined) throw new TypeError(`${what}: a joints JSON text carries its own fps`);
+    text = frames;
+  } else {
+    let doc;
+    ({ doc, timeOffset, merged } = jointsDocument(frames, fps, what));
+    text = JSON.stringify(doc);
+  }
   let inner;
   if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
   else if (method === 'lpf') inner = wasm.HandFlow.fitJoints(text, stride, harmonics);
@@ -50,7 +77,8 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
 
 /**
  * Fits a HandFlow to per-frame hands. `frames`: [{time?, hands: [{handedness, score?, joints}]}]
- * (what tracker.process() and fromMediaPipe() return) or a joints document {fps, frames}.
+ * (what tracker.process() and fromMediaPipe() return), a joints document {fps, frames}, or its
+ * JSON text (parsed and bounded by the core as it is: the fastest path for a file).
  * `method`: "raw" (the per-frame joints themselves, no temporal model: what the flows are compared
  * against), "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
  * (+ the shape flow network). `fps`: the grid the frames are placed on (default: from their times).
@@ -60,4 +88,12 @@ export async function fit(frames, options = {}) {
   const method = options.method ?? 'lpf';
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...options.models, shape: method === 'full' });
   return fitNow(frames, options);
+}
+
+/**
+ * fit(), synchronously, for a render or capture loop: the same inputs and options; methods
+ * "learned" and "full" need their networks loaded first (await loadFlowModels()), else it throws.
+ */
+export function fitSync(frames, options = {}) {
+  return fitNow(frames, options, 'fitSync');
 }

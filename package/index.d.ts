@@ -21,6 +21,25 @@ export type WasmSource = URL | string | BufferSource | Response | WebAssembly.Mo
 /** A model file: URL, path (Node) or bytes. */
 export type ModelSource = URL | string | BufferSource | Response;
 
+/** A download's progress: the bytes of every file the call loads, together. */
+export interface Progress {
+  /** Bytes received so far (all files). */
+  loaded: number;
+  /** Bytes in all (the sum of the Content-Lengths / file sizes); 0 when a size is not known. */
+  total: number;
+  /** loaded / total, or null when total is not known. */
+  fraction: number | null;
+  /** Which file these bytes came from (e.g. "palm model", "wasm (simd build)"). */
+  what: string;
+}
+
+/**
+ * Called as files download (streamed: res.body.getReader(); in Node files are read in chunks);
+ * calls start once every file's size is known (or known to be unknown), and the last one has
+ * loaded === total when the sizes are known. Bytes passed in count as loaded at once.
+ */
+export type ProgressCallback = (progress: Progress) => void;
+
 export interface InitOptions {
   /**
    * Force the SIMD build (true: everything) or the non-SIMD core build (false: LPF fits, sampling,
@@ -30,6 +49,11 @@ export interface InitOptions {
   simd?: boolean;
   /** Where the build is, or both builds; default: the package's own wasm/ files. */
   wasm?: WasmSource | { simd?: WasmSource; core?: WasmSource };
+  /**
+   * Progress of the wasm file's download (not called for a WebAssembly.Module); the build is then
+   * compiled once downloaded instead of while streaming. Only the call that starts the load reports.
+   */
+  onProgress?: ProgressCallback;
 }
 
 export interface InitInfo {
@@ -133,6 +157,11 @@ export interface TrackerOptions {
   worker?: boolean;
   /** The model files instead of the package's. */
   models?: { palm?: ModelSource; landmark?: ModelSource };
+  /**
+   * Progress of the two models' download (both together). With a worker the models are then
+   * downloaded on this thread and their bytes posted to it (without, the worker fetches them).
+   */
+  onProgress?: ProgressCallback;
 }
 
 /**
@@ -145,7 +174,15 @@ export interface TrackerOptions {
 export interface Tracker {
   /** Whether Ψ runs in a worker. */
   readonly inWorker: boolean;
-  readonly options: Required<Omit<TrackerOptions, 'worker' | 'models'>>;
+  readonly options: Required<Omit<TrackerOptions, 'worker' | 'models' | 'onProgress'>>;
+  /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide (e.g. to decode a photo at it once). */
+  sizeFor(width: number, height: number): { width: number; height: number };
+  /**
+   * null, or the Error every call now rejects with: the wasm trapped (a crash, see above) or, in a
+   * worker, the worker failed. A crashed tracker is never usable again: close() it and create
+   * another. (A closed tracker is not crashed: its calls reject with "used after close()".)
+   */
+  readonly crashed: Error | null;
   /**
    * Hands in one frame. `time` defaults to the VideoFrame's timestamp or performance.now() / 1000.
    * Frames are processed in order; await one before sending the next to keep latency low.
@@ -228,15 +265,25 @@ export interface FitOptions {
   models?: FlowModels;
 }
 
+/** What fit() takes: tracker/fromMediaPipe frames, a joints document {fps, frames}, or its JSON text. */
+export type FitInput = Frame[] | { fps: number; frames: Frame[] } | string;
+
 /**
- * Fits a HandFlow; frames are tracker/fromMediaPipe frames or a joints document {fps, frames}.
+ * Fits a HandFlow; frames are tracker/fromMediaPipe frames, a joints document {fps, frames}, or
+ * that document's JSON text (parsed and bounded by the core: a file's fastest path; no `fps` option).
  * Rejects with a TypeError naming the first malformed frame or hand, a RangeError for an fps out of
  * 0.001–10⁴, more than 10⁶ frames or grid slots, or more than 64 hands in a frame.
  */
-export function fit(frames: Frame[] | { fps: number; frames: Frame[] }, options?: FitOptions): Promise<HandFlow>;
+export function fit(frames: FitInput, options?: FitOptions): Promise<HandFlow>;
+
+/**
+ * fit(), synchronously (a render or capture loop): "learned" and "full" need their networks loaded
+ * first (await loadFlowModels()), else it throws an Error saying so.
+ */
+export function fitSync(frames: FitInput, options?: Omit<FitOptions, 'models'>): HandFlow;
 
 /** Loads the learned networks now (fit() does it when first needed). */
-export function loadFlowModels(options?: FlowModels & { shape?: boolean }): Promise<{ jointFlow: boolean; shapeFlow: boolean }>;
+export function loadFlowModels(options?: FlowModels & { shape?: boolean; onProgress?: ProgressCallback }): Promise<{ jointFlow: boolean; shapeFlow: boolean }>;
 
 /** A track index, or a side (the track of that hand). */
 export type Track = number | Handedness;
@@ -391,3 +438,64 @@ export class DisplayClock {
   /** Forgets every result (a new stream). */
   reset(): void;
 }
+
+export interface RendererOptions {
+  /**
+   * Multisampled (4× MSAA) context; default: on, off when WebGL renders in software (SwiftShader,
+   * llvmpipe), where MSAA more than doubles the time of a frame. Ignored when the canvas already has
+   * a WebGL2 context (that one is used as it is).
+   */
+  antialias?: boolean;
+  /** Other attributes of the WebGL2 context made here (antialias is the option above). */
+  contextAttributes?: WebGLContextAttributes;
+  /** Joints and bones drawn over the mesh (true). */
+  showJoints?: boolean;
+}
+
+/**
+ * The WebGL2 renderer (the wasm Renderer: hand meshes skinned and shape-flowed on the GPU) of a
+ * HandFlow, at absolute times: draw(t) shows the flow at t (its wasm flow at t − timeOffset).
+ */
+export class HandRenderer {
+  private constructor();
+  readonly canvas: HTMLCanvasElement;
+  readonly context: WebGL2RenderingContext;
+  /** Whether the context is multisampled. */
+  readonly antialias: boolean;
+  /** A flow is shown (setFlow(flow), not null). */
+  readonly hasFlow: boolean;
+  /** The shown flow's timeOffset (0 without one). */
+  readonly timeOffset: number;
+  /**
+   * Shows a flow, or nothing (null). The renderer keeps its own copy (and the timeOffset): the
+   * HandFlow may be freed right after. A flow the renderer refuses throws; the previous one stays.
+   */
+  setFlow(flow: HandFlow | null): void;
+  /** Clears and draws the hands present at absolute time t; returns how many (0 outside the flow, or without one). */
+  draw(t: number): number;
+  /** Orbit camera: yaw, pitch (radians), distance (metres); leaves the camera overlay. */
+  setView(yaw: number, pitch: number, distance: number): void;
+  /** Draw through the tracker's camera (horizontal field of view, degrees; 60) on a transparent background, over the video. */
+  setCameraOverlay(hfovDeg?: number): void;
+  showJoints: boolean;
+  /** Albedo texture: 4 × width × height bytes, rows top first (glTF UVs); throws keeping the old one if refused. */
+  setTexture(width: number, height: number, rgba: Uint8Array | Uint8ClampedArray): void;
+  setTextureEnabled(on: boolean): void;
+  readonly textureEnabled: boolean;
+  /** [width, height] of the texture set, or null. */
+  readonly textureSize: [number, number] | null;
+  /** The largest side setTexture() takes. */
+  readonly maxTextureSize: number;
+  /** Column-major 4×4: clip = M · (x, y, z, 1). */
+  viewProjection(): Float32Array;
+  /** The GPU path's 3·V vertex positions of a track at absolute time t (transform feedback); null when absent. */
+  capturePositions(t: number, track?: Track): Float32Array | null;
+  /** Frees the wasm renderer; the canvas and its context stay. */
+  free(): void;
+}
+
+/**
+ * A WebGL2 renderer on a canvas; either wasm build (needs init()). Throws a TypeError for a
+ * non-canvas, an Error when the canvas gives no WebGL2 context.
+ */
+export function createRenderer(canvas: HTMLCanvasElement, options?: RendererOptions): HandRenderer;

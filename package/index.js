@@ -1,11 +1,12 @@
 // fourier-hand-flow: continuous 4D hands for the web (FourierHandFlow in Rust/wasm).
 //
-//   import { init, createTracker, fit, createStream, fromMediaPipe, template } from 'fourier-hand-flow';
+//   import { init, createTracker, fit, createStream, fromMediaPipe, template, createRenderer } from 'fourier-hand-flow';
 //   await init();                                    // picks the SIMD or the plain wasm build
 //   const tracker = await createTracker({ model: 'lite' });
 //   const frame = await tracker.process(video);      // {time, hands: [{handedness, score, joints, ...}]}
 //   const flow = await fit(frames, { method: 'learned' });
 //   flow.positions(t, 'right');                      // Float32Array(3·V), or null when absent at t
+//   const renderer = createRenderer(canvas);         // WebGL2: renderer.setFlow(flow); renderer.draw(t)
 //
 // Everything the package needs ships in it: two wasm builds (wasm/simd: everything, built with
 // SIMD; wasm/core: without SIMD and therefore without Ψ and the learned networks, see below), the
@@ -24,17 +25,19 @@
 //   template.js    template(): the canonical hand mesh
 //   frames.js      per-frame hands: validation, the fit's input document (internal)
 //   handflow.js    HandFlow: sampling a fitted flow at any time t
-//   fit.js         fit(), loadFlowModels()
+//   fit.js         fit(), fitSync(), loadFlowModels()
 //   mediapipe.js   fromMediaPipe()
 //   tracker.js     createTracker(): Ψ, in a worker (worker.js) or inline
 //   stream.js      createStream(), HandStream
 //   clock.js       DisplayClock: the capture time to draw on each animation frame while live
+//   renderer.js    createRenderer(), HandRenderer: the WebGL2 renderer of a HandFlow, at absolute times
 //   shared.js      helpers the worker shares (no bare imports: a module worker has no import map)
 export { wasm, JOINT_COUNT, BONE_COUNT, MAX_LEAD, modelUrl, loadModel, init } from './core.js';
 export { template } from './template.js';
 export { HandFlow } from './handflow.js';
-export { fit, loadFlowModels } from './fit.js';
+export { fit, fitSync, loadFlowModels } from './fit.js';
 export { fromMediaPipe } from './mediapipe.js';
 export { createTracker } from './tracker.js';
 export { createStream, HandStream } from './stream.js';
 export { DisplayClock } from './clock.js';
+export { createRenderer, HandRenderer } from './renderer.js';

@@ -1,7 +1,7 @@
 // fourier-hand-flow: createTracker() — Ψ (MediaPipe's palm + landmark models in tract/wasm) on
 // frames from videos, images, canvases, VideoFrames or RGBA bytes; in a module worker (worker.js)
 // in browsers, on the calling thread in Node.
-import { isNode, loadBytes, modelUrl, needsFull, toUrl, wasm, wasmModule, wasmSource } from './core.js';
+import { isNode, loadBytes, modelUrl, needsFull, progressParts, toUrl, wasm, wasmModule, wasmSource } from './core.js';
 import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
 function sourceSize(src) {
@@ -31,6 +31,11 @@ function checkRgba(src) {
   return data instanceof Uint8Array || data instanceof Uint8ClampedArray ? data : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
 }
 
+function sizeFor(width, height, opts) {
+  if (!(Number.isFinite(width) && width > 0 && Number.isFinite(height) && height > 0)) throw new RangeError(`tracker.sizeFor: a frame size must be positive, got ${width} × ${height}`);
+  return scaledSize(width, height, opts.maxSide);
+}
+
 class Tracker {
   #tracker;
   #opts;
@@ -42,6 +47,10 @@ class Tracker {
   }
   get inWorker() { return false; }
   get options() { return this.#opts; }
+  /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide. */
+  sizeFor(width, height) { return sizeFor(width, height, this.#opts); }
+  /** null, or the Error every call now rejects with (the wasm trapped in a call): close it, create another. */
+  get crashed() { return this.#crashed; }
 
   async process(source, { time } = {}) {
     return this.processSync(source, { time });
@@ -114,8 +123,12 @@ class WorkerTracker {
   }
   get inWorker() { return true; }
   get options() { return this.#opts; }
+  /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide. */
+  sizeFor(width, height) { return sizeFor(width, height, this.#opts); }
   /** Frames sent and not answered yet. */
   get pending() { return this.#rpc.pending; }
+  /** null, or the Error every call now rejects with (the worker's wasm trapped, or the worker failed). */
+  get crashed() { return this.#rpc.failed; }
 
   call(msg, transfer = []) {
     return this.#rpc.call(msg, transfer);
@@ -135,8 +148,8 @@ class WorkerTracker {
     return this.call({ type: 'frame', time: t, bitmap }, [bitmap]);
   }
 
-  reset() {
-    return this.call({ type: 'reset' });
+  async reset() {
+    await this.call({ type: 'reset' });
   }
 
   close() {
@@ -147,32 +160,48 @@ class WorkerTracker {
 /**
  * The per-frame hand estimator Ψ (MediaPipe's palm + landmark models in wasm). `model`: "full"
  * (default) or "lite"; `mirrored`: the frames are a selfie view; `maxHands` (2); `staticMode`:
- * detect palms on every frame (photos); `maxSide`: frames are scaled down to this longest side
+ * detect palms on every frame (photos); `redetectEvery`: while tracking, look for more palms on
+ * every n-th frame only (1..30, 4); `maxSide`: frames are scaled down to this longest side
  * (1280); `worker`: run in a module worker (default in browsers; Node has none); `models`:
- * {palm, landmark} sources instead of the package's. Resolves once the models are loaded.
+ * {palm, landmark} sources instead of the package's; `onProgress({loaded, total, fraction,
+ * what})`: called as the two models download, the bytes of both together (total 0 when a size
+ * is not known; the last call has loaded === total when it is) — with a worker the models are
+ * then downloaded here and their bytes posted to it (without, the worker fetches them from their
+ * URLs). Resolves once the models are loaded.
  */
 export async function createTracker(options = {}) {
   needsFull('createTracker');
   const opts = trackerOptions(options);
+  const progress = progressParts(options.onProgress, ['palm model', 'landmark model'], 'createTracker');
   const useWorker = (options.worker ?? true) && !isNode && typeof Worker !== 'undefined' && typeof OffscreenCanvas !== 'undefined';
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   if (!useWorker) {
-    const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model'), loadBytes(landmarkSrc, 'landmark model')]);
+    const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model', progress[0]), loadBytes(landmarkSrc, 'landmark model', progress[1])]);
     return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery), opts);
   }
-  // URLs go to the worker (it fetches the models itself); bytes and Responses are read here
-  const asMessage = async (src, what) => (src instanceof URL || typeof src === 'string' ? toUrl(src).href : loadBytes(src, what));
-  const base = { type: 'init', palm: await asMessage(palmSrc, 'palm model'), landmark: await asMessage(landmarkSrc, 'landmark model'), options: opts };
+  // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
+  // Responses are read here. What was downloaded here is transferred (the caller's bytes are copied).
+  const transfer = [];
+  const isUrl = (src) => src instanceof URL || typeof src === 'string';
+  const asMessage = async (src, what, onProgress) => {
+    if (isUrl(src) && !onProgress) return toUrl(src).href;
+    const bytes = await loadBytes(src, what, onProgress);
+    if ((isUrl(src) || (typeof Response !== 'undefined' && src instanceof Response)) && !transfer.includes(bytes.buffer)) transfer.push(bytes.buffer);
+    return bytes;
+  };
+  const [palm, landmark] = await Promise.all([asMessage(palmSrc, 'palm model', progress[0]), asMessage(landmarkSrc, 'landmark model', progress[1])]);
+  const base = { type: 'init', palm, landmark, options: opts };
   const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
   const tracker = new WorkerTracker(worker, opts);
   try {
     try {
-      await tracker.call({ ...base, module: wasmModule });
+      await tracker.call({ ...base, module: wasmModule }, transfer);
     } catch (e) {
-      // a browser that cannot post a WebAssembly.Module compiles the build itself
+      // a browser that cannot post a WebAssembly.Module compiles the build itself (nothing was
+      // sent, so nothing was transferred)
       if (!(e instanceof DOMException) || !wasmSource) throw e;
-      await tracker.call({ ...base, wasm: wasmSource });
+      await tracker.call({ ...base, wasm: wasmSource }, transfer);
     }
   } catch (e) {
     tracker.close();

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Builds the wasm core and its JS bindings into www/pkg/ (wasm-bindgen --target web), and copies
-# the ONNX models of the hand estimator Ψ (models/psi/*.onnx) and the joint and shape flow networks
-# into www/pkg/models/ so the page fetches them package-relatively, and the npm package's Ψ worker
-# (package/worker.js, shared.js, clock.js) into www/pkg/.
+# Builds the demo's copy of the npm package into www/pkg/: the package's modules (package/*.js,
+# index.d.ts) around the SIMD build of the wasm core (wasm/simd/, wasm-bindgen --target web), the
+# ONNX models of the hand estimator Ψ (models/psi/*.onnx) and of the joint and shape flow networks
+# (models/), and wasm-feature-detect (vendor/, with its licence: the page's import map points the
+# package's one bare import there). The same layout as pkg/ (scripts/build-package.sh) less the
+# non-SIMD core build, which cannot run Ψ and so cannot run the demo: the demo imports the package
+# (www/index.html's import map) and nothing else of the wasm.
 #   WASM_PROFILE=<cargo profile>  overrides the profile (default: wasm-dev if Cargo.toml has it,
 #                                 else release)
 set -euo pipefail
@@ -24,14 +27,14 @@ echo "[build-wasm] cargo build --lib --target wasm32-unknown-unknown --profile $
 RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock \
   cargo build --lib --target wasm32-unknown-unknown --profile "$profile" -p fourier-hand-flow
 
-echo "[build-wasm] wasm-bindgen --target web ${WASM_PROFILE:+(profile $profile) }--out-dir www/pkg $wasm"
+echo "[build-wasm] wasm-bindgen --target web ${WASM_PROFILE:+(profile $profile) }--out-dir www/pkg/wasm/simd $wasm"
 tmp="$(mktemp -d www/.pkg.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 # the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
 # debug information only: panics keep their messages) and the producers section
 strip=()
 [ "$profile" = wasm ] && strip=(--remove-name-section --remove-producers-section)
-wasm-bindgen --target web "${strip[@]}" --out-dir "$tmp" "$wasm"
+wasm-bindgen --target web "${strip[@]}" --out-dir "$tmp/wasm/simd" "$wasm"
 mkdir -p "$tmp/models"
 for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
   if [ ! -f "models/psi/$m.onnx" ]; then
@@ -49,14 +52,18 @@ for m in joint_flow shape_flow; do
   fi
   cp "models/$m/$m.onnx" "$tmp/models/"
 done
-# the npm package's inference worker and its helpers, so the demo runs Ψ in the same worker: one
-# source (package/); only the worker's import of the SIMD bindings moves to where www/pkg has them
-sed 's#\./wasm/simd/fourier_hand_flow\.js#./fourier_hand_flow.js#' package/worker.js > "$tmp/worker.js"
-grep -q "from './fourier_hand_flow.js'" "$tmp/worker.js" || { echo "[build-wasm] package/worker.js no longer imports ./wasm/simd/fourier_hand_flow.js" >&2; exit 1; }
-cp package/shared.js package/clock.js "$tmp/"
-chmod 755 "$tmp/models"
+# the package's modules: one source (package/), the same files as pkg/
+cp package/*.js package/index.d.ts "$tmp/"
+# the package's one dependency, for the page's import map (npm ci installed it)
+wfd=node_modules/wasm-feature-detect
+if [ ! -f "$wfd/dist/esm/index.js" ]; then
+  echo "[build-wasm] $wfd is missing: run npm ci first" >&2
+  exit 1
+fi
+mkdir -p "$tmp/vendor/wasm-feature-detect"
+cp "$wfd/dist/esm/index.js" "$wfd/LICENSE" "$wfd/package.json" "$tmp/vendor/wasm-feature-detect/"
+chmod -R a+rX "$tmp"
 rm -rf www/pkg
-chmod 755 "$tmp"
 mv "$tmp" www/pkg
 trap - EXIT
-echo "[build-wasm] wrote www/pkg ($(du -h www/pkg/fourier_hand_flow_bg.wasm | cut -f1) wasm, $(du -sh www/pkg/models | cut -f1) models)"
+echo "[build-wasm] wrote www/pkg ($(du -h www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | cut -f1) wasm, $(du -sh www/pkg/models | cut -f1) models)"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need, idempotently: the wasm32 rust target,
 # wasm-bindgen-cli (pinned to the crate's wasm-bindgen), Debian chromium and ffmpeg, and npm packages.
-#   --wasm   only what building the wasm needs (the rust target and wasm-bindgen-cli)
+#   --wasm   only what building the wasm needs (the rust target, wasm-bindgen-cli, and the npm
+#            packages: www/pkg vendors wasm-feature-detect)
 set -euo pipefail
 only_wasm=false
 [ "${1:-}" = "--wasm" ] && only_wasm=true
@@ -44,6 +45,16 @@ else
   flock /tmp/cargo.lock cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION" --force
 fi
 
+if [ -d node_modules/playwright-core ] && [ -d node_modules/wasm-feature-detect ]; then
+  echo "[setup] node_modules (playwright-core, wasm-feature-detect): present"
+elif [ -f package-lock.json ]; then
+  echo "[setup] npm ci"
+  npm ci --no-audit --no-fund
+else
+  echo "[setup] npm install"
+  npm install --no-audit --no-fund
+fi
+
 if $only_wasm; then
   echo "[setup] wasm tools ready"
   exit 0
@@ -65,16 +76,6 @@ else
   echo "[setup] apt-get install -y ffmpeg"
   as_root apt-get update
   as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y ffmpeg
-fi
-
-if [ -d node_modules/playwright-core ] && [ -d node_modules/wasm-feature-detect ]; then
-  echo "[setup] node_modules (playwright-core, wasm-feature-detect): present"
-elif [ -f package-lock.json ]; then
-  echo "[setup] npm ci"
-  npm ci --no-audit --no-fund
-else
-  echo "[setup] npm install"
-  npm install --no-audit --no-fund
 fi
 
 echo "[setup] tools ready"

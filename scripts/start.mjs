@@ -1,5 +1,6 @@
-// npm start: builds the wasm core (and copies the Ψ models) if www/pkg is missing or older than
-// the crate sources or the models, makes the sample clip if it is missing, then serves www/ on
+// npm start: builds the demo's copy of the package (www/pkg: package/*.js, the SIMD wasm core, the
+// models) if it is missing or older than the crate sources, the package's modules or the models,
+// makes the sample clip if it is missing, then serves www/ on
 // 127.0.0.1:$PORT (default 8080).
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -8,8 +9,8 @@ import { fileURLToPath } from 'node:url';
 import { serve } from './serve.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
-const wasm = path.join(repo, 'www/pkg/fourier_hand_flow_bg.wasm');
-const glue = path.join(repo, 'www/pkg/fourier_hand_flow.js');
+const wasm = path.join(repo, 'www/pkg/wasm/simd/fourier_hand_flow_bg.wasm');
+const glue = path.join(repo, 'www/pkg/index.js');
 const sample = path.join(repo, 'www/sample/joints.json');
 
 /** Newest modification time (ms) of the files under the given paths. */
@@ -45,7 +46,7 @@ function run(cmd, args) {
 }
 
 const models = path.join(repo, 'www/pkg/models/hand_landmark_lite.onnx'); // copied by build-wasm.sh
-const sources = newest(['crate/src', 'crate/Cargo.toml', 'crate/build.rs', 'Cargo.toml', 'Cargo.lock', 'models/template', 'models/psi']);
+const sources = newest(['crate/src', 'crate/Cargo.toml', 'crate/build.rs', 'Cargo.toml', 'Cargo.lock', 'models/template', 'models/psi', 'models/joint_flow/joint_flow.onnx', 'models/shape_flow/shape_flow.onnx', 'package']);
 const built = fs.existsSync(wasm) && fs.existsSync(glue) && fs.existsSync(models) ? fs.statSync(wasm).mtimeMs : 0;
 if (!built || built < sources.time) {
   console.log(

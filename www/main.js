@@ -1,12 +1,12 @@
-// Fourier Hand Flow demo: loads the wasm core, fits per-frame joints into a HandFlow and plays it
+// Fourier Hand Flow demo, a client of the npm package (www/pkg through the import map): loads the wasm core, fits per-frame joints into a HandFlow and plays it
 // with the WebGL2 renderer. Sources: the bundled synthetic clip (or a joints JSON you open), the
 // webcam (the hand estimator Ψ on every frame, the last ~2 s refitted live and drawn over the
 // video) and uploads (a video decoded frame by frame, or a set of photos, tracked, fitted, played
 // back over the video and in the free 3D view). Texture transfer: a texture on the template's UVs
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging (src/hooks.js). This file boots the page; the
-// modules under src/ hold the rest (src/core.js is the one that imports the wasm core).
-import { init, pkgUrl } from './src/core.js';
+// modules under src/ hold the rest (src/core.js is the one that imports the npm package, www/pkg).
+import { init } from './src/core.js';
 import { DEFAULT_TEXTURE, state, ui } from './src/state.js';
 import { fetchOk, fetchWithProgress, messageOf, nextFrame, notify, progress, setState, showError } from './src/status.js';
 import { fitJointsDoc } from './src/methods.js';
@@ -23,10 +23,12 @@ async function main() {
   installHooks();
 
   progress('Loading the wasm core…', 0);
-  const wasmBytes = await fetchWithProgress(pkgUrl('fourier_hand_flow_bg.wasm'), (f) =>
-    progress(`Loading the wasm core… ${Math.round(f * 100)}%`, 0.6 * f),
-  );
-  await init({ module_or_path: wasmBytes });
+  // the package's SIMD build (the demo runs Ψ, which needs it; www/pkg has no other)
+  try {
+    await init({ simd: true, onProgress: ({ fraction }) => progress(`Loading the wasm core… ${Math.round(fraction * 100)}%`, 0.6 * fraction) });
+  } catch (e) {
+    throw new Error(`the wasm core could not be loaded (this demo needs WebAssembly SIMD: Chrome 91, Firefox 89, Safari 16.4 or newer): ${messageOf(e)}`, { cause: e });
+  }
 
   progress('Loading the sample clip…', 0.6);
   const jointsBytes = await fetchWithProgress('sample/joints.json', (f) =>

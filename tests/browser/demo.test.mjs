@@ -230,7 +230,7 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
   const r = await page.evaluate(() => {
     const { wasm, HandFlow, renderer, flow } = window.__fhf;
     const V = wasm.templateVertexCount();
-    const doc = JSON.parse(flow.toJson());
+    const doc = JSON.parse(JSON.stringify(flow));
     const per = 2 * doc.harmonics + 1;
     let seed = 12345;
     const rand = () => {
@@ -246,7 +246,7 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
         }
       }
     }
-    const shaped = HandFlow.fromJson(JSON.stringify(doc));
+    const shaped = HandFlow.fromJSON(JSON.stringify(doc));
     // the most harmonics a flow may have (16: the widest shape-flow texture, every loop iteration
     // of the shader): the joints' series padded with zero harmonics, random vertex coefficients
     const N = doc.harmonics;
@@ -267,7 +267,7 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
         windows: seg.windows.map((w) => ({ ...w, joints: pad(w.joints, 63), vertices: Array.from({ length: V * 3 * (2 * M + 1) }, () => (2 * rand() - 1) * 1e-3) })),
       })),
     }));
-    const widest = HandFlow.fromJson(JSON.stringify(wide));
+    const widest = HandFlow.fromJSON(JSON.stringify(wide));
     const compare = (f, label) => {
       renderer.setFlow(f);
       let max = 0;
@@ -278,11 +278,11 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
       const ts = [a, a + 0.013, ...Array.from({ length: 9 }, (_, i) => a + ((b - a) * (i + 0.5)) / 9 + 0.0071 * i), b];
       for (const t of ts) {
         for (let track = 0; track < f.trackCount; track++) {
-          const cpu = f.meshPositions(t, track);
-          if (cpu.length === 0) continue;
+          const cpu = f.positions(t, track);
+          if (!cpu) continue;
           const gpu = renderer.capturePositions(t, track);
           if (gpu.length !== cpu.length) throw new Error(`${label}: GPU gave ${gpu.length} floats, CPU ${cpu.length} (t ${t}, track ${track})`);
-          const plain = flow.meshPositions(t, track);
+          const plain = flow.positions(t, track);
           for (let i = 0; i < cpu.length; i++) {
             if (!Number.isFinite(gpu[i])) throw new Error(`${label}: non-finite GPU position at t ${t}, track ${track}`);
             max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
@@ -323,7 +323,7 @@ test('GPU vertex positions match the CPU mesh, with shape-flow coefficients', { 
     const { renderer, flow } = window.__fhf;
     const t = (flow.startTime + flow.endTime) / 2;
     const gpu = renderer.capturePositions(t, 0);
-    const cpu = flow.meshPositions(t, 0);
+    const cpu = flow.positions(t, 0);
     let max = 0;
     for (let i = 0; i < cpu.length; i++) max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
     return max;
@@ -344,13 +344,13 @@ test('the renderer allocates shape-flow textures only for tracks with shape flow
       return real.call(this, target, levels, format, w, h);
     };
     try {
-      const doc = JSON.parse(flow.toJson());
+      const doc = JSON.parse(JSON.stringify(flow));
       const V = wasm.templateVertexCount();
       const per = 2 * doc.harmonics + 1;
       // shape flow on track 1 only
       const one = structuredClone(doc);
       for (const seg of one.tracks[1].segments) for (const w of seg.windows) w.vertices = new Array(V * 3 * per).fill(1e-4);
-      const shaped = HandFlow.fromJson(JSON.stringify(one));
+      const shaped = HandFlow.fromJSON(JSON.stringify(one));
       made.length = 0;
       renderer.setFlow(flow);
       const plain = made.length;
@@ -361,7 +361,7 @@ test('the renderer allocates shape-flow textures only for tracks with shape flow
       const bad = structuredClone(doc);
       bad.tracks[0].segments[0].windows[0].vertices = new Array(3 * per * 7).fill(0);
       let refused = null;
-      const badFlow = HandFlow.fromJson(JSON.stringify(bad));
+      const badFlow = HandFlow.fromJSON(JSON.stringify(bad));
       try {
         renderer.setFlow(badFlow);
       } catch (e) {
@@ -371,7 +371,7 @@ test('the renderer allocates shape-flow textures only for tracks with shape flow
       }
       const t = (shaped.startTime + shaped.endTime) / 2;
       const gpu = renderer.capturePositions(t, 1);
-      const cpu = shaped.meshPositions(t, 1);
+      const cpu = shaped.positions(t, 1);
       let max = 0;
       for (let i = 0; i < cpu.length; i++) max = Math.max(max, Math.abs(gpu[i] - cpu[i]));
       const error = renderer.draw(t) >= 0 ? document.getElementById('view').getContext('webgl2').getError() : -1;

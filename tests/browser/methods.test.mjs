@@ -48,7 +48,7 @@ test('the method switch refits the sample: raw, LPF, learned, full', { timeout: 
   const jointsAt = (tt) =>
     page.evaluate((x) => {
       const f = window.__fhf.flow;
-      return Array.from({ length: f.trackCount }, (_, i) => ({ side: f.trackHandedness(i), joints: Array.from(f.jointPositions(x, i)) }));
+      return Array.from({ length: f.trackCount }, (_, i) => ({ side: f.handedness(i), joints: Array.from(f.joints(x, i)) }));
     }, tt);
   const lpf = await jointsAt(t);
 
@@ -77,7 +77,7 @@ test('the method switch refits the sample: raw, LPF, learned, full', { timeout: 
 
   if (hasShape) {
     await choose('full');
-    assert.equal(await page.evaluate(() => window.__fhf.flow.hasShapeFlow()), true);
+    assert.equal(await page.evaluate(() => window.__fhf.flow.hasShapeFlow), true);
     assert.equal(await page.evaluate(() => window.__fhf.pixelStats().hands), 2);
     assert.deepEqual(problems, []);
   } else {
@@ -107,7 +107,7 @@ test('the method applies to uploads: a photo fitted with learned, then raw', { t
   const r = await page.evaluate(() => {
     const f = window.__fhf.flow;
     const detected = window.__fhf.upload.result.hands[0][0].joints.flat();
-    const j = Array.from(f.jointPositions(0.5, 0));
+    const j = Array.from(f.joints(0.5, 0));
     return { method: f.method, err: Math.max(...j.map((v, i) => Math.abs(v - detected[i]))), overlay: window.__fhf.overlayStats().hands };
   });
   assert.equal(r.method, 'raw');

@@ -75,7 +75,7 @@ test('the plot draws the raw joints and the smoother flow of the index fingertip
   assert.equal(series.axis, 'y');
   assert.ok(Math.abs(series.rate - 120) < 1e-6, `flow sampled at ${series.rate} Hz`);
   assert.deepEqual(series.window, [t - 2.5, t + 0.5]);
-  const handedness = await page.evaluate(() => window.__fhf.flow.trackHandedness(0));
+  const handedness = await page.evaluate(() => window.__fhf.flow.handedness(0));
   assert.equal(series.handedness, handedness);
   // the raw series is the sample's per-frame joints
   assert.ok(series.raw.t.length >= 85 && series.raw.t.length <= 95, `${series.raw.t.length} raw frames in 3 s at 30 fps`);
@@ -87,7 +87,7 @@ test('the plot draws the raw joints and the smoother flow of the index fingertip
   // the flow series is HandFlow.jointPositions at 1/120 s
   assert.ok(series.flow.t.length >= 355 && series.flow.t.length <= 361, `${series.flow.t.length} flow samples`);
   const check = await page.evaluate(
-    ([tt, want]) => window.__fhf.flow.jointPositions(tt, 0)[3 * 8 + 1] - want,
+    ([tt, want]) => window.__fhf.flow.joints(tt, 0)[3 * 8 + 1] - want,
     [series.flow.t[100], series.flow.v[100]],
   );
   assert.ok(Math.abs(check) < 1e-6, `flow sample = jointPositions (Δ ${check})`);
@@ -154,7 +154,7 @@ test('on the webcam the plot shows Ψ\'s joints and the live flow', { timeout: 2
         const check = () => {
           const s = f.plotSeries();
           if (!f.live.flowOk || s.t !== f.live.t) return requestAnimationFrame(check);
-          const side = f.flow.trackHandedness(0);
+          const side = f.flow.handedness(0);
           const want = f.live.buffer.map((b) => b.hands.filter((h) => h.handedness === side).sort((x, y) => y.score - x.score)[0]?.joints[8][1] ?? null);
           resolve({ series: s, stats: f.plotStats(), want, fps: f.live.fps, side });
         };

@@ -90,7 +90,7 @@ function overlayVsCpuMesh() {
   let x1 = -Infinity;
   let y1 = -Infinity;
   for (let track = 0; track < f.flow.trackCount; track++) {
-    const m = f.flow.meshPositions(t, track);
+    const m = f.flow.positions(t, track) ?? [];
     for (let i = 0; i < m.length; i += 3) {
       const u = Math.max(0, Math.min(w, (focal * m[i]) / m[i + 2] + w / 2));
       const v = Math.max(0, Math.min(h, (focal * m[i + 1]) / m[i + 2] + h / 2));
@@ -435,7 +435,7 @@ test('upload photos: each tracked in static mode, shown for 1 s each; no hands â
     const got = await page.evaluate(() => {
       const f = window.__fhf;
       const hand = f.upload.result.hands[f.frameIndex(f.state.t)][0];
-      const j = f.flow.jointPositions(f.state.t, f.flow.trackHandedness(0) === hand.handedness ? 0 : 1);
+      const j = f.flow.joints(f.state.t, f.flow.handedness(0) === hand.handedness ? 0 : 1);
       let err = 0;
       hand.joints.forEach((p, k) => (err = Math.max(err, Math.hypot(p[0] - j[3 * k], p[1] - j[3 * k + 1], p[2] - j[3 * k + 2]))));
       return { index: f.frameIndex(f.state.t), err };

@@ -88,9 +88,9 @@ const HELPERS = `(() => {
     const hands = [];
     for (let track = 0; track < flow.trackCount; track++) {
       const pos = renderer.capturePositions(window.__fhf.state.t, track);
-      if (!pos.length) continue;
+      if (!pos) continue;
       const screen = Array.from({ length: pos.length / 3 }, (_, v) => project([pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]]));
-      hands.push({ track, pos, screen, nrm: flow.meshNormals(window.__fhf.state.t, track), tris: wasm.templateTriangles(flow.trackHandedness(track)) });
+      hands.push({ track, pos, screen, nrm: flow.normals(window.__fhf.state.t, track), tris: wasm.templateTriangles(flow.handedness(track)) });
     }
     // depth buffer (nearest surface's camera depth per pixel centre), 1/depth interpolated on screen
     const zbuf = new Float32Array(w * h).fill(Infinity);
@@ -185,7 +185,7 @@ test('the UV checker paints both hands, and each vertex keeps its UV colour over
     const { texture, renderer } = window.__fhf;
     return {
       name: texture?.name,
-      size: Array.from(renderer.textureSize()),
+      size: Array.from(renderer.textureSize),
       max: renderer.maxTextureSize,
       enabled: renderer.textureEnabled,
       checked: document.getElementById('texture').checked,
@@ -269,7 +269,7 @@ test('the texture toggle persists across sources and applies to the overlay rend
   const before = await page.evaluate((t) => window.__tex.hues(t), t1);
   await chooseSource('Upload');
   await page.waitForFunction(() => document.body.dataset.source === 'upload' && window.__fhf.overlay);
-  const overlay = await page.evaluate(() => ({ enabled: window.__fhf.overlay.textureEnabled, size: Array.from(window.__fhf.overlay.textureSize()) }));
+  const overlay = await page.evaluate(() => ({ enabled: window.__fhf.overlay.textureEnabled, size: Array.from(window.__fhf.overlay.textureSize) }));
   assert.deepEqual(overlay, { enabled: true, size: [512, 512] }, 'the video overlay renderer has the texture on');
   await chooseSource('Sample');
   await page.waitForFunction(() => document.body.dataset.source === 'sample' && window.__fhf.flow);
@@ -294,7 +294,7 @@ test('a user image becomes the texture; bad images and sizes are refused and the
   await page.setInputFiles('#texture-file', { name: 'halves.png', mimeType: 'image/png', buffer: encodePng(w, w, rgba) });
   await page.waitForFunction(() => window.__fhf.texture?.name === 'halves.png');
   assert.equal(await page.isChecked('#texture'), true, 'loading a texture switches it on');
-  const halves = await page.evaluate((t) => ({ ...window.__tex.hues(t), size: Array.from(window.__fhf.renderer.textureSize()) }), t1);
+  const halves = await page.evaluate((t) => ({ ...window.__tex.hues(t), size: Array.from(window.__fhf.renderer.textureSize) }), t1);
   assert.deepEqual(halves.size, [16, 16]);
   const redBlue = halves.bins[0] + halves.bins[5]; // ~0° and ~225–240°
   console.log(`# halves.png: hue bins [${halves.bins}]`);
@@ -331,7 +331,7 @@ test('a user image becomes the texture; bad images and sizes are refused and the
       length: msg(() => r.setTexture(2, 2, new Uint8Array(15))),
       large: msg(() => r.setTexture(max + 1, 1, new Uint8Array((max + 1) * 4))),
       clamped: msg(() => r.setTexture(1, 1, new Uint8ClampedArray([10, 20, 30, 255]))),
-      size: Array.from(r.textureSize()),
+      size: Array.from(r.textureSize),
       max,
     };
   });

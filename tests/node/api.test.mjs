@@ -8,7 +8,7 @@ import { fileURLToPath } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
-const wasm = await import(path.join(pkg, 'fourier_hand_flow.js'));
+const wasm = await import(path.join(pkg, 'wasm/simd/fourier_hand_flow.js'));
 const { initSync, HandFlow, templateVertexCount } = wasm;
 
 const sampleText = fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8');
@@ -17,7 +17,7 @@ const NUM_JOINTS = 21;
 let flow;
 
 before(() => {
-  initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  initSync({ module: fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
   flow = HandFlow.fitJoints(sampleText);
 });
 

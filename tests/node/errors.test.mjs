@@ -13,7 +13,7 @@ import { fileURLToPath } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
-const wasm = await import(path.join(pkg, 'fourier_hand_flow.js'));
+const wasm = await import(path.join(pkg, 'wasm/simd/fourier_hand_flow.js'));
 const { initSync, HandTracker, HandFlow, HandTemplate, JointFlow, ShapeFlow } = wasm;
 
 const read = (p) => new Uint8Array(fs.readFileSync(path.join(repo, p)));
@@ -56,7 +56,7 @@ const messages = [];
 const note = (what, msg) => messages.push(`${what}: ${msg.slice(0, 150)}`);
 
 before(() => {
-  exports = initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  exports = initSync({ module: fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
   photo = decodeRgba(path.join(repo, 'tests/data/photos/halfcurl.jpg'));
   flow = keep(HandFlow.fitJoints(sampleText));
   tracker = keep(new HandTracker(psiModel('palm_detection_lite'), psiModel('hand_landmark_lite'), true));

@@ -10,12 +10,12 @@ import { fileURLToPath } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
-const { initSync, HandFlow, JointFlow, ShapeFlow, templateVertexCount } = await import(path.join(pkg, 'fourier_hand_flow.js'));
+const { initSync, HandFlow, JointFlow, ShapeFlow, templateVertexCount } = await import(path.join(pkg, 'wasm/simd/fourier_hand_flow.js'));
 const clip = fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8');
 let jf, sf, learned, full;
 
 before(() => {
-  initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  initSync({ module: fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
   jf = new JointFlow(fs.readFileSync(path.join(pkg, 'models/joint_flow.onnx')));
   sf = new ShapeFlow(fs.readFileSync(path.join(pkg, 'models/shape_flow.onnx')));
   learned = HandFlow.fitLearned(clip, jf);

@@ -27,7 +27,7 @@ import { fileURLToPath, pathToFileURL } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
-const { initSync, HandTracker, HandFlow } = await import(path.join(pkg, 'fourier_hand_flow.js'));
+const { initSync, HandTracker, HandFlow } = await import(path.join(pkg, 'wasm/simd/fourier_hand_flow.js'));
 
 const FRAMES = Number(process.env.FHF_SOAK_FRAMES ?? 10_000);
 const PUSHES = Number(process.env.FHF_SOAK_PUSHES ?? Math.max(100, Math.round(FRAMES / 40)));
@@ -51,7 +51,7 @@ function decodeRgba(file) {
 
 test(`soak: ${FRAMES} frames through HandTracker keep wasm and JS memory flat`, { timeout: 3_600_000 }, () => {
   assert.ok(Number.isInteger(FRAMES) && FRAMES >= 50, `FHF_SOAK_FRAMES=${process.env.FHF_SOAK_FRAMES} (at least 50)`);
-  const { memory } = initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  const { memory } = initSync({ module: fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
   const photos = ['halfcurl', 'fullcurl', 'nocurl', 'handSrc'].map((n) => decodeRgba(path.join(repo, `tests/data/photos/${n}.jpg`)));
   const { width: W, height: H } = photos[0];
   const empty = { width: W, height: H, rgba: new Uint8Array(W * H * 4).fill(128) };

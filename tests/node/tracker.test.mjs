@@ -11,7 +11,7 @@ import { fileURLToPath } from 'node:url';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
-const wasm = await import(path.join(pkg, 'fourier_hand_flow.js'));
+const wasm = await import(path.join(pkg, 'wasm/simd/fourier_hand_flow.js'));
 const { initSync, HandTracker, HandFlow } = wasm;
 
 const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
@@ -36,7 +36,7 @@ function tracker(variant, ...opts) {
 }
 
 before(() => {
-  initSync({ module: fs.readFileSync(path.join(pkg, 'fourier_hand_flow_bg.wasm')) });
+  initSync({ module: fs.readFileSync(path.join(pkg, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
   photo = decodeRgba(PHOTO);
 });
 

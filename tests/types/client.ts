@@ -3,10 +3,12 @@
 // and cover what the demo and the README examples use. Never run; type-checked only.
 import {
   BONE_COUNT,
+  createRenderer,
   createStream,
   createTracker,
   DisplayClock,
   fit,
+  fitSync,
   fromMediaPipe,
   HandFlow,
   init,
@@ -18,20 +20,30 @@ import {
   template,
   wasm,
 } from '../../pkg/index.js';
-import type { Frame, HandStream, InitInfo, Mesh, TrackedFrame, Tracker } from '../../pkg/index.js';
+import type { Frame, HandRenderer, HandStream, InitInfo, Mesh, Progress, ProgressCallback, RendererOptions, TrackedFrame, Tracker } from '../../pkg/index.js';
 
 export async function offline(video: HTMLVideoElement): Promise<Float32Array | null> {
-  const info: InitInfo = await init({ simd: true });
+  const bar: ProgressCallback = ({ loaded, total, fraction, what }: Progress) => {
+    console.log(`${what}: ${loaded} of ${total || '?'} bytes${fraction === null ? '' : ` (${Math.round(100 * fraction)} %)`}`);
+  };
+  const info: InitInfo = await init({ simd: true, onProgress: bar });
   if (!info.tracker) throw new Error(`no tracker in the ${info.build} build`);
-  const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4 });
+  const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4, onProgress: bar });
+  const every: number = tracker.options.redetectEvery;
   const frames: TrackedFrame[] = [];
   frames.push(await tracker.process(video));
   frames.push(await tracker.process(video, { time: 1 / 30 }));
+  if (tracker.crashed instanceof Error) console.warn(`replace the tracker: ${tracker.crashed.message} (${every})`);
   tracker.close();
-  await loadFlowModels({ shape: false });
+  await loadFlowModels({ shape: false, onProgress: (p) => console.log(p.fraction ?? p.loaded) });
   const flow: HandFlow = await fit(frames, { method: 'learned' });
   const raw: HandFlow = await fit(frames, { method: 'raw' });
   raw.free();
+  const size: { width: number; height: number } = tracker.sizeFor(1920, 1080);
+  const fromText: HandFlow = fitSync(JSON.stringify({ fps: 30, frames: [] }), { method: 'lpf' });
+  fromText.free();
+  fitSync(frames, { method: 'learned' }).free();
+  console.log(size.width);
   const t = (flow.startTime + flow.endTime) / 2;
   const joints = flow.joints(t, 'right');
   const mesh: Mesh | null = flow.mesh(t, 0);
@@ -65,4 +77,25 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   clock.reset();
   stream.free();
   return right.vertexCount + bytes.length + url.href.length + (wasm ? 1 : 0) + clock.delay;
+}
+
+export function draw(canvas: HTMLCanvasElement, flow: HandFlow, rgba: Uint8ClampedArray, now: number): number {
+  const options: RendererOptions = { antialias: false, contextAttributes: { preserveDrawingBuffer: true, alpha: true }, showJoints: false };
+  const renderer: HandRenderer = createRenderer(canvas, options);
+  renderer.setFlow(flow);
+  flow.free(); // the renderer keeps its own copy
+  renderer.showJoints = !renderer.showJoints;
+  renderer.setView(0.3, -0.2, 0.5);
+  renderer.setTexture(2, 2, rgba);
+  renderer.setTextureEnabled(!renderer.textureEnabled);
+  const size: [number, number] | null = renderer.textureSize;
+  const vp: Float32Array = renderer.viewProjection();
+  const captured: Float32Array | null = renderer.capturePositions(now, 'right');
+  renderer.setCameraOverlay(60);
+  const hands = renderer.draw(now) + renderer.draw(now - renderer.timeOffset);
+  const gl: WebGL2RenderingContext = renderer.context;
+  const extra = (renderer.hasFlow ? 1 : 0) + (renderer.antialias ? 1 : 0) + (size ? size[0] : 0) + vp.length + (captured?.length ?? 0) + renderer.maxTextureSize + gl.drawingBufferWidth + renderer.canvas.width;
+  renderer.setFlow(null);
+  renderer.free();
+  return hands + extra;
 }

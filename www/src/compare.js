@@ -28,8 +28,8 @@ export function fingertipJitter(flow, fps, start, end) {
   for (let track = 0; track < flow.trackCount; track++) {
     const p = [];
     for (let i = 0; i < n; i++) {
-      const j = flow.jointPositions(start + i * dt, track);
-      p.push(j.length ? [j[24], j[25], j[26]] : null);
+      const j = flow.joints(start + i * dt, track);
+      p.push(j ? [j[24], j[25], j[26]] : null);
     }
     for (let i = 1; i + 1 < n; i++) {
       const [a, b, c] = [p[i - 1], p[i], p[i + 1]];
@@ -107,7 +107,9 @@ function currentDoc() {
 /** Fits the compared methods to `doc` and measures their jitter (the main view keeps its flow). */
 export function compareFit(doc) {
   if (!state.compare.on || !doc) return;
+  // the sample's JSON text, an upload's {fps, frames}, or the live window's timed frames
   const parsed = typeof doc === 'string' ? JSON.parse(doc) : doc;
+  const fps = Array.isArray(parsed) ? state.live.fps : parsed.fps;
   for (const pane of comparePanes()) {
     let flow = null;
     try {
@@ -121,7 +123,7 @@ export function compareFit(doc) {
     pane.renderer.setFlow(flow);
     const end = state.source === 'webcam' ? flow.endTime : state.range.end;
     const start = state.source === 'webcam' ? flow.startTime : state.range.start;
-    pane.jitter = fingertipJitter(flow, parsed.fps, start, end);
+    pane.jitter = fingertipJitter(flow, fps, start, end);
     pane.jitterText.textContent = Number.isFinite(pane.jitter) ? `jitter ${pane.jitter.toFixed(1)} m/s²` : 'jitter –';
   }
   state.dirty = true;

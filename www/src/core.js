@@ -1,16 +1,6 @@
-// The one module that imports the wasm core and its JS helpers (www/pkg/: the bindings made by
-// wasm-bindgen, pkg/clock.js, pkg/shared.js) and re-exports what the page uses; pkgUrl gives the
-// URL of any other file of the build (the .wasm, the worker, the models). Repoint these imports
-// (and PKG) to use the core from elsewhere, e.g. the npm package.
-import init, * as wasm from '../pkg/fourier_hand_flow.js';
-
-export { DisplayClock } from '../pkg/clock.js';
-export { crashedMessage, handsFromTracker, isTrap, scaledSize, WorkerClient } from '../pkg/shared.js';
-export { init, wasm };
-export const { HandFlow, Renderer, HandTracker } = wasm;
-
-/** The folder of the wasm build (its .wasm, worker.js, models/). */
-const PKG = new URL('../pkg/', import.meta.url);
-
-/** A file of the wasm build, by its path in the build's folder (e.g. 'models/joint_flow.onnx'). */
-export const pkgUrl = (path) => new URL(path, PKG);
+// The one module that imports the npm package (fourier-hand-flow, through www/index.html's import
+// map: www/pkg/ is the package as scripts/build-wasm.sh builds it) and re-exports what the page
+// uses. The demo is a client of the package: nothing here reaches into the wasm bindings but the
+// package's own `wasm` export (templateVertexCount, templateTriangles: the template's sizes).
+export * as fhf from 'fourier-hand-flow';
+export { init, wasm, fit, fitSync, loadFlowModels, createTracker, createStream, createRenderer, HandFlow, DisplayClock, MAX_LEAD } from 'fourier-hand-flow';

@@ -1,9 +1,9 @@
 // Test and debugging hooks: installHooks makes window.__fhf; canvas read-backs for tests
 // (snapshot, pixelStats, imageDifference, overlayStats, landmarkCanvasStats).
-import { HandFlow, HandTracker, Renderer, wasm } from './core.js';
+import { fhf, HandFlow, wasm } from './core.js';
 import { state, ui } from './state.js';
 import { setMethod } from './methods.js';
-import { applyView, draw, setTime, shownTime, SOFTWARE_GL, useFlow } from './view.js';
+import { applyView, draw, setTime, shownTime, useFlow } from './view.js';
 import { fingertipJitter, setCompareOn } from './compare.js';
 import { setPlaying } from './playback.js';
 import { plotSeries, plotStats, setPlotOn } from './plot.js';
@@ -99,10 +99,12 @@ function landmarkCanvasStats() {
 /** Exposes window.__fhf for tests and debugging. */
 export function installHooks() {
   window.__fhf = {
-    wasm,
+    /** The package's wasm bindings (after init), its HandFlow (fromJSON), the package itself. */
+    get wasm() {
+      return wasm;
+    },
     HandFlow,
-    Renderer,
-    HandTracker,
+    fhf,
     flow: null,
     renderer: null,
     overlay: null,
@@ -161,7 +163,10 @@ export function installHooks() {
     get compare() {
       return state.compare;
     },
-    softwareGl: SOFTWARE_GL,
+    /** The renderer's context is not multisampled: createRenderer found software WebGL. */
+    get softwareGl() {
+      return state.renderer ? !state.renderer.antialias : null;
+    },
     fingertipJitter,
     setLead: (ms) => {
       ui.lead.value = String(ms);

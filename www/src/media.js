@@ -89,18 +89,5 @@ export function drawLandmarks(hands, w, h) {
   }
 }
 
-const grabCanvas = document.createElement('canvas');
-const grabCtx = grabCanvas.getContext('2d', { willReadFrequently: true });
-
-/** RGBA pixels of a video / image drawn at w × h (frameSize: scaled down to MAX_SIDE). */
-export function grabFrame(source, w, h) {
-  if (grabCanvas.width !== w || grabCanvas.height !== h) {
-    grabCanvas.width = w;
-    grabCanvas.height = h;
-  }
-  grabCtx.drawImage(source, 0, 0, w, h);
-  return { w, h, data: grabCtx.getImageData(0, 0, w, h).data };
-}
-
 /** The frames' hands in per-frame joints JSON form. */
 export const jointsFrame = (hands) => ({ hands: hands.map((h) => ({ handedness: h.handedness, score: h.score, joints: h.joints })) });

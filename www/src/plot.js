@@ -30,7 +30,7 @@ const plot = {
   cssH: 0,
 };
 
-/** The per-frame joints document the shown flow was fitted to ({ fps, frames: [{ hands }] }). */
+/** The per-frame joints document the shown flow was fitted to ({ fps, frames: [{ hands }] }; live frames have times). */
 export function plotRawDoc() {
   if (state.source === 'webcam') return { fps: state.live.fps, frames: state.live.buffer };
   if (state.source === 'upload') return state.upload.fitDoc ?? null;
@@ -58,7 +58,7 @@ function buildPlotSeries(flow) {
     plot.handedness = '';
     return;
   }
-  const side = flow.trackHandedness(PLOT.track);
+  const side = flow.handedness(PLOT.track);
   plot.handedness = side;
   const k = 3 * PLOT.joint + PLOT.axis;
   // raw: the hand of this side in each frame (the highest score, as the fit takes it)
@@ -73,7 +73,7 @@ function buildPlotSeries(flow) {
     for (const h of f.hands ?? []) {
       if (String(h.handedness).toLowerCase() === side && (!best || (h.score ?? 1) > (best.score ?? 1))) best = h;
     }
-    plot.rawT[i] = i / fps;
+    plot.rawT[i] = Number.isFinite(f.time) ? f.time : i / fps; // live frames carry their capture times
     const v = best?.joints?.[PLOT.joint]?.[PLOT.axis];
     plot.rawV[i] = Number.isFinite(v) ? v : NaN;
   });
@@ -86,8 +86,8 @@ function buildPlotSeries(flow) {
   plot.flowDt = dt;
   plot.flowV = new Float32Array(n);
   for (let i = 0; i < n; i++) {
-    const j = flow.jointPositions(a + i * dt, PLOT.track);
-    plot.flowV[i] = j.length > k ? j[k] : NaN;
+    const j = flow.joints(a + i * dt, PLOT.track);
+    plot.flowV[i] = j && j.length > k ? j[k] : NaN;
   }
 }
 

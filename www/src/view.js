@@ -1,7 +1,7 @@
-// The 3D view: canvas sizing, renderer creation (SOFTWARE_GL), the orbit view, the shown flow
+// The 3D view: canvas sizing, renderer creation (the package's createRenderer), the orbit view, the shown flow
 // (useFlow / dropFlow), the clock's time (setTime, shownTime), draw, and the scrubber (its read-outs
 // and whether it is being dragged).
-import { Renderer } from './core.js';
+import { createRenderer } from './core.js';
 import { isUploadVideo, state, ui } from './state.js';
 import { compareDraw, paneView } from './compare.js';
 import { plotRawDoc } from './plot.js';
@@ -23,27 +23,12 @@ export function resizeCanvas() {
 }
 
 /**
- * Whether WebGL renders in software here (SwiftShader, llvmpipe: headless Chromium, machines
- * without a usable GPU): no context without a "major performance caveat", or a software renderer
- * named by WEBGL_debug_renderer_info (Chromium's --disable-gpu SwiftShader passes the first test).
- */
-export const SOFTWARE_GL = (() => {
-  const gl = document.createElement('canvas').getContext('webgl2', { failIfMajorPerformanceCaveat: true });
-  if (!gl) return true;
-  const info = gl.getExtension('WEBGL_debug_renderer_info');
-  const name = info ? `${gl.getParameter(info.UNMASKED_VENDOR_WEBGL)} ${gl.getParameter(info.UNMASKED_RENDERER_WEBGL)}` : '';
-  gl.getExtension('WEBGL_lose_context')?.loseContext();
-  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
-})();
-
-/**
- * A Renderer on `canvas`, its WebGL2 context made here first (the Renderer takes the canvas's
- * context as it is): multisampled on a GPU, not in software, where 4× MSAA more than doubles the
- * time of a frame (SwiftShader: 21 → 9.5 ms for the sample's two hands at 1100 × 602).
+ * The package's renderer on `canvas` (absolute times, like the package's HandFlow): multisampled
+ * on a GPU, not in software, where 4× MSAA more than doubles the time of a frame (SwiftShader:
+ * 21 → 9.5 ms for the sample's two hands at 1100 × 602) — createRenderer's default.
  */
 export function newRenderer(canvas) {
-  canvas.getContext('webgl2', { antialias: !SOFTWARE_GL });
-  return new Renderer(canvas);
+  return createRenderer(canvas);
 }
 
 /** The renderer's field of view is vertical: back off on tall (portrait) canvases. */
@@ -71,7 +56,7 @@ export function useFlow(flow, name, range = { start: flow.startTime, end: flow.e
   ui.scrubber.step = String(Math.max(1e-4, (range.end - range.start) / 10000));
   ui.timeEnd.textContent = `/ ${range.end.toFixed(3)} s`;
   if (name !== undefined) ui.sourceName.textContent = name;
-  ui.sourceName.title = `${flow.trackCount} track(s): ${Array.from({ length: flow.trackCount }, (_, i) => flow.trackHandedness(i)).join(', ')}`;
+  ui.sourceName.title = `${flow.trackCount} track(s): ${flow.tracks.map((t) => t.handedness).join(', ')}`;
   setTime(range.start);
   state.dirty = true; // a new flow, maybe at the time drawn last
   ui.scrubber.value = String(state.t);

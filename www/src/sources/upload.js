@@ -6,7 +6,7 @@ import { fitJointsDoc } from '../methods.js';
 import { applyView, clearCanvases, draw, useFlow } from '../view.js';
 import { compareFit } from '../compare.js';
 import { refreshHud, setControlsEnabled } from '../playback.js';
-import { Cancelled, frameSize, getTracker, modelVariant } from '../psi.js';
+import { Cancelled, getTracker, modelVariant } from '../psi.js';
 import { clear2d, drawLandmarks, jointsFrame, layoutMedia, setMediaSize } from '../media.js';
 
 const isVideo = (f) => f.type.startsWith('video/') || /\.(mp4|m4v|webm|mkv|mov|ogv|avi)$/i.test(f.name);
@@ -172,7 +172,7 @@ async function trackVideo(file, tracker, session) {
   up.fpsMeasured = measured;
   up.total = total;
   up.status = 'tracking';
-  tracker.reset();
+  await tracker.reset();
   const hands = [];
   let size = null;
   let error = null;
@@ -184,8 +184,8 @@ async function trackVideo(file, tracker, session) {
       // the middle of frame i: the frame whose timestamp is i / fps
       await seekAndWait(v, Math.min((i + 0.5) / fps, Math.max(0, duration - 1e-3)));
       if (session !== state.session) return null;
-      size = frameSize(v.videoWidth, v.videoHeight);
-      r = await tracker.track(v, size.w, size.h);
+      r = await tracker.process(v, { time: i / fps });
+      size = { w: r.width, h: r.height }; // the size Ψ saw (at most MAX_SIDE a side)
     } catch (e) {
       // a frame that cannot be decoded (or a crashed tracker) ends the tracking, as Cancel does:
       // the frames tracked so far are kept, fitted and shown, with the error
@@ -212,12 +212,12 @@ export function closeStills(result) {
 }
 
 /**
- * A photo decoded for the page: its bitmap at the size Ψ sees (frameSize: at most MAX_SIDE a side),
- * the full-resolution decode closed at once (a 12 MP photo holds 48 MB until it is).
+ * A photo decoded for the page: its bitmap at the size Ψ sees (tracker.sizeFor: at most MAX_SIDE a
+ * side), the full-resolution decode closed at once (a 12 MP photo holds 48 MB until it is).
  */
-async function decodeStill(file) {
+async function decodeStill(file, tracker) {
   const full = await createImageBitmap(file, { imageOrientation: 'from-image' });
-  const { w, h } = frameSize(full.width, full.height);
+  const { width: w, height: h } = tracker.sizeFor(full.width, full.height);
   if (w === full.width && h === full.height) return { bitmap: full, width: w, height: h, name: file.name };
   try {
     const bitmap = await createImageBitmap(full, { resizeWidth: w, resizeHeight: h, resizeQuality: 'high' });
@@ -247,7 +247,7 @@ async function trackImages(files, tracker, session) {
       taskShow(`Tracking hands: image ${i + 1} / ${files.length} · ${up.variant} model`, i / files.length, { cancel: true });
       let still;
       try {
-        still = await decodeStill(files[i]);
+        still = await decodeStill(files[i], tracker);
       } catch {
         skipped.push(files[i].name);
         up.done = i + 1;
@@ -259,7 +259,7 @@ async function trackImages(files, tracker, session) {
       }
       let r;
       try {
-        r = await tracker.track(still.bitmap, still.width, still.height);
+        r = await tracker.process(still.bitmap, { time: i });
       } catch (e) {
         still.bitmap.close();
         // a crashed tracker ends the tracking, as Cancel does: the photos tracked so far are kept

@@ -1,12 +1,14 @@
-// The webcam source: the camera (start, stop, lost, denied), Ψ on each new frame, the last ~2 s
-// refitted live, and the live flow drawn at the display clock's time.
+// The webcam source: the camera (start, stop, lost, denied), Ψ on each new frame (the package's
+// tracker), the last ~2 s refitted live (the package's HandStream, at the frames' capture times),
+// and the live flow drawn at the display clock's time.
+import { createStream, MAX_LEAD } from '../core.js';
 import { LIVE_SECONDS, newLive, state, ui } from '../state.js';
 import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
-import { fitNow } from '../methods.js';
-import { clearCanvases, dropFlow, resizeCanvas } from '../view.js';
+import { netsFor } from '../methods.js';
+import { clearCanvases, resizeCanvas } from '../view.js';
 import { compareDraw, compareDrop, compareFit } from '../compare.js';
-import { Cancelled, frameSize, getTracker, modelVariant } from '../psi.js';
-import { drawLandmarks, jointsFrame, layoutMedia, setMediaSize } from '../media.js';
+import { Cancelled, getTracker, modelVariant } from '../psi.js';
+import { drawLandmarks, layoutMedia, setMediaSize } from '../media.js';
 
 function cameraMessage(e) {
   const name = e?.name ?? '';
@@ -64,8 +66,15 @@ export async function startWebcam(session) {
     layoutMedia();
     const tracker = await trackerP;
     if (session !== state.session) return;
+    await netsFor(liveMethod());
+    const hands = await createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method: liveMethod() });
+    if (session !== state.session) {
+      hands.free();
+      return;
+    }
+    live.hands = hands;
     taskHide();
-    tracker.reset();
+    await tracker.reset();
     live.tracker = tracker;
     live.inWorker = tracker.inWorker;
     live.running = true;
@@ -119,6 +128,12 @@ function cameraLost(session) {
 export function stopWebcam() {
   const live = state.live;
   live.running = false;
+  // the live flows are the stream's: state.flow is let go (and freed) with it
+  if (live.hands) {
+    if (state.flow === live.hands.flow) state.flow = null;
+    live.hands.free();
+    live.hands = null;
+  }
   if (live.stream) {
     for (const track of live.stream.getTracks()) {
       if (live.onEnded) track.removeEventListener('ended', live.onEnded);
@@ -167,11 +182,10 @@ export function liveTick(now) {
 /** Tracks one camera frame (in the worker); its result is fitted and drawn when it arrives. */
 function liveStep(v, session) {
   const live = state.live;
-  const { w, h } = frameSize(v.videoWidth, v.videoHeight);
   const captured = performance.now();
   live.pending = true;
   live.tracker
-    .track(v, w, h)
+    .process(v, { time: captured / 1000 })
     .then((r) => {
       if (session !== state.session || !live.running) return;
       traced('live:result', () => liveResult(live, r, captured));
@@ -200,9 +214,7 @@ function liveResult(live, r, captured) {
     live.lastWithHands = live.last;
   }
   setMediaSize(r.width, r.height);
-  const time = captured / 1000;
-  live.buffer.push({ time, hands: r.hands });
-  while (live.buffer.length > 2 && time - live.buffer[0].time > LIVE_SECONDS) live.buffer.shift();
+  live.newest = { time: captured / 1000, hands: r.hands };
   live.clock.arrived(captured / 1000, arrived / 1000);
   live.capturedAt = captured;
   traced('live:refit', refitLive);
@@ -213,51 +225,78 @@ function liveResult(live, r, captured) {
 /** The fitting method live: as the switch, except that the shape flow is left to the sample and uploads. */
 const liveMethod = () => (state.method === 'full' ? 'learned' : state.method);
 
-/** Fits the last ~2 s of frames (at their measured rate); the newest frame is at `live.t`. */
+/**
+ * The newest Ψ result into the stream, which keeps the last ~2 s and refits them (at their capture
+ * times: the flow's clock is performance.now() / 1000); the newest frame is at `live.t`.
+ */
 function refitLive() {
   const live = state.live;
+  const stream = live.hands;
+  if (!stream || !live.newest) return;
+  const frame = live.newest;
+  live.newest = null;
+  try {
+    stream.push(frame);
+  } catch (e) {
+    live.fitError = messageOf(e);
+    return;
+  }
+  live.buffer = stream.frames;
   const buf = live.buffer;
   const n = buf.length;
   const span = n >= 2 ? buf[n - 1].time - buf[0].time : 0;
   live.fps = span > 0 ? (n - 1) / span : 0;
-  live.flowOk = false;
-  if (!(live.fps > 0) || !buf.some((f) => f.hands.length)) {
-    if (state.flow) dropFlow();
+  live.fitMs = stream.fitMs;
+  live.fitError = stream.fitError;
+  live.t = frame.time;
+  const flow = stream.flow;
+  live.flowOk = !!flow;
+  if (!flow) {
+    // the stream let its flow go: nothing to draw until a hand is seen in two frames
+    state.flow = null;
+    if (window.__fhf) window.__fhf.flow = null;
+    clearCanvases();
     compareDrop();
     return;
   }
-  const doc = liveDoc();
-  const t0 = performance.now();
-  let flow;
-  const method = liveMethod();
-  try {
-    flow = fitNow(doc, method);
-  } catch (e) {
-    live.fitError = messageOf(e); // e.g. a hand seen in one frame only
-    if (state.flow) dropFlow();
-    return;
-  }
-  live.fitMs = performance.now() - t0;
-  live.fitError = null;
-  const old = state.flow;
   state.renderer.setFlow(flow);
   state.overlay?.setFlow(flow);
-  state.flow = flow;
+  state.flow = flow; // the stream's: freed by its next refit, never here
   if (window.__fhf) window.__fhf.flow = flow;
-  if (old) old.free();
-  live.t = (n - 1) / live.fps; // == flow.endTime while the hand is in view
   state.t = live.t;
-  live.flowOk = true;
-  if (state.compare.on) compareFit(doc);
+  if (state.compare.on) compareFit(liveDoc());
+}
+
+/** The method switch while live: a stream of the new method, with the frames so far. */
+export async function setLiveMethod() {
+  const live = state.live;
+  if (!live.hands) return;
+  const session = state.session;
+  const method = liveMethod();
+  if (live.hands.method === method) return;
+  const next = await createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method });
+  if (session !== state.session || !live.hands) {
+    next.free();
+    return;
+  }
+  // the new stream starts from the frames so far (refitted once, with the newest)
+  const frames = live.hands.frames;
+  const old = live.hands;
+  live.hands = next;
+  if (state.flow === old.flow) state.flow = null;
+  old.free();
+  if (!frames.length) return;
+  for (const f of frames.slice(0, -1)) next.push(f);
+  live.newest = frames[frames.length - 1];
+  refitLive();
 }
 
 /** Draws the live flow at the display clock's time (every animation frame while it moves). */
 function drawLive(now = performance.now()) {
   const live = state.live;
   if (!live.flowOk || !state.flow) return;
-  // the flow's time axis puts the newest frame (captured at live.capturedAt) at live.t
-  const at = live.clock.shown(now / 1000, state.lead);
-  const t = Math.max(state.flow.startTime, live.t + at - live.capturedAt / 1000);
+  // the flow's clock is the capture time (s): the display clock's time is drawn as it is
+  const t = Math.max(state.flow.startTime, live.clock.shown(now / 1000, state.lead));
   if (t === live.shownT && !live.dirty && !state.dirty) return;
   resizeCanvas();
   const t0 = performance.now();
@@ -287,5 +326,5 @@ export function redrawLive() {
   drawLive();
 }
 
-/** The live buffer as a joints document at its measured rate. */
-export const liveDoc = () => ({ fps: state.live.fps, frames: state.live.buffer.map((f) => jointsFrame(f.hands)) });
+/** The live window's frames (timed: [{time, hands}]), as the stream fitted them. */
+export const liveDoc = () => state.live.buffer;
