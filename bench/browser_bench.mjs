@@ -258,7 +258,7 @@ try {
         };
       }, LIVE_SECONDS);
       // end-to-end latency, frame capture → the drawn mesh, without and with the lead: per live
-      // draw, the newest frame's age and the age less the lead applied (main.js drawLive)
+      // draw, the newest frame's age and the age less the lead applied (src/sources/webcam.js drawLive)
       out.live.latency_by_lead = [];
       for (const leadMs of [0, 33.333, 100, 150]) {
         const r = await livePage.evaluate(async ([ms, seconds]) => {

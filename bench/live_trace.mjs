@@ -43,7 +43,7 @@ const CATEGORIES = [
   '__metadata',
 ].join(',');
 
-/** The demo's own sections (www/main.js `traced`), in the order they are reported. */
+/** The demo's own sections (www/src/status.js `traced`), in the order they are reported. */
 const SECTIONS = ['live:frame', 'live:step', 'live:draw', 'live:overlay', 'live:plot', 'live:hud', 'live:result', 'live:refit', 'live:landmarks'];
 
 /** Sum of the union of [start, end) intervals (µs). */

@@ -85,7 +85,8 @@ export const MAX_SLOTS = 1_000_000;
 /**
  * Frames (each `{time?, hands}`) → the core's joints document on a uniform grid at `fps`, the
  * absolute time of its frame 0, and how many frames were merged into a slot another frame already
- * had (`merged`). Frames with times are placed at round((time − t₀)·fps) (missing slots stay empty
+ * had (`merged`). Frames with times are placed on a grid anchored at the newest one, t_n: slot
+ * S − 1 − round((t_n − time)·fps), so the newest frame keeps its own time (missing slots stay empty
  * and are bridged by the fit); without times frame i is at i / fps. Two frames in one slot keep,
  * per side, the hand with the higher score (as the core does for two hands of one side in a frame).
  */
@@ -118,17 +119,19 @@ export function jointsDocument(frames, fps, what = 'fit') {
   if (!(Number.isFinite(fps) && fps >= MIN_FPS && fps <= MAX_FPS)) {
     throw new RangeError(`${what}: fps must be ${MIN_FPS} to ${MAX_FPS} frames per second, got ${shown(fps)}${timed ? ' (from the frame times)' : ''}`);
   }
-  const t0 = timed ? frames[0].time : 0;
-  const slots = timed ? Math.round((frames[n - 1].time - t0) * fps) + 1 : n;
+  // the grid is anchored at the newest frame, which lands on its own time exactly (a stream samples
+  // `lead` past it); the others are rounded to the nearest slot before it
+  const tEnd = timed ? frames[n - 1].time : 0;
+  const slots = timed ? Math.round((tEnd - frames[0].time) * fps) + 1 : n;
   if (!(slots <= MAX_SLOTS)) {
-    throw new RangeError(`${what}: ${n} frames over ${timed ? (frames[n - 1].time - t0).toFixed(3) : '?'} s at ${fps} fps make ${slots} grid slots, more than ${MAX_SLOTS}; fit shorter pieces or pass a lower { fps }`);
+    throw new RangeError(`${what}: ${n} frames over ${timed ? (tEnd - frames[0].time).toFixed(3) : '?'} s at ${fps} fps make ${slots} grid slots, more than ${MAX_SLOTS}; fit shorter pieces or pass a lower { fps }`);
   }
   const out = Array.from({ length: slots }, () => null);
   let merged = 0;
   for (let i = 0; i < n; i++) {
     const f = frames[i];
     if (!f || typeof f !== 'object') throw new TypeError(`${what}: frame ${i} must be {hands: [...]}, got ${shown(f)}`);
-    const slot = timed ? Math.round((f.time - t0) * fps) : i;
+    const slot = timed ? slots - 1 - Math.round((tEnd - f.time) * fps) : i;
     const hands = checkHands(f.hands, `${what}: frame ${i}`);
     if (out[slot] === null) {
       out[slot] = { hands };
@@ -143,5 +146,5 @@ export function jointsDocument(frames, fps, what = 'fit') {
     out[slot] = { hands: [...bySide.values()] };
   }
   for (let i = 0; i < slots; i++) out[i] ??= { hands: [] };
-  return { doc: { fps, frames: out }, timeOffset: t0, merged };
+  return { doc: { fps, frames: out }, timeOffset: timed ? tEnd - (slots - 1) / fps : 0, merged };
 }

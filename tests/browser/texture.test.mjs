@@ -335,8 +335,9 @@ test('a user image becomes the texture; bad images and sizes are refused and the
       max,
     };
   });
-  assert.match(errors.zero, /at least 1×1, got 0×4/);
-  assert.match(errors.length, /2×2 needs 16 RGBA bytes, got 15/);
+  // the package's HandRenderer checks sizes and lengths first (naming the call); the GPU limit is the core's
+  assert.match(errors.zero, /HandRenderer\.setTexture: width and height must be positive integers, got 0 × 4/);
+  assert.match(errors.length, /HandRenderer\.setTexture: 2 × 2 RGBA needs 16 bytes, got 15/);
   assert.match(errors.large, new RegExp(`${errors.max + 1}×1 is larger than this GPU's MAX_TEXTURE_SIZE ${errors.max}`));
   assert.equal(errors.clamped, null, 'ImageData.data (Uint8ClampedArray) is accepted');
   assert.deepEqual(errors.size, [1, 1]);

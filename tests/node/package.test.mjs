@@ -382,10 +382,25 @@ test('fit places timed frames on their clock; toJSON / fromJSON keep it', async 
     assert.deepEqual(timed.joints(t, 'right'), flow.joints(2.5, 'right'));
     const back = HandFlow.fromJSON(JSON.stringify(timed));
     try {
-      assert.equal(back.timeOffset, t0);
+      assert.equal(back.timeOffset, timed.timeOffset);
+      assert.ok(Math.abs(timed.timeOffset - t0) < 1e-9, `slot 0 at ${timed.timeOffset}, the first frame at ${t0}`);
       assert.deepEqual(back.joints(t, 'right'), timed.joints(t, 'right'));
     } finally {
       back.free();
+    }
+    // irregular frame times (Ψ's spacing jitters): the grid is anchored at the newest frame, which
+    // keeps its own time (a stream's lead is measured from it); the others round to a slot
+    const jitter = frames.slice(0, 30).map((f, i) => ({ ...f, time: t0 + 0.22 * i + (i % 3 === 1 ? 0.07 : 0) + (i === 29 ? 0.1 : 0) }));
+    const irregular = await fit(jitter, { method: 'raw' });
+    try {
+      const last = jitter.at(-1).time;
+      assert.ok(Math.abs(irregular.endTime - last) < 1e-9, `the newest frame at ${last}, the flow's end at ${irregular.endTime}`);
+      // raw: the newest frame's own joints at its own time
+      const want = jitter.at(-1).hands.find((h) => h.handedness === 'right').joints.flat();
+      const got = irregular.joints(last, 'right');
+      assert.ok(Math.max(...want.map((v, i) => Math.abs(v - got[i]))) < 1e-6, 'the newest frame is drawn at its capture time');
+    } finally {
+      irregular.free();
     }
     // a dropped frame leaves an empty slot (bridged), not a shifted clock
     const dropped = await fit(frames.filter((_, i) => i !== 40));

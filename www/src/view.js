@@ -97,6 +97,12 @@ export function clearCanvases() {
 
 export function setTime(t, { fromVideo = false } = {}) {
   if (!state.flow) return;
+  if (state.source === 'webcam') {
+    // live flows are on the capture clock and draw as their results come: no loop over the scrubber's range
+    state.t = t;
+    state.dirty = true;
+    return;
+  }
   const { start: a, end: b } = state.range;
   const span = b - a;
   if (!(span > 0)) t = a;

@@ -120,6 +120,15 @@ async function estimateFps(v) {
   return Math.abs(fps - Math.round(fps)) < 0.02 ? Math.round(fps) : Math.round(fps * 1000) / 1000;
 }
 
+/** Frame i's Ψ result into the upload's count and hand list; its hands. */
+function counted(up, hands, r, i) {
+  up.modelMs = r.ms;
+  hands.push(r.hands);
+  if (r.hands.length) up.handFrames++;
+  up.done = i + 1;
+  return r.hands;
+}
+
 async function trackVideo(file, tracker, session) {
   const up = state.upload;
   const v = ui.video;
@@ -194,11 +203,7 @@ async function trackVideo(file, tracker, session) {
       break;
     }
     if (session !== state.session) return null;
-    const found = r.hands;
-    up.modelMs = r.ms;
-    hands.push(found);
-    if (found.length) up.handFrames++;
-    up.done = i + 1;
+    const found = counted(up, hands, r, i);
     drawLandmarks(found, size.w, size.h);
     taskShow(`Tracking hands: frame ${i + 1} / ${total} · ${up.variant} model · ${up.modelMs.toFixed(0)} ms/frame`, (i + 1) / total, { cancel: true });
     refreshHud();
@@ -269,11 +274,7 @@ async function trackImages(files, tracker, session) {
       }
       stills.push(still);
       if (session !== state.session) return null;
-      const found = r.hands;
-      up.modelMs = r.ms;
-      hands.push(found);
-      if (found.length) up.handFrames++;
-      up.done = i + 1;
+      const found = counted(up, hands, r, i);
       setMediaSize(still.width, still.height);
       paintStill(still);
       drawLandmarks(found, still.width, still.height);
