@@ -159,7 +159,7 @@ try {
         draw_ms_p90: sorted.length ? sorted[Math.floor(sorted.length * 0.9)] : null,
         draw_sync_ms_median: sync[Math.floor(sync.length / 2)],
         sync_hands_per_draw: syncHands / sync.length,
-        has_shape_flow: f.flow.hasShapeFlow(),
+        has_shape_flow: typeof f.flow.hasShapeFlow === 'function' ? f.flow.hasShapeFlow() : f.flow.hasShapeFlow, // the package's HandFlow: a getter (a raw wasm flow before the demo used the package)
       };
     }, PLAY_SECONDS);
     const p = out.playback[key];

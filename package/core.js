@@ -92,10 +92,7 @@ export async function loadBytes(src, what, onProgress) {
 async function readBody(res, what, where, onProgress) {
   try {
     if (!onProgress) return new Uint8Array(await res.arrayBuffer());
-    const encoding = res.headers.get('Content-Encoding');
-    const length = Number(res.headers.get('Content-Length') ?? NaN);
-    // a compressed body's Content-Length is not the length of the bytes it decodes to
-    const total = (!encoding || encoding === 'identity') && Number.isSafeInteger(length) && length > 0 ? length : 0;
+    const total = bodyLength(res);
     onProgress(0, total);
     let bytes;
     if (!res.body) {
@@ -184,16 +181,47 @@ let initInfo = null;
 export let wasmModule = null; // the compiled WebAssembly.Module (sent to workers)
 export let wasmSource = null; // where it came from (a URL string), for workers that cannot take the module
 
+/** The size a response's body will have, or 0 when not known (a compressed body's Content-Length is not it). */
+function bodyLength(res) {
+  const encoding = res.headers.get('Content-Encoding');
+  const length = Number(res.headers.get('Content-Length') ?? NaN);
+  return (!encoding || encoding === 'identity') && Number.isSafeInteger(length) && length > 0 ? length : 0;
+}
+
+/** A wasm response whose body counts its bytes (onProgress(loaded, total)) on its way to compileStreaming. */
+function countedWasm(res, onProgress) {
+  const total = bodyLength(res);
+  let loaded = 0;
+  onProgress(0, total);
+  const counter = new TransformStream({
+    transform(chunk, out) {
+      loaded += chunk.byteLength;
+      onProgress(loaded, total > 0 && loaded <= total ? total : 0);
+      out.enqueue(chunk);
+    },
+    flush() {
+      onProgress(loaded, loaded);
+    },
+  });
+  return new Response(res.body.pipeThrough(counter), { headers: { 'Content-Type': 'application/wasm' } });
+}
+
 async function compile(src, what, onProgress) {
   if (src instanceof WebAssembly.Module) return src;
-  // with progress the bytes are counted as they come (loadBytes), then compiled
-  if (onProgress) return WebAssembly.compile(await loadBytes(src, what, onProgress));
   const viaFetch = !(src instanceof Uint8Array || src instanceof ArrayBuffer || ArrayBuffer.isView(src)) && !(typeof Response !== 'undefined' && src instanceof Response);
   if (viaFetch) {
     const url = toUrl(src);
     if (url.protocol !== 'file:' && typeof WebAssembly.compileStreaming === 'function') {
       const res = await fetch(url);
       if (!res.ok) throw new Error(`${what}: could not load ${url.href}: HTTP ${res.status} ${res.statusText}`);
+      // compiled while it downloads; with onProgress the body is counted on its way to the compiler
+      if (onProgress && res.body) {
+        try {
+          return await WebAssembly.compileStreaming(countedWasm(res, onProgress));
+        } catch {
+          return WebAssembly.compile(await loadBytes(src, what, onProgress)); // e.g. no streaming compile of a stream here
+        }
+      }
       try {
         return await WebAssembly.compileStreaming(res.clone()); // needs Content-Type: application/wasm
       } catch {
@@ -201,7 +229,7 @@ async function compile(src, what, onProgress) {
       }
     }
   }
-  return WebAssembly.compile(await loadBytes(src, what));
+  return WebAssembly.compile(await loadBytes(src, what, onProgress));
 }
 
 /**
@@ -210,8 +238,8 @@ async function compile(src, what, onProgress) {
  * build; undefined detects SIMD (wasm-feature-detect). `wasm`: where the build is (URL, path,
  * bytes, Response or WebAssembly.Module), or `{simd, core}` for both; default the package's files.
  * `onProgress({loaded, total, fraction, what})`: called as the wasm file downloads (see
- * progressParts; total 0 without a Content-Length; not called for a WebAssembly.Module); it is
- * then compiled once downloaded rather than while streaming. Only the call that starts the load
+ * progressParts; total 0 without a Content-Length; not called for a WebAssembly.Module); over
+ * http(s) it is still compiled while it streams (the body is counted on its way to compileStreaming). Only the call that starts the load
  * reports progress: a later one gets the same promise.
  */
 export function init({ wasm: source, simd, onProgress } = {}) {

@@ -498,4 +498,7 @@ export class HandRenderer {
  * A WebGL2 renderer on a canvas; either wasm build (needs init()). Throws a TypeError for a
  * non-canvas, an Error when the canvas gives no WebGL2 context.
  */
+/** Whether WebGL renders in software here (SwiftShader, llvmpipe): asked once, then cached; createRenderer turns MSAA off then. Needs no init(). */
+export function isSoftwareGl(): boolean;
+
 export function createRenderer(canvas: HTMLCanvasElement, options?: RendererOptions): HandRenderer;

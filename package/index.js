@@ -40,4 +40,4 @@ export { fromMediaPipe } from './mediapipe.js';
 export { createTracker } from './tracker.js';
 export { createStream, HandStream } from './stream.js';
 export { DisplayClock } from './clock.js';
-export { createRenderer, HandRenderer } from './renderer.js';
+export { createRenderer, HandRenderer, isSoftwareGl } from './renderer.js';

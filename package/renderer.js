@@ -9,9 +9,11 @@ let softwareGl = null;
 /**
  * Whether WebGL renders in software here (SwiftShader, llvmpipe: headless Chromium, machines
  * without a usable GPU): no context without a "major performance caveat", or a software renderer
- * named by WEBGL_debug_renderer_info. Asked once (a throwaway canvas), then cached.
+ * named by WEBGL_debug_renderer_info. Asked once (a throwaway canvas: tens of ms in software, so a
+ * page may ask early, while its downloads run), then cached; createRenderer's antialias default.
+ * Needs no init().
  */
-function isSoftwareGl() {
+export function isSoftwareGl() {
   if (softwareGl !== null) return softwareGl;
   const gl = document.createElement('canvas').getContext('webgl2', { failIfMajorPerformanceCaveat: true });
   if (!gl) return (softwareGl = true);

@@ -6,7 +6,7 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging (src/hooks.js). This file boots the page; the
 // modules under src/ hold the rest (src/core.js is the one that imports the npm package, www/pkg).
-import { init } from './src/core.js';
+import { init, isSoftwareGl } from './src/core.js';
 import { DEFAULT_TEXTURE, state, ui } from './src/state.js';
 import { fetchOk, fetchWithProgress, messageOf, nextFrame, notify, progress, setState, showError } from './src/status.js';
 import { fitJointsDoc } from './src/methods.js';
@@ -22,6 +22,12 @@ async function main() {
   bindControls();
   installHooks();
 
+  // the sample and the texture download while the wasm does (index.html preloads all three)
+  const sampleBytes = fetchWithProgress('sample/joints.json');
+  const textureBlob = fetchOk(DEFAULT_TEXTURE).then((r) => r.blob());
+  sampleBytes.catch(() => {}); // awaited below
+  textureBlob.catch(() => {});
+  isSoftwareGl(); // asked once (a throwaway WebGL context) while the downloads run: the renderer's MSAA default
   progress('Loading the wasm core…', 0);
   // the package's SIMD build (the demo runs Ψ, which needs it; www/pkg has no other)
   try {
@@ -31,9 +37,7 @@ async function main() {
   }
 
   progress('Loading the sample clip…', 0.6);
-  const jointsBytes = await fetchWithProgress('sample/joints.json', (f) =>
-    progress(`Loading the sample clip… ${Math.round(f * 100)}%`, 0.6 + 0.25 * f),
-  );
+  const jointsBytes = await sampleBytes;
   const jointsText = new TextDecoder().decode(jointsBytes);
   state.joints = { text: jointsText, name: 'sample/joints.json' };
 
@@ -57,7 +61,7 @@ async function main() {
   window.__fhf.renderer = renderer;
   progress('Loading the texture…', 0.97);
   try {
-    await loadTexture(await (await fetchOk(DEFAULT_TEXTURE)).blob(), DEFAULT_TEXTURE);
+    await loadTexture(await textureBlob, DEFAULT_TEXTURE);
   } catch (e) {
     notify(`The default texture could not be loaded (${messageOf(e)}); "Load texture…" still works.`);
   }

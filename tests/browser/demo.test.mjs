@@ -46,6 +46,18 @@ test('the demo loads, plays and renders two hands', { timeout: 120_000 }, async 
   });
   assert.equal(info.tracks, 2);
   assert.ok(info.end > info.start);
+  // index.html preloads the wasm, the sample and the package's entry: each is fetched once (the
+  // package's and the page's own loads matched the preloads, else Chromium fetches them again)
+  const fetched = await page.evaluate(() => {
+    const count = (suffix) => performance.getEntriesByType('resource').filter((e) => new URL(e.name).pathname.endsWith(suffix)).length;
+    return ['/pkg/wasm/simd/fourier_hand_flow_bg.wasm', '/sample/joints.json', '/pkg/index.js', '/pkg/wasm/simd/fourier_hand_flow.js'].map((p) => [p, count(p)]);
+  });
+  for (const [p, n] of fetched) assert.equal(n, 1, `${p} fetched ${n} times`);
+  // the wasm's download progress (the package's init onProgress, counted while it compiles streaming)
+  const steps = await page.evaluate(() => performance.getEntriesByName('fhf:progress').map((m) => m.detail));
+  const wasmSteps = steps.filter((s) => /^Loading the wasm core… \d+%$/.test(s));
+  assert.ok(wasmSteps.includes('Loading the wasm core… 100%'), `wasm progress: ${wasmSteps.join(' | ')}`);
+  assert.ok(wasmSteps.some((s) => !/ (0|100)%$/.test(s)), `wasm progress between 0 and 100 %: ${wasmSteps.slice(0, 5).join(' | ')}`);
 
   // play for a while: time advances and the HUD follows
   await page.click('#play');

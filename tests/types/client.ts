@@ -4,6 +4,7 @@
 import {
   BONE_COUNT,
   createRenderer,
+  isSoftwareGl,
   createStream,
   createTracker,
   DisplayClock,
@@ -81,7 +82,8 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
 
 export function draw(canvas: HTMLCanvasElement, flow: HandFlow, rgba: Uint8ClampedArray, now: number): number {
   const options: RendererOptions = { antialias: false, contextAttributes: { preserveDrawingBuffer: true, alpha: true }, showJoints: false };
-  const renderer: HandRenderer = createRenderer(canvas, options);
+  const software: boolean = isSoftwareGl();
+  const renderer: HandRenderer = createRenderer(canvas, { ...options, antialias: !software });
   renderer.setFlow(flow);
   flow.free(); // the renderer keeps its own copy
   renderer.showJoints = !renderer.showJoints;

@@ -3,4 +3,4 @@
 // uses. The demo is a client of the package: nothing here reaches into the wasm bindings but the
 // package's own `wasm` export (templateVertexCount, templateTriangles: the template's sizes).
 export * as fhf from 'fourier-hand-flow';
-export { init, wasm, fit, fitSync, loadFlowModels, createTracker, createStream, createRenderer, HandFlow, DisplayClock, MAX_LEAD } from 'fourier-hand-flow';
+export { init, wasm, fit, fitSync, loadFlowModels, createTracker, createStream, createRenderer, isSoftwareGl, HandFlow, DisplayClock, MAX_LEAD } from 'fourier-hand-flow';

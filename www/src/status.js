@@ -8,6 +8,7 @@ export function setState(s) {
 }
 
 export function progress(text, fraction) {
+  performance.mark('fhf:progress', { detail: text }); // the loading steps, timed (tests, bench/demo_load.mjs)
   ui.loadingText.textContent = text;
   ui.loadingBar.style.width = `${Math.round(clamp01(fraction) * 100)}%`;
 }
@@ -84,7 +85,7 @@ export async function readBody(res, onBytes = () => {}) {
 }
 
 /** fetch() that reports download progress (a fraction); resolves to an ArrayBuffer. */
-export async function fetchWithProgress(url, onProgress) {
+export async function fetchWithProgress(url, onProgress = () => {}) {
   const bytes = await readBody(await fetchOk(url), (got, total) => total && onProgress(Math.min(1, got / total)));
   return bytes.buffer;
 }
