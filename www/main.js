@@ -6,11 +6,11 @@
 // (the bundled UV checker, or an image you load) paints both hands in every view and source.
 // Exposes window.__fhf for tests and debugging (src/hooks.js). This file boots the page; the
 // modules under src/ hold the rest (src/core.js is the one that imports the npm package, www/pkg).
-import { init, isSoftwareGl } from './src/core.js';
+import { createRenderer, init, isSoftwareGl } from './src/core.js';
 import { DEFAULT_TEXTURE, state, ui } from './src/state.js';
-import { fetchOk, fetchWithProgress, messageOf, nextFrame, notify, progress, setState, showError } from './src/status.js';
+import { fetchOk, messageOf, nextFrame, notify, progress, setState, showError } from './src/status.js';
 import { fitJointsDoc } from './src/methods.js';
-import { applyView, draw, newRenderer, resizeCanvas, useFlow } from './src/view.js';
+import { applyView, draw, resizeCanvas, useFlow } from './src/view.js';
 import { frame } from './src/playback.js';
 import { setPlotOn } from './src/plot.js';
 import { loadTexture } from './src/texture.js';
@@ -23,9 +23,9 @@ async function main() {
   installHooks();
 
   // the sample and the texture download while the wasm does (index.html preloads all three)
-  const sampleBytes = fetchWithProgress('sample/joints.json');
+  const sampleText = fetchOk('sample/joints.json').then((r) => r.text());
   const textureBlob = fetchOk(DEFAULT_TEXTURE).then((r) => r.blob());
-  sampleBytes.catch(() => {}); // awaited below
+  sampleText.catch(() => {}); // awaited below
   textureBlob.catch(() => {});
   isSoftwareGl(); // asked once (a throwaway WebGL context) while the downloads run: the renderer's MSAA default
   progress('Loading the wasm core…', 0);
@@ -37,8 +37,7 @@ async function main() {
   }
 
   progress('Loading the sample clip…', 0.6);
-  const jointsBytes = await sampleBytes;
-  const jointsText = new TextDecoder().decode(jointsBytes);
+  const jointsText = await sampleText;
   state.joints = { text: jointsText, name: 'sample/joints.json' };
 
   progress('Fitting Fourier windows…', 0.85);
@@ -52,7 +51,7 @@ async function main() {
   resizeCanvas();
   let renderer;
   try {
-    renderer = newRenderer(ui.canvas);
+    renderer = createRenderer(ui.canvas);
   } catch (e) {
     throw new Error(`WebGL2 renderer unavailable: ${messageOf(e)}`);
   }

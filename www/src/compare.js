@@ -3,7 +3,8 @@
 import { state, ui } from './state.js';
 import { messageOf, showError } from './status.js';
 import { fitNow, netsFor } from './methods.js';
-import { applyView, draw, fitCanvasSize, fitDistance, newRenderer } from './view.js';
+import { createRenderer } from './core.js';
+import { applyView, draw, fitCanvasSize, fitDistance } from './view.js';
 import { applyTexture, redrawAll } from './texture.js';
 import { liveDoc } from './sources/webcam.js';
 
@@ -63,7 +64,7 @@ function comparePanes() {
     cap.append(name, ' ', jitter);
     fig.append(canvas, cap);
     ui.compare.append(fig);
-    const renderer = newRenderer(canvas);
+    const renderer = createRenderer(canvas);
     renderer.showJoints = ui.showJoints.checked;
     applyTexture(renderer);
     return { method, label, canvas, renderer, jitterText: jitter, flow: null, jitter: NaN };

@@ -2,14 +2,14 @@
 // landmarks drawn over the frames, grabbing a frame's pixels, and hands as per-frame joints.
 import { BONES, HAND_COLOURS, HFOV_DEG, state, ui } from './state.js';
 import { messageOf, notify } from './status.js';
-import { newRenderer } from './view.js';
+import { createRenderer } from './core.js';
 import { applyTexture } from './texture.js';
 import { redrawLive } from './sources/webcam.js';
 
 export function ensureOverlay() {
   if (state.overlay) return state.overlay;
   try {
-    state.overlay = newRenderer(ui.overlayMesh);
+    state.overlay = createRenderer(ui.overlayMesh);
     state.overlay.showJoints = false;
     state.overlay.setCameraOverlay(HFOV_DEG);
     applyTexture(state.overlay);

@@ -1,6 +1,6 @@
 // Status and small helpers: the page's loading / ready / error state, the loading overlay's and the
-// task bar's progress, errors and notices, fetching with progress (fetchOk, readBody,
-// fetchWithProgress), ?trace spans (traced), and clamp01 / messageOf / nextFrame / mb.
+// task bar's progress, errors and notices, fetchOk (downloads with progress are the package's),
+// ?trace spans (traced), and clamp01 / messageOf / nextFrame / mb.
 import { state, TRACE, ui } from './state.js';
 
 export function setState(s) {
@@ -55,39 +55,6 @@ export async function fetchOk(url) {
   const res = await fetch(url);
   if (!res.ok) throw new Error(`could not load ${url}: HTTP ${res.status} ${res.statusText}`);
   return res;
-}
-
-/** Reads a response body, reporting `onBytes(received, total)` (total 0 when unknown). */
-export async function readBody(res, onBytes = () => {}) {
-  const total = Number(res.headers.get('Content-Length')) || 0;
-  if (!res.body) {
-    const all = new Uint8Array(await res.arrayBuffer());
-    onBytes(all.length, all.length);
-    return all;
-  }
-  const reader = res.body.getReader();
-  let out = new Uint8Array(total || 1 << 20);
-  let got = 0;
-  for (;;) {
-    const { done, value } = await reader.read();
-    if (done) break;
-    if (got + value.length > out.length) {
-      // no or a wrong Content-Length: grow
-      const bigger = new Uint8Array(Math.max(2 * out.length, got + value.length));
-      bigger.set(out.subarray(0, got));
-      out = bigger;
-    }
-    out.set(value, got);
-    got += value.length;
-    onBytes(got, total);
-  }
-  return got === out.length ? out : out.slice(0, got);
-}
-
-/** fetch() that reports download progress (a fraction); resolves to an ArrayBuffer. */
-export async function fetchWithProgress(url, onProgress = () => {}) {
-  const bytes = await readBody(await fetchOk(url), (got, total) => total && onProgress(Math.min(1, got / total)));
-  return bytes.buffer;
 }
 
 /** Runs `fn`; under ?trace, as a performance.measure span called `name`. */

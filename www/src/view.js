@@ -1,7 +1,6 @@
-// The 3D view: canvas sizing, renderer creation (the package's createRenderer), the orbit view, the shown flow
+// The 3D view: canvas sizing, the orbit view, the shown flow
 // (useFlow / dropFlow), the clock's time (setTime, shownTime), draw, and the scrubber (its read-outs
 // and whether it is being dragged).
-import { createRenderer } from './core.js';
 import { isUploadVideo, state, ui } from './state.js';
 import { compareDraw, paneView } from './compare.js';
 import { plotRawDoc } from './plot.js';
@@ -20,15 +19,6 @@ export function fitCanvasSize(canvas) {
 
 export function resizeCanvas() {
   if (fitCanvasSize(ui.canvas)) applyView();
-}
-
-/**
- * The package's renderer on `canvas` (absolute times, like the package's HandFlow): multisampled
- * on a GPU, not in software, where 4× MSAA more than doubles the time of a frame (SwiftShader:
- * 21 → 9.5 ms for the sample's two hands at 1100 × 602) — createRenderer's default.
- */
-export function newRenderer(canvas) {
-  return createRenderer(canvas);
 }
 
 /** The renderer's field of view is vertical: back off on tall (portrait) canvases. */
