@@ -359,8 +359,8 @@ export interface StreamOptions {
   window?: number;
   /** Seconds sampled past the newest frame to hide latency, 0..0.25 (1/30: one frame; see the README for measurements). */
   lead?: number;
-  /** "lpf" (default), "learned" or "full". */
-  method?: Exclude<FitMethod, 'raw'>;
+  /** "lpf" (default), "learned", "full", or "raw" (the newest frame's joints as they are: no prediction, the lead is not used). */
+  method?: FitMethod;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
   models?: FlowModels;
@@ -384,8 +384,17 @@ export class HandStream {
   fitError: string | null;
   /** Adds a frame (times must increase) and refits. */
   push(frame: Frame & { time: number }): HandFlow | null;
+  /**
+   * Adds several frames (times increasing, after the newest) and refits once; checks every frame
+   * before adding any, so a bad frame leaves the stream as it was.
+   * @param frames - frames with capture times (s), oldest first
+   * @returns the new flow, or null when the window has no hand seen in two frames
+   * @throws TypeError or RangeError naming the first bad frame
+   * @example stream.pushAll(previous.frames) // seed a new stream with another's window
+   */
+  pushAll(frames: ReadonlyArray<Frame & { time: number }>): HandFlow | null;
   refit(): HandFlow | null;
-  /** min(now, newest frame time + lead); newest + lead when now is omitted. */
+  /** min(now, newest frame time + lead); newest + lead when now is omitted (a "raw" stream: lead 0). */
   evalTime(now?: number): number | null;
   sample(now?: number): { time: number | null; hands: Array<{ track: number; handedness: Handedness; joints: Float32Array }> };
   joints(now: number | undefined, track?: Track): Float32Array | null;

@@ -7,20 +7,29 @@ import { fitNow, loadFlowModels } from './fit.js';
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
  * them, and samples `lead` seconds past the newest frame (the flow's Fourier extrapolation) to
- * hide the pipeline's latency. `method`: "lpf" or "learned" (the joint flow network refines
+ * hide the pipeline's latency. `method`: "raw" (each frame's joints as they are: no temporal
+ * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
+ * "lpf" or "learned" (the joint flow network refines
  * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
  */
 export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, models } = {}) {
   ready('createStream');
-  if (method !== 'lpf' && method !== 'learned' && method !== 'full') throw new TypeError(`createStream: method must be "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
+  if (!['raw', 'lpf', 'learned', 'full'].includes(method)) throw new TypeError(`createStream: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
-  if (method !== 'lpf') await loadFlowModels({ ...models, shape: method === 'full' });
+  if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
   return new HandStream({ span, lead, method, fps });
 }
 
 function checkLead(lead) {
   if (!(Number.isFinite(lead) && lead >= 0 && lead <= MAX_LEAD)) throw new RangeError(`lead must be in [0, ${MAX_LEAD}] s (the flow extrapolates at most ${MAX_LEAD} s), got ${lead}`);
   return lead;
+}
+
+function checkFrame(frame, last, what) {
+  if (!frame || !Number.isFinite(frame.time)) throw new TypeError(`${what}: a frame needs a finite time (seconds)`);
+  if (last !== null && !(frame.time > last)) throw new RangeError(`${what}: frame times must increase (${frame.time} after ${last})`);
+  if (!Array.isArray(frame.hands)) throw new TypeError(`${what}: a frame needs hands: [...]`);
+  return { time: frame.time, hands: checkHands(frame.hands, `${what}: the frame`) };
 }
 
 export class HandStream {
@@ -51,13 +60,39 @@ export class HandStream {
 
   /** Adds a frame {time, hands} (times must increase) and refits the window. Returns the flow or null. */
   push(frame) {
-    if (!frame || !Number.isFinite(frame.time)) throw new TypeError('push: a frame needs a finite time (seconds)');
-    const last = this.lastFrameTime;
-    if (last !== null && !(frame.time > last)) throw new RangeError(`push: frame times must increase (${frame.time} after ${last})`);
-    if (!Array.isArray(frame.hands)) throw new TypeError('push: a frame needs hands: [...]');
-    this.#frames.push({ time: frame.time, hands: checkHands(frame.hands, 'push: the frame') });
-    while (this.#frames.length > 2 && frame.time - this.#frames[0].time > this.#opts.span) this.#frames.shift();
+    this.#add(frame, this.lastFrameTime, 'push');
     return this.refit();
+  }
+
+  /**
+   * Adds several frames (times increasing, after the newest) and refits once: a stream seeded
+   * with the frames of another (a method switch) or a recorded burst. Checks every frame before
+   * it adds any, so a bad frame leaves the stream as it was. Returns the flow or null.
+   */
+  pushAll(frames) {
+    if (!Array.isArray(frames)) throw new TypeError('pushAll: frames must be an array of {time, hands}');
+    const checked = [];
+    let last = this.lastFrameTime;
+    frames.forEach((f, i) => {
+      checked.push(checkFrame(f, last, `pushAll: frame ${i}`));
+      last = f.time;
+    });
+    if (!checked.length) return this.#flow;
+    for (const f of checked) this.#frames.push(f);
+    this.#trim();
+    return this.refit();
+  }
+
+  #add(frame, last, what) {
+    this.#frames.push(checkFrame(frame, last, what));
+    this.#trim();
+  }
+
+  #trim() {
+    const newest = this.#frames[this.#frames.length - 1].time;
+    let drop = 0;
+    while (this.#frames.length - drop > 2 && newest - this.#frames[drop].time > this.#opts.span) drop++;
+    if (drop) this.#frames.splice(0, drop);
   }
 
   /** Refits the window now (push() does it). */
@@ -76,11 +111,15 @@ export class HandStream {
     return this.#flow;
   }
 
-  /** The time the stream shows at `now`: min(now, newest frame + lead); newest + lead without `now`. */
+  /**
+   * The time the stream shows at `now`: min(now, newest frame + lead); newest + lead without `now`.
+   * A "raw" stream has no model to predict with: its lead is taken as 0 (the newest frame at most).
+   */
   evalTime(now) {
     const last = this.lastFrameTime;
     if (last === null) return null;
-    return now === undefined ? last + this.#lead : Math.min(now, last + this.#lead);
+    const ahead = last + (this.#opts.method === 'raw' ? 0 : this.#lead);
+    return now === undefined ? ahead : Math.min(now, ahead);
   }
 
   /** The hands at evalTime(now): {time, hands: [{track, handedness, joints}]}. */

@@ -157,6 +157,8 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       fitMs: l.fitMs,
       buffer: l.buffer.length,
       span: l.buffer[l.buffer.length - 1].time - l.buffer[0].time,
+      gap: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 1].time - l.buffer[l.buffer.length - 2].time : 0,
+      previous: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 2].time : null,
       last: l.lastWithHands,
       t: l.t,
       shownT: l.shownT,
@@ -180,7 +182,12 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(live.fps > 0.5, `Ψ at ${live.fps} fps`);
   assert.ok(live.span <= 2.5, `the rolling buffer spans ${live.span} s`);
   assert.ok(live.tracks >= 1);
-  assert.ok(Math.abs(live.t - live.endTime) < 0.05, `the newest frame ${live.t} is the flow's end ${live.endTime}`);
+  // the newest frame ends the flow, unless Ψ paused longer than the fit's max_gap (0.5 s, at least 2 grid
+  // steps at these rates) before it on a loaded machine: then it starts a new run of one frame, which the
+  // next frame makes a segment, and the flow still ends at the frame before it
+  const endsAtNewest = Math.abs(live.t - live.endTime) < 0.05;
+  const pausedBefore = live.gap > 0.4 && Math.abs(live.previous - live.endTime) < 0.05;
+  assert.ok(endsAtNewest || pausedBefore, `the newest frame ${live.t} (${live.gap.toFixed(2)} s after the one before) is the flow's end ${live.endTime}`);
   // the display clock: `delay` behind real time (the recent Ψ spacing + latency less the lead),
   // never more than the lead past the newest frame
   assert.ok(live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: at most the lead ${live.lead} past the newest frame ${live.t}`);
@@ -240,6 +247,27 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(moving.moved >= 0.5 * moving.ticks, `the hand moves on most animation frames: ${moving.moved} of ${moving.ticks}`);
   assert.ok(moving.draws >= moving.moved, `a frame that moved drew: ${moving.draws} draws, ${moving.moved} moving`);
   assert.ok(moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead, the lead is 0.15 s`);
+
+  // the method switch while live: a new stream starts from the window so far (one refit, pushAll)
+  // and the hand goes on being drawn by that method; raw holds each frame (no lead)
+  for (const method of ['raw', 'learned', 'lpf']) {
+    const before = await page.evaluate(() => ({ frames: window.__fhf.live.buffer.length, draws: window.__fhf.live.draws }));
+    await page.selectOption('#method', method);
+    await page.waitForFunction(
+      ([m, d]) => {
+        const l = window.__fhf.live;
+        return l.hands?.method === m && l.flowOk && window.__fhf.flow?.method === m && l.draws >= d + 3;
+      },
+      [method, before.draws],
+      { timeout: 90_000, polling: 100 },
+    );
+    const after = await page.evaluate(() => ({ frames: window.__fhf.live.buffer.length, shownT: window.__fhf.live.shownT, t: window.__fhf.live.t, end: window.__fhf.flow.endTime, notice: document.getElementById('notice-text')?.textContent ?? '' }));
+    console.log(`# live method ${method}: ${before.frames} frames before the switch, ${after.frames} after; drawn ${(1000 * (after.shownT - after.t)).toFixed(0)} ms from the newest frame`);
+    // the window slides while the switch loads (a frame or two leave it); a stream started empty would have 1–3
+    assert.ok(after.frames >= Math.max(2, before.frames - 3), `${method}: the new stream kept the window (${after.frames} frames, ${before.frames} before)`);
+    if (method === 'raw') assert.ok(after.shownT <= after.end + 1e-9, `raw is drawn at most at its newest frame (${after.shownT} vs ${after.end})`);
+    assert.doesNotMatch(after.notice, /Method/, 'no method error');
+  }
 
   // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
   const r = await page.evaluate(overlayVsCpuMesh);

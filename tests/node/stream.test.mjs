@@ -135,6 +135,51 @@ test('stream: lead against the pipeline latency (displayed pose vs the true pose
   assert.ok(at('noisy', 1, 1 / 30).mpjpe < 1.25 * at('noisy', 1, 0).mpjpe, 'noisy, 1×: one frame of lead costs little');
 });
 
+test('stream: pushAll is the pushes with one refit, and all or nothing', async () => {
+  const frames = Array.from({ length: 50 }, (_, i) => ({ time: 20 + i / 30, hands: observed.frames[2 * i].hands }));
+  const one = await createStream({ window: 1, lead: 0.02 });
+  const all = await createStream({ window: 1, lead: 0.02 });
+  for (const f of frames) one.push(f);
+  let refits = 0;
+  const refit = all.refit.bind(all);
+  all.refit = () => (refits++, refit());
+  all.pushAll(frames.slice(0, 20));
+  all.pushAll(frames.slice(20));
+  assert.equal(refits, 2, 'one refit per pushAll');
+  assert.deepEqual(all.frames.map((f) => f.time), one.frames.map((f) => f.time), 'the same window kept');
+  for (const t of [20.6, 21.2, all.evalTime()]) {
+    const a = all.joints(t, 'right');
+    const b = one.joints(t, 'right');
+    assert.ok(a && b && a.every((v, k) => Math.abs(v - b[k]) < 1e-6), `same flow at ${t}`);
+  }
+  // a bad frame anywhere: nothing is added, the flow stays
+  const before = all.frames.length;
+  const flow = all.flow;
+  const next = all.lastFrameTime + 1 / 30;
+  assert.throws(() => all.pushAll([{ time: next, hands: [] }, { time: next, hands: [] }]), /pushAll: frame 1: frame times must increase/);
+  assert.throws(() => all.pushAll([{ time: next, hands: [{ joints: [1, 2] }] }]), /pushAll: frame 0/);
+  assert.throws(() => all.pushAll({ time: next, hands: [] }), /must be an array/);
+  assert.equal(all.frames.length, before);
+  assert.equal(all.flow, flow, 'the flow is untouched');
+  assert.equal(all.pushAll([]), flow, 'nothing to add: no refit');
+  one.free();
+  all.free();
+});
+
+test('stream: raw shows the newest frame as it is, no lead', async () => {
+  const s = await createStream({ window: 1, lead: 0.05, method: 'raw' });
+  assert.equal(s.method, 'raw');
+  const frames = Array.from({ length: 20 }, (_, i) => ({ time: 5 + i / 30, hands: observed.frames[3 * i].hands }));
+  s.pushAll(frames);
+  const last = frames[frames.length - 1];
+  assert.equal(s.evalTime(), last.time, 'raw: no lead');
+  assert.equal(s.evalTime(last.time + 1), last.time);
+  const got = s.joints(undefined, last.hands[0].handedness);
+  const want = last.hands[0].joints.flat();
+  assert.ok(got && got.every((v, k) => Math.abs(v - want[k]) < 1e-5), 'the newest frame\'s joints');
+  s.free();
+});
+
 test('stream: frames, window, lead and evalTime', async () => {
   const s = await createStream({ window: 1, lead: 0.05 });
   assert.equal(s.flow, null);
@@ -160,7 +205,7 @@ test('stream: frames, window, lead and evalTime', async () => {
   assert.throws(() => s.push({ hands: [] }), /finite time/);
   assert.throws(() => (s.lead = 1), new RegExp(`\\[0, ${MAX_LEAD}\\]`));
   await assert.rejects(createStream({ lead: -1 }), /lead must be in/);
-  await assert.rejects(createStream({ method: 'raw' }), /method must be/);
+  await assert.rejects(createStream({ method: 'fourier' }), /method must be "raw", "lpf", "learned" or "full"/);
   // frames without hands: the flow ends, sampling goes null after the extrapolation
   for (let i = 1; i <= 40; i++) s.push({ time: last + i / 30, hands: [] });
   assert.equal(s.joints(last + 40 / 30, 'right'), null);

@@ -286,7 +286,8 @@ export async function setLiveMethod() {
   if (state.flow === old.flow) state.flow = null;
   old.free();
   if (!frames.length) return;
-  for (const f of frames.slice(0, -1)) next.push(f);
+  // one refit for the window (pushAll), then the newest through the usual path
+  next.pushAll(frames.slice(0, -1));
   live.newest = frames[frames.length - 1];
   refitLive();
 }
@@ -295,8 +296,10 @@ export async function setLiveMethod() {
 function drawLive(now = performance.now()) {
   const live = state.live;
   if (!live.flowOk || !state.flow) return;
-  // the flow's clock is the capture time (s): the display clock's time is drawn as it is
-  const t = Math.max(state.flow.startTime, live.clock.shown(now / 1000, state.lead));
+  // the flow's clock is the capture time (s): the display clock's time is drawn as it is; raw has no
+  // model to extrapolate with, so it holds the newest frame's joints until the next one
+  const shown = live.clock.shown(now / 1000, state.lead);
+  const t = Math.max(state.flow.startTime, live.hands?.method === 'raw' ? Math.min(shown, state.flow.endTime) : shown);
   if (t === live.shownT && !live.dirty && !state.dirty) return;
   resizeCanvas();
   const t0 = performance.now();
