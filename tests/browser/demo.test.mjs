@@ -53,6 +53,18 @@ test('the demo loads, plays and renders two hands', { timeout: 120_000 }, async 
     return ['/pkg/wasm/simd/fourier_hand_flow_bg.wasm', '/sample/joints.json', '/pkg/index.js', '/pkg/wasm/simd/fourier_hand_flow.js'].map((p) => [p, count(p)]);
   });
   for (const [p, n] of fetched) assert.equal(n, 1, `${p} fetched ${n} times`);
+  // every module the page loaded is preloaded (scripts/preload-modules.mjs), and fetched once
+  const modules = await page.evaluate(() => {
+    const preloaded = new Set([...document.querySelectorAll('link[rel=modulepreload]')].map((l) => new URL(l.href).pathname));
+    const loaded = performance.getEntriesByType('resource').map((e) => new URL(e.name)).filter((u) => u.origin === location.origin && u.pathname.endsWith('.js')).map((u) => u.pathname);
+    return { preloaded: [...preloaded], loaded };
+  });
+  const counts = new Map();
+  for (const m of modules.loaded) counts.set(m, (counts.get(m) ?? 0) + 1);
+  for (const [m, n] of counts) assert.equal(n, 1, `${m} fetched ${n} times`);
+  const lazy = ['/main.js'];
+  assert.deepEqual([...counts.keys()].filter((m) => !modules.preloaded.includes(m) && !lazy.includes(m)), [], 'modules loaded without a preload');
+  assert.ok(modules.preloaded.length >= 25, `${modules.preloaded.length} module preloads`);
   // the wasm's download progress (the package's init onProgress, counted while it compiles streaming)
   const steps = await page.evaluate(() => performance.getEntriesByName('fhf:progress').map((m) => m.detail));
   const wasmSteps = steps.filter((s) => /^Loading the wasm core… \d+%$/.test(s));
