@@ -75,7 +75,7 @@ else
   echo "[build-package] note: models/shape_flow/shape_flow.onnx is not there yet: the package ships without it (fit method \"full\" reports that)"
 fi
 
-cp package/*.js package/index.d.ts package/README.md "$out/"
+cp package/*.js package/index.d.ts package/three.d.ts package/README.md "$out/"
 # package.json: the template with the repository's version and wasm-feature-detect range
 node -e '
   const fs = require("fs");

@@ -53,7 +53,7 @@ for m in joint_flow shape_flow; do
   cp "models/$m/$m.onnx" "$tmp/models/"
 done
 # the package's modules: one source (package/), the same files as pkg/
-cp package/*.js package/index.d.ts "$tmp/"
+cp package/*.js package/index.d.ts package/three.d.ts "$tmp/"
 # the package's one dependency, for the page's import map (npm ci installed it)
 wfd=node_modules/wasm-feature-detect
 if [ ! -f "$wfd/dist/esm/index.js" ]; then
