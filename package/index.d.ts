@@ -136,6 +136,14 @@ export type FrameSource =
   | ImageData
   | RgbaImage;
 
+/** Pinhole intrinsics in pixels: focal lengths and principal point. */
+export interface Intrinsics {
+  fx: number;
+  fy: number;
+  cx: number;
+  cy: number;
+}
+
 export interface TrackerOptions {
   /** Ψ's model pair: "full" (default) or "lite" (faster). */
   model?: 'lite' | 'full';
@@ -153,6 +161,16 @@ export interface TrackerOptions {
   redetectEvery?: number;
   /** Frames are scaled down to this longest side first (1280). */
   maxSide?: number;
+  /**
+   * The camera's horizontal field of view in degrees, in (1, 179) (60, a typical webcam's), principal
+   * point at the centre: the metric joints (and their depth) are placed through it.
+   */
+  hfov?: number;
+  /**
+   * The camera's intrinsics instead of hfov: pixels of frames of `width × height` (the tracker scales
+   * them to each frame's size). Calibrated intrinsics give true depth; the default 60° is a guess.
+   */
+  intrinsics?: Intrinsics & { width: number; height: number };
   /** Run Ψ in a module worker (default true in browsers; Node always runs on the calling thread). */
   worker?: boolean;
   /** The model files instead of the package's. */
@@ -174,9 +192,16 @@ export interface TrackerOptions {
 export interface Tracker {
   /** Whether Ψ runs in a worker. */
   readonly inWorker: boolean;
-  readonly options: Required<Omit<TrackerOptions, 'worker' | 'models' | 'onProgress'>>;
+  /** The options as checked (the camera is in intrinsics()). */
+  readonly options: Required<Omit<TrackerOptions, 'worker' | 'models' | 'onProgress' | 'hfov' | 'intrinsics'>>;
   /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide (e.g. to decode a photo at it once). */
   sizeFor(width: number, height: number): { width: number; height: number };
+  /**
+   * The intrinsics a `width × height` frame's joints are placed through (the tracker's hfov or intrinsics).
+   * @throws RangeError when the size is not positive whole pixels
+   * @example const camera = trackerCamera({ width: 640, height: 480, intrinsics: tracker.intrinsics(640, 480) });
+   */
+  intrinsics(width: number, height: number): Intrinsics;
   /**
    * null, or the Error every call now rejects with: the wasm trapped (a crash, see above) or, in a
    * worker, the worker failed. A crashed tracker is never usable again: close() it and create

@@ -4,6 +4,21 @@
 import { isNode, loadBytes, modelUrl, needsFull, progressParts, toUrl, wasm, wasmModule, wasmSource } from './core.js';
 import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
+/** The intrinsics {fx, fy, cx, cy} (pixels) the tracker places a width × height frame's joints through (the core's camera model). */
+function cameraOf(opts, width, height) {
+  let k;
+  try {
+    k = wasm.cameraIntrinsics(width, height, opts.hfov, opts.intrinsics ? Float32Array.from(opts.intrinsics) : undefined);
+  } catch (e) {
+    throw new RangeError(`createTracker: ${e?.message ?? e}`);
+  }
+  return { fx: k[0], fy: k[1], cx: k[2], cy: k[3] };
+}
+
+function checkSize(width, height) {
+  if (!(Number.isInteger(width) && width > 0 && Number.isInteger(height) && height > 0)) throw new RangeError(`intrinsics: width and height must be positive whole pixels, got ${width}×${height}`);
+}
+
 function sourceSize(src) {
   if (typeof HTMLVideoElement !== 'undefined' && src instanceof HTMLVideoElement) return [src.videoWidth, src.videoHeight];
   if (typeof HTMLImageElement !== 'undefined' && src instanceof HTMLImageElement) return [src.naturalWidth, src.naturalHeight];
@@ -49,6 +64,11 @@ class Tracker {
   get options() { return this.#opts; }
   /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide. */
   sizeFor(width, height) { return sizeFor(width, height, this.#opts); }
+  /** The camera's intrinsics {fx, fy, cx, cy} in pixels of a width × height frame: what its joints were placed through (e.g. for trackerCamera). */
+  intrinsics(width, height) {
+    checkSize(width, height);
+    return cameraOf(this.#opts, width, height);
+  }
   /** null, or the Error every call now rejects with (the wasm trapped in a call): close it, create another. */
   get crashed() { return this.#crashed; }
 
@@ -125,6 +145,11 @@ class WorkerTracker {
   get options() { return this.#opts; }
   /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide. */
   sizeFor(width, height) { return sizeFor(width, height, this.#opts); }
+  /** The camera's intrinsics {fx, fy, cx, cy} in pixels of a width × height frame: what its joints were placed through (e.g. for trackerCamera). */
+  intrinsics(width, height) {
+    checkSize(width, height);
+    return cameraOf(this.#opts, width, height);
+  }
   /** Frames sent and not answered yet. */
   get pending() { return this.#rpc.pending; }
   /** null, or the Error every call now rejects with (the worker's wasm trapped, or the worker failed). */
@@ -172,13 +197,14 @@ class WorkerTracker {
 export async function createTracker(options = {}) {
   needsFull('createTracker');
   const opts = trackerOptions(options);
+  cameraOf(opts, 1, 1); // the core checks the camera now, before any model loads
   const progress = progressParts(options.onProgress, ['palm model', 'landmark model'], 'createTracker');
   const useWorker = (options.worker ?? true) && !isNode && typeof Worker !== 'undefined' && typeof OffscreenCanvas !== 'undefined';
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model', progress[0]), loadBytes(landmarkSrc, 'landmark model', progress[1])]);
-    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery), opts);
+    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics ? Float32Array.from(opts.intrinsics) : undefined), opts);
   }
   // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
   // Responses are read here. What was downloaded here is transferred (the caller's bytes are copied).

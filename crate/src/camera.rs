@@ -48,6 +48,71 @@ impl Intrinsics {
 /// Default horizontal field of view, degrees.
 pub const DEFAULT_HFOV_DEG: f32 = 60.0;
 
+/// A camera independent of the frame size: the tracker scales frames before Ψ sees them, so its
+/// camera is kept as a field of view or as intrinsics relative to the frame (fx, cx per pixel of
+/// width; fy, cy per pixel of height) and made pixels for each frame ([`CameraModel::intrinsics`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CameraModel {
+    /// Horizontal field of view in degrees, square pixels, principal point at the centre.
+    Fov(f32),
+    /// Intrinsics divided by the frame's width (fx, cx) and height (fy, cy).
+    Relative {
+        /// fx / width.
+        fx: f32,
+        /// fy / height.
+        fy: f32,
+        /// cx / width.
+        cx: f32,
+        /// cy / height.
+        cy: f32,
+    },
+}
+
+impl Default for CameraModel {
+    fn default() -> Self {
+        CameraModel::Fov(DEFAULT_HFOV_DEG)
+    }
+}
+
+impl CameraModel {
+    /// Intrinsics `k` of frames of `width × height` pixels, kept relative to that size; checked:
+    /// positive finite focal lengths and a finite principal point, a positive size.
+    pub fn from_pixels(k: Intrinsics, width: u32, height: u32) -> Result<Self, String> {
+        if width == 0 || height == 0 {
+            return Err(format!("the intrinsics' frame size must be positive, got {width}×{height}"));
+        }
+        if !(k.fx.is_finite() && k.fx > 0.0 && k.fy.is_finite() && k.fy > 0.0) {
+            return Err(format!("focal lengths must be positive pixels, got fx {} fy {}", k.fx, k.fy));
+        }
+        if !(k.cx.is_finite() && k.cy.is_finite()) {
+            return Err(format!("the principal point must be finite, got ({}, {})", k.cx, k.cy));
+        }
+        let (w, h) = (width as f32, height as f32);
+        Ok(CameraModel::Relative { fx: k.fx / w, fy: k.fy / h, cx: k.cx / w, cy: k.cy / h })
+    }
+
+    /// A field of view in degrees, checked to lie in (1, 179).
+    pub fn fov(hfov_deg: f32) -> Result<Self, String> {
+        if hfov_deg.is_finite() && hfov_deg > 1.0 && hfov_deg < 179.0 {
+            Ok(CameraModel::Fov(hfov_deg))
+        } else {
+            Err(format!("the horizontal field of view must be in (1, 179) degrees, got {hfov_deg}"))
+        }
+    }
+
+    /// The intrinsics of a frame of `width × height` pixels.
+    #[must_use]
+    pub fn intrinsics(&self, width: u32, height: u32) -> Intrinsics {
+        match *self {
+            CameraModel::Fov(hfov) => Intrinsics::from_fov(width, height, hfov),
+            CameraModel::Relative { fx, fy, cx, cy } => {
+                let (w, h) = (width as f32, height as f32);
+                Intrinsics { fx: fx * w, fy: fy * h, cx: cx * w, cy: cy * h }
+            }
+        }
+    }
+}
+
 /// World landmarks placed in the camera frame (metres). `None` when the system is degenerate
 /// or the hand would be behind the camera.
 #[must_use]
@@ -91,6 +156,27 @@ pub fn place_or_fallback(world: &[[f32; 3]; 21], image: &[[f32; 3]; 21], k: &Int
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    crate::core_test!(camera_model_scales_with_the_frame, {
+        // a 60° fov is the default, and the same at any size
+        assert_eq!(CameraModel::default().intrinsics(640, 480), Intrinsics::from_fov(640, 480, 60.0));
+        // intrinsics given for 1280×720 frames: at 640×360 (the tracker scaled the frame) half of each
+        let k = Intrinsics { fx: 1000.0, fy: 1010.0, cx: 650.0, cy: 350.0 };
+        let m = CameraModel::from_pixels(k, 1280, 720).unwrap();
+        assert_eq!(m.intrinsics(1280, 720), k);
+        let half = m.intrinsics(640, 360);
+        assert!((half.fx - 500.0).abs() < 1e-3 && (half.fy - 505.0).abs() < 1e-3 && (half.cx - 325.0).abs() < 1e-3 && (half.cy - 175.0).abs() < 1e-3);
+        // a point projects to the same place relative to the frame at either size
+        let p = Vec3::new(0.03, -0.02, 0.5);
+        let (a, b) = (k.project(p), half.project(p));
+        assert!((a[0] / 1280.0 - b[0] / 640.0).abs() < 1e-6 && (a[1] / 720.0 - b[1] / 360.0).abs() < 1e-6);
+        // refused by name
+        assert!(CameraModel::from_pixels(Intrinsics { fx: -1.0, ..k }, 1280, 720).unwrap_err().contains("focal"));
+        assert!(CameraModel::from_pixels(Intrinsics { cx: f32::NAN, ..k }, 1280, 720).unwrap_err().contains("principal"));
+        assert!(CameraModel::from_pixels(k, 0, 720).unwrap_err().contains("size"));
+        assert!(CameraModel::fov(179.0).is_err() && CameraModel::fov(f32::NAN).is_err());
+        assert_eq!(CameraModel::fov(75.0).unwrap().intrinsics(800, 600), Intrinsics::from_fov(800, 600, 75.0));
+    });
 
     crate::core_test!(placement_recovers_the_translation, {
         let k = Intrinsics::from_fov(640, 480, 60.0);

@@ -211,6 +211,47 @@ test('createTracker finds the hand in a real photo (Node: no worker), like media
   await assert.rejects(createTracker({ models: { palm: new Uint8Array(100), landmark: new Uint8Array(100) } }), /model/i);
 });
 
+test('createTracker: the camera (hfov or intrinsics) places the joints, and tracker.intrinsics says how', async () => {
+  const photo = decodeRgba(PHOTO);
+  const { width: w, height: h } = photo;
+  const joints = async (opts) => {
+    const t = await createTracker({ model: 'lite', staticMode: true, ...opts });
+    trackers.push(t);
+    const [hand] = (await t.process(photo)).hands;
+    return { t, hand };
+  };
+  const base = await joints({});
+  const wide = await joints({ hfov: 90 });
+  const f60 = w / 2 / Math.tan(Math.PI / 6);
+  const k0 = base.t.intrinsics(w, h);
+  assert.deepEqual(Object.keys(k0), ['fx', 'fy', 'cx', 'cy']);
+  assert.ok(Math.abs(k0.fx - f60) < 1e-3 && k0.fy === k0.fx && k0.cx === w / 2 && k0.cy === h / 2, `the default: 60°, centred (${JSON.stringify(k0)})`);
+  // intrinsics given for frames twice the size: the same camera as the default, so the same joints
+  const k2 = { fx: 2 * f60, fy: 2 * f60, cx: w, cy: h, width: 2 * w, height: 2 * h };
+  const same = await joints({ intrinsics: k2 });
+  const kk = same.t.intrinsics(w, h);
+  assert.ok(Math.abs(kk.fx - f60) < 1e-3 && Math.abs(kk.cx - w / 2) < 1e-3, `intrinsics scaled to the frame: ${JSON.stringify(kk)}`);
+  assert.ok(same.hand.joints.every((j, i) => Math.hypot(...j.map((v, d) => v - base.hand.joints[i][d])) < 1e-5), 'the same camera, the same joints');
+  // a wider field of view: a shorter focal length, so the hand (of the same metric size) is nearer:
+  // its centre's depth ∝ f (tan 30° / tan 45°), the joints' depths about it kept from the world landmarks
+  const meanZ = (hand) => hand.joints.reduce((a, j) => a + j[2], 0) / hand.joints.length;
+  const ratio = meanZ(wide.hand) / meanZ(base.hand);
+  console.log(`# camera: mean joint depth ${meanZ(base.hand).toFixed(3)} m at 60°, ${meanZ(wide.hand).toFixed(3)} m at 90° (ratio ${ratio.toFixed(3)}, focal ratio ${(1 / Math.sqrt(3)).toFixed(3)})`);
+  assert.ok(Math.abs(ratio - 1 / Math.sqrt(3)) < 0.03, `depth at 90° / at 60°: ${ratio.toFixed(4)} (tan 30° = ${(1 / Math.sqrt(3)).toFixed(4)})`);
+  // and the joints reproject onto the landmarks through the tracker's own intrinsics
+  for (const { t, hand } of [base, wide, same]) {
+    const k = t.intrinsics(w, h);
+    const err = Math.max(...hand.joints.map(([x, y, z], i) => Math.hypot(k.fx * x / z + k.cx - hand.imageLandmarks[i][0], k.fy * y / z + k.cy - hand.imageLandmarks[i][1])));
+    assert.ok(err < 0.05, `joints project onto the landmarks within ${err} px`);
+  }
+  await assert.rejects(createTracker({ hfov: 200 }), /createTracker: .*field of view must be in \(1, 179\)/);
+  await assert.rejects(createTracker({ hfov: 60, intrinsics: k2 }), /hfov or intrinsics, not both/);
+  await assert.rejects(createTracker({ intrinsics: { fx: 1, fy: 1 } }), /intrinsics must be \{fx, fy, cx, cy, width, height\}/);
+  await assert.rejects(createTracker({ intrinsics: { ...k2, fx: -5 } }), /focal lengths must be positive/);
+  await assert.rejects(createTracker({ intrinsics: { ...k2, width: 10.5 } }), /whole pixels/);
+  assert.throws(() => base.t.intrinsics(0, 10), /positive whole pixels/);
+});
+
 /** Something that is not an image in Node (a stand-in for an HTMLVideoElement). */
 function document() {
   return { videoWidth: 640, videoHeight: 480 };

@@ -6,12 +6,13 @@ import { HAND_COLOURS, HandObject, trackerCamera } from '../../pkg/three.js';
 
 export async function webcamHand(video: HTMLVideoElement, canvas: HTMLCanvasElement): Promise<() => void> {
   await init();
-  const tracker = await createTracker({ model: 'lite' });
+  const tracker = await createTracker({ model: 'lite', hfov: 70 });
+  await createTracker({ intrinsics: { fx: 900, fy: 900, cx: 640, cy: 360, width: 1280, height: 720 } });
   const stream = await createStream({ lead: 1 / 30 });
   const renderer = new THREE.WebGLRenderer({ canvas, alpha: true });
   const scene = new THREE.Scene();
   scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 1.5));
-  const camera: THREE.PerspectiveCamera = trackerCamera({ width: video.videoWidth, height: video.videoHeight });
+  const camera: THREE.PerspectiveCamera = trackerCamera({ width: video.videoWidth, height: video.videoHeight, intrinsics: tracker.intrinsics(video.videoWidth, video.videoHeight) });
   const hands = new HandObject({ colours: { ...HAND_COLOURS, left: 0x33aaff } });
   scene.add(hands);
   let running = true;

@@ -14,7 +14,7 @@ use super::roi::{
     crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES,
 };
 use super::PsiError;
-use crate::camera::{place_or_fallback, Intrinsics, DEFAULT_HFOV_DEG};
+use crate::camera::{place_or_fallback, CameraModel, DEFAULT_HFOV_DEG};
 use crate::template::Handedness;
 use glam::Vec3;
 use image::{Rgb32FImage, RgbImage};
@@ -48,8 +48,10 @@ pub struct TrackerOptions {
     /// The input is mirrored (a selfie view). MediaPipe's handedness assumes mirrored input; for
     /// raw camera frames (the default) its label is swapped to give the real hand.
     pub mirrored: bool,
-    /// Camera intrinsics; `None` = 60° horizontal field of view, centred principal point.
-    pub intrinsics: Option<Intrinsics>,
+    /// The camera of the frames (a field of view or intrinsics relative to the frame size, see
+    /// [`CameraModel`]): the metric joints are placed through it. Default: 60° horizontal field
+    /// of view, centred principal point.
+    pub camera: CameraModel,
     /// While some hand is tracked (and fewer than `max_hands`), look for new palms only on every
     /// n-th frame (1: every frame, MediaPipe's behaviour; 0 counts as 1). With no hand tracked the
     /// palm model runs on every frame.
@@ -58,7 +60,15 @@ pub struct TrackerOptions {
 
 impl Default for TrackerOptions {
     fn default() -> Self {
-        TrackerOptions { max_hands: 2, min_detection: 0.5, min_presence: 0.5, static_mode: false, mirrored: false, intrinsics: None, redetect_every: 1 }
+        TrackerOptions {
+            max_hands: 2,
+            min_detection: 0.5,
+            min_presence: 0.5,
+            static_mode: false,
+            mirrored: false,
+            camera: CameraModel::Fov(DEFAULT_HFOV_DEG),
+            redetect_every: 1,
+        }
     }
 }
 
@@ -189,7 +199,7 @@ impl HandTracker {
         // MediaPipe's label is for mirrored input; raw camera frames swap it
         let label_left = p_left_label > 0.5;
         let handedness = if label_left != self.opts.mirrored { Handedness::Right } else { Handedness::Left };
-        let k = self.opts.intrinsics.unwrap_or_else(|| Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG));
+        let k = self.opts.camera.intrinsics(w, h);
         let joints = place_or_fallback(&world, &image_landmarks, &k);
         Ok(HandLandmarks { image_landmarks, world, joints, handedness, handedness_score: p_left_label.max(1.0 - p_left_label), score, roi: *roi })
     }

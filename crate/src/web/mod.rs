@@ -385,9 +385,13 @@ impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
     /// on every frame (photos); `mirrored` says the frames are a selfie view; `maxHands` (2) is
     /// clamped to 1..=4; `redetectEvery` (1, MediaPipe's) spaces out the search for more hands
-    /// while one is tracked (clamped to 1..=30). Throws on corrupt, truncated or swapped model bytes.
+    /// while one is tracked (clamped to 1..=30). The camera: `hfovDeg` (60, in (1, 179)) or
+    /// `intrinsics` `[fx, fy, cx, cy, width, height]` (pixels of frames of that size; any frame
+    /// size then scales them), which the metric joints are placed through. Throws on corrupt,
+    /// truncated or swapped model bytes and on a bad camera.
     // parameters carry camelCase JS names (`js_name`), which the generated .d.ts shows
     #[wasm_bindgen(constructor)]
+    #[allow(clippy::too_many_arguments)] // the JS constructor's optional arguments, in order
     pub fn new(
         palm: &[u8],
         landmark: &[u8],
@@ -395,13 +399,17 @@ impl JsHandTracker {
         mirrored: Option<bool>,
         #[wasm_bindgen(js_name = maxHands)] max_hands: Option<usize>,
         #[wasm_bindgen(js_name = redetectEvery)] redetect_every: Option<u32>,
+        #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>,
+        intrinsics: Option<Vec<f32>>,
     ) -> Result<JsHandTracker, JsError> {
+        let camera = camera_model(hfov_deg, intrinsics.as_deref()).map_err(|e| JsError::new(&format!("HandTracker: {e}")))?;
         let d = crate::psi::TrackerOptions::default();
         let opts = crate::psi::TrackerOptions {
             static_mode: static_mode.unwrap_or(false),
             mirrored: mirrored.unwrap_or(false),
             max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
             redetect_every: redetect_every.unwrap_or(d.redetect_every).clamp(1, 30),
+            camera,
             ..d
         };
         Ok(JsHandTracker { inner: crate::psi::HandTracker::from_bytes(palm, landmark, opts).map_err(js)? })
@@ -439,6 +447,43 @@ impl JsHandTracker {
     pub fn reset(&mut self) {
         self.inner.reset();
     }
+}
+
+/// The tracker's camera from its JS options: `hfov_deg` or `intrinsics` `[fx, fy, cx, cy, width,
+/// height]` (pixels of frames of that size), neither = 60°.
+fn camera_model(hfov_deg: Option<f32>, intrinsics: Option<&[f32]>) -> Result<crate::camera::CameraModel, String> {
+    use crate::camera::{CameraModel, Intrinsics};
+    match (hfov_deg, intrinsics) {
+        (Some(_), Some(_)) => Err("give hfovDeg or intrinsics, not both".into()),
+        (None, None) => Ok(CameraModel::default()),
+        (Some(f), None) => CameraModel::fov(f),
+        (None, Some(k)) => {
+            let &[fx, fy, cx, cy, w, h] = k else {
+                return Err(format!("intrinsics are [fx, fy, cx, cy, width, height], got {} numbers", k.len()));
+            };
+            let whole = |v: f32| v.is_finite() && (1.0..=16_777_216.0).contains(&v) && v.fract() == 0.0;
+            if !(whole(w) && whole(h)) {
+                return Err(format!("the intrinsics' frame size must be whole pixels, got {w}×{h}"));
+            }
+            CameraModel::from_pixels(Intrinsics { fx, fy, cx, cy }, w as u32, h as u32)
+        }
+    }
+}
+
+/// The intrinsics `[fx, fy, cx, cy]` (pixels) a tracker made with `hfovDeg` or `intrinsics` (as
+/// `HandTracker`'s) places the joints of a `width × height` frame through.
+#[wasm_bindgen(js_name = cameraIntrinsics)]
+pub fn camera_intrinsics(
+    width: u32,
+    height: u32,
+    #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>,
+    intrinsics: Option<Vec<f32>>,
+) -> Result<Vec<f32>, JsError> {
+    if width == 0 || height == 0 {
+        return Err(JsError::new("cameraIntrinsics needs a positive frame size"));
+    }
+    let k = camera_model(hfov_deg, intrinsics.as_deref()).map_err(|e| JsError::new(&e))?.intrinsics(width, height);
+    Ok(vec![k.fx, k.fy, k.cx, k.cy])
 }
 
 /// Metric joints in the camera frame from a hand landmark model's outputs, as `HandTracker` makes
