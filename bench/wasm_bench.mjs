@@ -78,6 +78,27 @@ out['clip/seconds'] = full.duration;
 out['tract_wasm/window/shape_flow'] = (out['tract_wasm/fit/full'] - out['tract_wasm/fit/learned']) / Math.max(windows, 1);
 let k = 0;
 out['tract_wasm/sample/mesh_cpu'] = await time(() => { k++; full.meshPositions(0.5 + (k % 97) * 0.0371, 0); });
+{
+  // per hand per call, µs: the 21 joints (jointPositions: a new Float32Array) beside the 25 WebXR
+  // joint poses + radii (fillJointPoses into the wasm scratch buffer, copied out with an index loop
+  // through a view, as the package's HandFlow#fillJointPoses does), over 1000 calls a timing
+  const calls = 1000;
+  const at = Array.from({ length: 97 }, (_, i) => 0.5 + i * 0.0371);
+  const { wasmMemory, xrScratchPtr } = await import('../www/pkg/wasm/simd/fourier_hand_flow.js');
+  const mem = wasmMemory();
+  const poses = new Float32Array(400);
+  const radii = new Float32Array(25);
+  let view = null;
+  out['tract_wasm/sample/joints_us'] = (await time(() => { for (let i = 0; i < calls; i++) full.jointPositions(at[i % 97], i & 1); })) * 1000 / calls;
+  out['tract_wasm/sample/xr_joint_poses_us'] = (await time(() => {
+    for (let i = 0; i < calls; i++) {
+      if (full.fillJointPoses(at[i % 97], i & 1) !== 1) continue;
+      if (view === null || view.buffer !== mem.buffer) view = new Float32Array(mem.buffer, xrScratchPtr(), 425);
+      for (let j = 0; j < 400; j++) poses[j] = view[j];
+      for (let j = 0; j < 25; j++) radii[j] = view[400 + j];
+    }
+  })) * 1000 / calls;
+}
 out['sample/vertices'] = templateVertexCount();
 out['tract_wasm/window/joint_flow'] = (out['tract_wasm/fit/learned'] - out['tract_wasm/fit/lpf']) / Math.max(windows, 1);
 {

@@ -13,10 +13,28 @@ export const BONE_COUNT = 20;
 /** How far past its last frame a flow may be sampled (s): the core's Fourier extrapolation bound. */
 export const MAX_LEAD = 0.25;
 
+/**
+ * Where the package's files come from (init's `assetsBase` and `cache`): `base` null = next to this
+ * module (literal URLs, which bundlers see and copy); else a URL (or Node path) of a directory laid
+ * out as the package is (wasm/, models/, worker.js). `cache`: the Cache API cache name the models
+ * are kept in, or null.
+ */
+const assets = { base: null, cache: null };
+
+/** A file of the package: under assetsBase when init was given one, else the literal URL next to this module. */
+export function assetUrl(rel, literal) {
+  return assets.base ? new URL(rel, assets.base) : literal();
+}
+
+/** The worker script's URL under assetsBase, or null (the caller keeps its literal new URL('./worker.js', import.meta.url)). */
+export function workerAssetUrl() {
+  return assets.base ? new URL('worker.js', assets.base) : null;
+}
+
 /** The two builds: glue module and wasm file (literal URLs, so that bundlers see and copy them). */
 const BUILDS = {
-  simd: { glue: () => import('./wasm/simd/fourier_hand_flow.js'), url: () => new URL('./wasm/simd/fourier_hand_flow_bg.wasm', import.meta.url) },
-  core: { glue: () => import('./wasm/core/fourier_hand_flow.js'), url: () => new URL('./wasm/core/fourier_hand_flow_bg.wasm', import.meta.url) },
+  simd: { glue: () => import('./wasm/simd/fourier_hand_flow.js'), url: () => assetUrl('wasm/simd/fourier_hand_flow_bg.wasm', () => new URL('./wasm/simd/fourier_hand_flow_bg.wasm', import.meta.url)) },
+  core: { glue: () => import('./wasm/core/fourier_hand_flow.js'), url: () => assetUrl('wasm/core/fourier_hand_flow_bg.wasm', () => new URL('./wasm/core/fourier_hand_flow_bg.wasm', import.meta.url)) },
 };
 
 /** Package-relative model URLs (literal, so that bundlers see and copy the files). */
@@ -33,7 +51,38 @@ const MODEL_URLS = {
 export function modelUrl(name) {
   const u = MODEL_URLS[name];
   if (!u) throw new TypeError(`no model ${JSON.stringify(name)} in the package (one of ${Object.keys(MODEL_URLS).join(', ')})`);
-  return u();
+  return assetUrl(`models/${name}.onnx`, u);
+}
+
+/** Whether init was asked to keep the models in the Cache API (then loadModelBytes goes through it). */
+export const cachingModels = () => assets.cache !== null && typeof caches !== 'undefined';
+
+/**
+ * A model's bytes (loadBytes), through the Cache API when init({ cache }) asked for it and the
+ * source is an http(s) URL: a cached response is used as it is (no request), else the response
+ * is fetched and a copy put in the cache. Entries are keyed by URL: serve versioned URLs (e.g. an
+ * assetsBase with the version in it) or delete the cache when the models change.
+ */
+export async function loadModelBytes(src, what, onProgress) {
+  const url = src instanceof URL || typeof src === 'string' ? toUrl(src) : null;
+  if (!url || !cachingModels() || (url.protocol !== 'http:' && url.protocol !== 'https:')) return loadBytes(src, what, onProgress);
+  let cache;
+  try {
+    cache = await caches.open(assets.cache);
+  } catch {
+    return loadBytes(src, what, onProgress); // e.g. an opaque origin: no Cache API
+  }
+  const hit = await cache.match(url);
+  if (hit) return loadBytes(hit, what, onProgress);
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`${what}: could not load ${url.href}: HTTP ${res.status} ${res.statusText}`);
+  const bytes = await loadBytes(res.clone(), what, onProgress);
+  try {
+    await cache.put(url, new Response(bytes, { headers: { 'Content-Type': res.headers.get('Content-Type') ?? 'application/octet-stream', 'Content-Length': String(bytes.length) } }));
+  } catch {
+    // quota or a private mode: the model still loads, it is only not kept
+  }
+  return bytes;
 }
 
 export const isNode = typeof process !== 'undefined' && !!process.versions?.node && typeof window === 'undefined';
@@ -176,6 +225,17 @@ export function loadModel(name) {
   return loadBytes(modelUrl(name), `model ${name}`);
 }
 
+/** The Cache API cache init({ cache: true }) keeps the models in. */
+export const DEFAULT_CACHE = 'fourier-hand-flow-models';
+
+/** assetsBase as a directory URL (a trailing slash added, so that relative files resolve inside it). */
+function baseUrl(src) {
+  if (!(src instanceof URL || typeof src === 'string') || String(src) === '') throw new TypeError(`init: assetsBase must be a URL or a path, got ${src === null ? 'null' : typeof src}`);
+  const u = new URL(toUrl(src).href);
+  if (!u.pathname.endsWith('/')) u.pathname += '/';
+  return u;
+}
+
 let initPromise = null;
 let initInfo = null;
 export let wasmModule = null; // the compiled WebAssembly.Module (sent to workers)
@@ -240,11 +300,19 @@ async function compile(src, what, onProgress) {
  * `onProgress({loaded, total, fraction, what})`: called as the wasm file downloads (see
  * progressParts; total 0 without a Content-Length; not called for a WebAssembly.Module); over
  * http(s) it is still compiled while it streams (the body is counted on its way to compileStreaming). Only the call that starts the load
- * reports progress: a later one gets the same promise.
+ * reports progress: a later one gets the same promise. `assetsBase`: a URL (or Node path) of a
+ * directory laid out as the package (wasm/, models/, worker.js) every file is loaded from instead
+ * of the package's own (a CDN or a versioned static path); `cache`: true (or a cache name) keeps the
+ * models in the Cache API (browsers and workers; see loadModelBytes).
  */
-export function init({ wasm: source, simd, onProgress } = {}) {
+export function init({ wasm: source, simd, onProgress, assetsBase, cache } = {}) {
+  let base;
+  let cacheName;
   try {
     progressParts(onProgress, [], 'init'); // checks it
+    base = assetsBase == null ? null : baseUrl(assetsBase);
+    cacheName = cache === undefined || cache === false ? null : cache === true ? DEFAULT_CACHE : cache;
+    if (cacheName !== null && (typeof cacheName !== 'string' || !cacheName)) throw new TypeError(`init: cache must be true, false or a cache name, got ${JSON.stringify(cache)}`);
   } catch (e) {
     return Promise.reject(e);
   }
@@ -252,8 +320,13 @@ export function init({ wasm: source, simd, onProgress } = {}) {
     if (simd !== undefined && initInfo && initInfo.simd !== !!simd) {
       return Promise.reject(new Error(`fourier-hand-flow is already initialised with simd ${initInfo.simd}; init({ simd: ${simd} }) needs a fresh page or process`));
     }
+    if (assetsBase !== undefined && (base?.href ?? null) !== (assets.base?.href ?? null)) {
+      return Promise.reject(new Error(`fourier-hand-flow is already initialised with assetsBase ${assets.base?.href ?? '(the package itself)'}; another needs a fresh page or process`));
+    }
     return initPromise;
   }
+  assets.base = base;
+  assets.cache = cacheName;
   initPromise = (async () => {
     const supported = await detectSimd();
     const useSimd = simd === undefined ? supported : !!simd;
@@ -275,6 +348,8 @@ export function init({ wasm: source, simd, onProgress } = {}) {
   initPromise.catch(() => {
     initPromise = null;
     initInfo = null;
+    assets.base = null;
+    assets.cache = null;
   });
   return initPromise;
 }

@@ -1,6 +1,6 @@
 // fourier-hand-flow: fit() — per-frame hands → HandFlow: raw (the frames themselves), LPF (least squares per window), the
 // learned joint flow, or joint + shape flow; the learned networks are loaded once.
-import { loadBytes, modelUrl, needsFull, progressParts, ready, wasm } from './core.js';
+import { modelUrl, needsFull, progressParts, ready, wasm, loadModelBytes } from './core.js';
 import { jointsDocument } from './frames.js';
 import { HandFlow } from './handflow.js';
 
@@ -22,9 +22,9 @@ export async function loadFlowModels({ jointFlow, shapeFlow, shape = true, onPro
   const whats = [wantJoint && JOINT, wantShape && SHAPE].filter(Boolean);
   const progress = progressParts(onProgress, whats, 'loadFlowModels');
   const [joint, shapes] = await Promise.allSettled([
-    wantJoint ? loadBytes(jointFlow ?? modelUrl('joint_flow'), JOINT, progress[0]) : null,
+    wantJoint ? loadModelBytes(jointFlow ?? modelUrl('joint_flow'), JOINT, progress[0]) : null,
     wantShape
-      ? loadBytes(shapeFlow ?? modelUrl('shape_flow'), SHAPE, progress[whats.indexOf(SHAPE)]).catch((e) => {
+      ? loadModelBytes(shapeFlow ?? modelUrl('shape_flow'), SHAPE, progress[whats.indexOf(SHAPE)]).catch((e) => {
           throw new Error(`method "full" needs the shape flow network, which is not available: ${e.message}`, { cause: e });
         })
       : null,

@@ -2,6 +2,47 @@
 // meshes, bone matrices, the shape flow's displacements), over the wasm HandFlow.
 import { ready, wasm } from './core.js';
 
+/**
+ * The 25 WebXR Hand Input joints (XRHandJoint), in the spec's order: the order of the 4×4 poses and
+ * radii that fillJointPoses writes.
+ */
+export const XR_JOINT_NAMES = Object.freeze([
+  'wrist',
+  'thumb-metacarpal', 'thumb-phalanx-proximal', 'thumb-phalanx-distal', 'thumb-tip',
+  'index-finger-metacarpal', 'index-finger-phalanx-proximal', 'index-finger-phalanx-intermediate', 'index-finger-phalanx-distal', 'index-finger-tip',
+  'middle-finger-metacarpal', 'middle-finger-phalanx-proximal', 'middle-finger-phalanx-intermediate', 'middle-finger-phalanx-distal', 'middle-finger-tip',
+  'ring-finger-metacarpal', 'ring-finger-phalanx-proximal', 'ring-finger-phalanx-intermediate', 'ring-finger-phalanx-distal', 'ring-finger-tip',
+  'pinky-finger-metacarpal', 'pinky-finger-phalanx-proximal', 'pinky-finger-phalanx-intermediate', 'pinky-finger-phalanx-distal', 'pinky-finger-tip',
+]);
+const XR_POSE_FLOATS = 16 * 25;
+const XR_RADII = 25;
+
+/** fillJointPoses' buffers: a Float32Array of ≥ 400 floats, radii (optional) one of ≥ 25. */
+export function checkPoseBuffers(poses, radii, what) {
+  if (!(poses instanceof Float32Array) || poses.length < XR_POSE_FLOATS) {
+    throw new TypeError(`${what}: poses must be a Float32Array of at least ${XR_POSE_FLOATS} floats (25 4×4 matrices), got ${poses instanceof Float32Array ? `${poses.length} floats` : Object.prototype.toString.call(poses)}`);
+  }
+  if (radii != null && (!(radii instanceof Float32Array) || radii.length < XR_RADII)) {
+    throw new TypeError(`${what}: radii must be a Float32Array of at least ${XR_RADII} floats, got ${radii instanceof Float32Array ? `${radii.length} floats` : Object.prototype.toString.call(radii)}`);
+  }
+}
+
+// The wasm scratch buffer fillJointPoses writes (400 pose floats, then 25 radii) as a Float32Array
+// view, made again only when init() loaded another build or the memory grew (which detaches the
+// old ArrayBuffer): no allocation per call.
+let xrBindings = null;
+let xrMemory = null;
+let xrView = null;
+function xrScratch() {
+  if (xrBindings !== wasm) {
+    xrBindings = wasm;
+    xrMemory = wasm.wasmMemory();
+    xrView = null;
+  }
+  if (xrView === null || xrView.buffer !== xrMemory.buffer) xrView = new Float32Array(xrMemory.buffer, wasm.xrScratchPtr(), XR_POSE_FLOATS + XR_RADII);
+  return xrView;
+}
+
 function trackIndex(flow, track) {
   if (typeof track === 'number') return Number.isInteger(track) && track >= 0 && track < flow.trackCount ? track : -1;
   if (track === 'left' || track === 'right') {
@@ -20,6 +61,7 @@ export class HandFlow {
   #inner;
   #offset;
   #merged;
+  #sides = null;
 
   /** @internal Wraps a wasm HandFlow (use fit() or HandFlow.fromJSON()). */
   constructor(inner, timeOffset = 0, mergedFrames = 0) {
@@ -128,6 +170,39 @@ export class HandFlow {
     return this.#take('bindDisplacements', t, track);
   }
 
+  /**
+   * WebXR Hand Input joint poses at t, like XRFrame.fillPoses: 25 column-major 4×4 matrices in
+   * XR_JOINT_NAMES order into `poses` (the first 400 floats), and, when given, each joint's radius
+   * (distance to the skin, metres) into `radii` (the first 25), in the flow's frame (the camera
+   * frame and metres of joints(t)). Position = the joint; -Z along its bone towards the fingertip
+   * (a tip: its distal joint's orientation), +Y out of the back of the hand, X = Y × Z. Returns
+   * false, writing nothing, when the hand is absent at t (where joints(t) is null). No allocation.
+   */
+  fillJointPoses(t, track, poses, radii) {
+    const inner = this.#live();
+    if (!Number.isFinite(t)) throw new TypeError(`t must be a finite number of seconds, got ${t}`);
+    checkPoseBuffers(poses, radii, 'fillJointPoses');
+    const i = this.#trackFast(inner, track);
+    if (i < 0) return false;
+    const status = inner.fillJointPoses(t - this.#offset, i);
+    if (status === 0) return false;
+    if (status !== 1) throw new Error(`fillJointPoses: ${inner.jointPosesError()}`);
+    const s = xrScratch();
+    for (let k = 0; k < XR_POSE_FLOATS; k++) poses[k] = s[k];
+    if (radii != null) for (let k = 0; k < XR_RADII; k++) radii[k] = s[XR_POSE_FLOATS + k];
+    return true;
+  }
+
+  /** trackIndex with the tracks' sides read once (trackHandedness makes a string a call). */
+  #trackFast(inner, track) {
+    if (typeof track === 'number') return Number.isInteger(track) && track >= 0 && track < inner.trackCount ? track : -1;
+    if (track === 'left' || track === 'right') {
+      this.#sides ??= Array.from({ length: inner.trackCount }, (_, i) => inner.trackHandedness(i));
+      return this.#sides.indexOf(track);
+    }
+    return trackIndex(inner, track);
+  }
+
   /** Every hand present at t: [{track, handedness, joints}]. */
   sample(t) {
     const f = this.#live();
@@ -150,5 +225,10 @@ export class HandFlow {
   free() {
     this.#inner?.free();
     this.#inner = null;
+  }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.free();
   }
 }

@@ -12,6 +12,23 @@ export const JOINT_COUNT: 21;
 export const BONE_COUNT: 20;
 /** How far past its newest frame a flow can be sampled, seconds. */
 export const MAX_LEAD: 0.25;
+/** The Cache API cache `init({ cache: true })` keeps the models in. */
+export const DEFAULT_CACHE: 'fourier-hand-flow-models';
+/**
+ * The 25 WebXR Hand Input joint names (`XRHandJoint`), in the spec's order: the order of the poses
+ * and radii {@link HandFlow.fillJointPoses} writes (frozen).
+ * @example const i = XR_JOINT_NAMES.indexOf('index-finger-tip'); // 9: poses[16 * i + 12 .. 16 * i + 14] is its position
+ */
+export const XR_JOINT_NAMES: readonly [
+  'wrist',
+  'thumb-metacarpal', 'thumb-phalanx-proximal', 'thumb-phalanx-distal', 'thumb-tip',
+  'index-finger-metacarpal', 'index-finger-phalanx-proximal', 'index-finger-phalanx-intermediate', 'index-finger-phalanx-distal', 'index-finger-tip',
+  'middle-finger-metacarpal', 'middle-finger-phalanx-proximal', 'middle-finger-phalanx-intermediate', 'middle-finger-phalanx-distal', 'middle-finger-tip',
+  'ring-finger-metacarpal', 'ring-finger-phalanx-proximal', 'ring-finger-phalanx-intermediate', 'ring-finger-phalanx-distal', 'ring-finger-tip',
+  'pinky-finger-metacarpal', 'pinky-finger-phalanx-proximal', 'pinky-finger-phalanx-intermediate', 'pinky-finger-phalanx-distal', 'pinky-finger-tip',
+];
+/** A WebXR Hand Input joint name. */
+export type XRJointName = (typeof XR_JOINT_NAMES)[number];
 
 export type Handedness = 'left' | 'right';
 /** A point [x, y, z]: metres in the camera frame (x right, y down, z forward) for joints. */
@@ -50,10 +67,22 @@ export interface InitOptions {
   /** Where the build is, or both builds; default: the package's own wasm/ files. */
   wasm?: WasmSource | { simd?: WasmSource; core?: WasmSource };
   /**
-   * Progress of the wasm file's download (not called for a WebAssembly.Module); the build is then
-   * compiled once downloaded instead of while streaming. Only the call that starts the load reports.
+   * Progress of the wasm file's download (not called for a WebAssembly.Module); over http(s) it is
+   * still compiled while it streams. Only the call that starts the load reports.
    */
   onProgress?: ProgressCallback;
+  /**
+   * A URL (or Node path) of a directory laid out as the package (wasm/, models/, worker.js): every
+   * file the package loads (the wasm, the models, the worker script) comes from there instead of
+   * from next to the package's modules (a CDN, a versioned static path). Set by the first init().
+   */
+  assetsBase?: string | URL;
+  /**
+   * Keep the models in the Cache API (true: the cache `"fourier-hand-flow-models"`, or a cache name):
+   * a later load reads them from there without a request. Keyed by URL: version your URLs (or
+   * delete the cache) when the models change. Browsers and workers; ignored where there is no Cache API.
+   */
+  cache?: boolean | string;
 }
 
 export interface InitInfo {
@@ -219,6 +248,8 @@ export interface Tracker {
   reset(): Promise<void>;
   /** Frees the models (terminates the worker). */
   close(): void;
+  /** The same as close(): `using x = …` releases it at the end of the block. */
+  [Symbol.dispose](): void;
 }
 
 /** Needs the SIMD build (InitInfo.tracker); rejects with an Error saying so otherwise. */
@@ -352,11 +383,33 @@ export class HandFlow {
    * is positions(t) with the shape flow (for a SkinnedMesh's position attribute; zeros without shape flow).
    */
   bindDisplacements(t: number, track?: Track): Float32Array | null;
+  /**
+   * The WebXR Hand Input joint poses at t, the way `XRFrame.fillPoses` writes them: 25 column-major
+   * 4×4 matrices in {@link XR_JOINT_NAMES} order, in the flow's frame (the camera frame and metres of
+   * joints(t): x right, y down, z forward). Each pose's position is the joint (the 21 MediaPipe
+   * joints exactly; the four finger metacarpals, which MediaPipe lacks, between the wrist and the
+   * knuckle as on the WebXR generic hand); -Z points along the joint's bone towards the fingertip
+   * (a tip takes its distal joint's orientation), +Y out of the back of the hand (the thumb: out of
+   * its nail), X = Y × Z: proper rotations, det +1. Radii, like `XRFrame.fillJointRadii`: the
+   * distance from each joint to the template's skin (metres), times the hand's scale. No allocation.
+   * @param t - absolute time (s), the frames' clock
+   * @param track - track index, or "left" / "right"
+   * @param poses - at least 400 floats; the first 400 are written
+   * @param radii - at least 25 floats; the first 25 are written
+   * @returns true when written; false, nothing written, when the hand is absent at t (joints(t) is null)
+   * @throws TypeError when poses or radii is not a Float32Array that large, t is not finite or track is neither an index nor a side
+   * @example
+   * const poses = new Float32Array(16 * XR_JOINT_NAMES.length), radii = new Float32Array(XR_JOINT_NAMES.length);
+   * if (flow.fillJointPoses(t, 'right', poses, radii)) drawSpheres(poses, radii);
+   */
+  fillJointPoses(t: number, track: Track, poses: Float32Array, radii?: Float32Array): boolean;
   /** Every hand present at t. */
   sample(t: number): Array<{ track: number; handedness: Handedness; joints: Float32Array }>;
   /** The HandFlow document (format "fourier-hand-flow", plus time_offset). */
   toJSON(): object;
   free(): void;
+  /** The same as free(): `using x = …` releases it at the end of the block. */
+  [Symbol.dispose](): void;
 }
 
 export interface Template {
@@ -428,8 +481,21 @@ export class HandStream {
   mesh(now: number | undefined, track?: Track): Mesh | null;
   boneMatrices(now: number | undefined, track?: Track): Float32Array | null;
   bindDisplacements(now: number | undefined, track?: Track): Float32Array | null;
+  /**
+   * {@link HandFlow.fillJointPoses} of the current flow at evalTime(now).
+   * @param now - the display time (s; omitted: the newest frame + lead)
+   * @param track - track index, or "left" / "right"
+   * @param poses - at least 400 floats (25 column-major 4×4 matrices, {@link XR_JOINT_NAMES} order)
+   * @param radii - at least 25 floats (metres)
+   * @returns false, nothing written, while there is no flow or the hand is absent then
+   * @throws TypeError on a wrong buffer
+   * @example if (stream.fillJointPoses(performance.now() / 1000, 'left', poses)) updateJoints(poses);
+   */
+  fillJointPoses(now: number | undefined, track: Track, poses: Float32Array, radii?: Float32Array): boolean;
   reset(): void;
   free(): void;
+  /** The same as free(): `using x = …` releases it at the end of the block. */
+  [Symbol.dispose](): void;
 }
 
 export interface DisplayClockOptions {
@@ -526,6 +592,8 @@ export class HandRenderer {
   capturePositions(t: number, track?: Track): Float32Array | null;
   /** Frees the wasm renderer; the canvas and its context stay. */
   free(): void;
+  /** The same as free(): `using x = …` releases it at the end of the block. */
+  [Symbol.dispose](): void;
 }
 
 /**

@@ -32,9 +32,9 @@
 //   clock.js       DisplayClock: the capture time to draw on each animation frame while live
 //   renderer.js    createRenderer(), HandRenderer: the WebGL2 renderer of a HandFlow, at absolute times
 //   shared.js      helpers the worker shares (no bare imports: a module worker has no import map)
-export { wasm, JOINT_COUNT, BONE_COUNT, MAX_LEAD, modelUrl, loadModel, init } from './core.js';
+export { wasm, JOINT_COUNT, BONE_COUNT, MAX_LEAD, DEFAULT_CACHE, modelUrl, loadModel, init } from './core.js';
 export { template } from './template.js';
-export { HandFlow } from './handflow.js';
+export { HandFlow, XR_JOINT_NAMES } from './handflow.js';
 export { fit, fitSync, loadFlowModels } from './fit.js';
 export { fromMediaPipe } from './mediapipe.js';
 export { createTracker } from './tracker.js';

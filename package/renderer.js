@@ -191,6 +191,11 @@ export class HandRenderer {
     this.#inner = null;
     this.#shown = false;
   }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.free();
+  }
 }
 
 /**

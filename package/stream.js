@@ -140,6 +140,19 @@ export class HandStream {
     return this.#flow && t !== null ? this.#flow[name](t, track) : null;
   }
 
+  /**
+   * HandFlow#fillJointPoses at evalTime(now): the 25 WebXR joint poses (and radii) of the hand
+   * shown at `now` into the caller's buffers; false while there is no flow or the hand is absent.
+   */
+  fillJointPoses(now, track, poses, radii) {
+    const t = this.evalTime(now);
+    if (this.#flow && t !== null) return this.#flow.fillJointPoses(t, track, poses, radii);
+    if (!(poses instanceof Float32Array && poses.length >= 400) || (radii != null && !(radii instanceof Float32Array && radii.length >= 25))) {
+      throw new TypeError('fillJointPoses: poses must be a Float32Array of at least 400 floats and radii, when given, one of at least 25');
+    }
+    return false;
+  }
+
   /** Forgets every frame. */
   reset() {
     this.#frames = [];
@@ -149,5 +162,10 @@ export class HandStream {
 
   free() {
     this.reset();
+  }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.free();
   }
 }

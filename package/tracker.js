@@ -1,7 +1,7 @@
 // fourier-hand-flow: createTracker() — Ψ (MediaPipe's palm + landmark models in tract/wasm) on
 // frames from videos, images, canvases, VideoFrames or RGBA bytes; in a module worker (worker.js)
 // in browsers, on the calling thread in Node.
-import { isNode, loadBytes, modelUrl, needsFull, progressParts, toUrl, wasm, wasmModule, wasmSource } from './core.js';
+import { cachingModels, isNode, loadModelBytes, modelUrl, needsFull, progressParts, toUrl, wasm, wasmModule, wasmSource, workerAssetUrl } from './core.js';
 import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
 /** The intrinsics {fx, fy, cx, cy} (pixels) the tracker places a width × height frame's joints through (the core's camera model). */
@@ -129,6 +129,11 @@ class Tracker {
     if (this.#crashed) return; // never touched again: free() would run on the stopped instance
     tracker?.free();
   }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.close();
+  }
 }
 
 class WorkerTracker {
@@ -180,6 +185,11 @@ class WorkerTracker {
   close() {
     this.#rpc.close(new Error('tracker: closed'));
   }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.close();
+  }
 }
 
 /**
@@ -203,7 +213,7 @@ export async function createTracker(options = {}) {
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   if (!useWorker) {
-    const [palm, landmark] = await Promise.all([loadBytes(palmSrc, 'palm model', progress[0]), loadBytes(landmarkSrc, 'landmark model', progress[1])]);
+    const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
     return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics ? Float32Array.from(opts.intrinsics) : undefined), opts);
   }
   // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
@@ -211,14 +221,14 @@ export async function createTracker(options = {}) {
   const transfer = [];
   const isUrl = (src) => src instanceof URL || typeof src === 'string';
   const asMessage = async (src, what, onProgress) => {
-    if (isUrl(src) && !onProgress) return toUrl(src).href;
-    const bytes = await loadBytes(src, what, onProgress);
+    if (isUrl(src) && !onProgress && !cachingModels()) return toUrl(src).href;
+    const bytes = await loadModelBytes(src, what, onProgress);
     if ((isUrl(src) || (typeof Response !== 'undefined' && src instanceof Response)) && !transfer.includes(bytes.buffer)) transfer.push(bytes.buffer);
     return bytes;
   };
   const [palm, landmark] = await Promise.all([asMessage(palmSrc, 'palm model', progress[0]), asMessage(landmarkSrc, 'landmark model', progress[1])]);
   const base = { type: 'init', palm, landmark, options: opts };
-  const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
+  const worker = new Worker(workerAssetUrl() ?? new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
   const tracker = new WorkerTracker(worker, opts);
   try {
     try {

@@ -6,6 +6,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
 import { fileURLToPath, pathToFileURL } from 'node:url';
@@ -135,6 +136,37 @@ test('init detects SIMD in Node; the SIMD and the non-SIMD core build both fit a
   assert.match(core.learned, /needs the SIMD build/);
   assert.equal(core.stream, null, 'LPF streams work in the core build');
   console.log(`# core build, createTracker: ${core.tracker}`);
+});
+
+test('init({ assetsBase }): the wasm and the models from another copy of the package layout (Node paths)', () => {
+  // a copy of pkg/'s files (not its modules) elsewhere: the package's modules stay in pkg/
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'fhf-assets-'));
+  try {
+    fs.cpSync(path.join(pkgDir, 'wasm'), path.join(dir, 'wasm'), { recursive: true });
+    fs.cpSync(path.join(pkgDir, 'models'), path.join(dir, 'models'), { recursive: true });
+    const r = child(`
+      import fs from 'node:fs';
+      import { init, modelUrl, loadFlowModels, fit } from ${JSON.stringify(entry)};
+      const info = await init({ assetsBase: ${JSON.stringify(dir)} });
+      const again = await init({ assetsBase: ${JSON.stringify(pkgDir)} }).then(() => 'accepted', (e) => e.message);
+      await loadFlowModels({ shape: false });
+      const flow = await fit(JSON.parse(fs.readFileSync('www/sample/joints.json', 'utf8')), { method: 'learned' });
+      console.log(JSON.stringify({ wasm: info.wasm, model: modelUrl('joint_flow').href, again, method: flow.method }));
+    `);
+    const base = pathToFileURL(dir).href;
+    assert.ok(r.wasm.startsWith(`${base}/wasm/simd/`), r.wasm);
+    assert.equal(r.model, `${base}/models/joint_flow.onnx`);
+    assert.match(r.again, /already initialised with assetsBase/);
+    assert.equal(r.method, 'learned', 'the joint flow network loaded from assetsBase');
+    // a base without the files: init says which file it could not read
+    const missing = child(`
+      import { init } from ${JSON.stringify(entry)};
+      console.log(JSON.stringify(await init({ assetsBase: ${JSON.stringify(path.join(dir, 'nothing'))} }).then(() => 'loaded', (e) => e.message)));
+    `);
+    assert.match(missing, /could not read .*nothing\/wasm\/simd\/fourier_hand_flow_bg\.wasm/);
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
 });
 
 test('init twice returns the same; a conflicting simd choice is an Error', async () => {

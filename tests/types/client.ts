@@ -20,8 +20,9 @@ import {
   modelUrl,
   template,
   wasm,
+  XR_JOINT_NAMES,
 } from '../../pkg/index.js';
-import type { Frame, HandRenderer, HandStream, InitInfo, Mesh, Progress, ProgressCallback, RendererOptions, TrackedFrame, Tracker } from '../../pkg/index.js';
+import type { Frame, HandRenderer, HandStream, InitInfo, Mesh, Progress, ProgressCallback, RendererOptions, TrackedFrame, Tracker, XRJointName } from '../../pkg/index.js';
 
 export async function offline(video: HTMLVideoElement): Promise<Float32Array | null> {
   const bar: ProgressCallback = ({ loaded, total, fraction, what }: Progress) => {
@@ -50,6 +51,10 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   const mesh: Mesh | null = flow.mesh(t, 0);
   const bones = flow.boneMatrices(t, 0);
   if (bones && bones.length !== 16 * BONE_COUNT) throw new Error('bones');
+  const xrPoses = new Float32Array(16 * XR_JOINT_NAMES.length);
+  const xrRadii = new Float32Array(XR_JOINT_NAMES.length);
+  const tipName: XRJointName = XR_JOINT_NAMES[9];
+  if (flow.fillJointPoses(t, 'left', xrPoses, xrRadii) && flow.fillJointPoses(t, 0, xrPoses)) console.log(tipName, xrPoses[16 * 9 + 12], xrRadii[9]);
   if (joints && joints.length !== 3 * JOINT_COUNT) throw new Error('joints');
   if (flow.mergedFrames > 0) console.warn(`${flow.mergedFrames} frames shared a slot`);
   const copy = HandFlow.fromJSON(JSON.stringify(flow));
@@ -64,6 +69,7 @@ export function live(stream: HandStream, clock: DisplayClock, frame: TrackedFram
   const shown = clock.shown(now, lead);
   if (shown === null) return null;
   const hands = stream.sample(Math.min(shown, now + MAX_LEAD)).hands;
+  stream.fillJointPoses(shown, 'right', new Float32Array(400));
   return clock.late || clock.step < 0.25 ? -hands.length : hands.length;
 }
 
@@ -100,4 +106,16 @@ export function draw(canvas: HTMLCanvasElement, flow: HandFlow, rgba: Uint8Clamp
   renderer.setFlow(null);
   renderer.free();
   return hands + extra;
+}
+
+export async function assetsAndDisposal(frames: Frame[], canvas: HTMLCanvasElement): Promise<number> {
+  await init({ assetsBase: new URL('https://cdn.example.com/fourier-hand-flow/0.1.0/'), cache: true });
+  await init({ assetsBase: '/static/fhf/', cache: 'my-models' });
+  using flow = await fit(frames);
+  using stream = await createStream();
+  using tracker = await createTracker({ model: 'lite' });
+  using renderer = createRenderer(canvas);
+  renderer.setFlow(flow);
+  void tracker.options;
+  return flow.duration + (stream.lastFrameTime ?? 0);
 }

@@ -14,6 +14,7 @@
 //! ```
 
 pub mod gl;
+mod xr;
 
 use crate::flow::{FitOptions, HandFlow};
 use crate::joints_json::{frame_json, JointSequence};
