@@ -76,15 +76,36 @@ else
 fi
 
 cp package/*.js package/index.d.ts package/three.d.ts package/README.md "$out/"
-# package.json: the template with the repository's version and wasm-feature-detect range
+# the licence texts: the package's own (MIT OR Apache-2.0), and the WebXR generic hand's MIT notice
+# (the template compiled into the wasm is made from it); MediaPipe's Apache-2.0 is beside the models
+cp LICENSE-MIT LICENSE-APACHE "$out/"
+cp models/template/LICENSE-webxr-input-profiles.md "$out/LICENSE-webxr-input-profiles.md"
+# package.json: the template with the repository's version and wasm-feature-detect range, and the
+# repository's address for repository / homepage / bugs: FHF_REPOSITORY_URL (https://host/owner/name),
+# else the git remote "origin" when it is an https or git@ URL; without either they are left out
+# (npm publish still works; say where the code lives before publishing)
+repo_url="${FHF_REPOSITORY_URL:-$(git remote get-url origin 2>/dev/null || true)}"
 node -e '
   const fs = require("fs");
   const root = JSON.parse(fs.readFileSync("package.json", "utf8"));
   const pkg = JSON.parse(fs.readFileSync("package/package.json", "utf8"));
   pkg.version = root.version;
   pkg.dependencies["wasm-feature-detect"] = root.dependencies["wasm-feature-detect"];
+  let url = process.argv[2] || "";
+  const ssh = url.match(/^git@([^:]+):(.+?)(\.git)?$/);
+  if (ssh) url = `https://${ssh[1]}/${ssh[2]}`;
+  url = url.replace(/\.git$/, "");
+  if (/^https:\/\/[^/]+\/.+/.test(url)) {
+    pkg.repository = { type: "git", url: `git+${url}.git` };
+    pkg.homepage = `${url}#readme`;
+    pkg.bugs = { url: `${url}/issues` };
+  } else if (url) {
+    console.error(`[build-package] note: ${url} is not an https or git@ repository URL: repository/homepage/bugs left out`);
+  } else {
+    console.error("[build-package] note: no FHF_REPOSITORY_URL and no git remote: repository/homepage/bugs left out");
+  }
   fs.writeFileSync(process.argv[1], JSON.stringify(pkg, null, 2) + "\n");
-' "$out/package.json"
+' "$out/package.json" "$repo_url"
 
 chmod -R a+rX "$out"
 rm -rf pkg

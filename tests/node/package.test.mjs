@@ -84,9 +84,16 @@ test('the package layout: ESM entry, types, worker, both wasm builds, the models
   // npm pack lists everything (no publish)
   const [packed] = JSON.parse(execFileSync('npm', ['pack', '--dry-run', '--json'], { cwd: pkgDir, encoding: 'utf8', stdio: ['ignore', 'pipe', 'ignore'] }));
   const files = new Set(packed.files.map((f) => f.path));
-  for (const f of ['index.js', 'index.d.ts', 'worker.js', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/hand_landmark_full.onnx', 'models/joint_flow.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt']) {
+  for (const f of ['index.js', 'index.d.ts', 'three.js', 'three.d.ts', 'worker.js', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/hand_landmark_full.onnx', 'models/joint_flow.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'LICENSE-MIT', 'LICENSE-APACHE', 'LICENSE-webxr-input-profiles.md']) {
     assert.ok(files.has(f), `npm pack lists ${f}`);
   }
+  // ready to publish: the licence the manifest names and every bundled asset's licence text ship; three is an optional peer
+  assert.equal(manifest.license, 'MIT OR Apache-2.0');
+  assert.match(fs.readFileSync(path.join(pkgDir, 'LICENSE-webxr-input-profiles.md'), 'utf8'), /MIT|Permission is hereby granted/);
+  assert.match(fs.readFileSync(path.join(pkgDir, 'LICENSE-APACHE'), 'utf8'), /Apache License\s+Version 2\.0/);
+  assert.equal(manifest.exports['./three'].default, './three.js');
+  assert.equal(manifest.peerDependenciesMeta.three.optional, true);
+  for (const k of ['repository', 'homepage', 'bugs']) if (k in manifest) assert.ok(JSON.stringify(manifest[k]).includes('https://'), `${k}: ${JSON.stringify(manifest[k])}`);
   if (hasShape) assert.ok(files.has('models/shape_flow.onnx'));
   console.log(`# npm pack: ${packed.entryCount} files, ${packed.size} bytes packed, ${packed.unpackedSize} unpacked; SIMD wasm ${simd.length} B, core (non-SIMD) ${base.length} B; shape_flow.onnx ${hasShape ? 'included' : 'not built yet'}; wasm-validate ${hasValidator ? 'ran' : 'not installed'}`);
 });

@@ -392,7 +392,6 @@ impl JsHandTracker {
     /// truncated or swapped model bytes and on a bad camera.
     // parameters carry camelCase JS names (`js_name`), which the generated .d.ts shows
     #[wasm_bindgen(constructor)]
-    #[allow(clippy::too_many_arguments)] // the JS constructor's optional arguments, in order
     pub fn new(
         palm: &[u8],
         landmark: &[u8],
