@@ -30,6 +30,7 @@ export const XR_JOINT_NAMES: readonly [
 /** A WebXR Hand Input joint name. */
 export type XRJointName = (typeof XR_JOINT_NAMES)[number];
 
+/** A hand's side. */
 export type Handedness = 'left' | 'right';
 /** A point [x, y, z]: metres in the camera frame (x right, y down, z forward) for joints. */
 export type Vec3 = [number, number, number];
@@ -57,6 +58,7 @@ export interface Progress {
  */
 export type ProgressCallback = (progress: Progress) => void;
 
+/** init()'s options. */
 export interface InitOptions {
   /**
    * Force the SIMD build (true: everything) or the non-SIMD core build (false: LPF fits, sampling,
@@ -85,6 +87,7 @@ export interface InitOptions {
   cache?: boolean | string;
 }
 
+/** What init() loaded. */
 export interface InitInfo {
   /** The SIMD build is running. */
   simd: boolean;
@@ -100,9 +103,18 @@ export interface InitInfo {
   wasm: string;
 }
 
-/** Loads the wasm core once; later calls return the same promise. */
+/**
+ * Loads the wasm core once (the SIMD build, or the core build where wasm SIMD is missing); later
+ * calls return the same promise. Every other call but fromMediaPipe and isSoftwareGl needs it.
+ * @param options - the build, where its files are (wasm, assetsBase), the model cache, download progress
+ * @returns what was loaded: the build, whether Ψ and the learned networks are in it, its URL
+ * @throws rejects when the wasm cannot be fetched or compiled, on a bad option, or when a later call
+ *   asks for another build or assetsBase than the first loaded
+ * @example const info = await init({ onProgress: ({ fraction }) => (bar.value = fraction ?? 0) });
+ */
 export function init(options?: InitOptions): Promise<InitInfo>;
 
+/** The models that ship in the package (models/). */
 export type ModelName =
   | 'palm_detection_lite'
   | 'palm_detection_full'
@@ -111,9 +123,21 @@ export type ModelName =
   | 'joint_flow'
   | 'shape_flow';
 
-/** Package-relative URL of a shipped model (a file: URL in Node). */
+/**
+ * The URL of a shipped model: next to the package's modules (a file: URL in Node), or under init's assetsBase.
+ * @param name - one of ModelName
+ * @returns its URL
+ * @throws TypeError for a name the package does not ship
+ * @example const url = modelUrl('hand_landmark_lite');
+ */
 export function modelUrl(name: ModelName): URL;
-/** The bytes of a shipped model. */
+/**
+ * The bytes of a shipped model (fetched, or read in Node).
+ * @param name - one of ModelName
+ * @returns the ONNX file's bytes
+ * @throws TypeError for an unknown name; rejects when the file cannot be loaded (naming its URL)
+ * @example const bytes = await loadModel('joint_flow');
+ */
 export function loadModel(name: ModelName): Promise<Uint8Array>;
 
 /** One hand in one frame. */
@@ -155,6 +179,7 @@ export interface RgbaImage {
   data: Uint8Array | Uint8ClampedArray;
 }
 
+/** What a tracker takes: anything with pixels. */
 export type FrameSource =
   | HTMLVideoElement
   | HTMLImageElement
@@ -173,6 +198,7 @@ export interface Intrinsics {
   cy: number;
 }
 
+/** createTracker()'s options. */
 export interface TrackerOptions {
   /** Ψ's model pair: "full" (default) or "lite" (faster). */
   model?: 'lite' | 'full';
@@ -241,7 +267,20 @@ export interface Tracker {
    * Hands in one frame. `time` defaults to the VideoFrame's timestamp or performance.now() / 1000.
    * Frames are processed in order; await one before sending the next to keep latency low.
    */
-  process(source: FrameSource, options?: { time?: number }): Promise<TrackedFrame>;
+  process(source: FrameSource, options?: { time?: number; latest?: false }): Promise<TrackedFrame>;
+  /**
+   * Live input, the newest frame wins: the frame is captured now; while one is in the worker one more
+   * waits, and a newer `latest` frame takes its place — the replaced call resolves to null (dropped,
+   * never run). Results stay at most a frame behind, whatever rate frames come in at.
+   * @param source - a video, image, canvas, VideoFrame or {width, height, data} RGBA
+   * @param options - `time`: the capture time in seconds (default: now, or a VideoFrame's timestamp)
+   * @returns the tracked frame, or null when a newer frame replaced this one before it ran
+   * @throws TypeError for a source without pixels; rejects after close() or a crash
+   * @example video.requestVideoFrameCallback(async () => { const f = await tracker.process(video, { latest: true }); if (f) stream.push(f); });
+   */
+  process(source: FrameSource, options: { time?: number; latest: true }): Promise<TrackedFrame | null>;
+  /** Frames `latest` dropped (replaced while waiting) so far. */
+  readonly dropped: number;
   /** The same, synchronously: only a tracker without a worker (Node, or `worker: false`) has it. */
   processSync?(source: FrameSource, options?: { time?: number }): TrackedFrame;
   /** Forget tracked hands (after a seek or a cut). */
@@ -252,7 +291,15 @@ export interface Tracker {
   [Symbol.dispose](): void;
 }
 
-/** Needs the SIMD build (InitInfo.tracker); rejects with an Error saying so otherwise. */
+/**
+ * The hand estimator Ψ (MediaPipe's palm and landmark models in wasm): in a module worker in
+ * browsers, on the calling thread in Node. Needs the SIMD build (InitInfo.tracker).
+ * @param options - model pair, camera (hfov or intrinsics), tracking, worker, model sources, progress
+ * @returns a Tracker once both models are loaded
+ * @throws rejects with an Error on the core build, a TypeError or RangeError naming a bad option, an
+ *   Error when a model cannot be loaded or is not a model
+ * @example const tracker = await createTracker({ model: 'lite', hfov: 70 }); const frame = await tracker.process(video);
+ */
 export function createTracker(options?: TrackerOptions): Promise<Tracker>;
 
 /** A MediaPipe landmark ({x, y, z} of @mediapipe/tasks-vision). */
@@ -262,6 +309,7 @@ export interface MediaPipeLandmark {
   z?: number;
   visibility?: number;
 }
+/** A handedness category of a MediaPipe result. */
 export interface MediaPipeCategory {
   categoryName?: string;
   displayName?: string;
@@ -280,6 +328,7 @@ export interface MediaPipeHandResult {
   multiHandedness?: MediaPipeCategory[];
 }
 
+/** fromMediaPipe()'s options. */
 export interface FromMediaPipeOptions {
   /** Size in pixels of the image MediaPipe saw (required: the camera model needs the aspect). */
   width: number;
@@ -293,14 +342,25 @@ export interface FromMediaPipeOptions {
 }
 
 /**
- * Per-frame hands (joints in metres, camera frame) from a MediaPipe result (plain JS: no init() needed).
- * Throws a TypeError naming the first malformed field (a hole, NaN, a wrong type, a non-finite `time`),
- * a RangeError for more than 64 hands or coordinates beyond float32 (every number returned is finite).
+ * Per-frame hands (joints in metres, camera frame) from a MediaPipe result, placed through the
+ * core's camera model (init() first).
+ * @param results - a HandLandmarkerResult of @mediapipe/tasks-vision (landmarks, worldLandmarks, handedness)
+ * @param options - the image's width and height (whole pixels), the frame's time, mirrored, hfov
+ * @returns a frame for fit() or stream.push()
+ * @throws TypeError naming the first malformed field (a hole, NaN, a wrong type, a non-finite time),
+ *   RangeError for more than 64 hands, coordinates beyond float32 or a bad size or hfov
+ * @example stream.push(fromMediaPipe(landmarker.detectForVideo(video, now), { width: video.videoWidth, height: video.videoHeight, time: now / 1000 }));
  */
-export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions): Frame & { hands: Array<Hand & { joints: Vec3[]; imageLandmarks: Vec3[] }> };
+export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions & { time: number }): MediaPipeFrame & { time: number };
+export function fromMediaPipe(results: MediaPipeHandResult, options: FromMediaPipeOptions): MediaPipeFrame;
 
+/** fromMediaPipe()'s frame: with a `time` option it has that time, and stream.push() takes it as it is. */
+export type MediaPipeFrame = Frame & { hands: Array<Hand & { joints: Vec3[]; imageLandmarks: Vec3[] }> };
+
+/** How per-frame joints become a flow: raw (as they are), lpf (Fourier least squares), learned (+ joint flow network), full (+ shape flow). */
 export type FitMethod = 'raw' | 'lpf' | 'learned' | 'full';
 
+/** Sources of the learned networks instead of the package's. */
 export interface FlowModels {
   /** The joint flow network (default: the package's models/joint_flow.onnx). */
   jointFlow?: ModelSource;
@@ -308,6 +368,7 @@ export interface FlowModels {
   shapeFlow?: ModelSource;
 }
 
+/** How fit() fits. */
 export interface FitOptions {
   /** "lpf" (default): least squares per window; "learned": + joint flow network; "full": + shape flow network;
    * "raw": the per-frame joints themselves (no temporal model; what the flows are compared against). */
@@ -325,25 +386,40 @@ export interface FitOptions {
 export type FitInput = Frame[] | { fps: number; frames: Frame[] } | string;
 
 /**
- * Fits a HandFlow; frames are tracker/fromMediaPipe frames, a joints document {fps, frames}, or
- * that document's JSON text (parsed and bounded by the core: a file's fastest path; no `fps` option).
- * Rejects with a TypeError naming the first malformed frame or hand, a RangeError for an fps out of
- * 0.001–10⁴, more than 10⁶ frames or grid slots, or more than 64 hands in a frame.
+ * Fits a HandFlow, loading the networks its method needs first.
+ * @param frames - tracker/fromMediaPipe frames, a joints document {fps, frames}, or that document's JSON
+ *   text (parsed and bounded by the core: a file's fastest path; no `fps` option)
+ * @param options - method, grid fps, LPF stride and harmonics, network sources
+ * @returns the flow, sampled at the frames' own (absolute) times
+ * @throws rejects with a TypeError naming the first malformed frame or hand, a RangeError for an fps out of
+ *   0.001–10⁴, more than 10⁶ frames or grid slots or more than 64 hands in a frame, an Error when a network is missing
+ * @example const flow = await fit(frames, { method: 'lpf' }); flow.joints(flow.startTime + 0.5, 'right');
  */
 export function fit(frames: FitInput, options?: FitOptions): Promise<HandFlow>;
 
 /**
- * fit(), synchronously (a render or capture loop): "learned" and "full" need their networks loaded
- * first (await loadFlowModels()), else it throws an Error saying so.
+ * fit(), synchronously (a render or capture loop).
+ * @param frames - as fit()'s
+ * @param options - as fit()'s, without network sources
+ * @returns the flow
+ * @throws as fit() rejects; and an Error when "learned" or "full" is asked before loadFlowModels() loaded its network
+ * @example await loadFlowModels(); const flow = fitSync(frames, { method: 'learned' });
  */
 export function fitSync(frames: FitInput, options?: Omit<FitOptions, 'models'>): HandFlow;
 
-/** Loads the learned networks now (fit() does it when first needed). */
+/**
+ * Loads the learned networks now (fit() does it when first needed), e.g. before fitSync.
+ * @param options - network sources, `shape` (also the shape flow network, default true), download progress
+ * @returns which networks are loaded (the shape flow is false when the package ships none)
+ * @throws rejects on the core build, or when a network cannot be loaded or is not the network
+ * @example await loadFlowModels({ shape: false, onProgress: ({ fraction }) => (bar.value = fraction ?? 0) });
+ */
 export function loadFlowModels(options?: FlowModels & { shape?: boolean; onProgress?: ProgressCallback }): Promise<{ jointFlow: boolean; shapeFlow: boolean }>;
 
 /** A track index, or a side (the track of that hand). */
 export type Track = number | Handedness;
 
+/** Positions and normals from one skinning pass (3·V floats each). */
 export interface Mesh {
   /** 3·V floats, metres, camera frame. */
   positions: Float32Array;
@@ -412,6 +488,7 @@ export class HandFlow {
   [Symbol.dispose](): void;
 }
 
+/** The canonical hand mesh of a side. */
 export interface Template {
   side: Handedness;
   vertexCount: number;
@@ -429,9 +506,16 @@ export interface Template {
   skinWeights: Float32Array;
 }
 
-/** The canonical hand mesh of a side (cached, read-only). */
+/**
+ * The canonical hand mesh of a side (cached, read-only): what positions(t) skins, with UVs and skin weights.
+ * @param side - "right" (default) or "left"
+ * @returns the template's arrays
+ * @throws TypeError for another side; Error before init()
+ * @example const { uvs, indices } = template('left');
+ */
 export function template(side?: Handedness): Template;
 
+/** createStream()'s options. */
 export interface StreamOptions {
   /** Seconds of recent frames kept and refitted (2). */
   window?: number;
@@ -444,6 +528,13 @@ export interface StreamOptions {
   models?: FlowModels;
 }
 
+/**
+ * A live HandStream: push() each tracked frame; it refits the last `window` seconds and samples `lead` past the newest.
+ * @param options - window, lead, method, grid fps, network sources
+ * @returns the stream (after loading the networks its method needs)
+ * @throws rejects with a TypeError or RangeError naming a bad option, or as loadFlowModels() does
+ * @example const stream = await createStream({ lead: 1 / 30 }); stream.push(await tracker.process(video)); stream.mesh(performance.now() / 1000, 'right');
+ */
 export function createStream(options?: StreamOptions): Promise<HandStream>;
 
 /** A live stream of frames refitted over a sliding window and sampled ahead of the newest frame. */
@@ -498,6 +589,7 @@ export class HandStream {
   [Symbol.dispose](): void;
 }
 
+/** DisplayClock's tuning (the defaults are the demo's). */
 export interface DisplayClockOptions {
   /** Results whose capture spacing + latency the delay covers (6). */
   spans?: number;
@@ -539,6 +631,7 @@ export class DisplayClock {
   reset(): void;
 }
 
+/** createRenderer()'s options. */
 export interface RendererOptions {
   /**
    * Multisampled (4× MSAA) context; default: on, off when WebGL renders in software (SwiftShader,
@@ -597,10 +690,19 @@ export class HandRenderer {
 }
 
 /**
- * A WebGL2 renderer on a canvas; either wasm build (needs init()). Throws a TypeError for a
- * non-canvas, an Error when the canvas gives no WebGL2 context.
+ * Whether WebGL renders in software here (SwiftShader, llvmpipe): asked once (a throwaway context), then cached.
+ * @returns true for a software renderer (createRenderer then turns MSAA off) or no WebGL2
+ * @throws nothing; needs no init()
+ * @example const renderer = createRenderer(canvas, { antialias: !isSoftwareGl() });
  */
-/** Whether WebGL renders in software here (SwiftShader, llvmpipe): asked once, then cached; createRenderer turns MSAA off then. Needs no init(). */
 export function isSoftwareGl(): boolean;
 
+/**
+ * The package's WebGL2 renderer of a HandFlow on a canvas (either wasm build; needs init()).
+ * @param canvas - a canvas without a 2d or WebGL1 context
+ * @param options - antialias (off on software WebGL by default), context attributes, showJoints
+ * @returns the renderer: setFlow(flow), draw(t) at absolute times
+ * @throws TypeError for a non-canvas, Error when the canvas gives no WebGL2 context
+ * @example const renderer = createRenderer(canvas); renderer.setFlow(flow); renderer.draw(flow.startTime);
+ */
 export function createRenderer(canvas: HTMLCanvasElement, options?: RendererOptions): HandRenderer;

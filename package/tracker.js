@@ -72,6 +72,9 @@ class Tracker {
   /** null, or the Error every call now rejects with (the wasm trapped in a call): close it, create another. */
   get crashed() { return this.#crashed; }
 
+  /** Frames dropped by `latest` (always 0 here: a frame runs on the calling thread as it is given). */
+  get dropped() { return 0; }
+
   async process(source, { time } = {}) {
     return this.processSync(source, { time });
   }
@@ -164,18 +167,64 @@ class WorkerTracker {
     return this.#rpc.call(msg, transfer);
   }
 
-  async process(source, { time } = {}) {
+  /**
+   * Ψ on a frame, captured now (its pixels and time) and answered in order. `latest`: live input, the
+   * newest frame wins — while a frame is in the worker, one more waits; a newer `latest` frame takes
+   * its place and the one it replaces resolves to null (dropped, never run), so the results stay at
+   * most one frame behind whatever rate frames come in at.
+   */
+  async process(source, { time, latest = false } = {}) {
+    const [msg, transfer] = await this.#frame(source, time);
+    if (!latest) return this.call(msg, transfer);
+    if (!this.#busy) return this.#sendLatest(msg, transfer);
+    return new Promise((resolve, reject) => {
+      this.#drop();
+      this.#waiting = { msg, transfer, resolve, reject };
+    });
+  }
+
+  /** Frames dropped by `latest` (replaced while waiting) since the tracker was made. */
+  get dropped() { return this.#dropped; }
+
+  #busy = false;
+  #waiting = null;
+  #dropped = 0;
+
+  #sendLatest(msg, transfer) {
+    this.#busy = true;
+    const answer = this.call(msg, transfer);
+    const next = () => {
+      this.#busy = false;
+      const w = this.#waiting;
+      this.#waiting = null;
+      if (w) this.#sendLatest(w.msg, w.transfer).then(w.resolve, w.reject);
+    };
+    answer.then(next, next);
+    return answer;
+  }
+
+  /** The waiting frame is replaced: its bitmap closed, its call resolved with null. */
+  #drop() {
+    const w = this.#waiting;
+    if (!w) return;
+    this.#waiting = null;
+    this.#dropped++;
+    w.msg.bitmap?.close();
+    w.resolve(null);
+  }
+
+  async #frame(source, time) {
     const t = frameTime(source, time);
     if (isRgba(source)) {
       const data = new Uint8Array(checkRgba(source)); // a copy: the caller's buffer stays usable
-      return this.call({ type: 'frame', time: t, width: source.width, height: source.height, data }, [data.buffer]);
+      return [{ type: 'frame', time: t, width: source.width, height: source.height, data }, [data.buffer]];
     }
     const [w, h] = sourceSize(source);
     if (!(w > 0 && h > 0)) throw new TypeError('process: the source has no pixels yet (a video before its first frame?)');
     const { width, height } = scaledSize(w, h, this.#opts.maxSide);
     const opts = width === w && height === h ? {} : { resizeWidth: width, resizeHeight: height, resizeQuality: 'medium' };
     const bitmap = await createImageBitmap(source, opts);
-    return this.call({ type: 'frame', time: t, bitmap }, [bitmap]);
+    return [{ type: 'frame', time: t, bitmap }, [bitmap]];
   }
 
   async reset() {
@@ -183,6 +232,12 @@ class WorkerTracker {
   }
 
   close() {
+    const w = this.#waiting;
+    this.#waiting = null;
+    if (w) {
+      w.msg.bitmap?.close();
+      w.reject(new Error('tracker: closed'));
+    }
     this.#rpc.close(new Error('tracker: closed'));
   }
 

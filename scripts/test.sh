@@ -51,8 +51,9 @@ WASM_PROFILE=wasm-dev bash scripts/build-package.sh
 
 # house rule: the package's types (pkg/index.d.ts and the wasm-bindgen declarations it imports)
 # under tsc --strict, through a client that uses every part of the API (tests/types/client.ts)
-stage "tsc --strict -p tests/types (the npm package's types)"
+stage "tsc --strict -p tests/types (the npm package's types); tsc over the examples (checkJs)"
 node_modules/.bin/tsc -p tests/types
+node_modules/.bin/tsc -p tests/types/tsconfig.examples.json
 
 # both JS suites run even when the first fails, so one run shows every failure
 failed=()

@@ -16,7 +16,7 @@ const COLOURS = { right: 0xf0a35e, left: 0x6fb7ff };
 const BACKGROUND = 0x20242a;
 const params = new URLSearchParams(location.search);
 const status = document.getElementById('status');
-const example = (window.__example = { ready: false, error: null });
+const example = (window.__example = { ready: false, error: null, frames: 0 });
 
 /** The template of a side as a BufferGeometry: rest positions, normals, uvs, index (+ skin). */
 function templateGeometry(side, { skinned }) {
@@ -107,9 +107,10 @@ async function main() {
   const url = params.get('joints') ?? new URL('../../www/sample/joints.json', import.meta.url).href;
   const res = await fetch(url);
   if (!res.ok) throw new Error(`could not load ${url}: HTTP ${res.status}`);
-  const flow = await fit(await res.json(), { method: params.get('method') ?? 'lpf' });
+  const method = /** @type {import('fourier-hand-flow').FitMethod} */ (params.get('method') ?? 'lpf'); // checked by fit
+  const flow = await fit(await res.json(), { method });
 
-  const canvas = document.getElementById('view');
+  const canvas = /** @type {HTMLCanvasElement} */ (document.getElementById('view'));
   const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
   renderer.setPixelRatio(Math.min(devicePixelRatio, 2));
   renderer.setScissorTest(true);

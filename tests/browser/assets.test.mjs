@@ -2,7 +2,8 @@
 // page's import map) and every file it loads — the wasm, the models, the tracker's worker script — from
 // assetsBase (pkg/): no wasm, model or worker request goes next to the modules; the tracker (in its
 // worker, from assetsBase) finds the hand in the real photo; with cache: true the models are kept in the
-// Cache API, and a reload loads them from there without a request. Needs pkg/ and www/pkg/ built, Chromium.
+// Cache API, and a reload loads them from there without a request; process(frame, { latest: true }) keeps the
+// newest frame (the ones it replaced resolve to null). Needs pkg/ and www/pkg/ built, Chromium.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -76,4 +77,49 @@ test('assetsBase: every file from there; cache: the models from the Cache API on
   assert.deepEqual(second.requests.filter((p) => p.endsWith('.onnx')), [], 'no model requested');
   assert.deepEqual(problems, []);
   await context.close();
+});
+
+test('tracker.process(frame, { latest: true }): the newest frame wins, the ones it replaced resolve to null', { timeout: 120_000 }, async () => {
+  const page = await browser.newPage();
+  const problems = [];
+  watchPage(page, problems);
+  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  const r = await page.evaluate(async () => {
+    const { init, createTracker } = await import('fourier-hand-flow');
+    await init();
+    const tracker = await createTracker({ model: 'lite' });
+    const photo = await createImageBitmap(await (await fetch('/tests/data/photos/halfcurl.jpg')).blob());
+    // six frames at once (a camera faster than Ψ): the first runs, the last waits, the four between are dropped
+    const calls = Array.from({ length: 6 }, (_, i) => tracker.process(photo, { time: 10 + i / 30, latest: true }));
+    const pendingAfterCalls = [];
+    await new Promise((res) => setTimeout(res, 0));
+    pendingAfterCalls.push(tracker.pending);
+    const results = await Promise.all(calls);
+    // without latest every frame runs, in order
+    const all = await Promise.all([0, 1, 2].map((i) => tracker.process(photo, { time: 20 + i / 30 })));
+    const out = {
+      results: results.map((f) => (f ? { time: f.time, hands: f.hands.length } : null)),
+      dropped: tracker.dropped,
+      pending: pendingAfterCalls,
+      all: all.map((f) => f.time),
+    };
+    // close() rejects a waiting frame
+    const a = tracker.process(photo, { latest: true });
+    const b = tracker.process(photo, { latest: true });
+    await new Promise((res) => setTimeout(res, 0));
+    tracker.close();
+    out.closed = await Promise.allSettled([a, b]).then((s) => s.map((x) => (x.status === 'rejected' ? x.reason.message : 'resolved')));
+    return out;
+  });
+  console.log(`# latest: ${JSON.stringify(r.results)}; dropped ${r.dropped}; pending ${r.pending}`);
+  assert.equal(r.results[0]?.time, 10, 'the first frame runs');
+  assert.equal(r.results[5]?.time, 10 + 5 / 30, 'the newest frame runs');
+  assert.deepEqual(r.results.slice(1, 5), [null, null, null, null], 'the frames between are dropped');
+  assert.equal(r.results[5].hands, 1);
+  assert.equal(r.dropped, 4);
+  assert.ok(r.pending[0] <= 1, `one frame in the worker at a time (${r.pending})`);
+  assert.deepEqual(r.all, [20, 20 + 1 / 30, 20 + 2 / 30], 'without latest: every frame, in order');
+  assert.deepEqual(r.closed, ['tracker: closed', 'tracker: closed']);
+  assert.deepEqual(problems, []);
+  await page.close();
 });

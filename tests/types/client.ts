@@ -77,6 +77,10 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   const frame: Frame = fromMediaPipe(result, { width: 640, height: 480, time: 0, hfov: 60 });
   const stream = await createStream({ window: 2, lead: 1 / 30, method: 'lpf' });
   stream.push({ ...frame, time: 0 });
+  // with a time, fromMediaPipe's frame goes to push() as it is
+  stream.push(fromMediaPipe(result, { width: 640, height: 480, time: 1 / 30 }));
+  // @ts-expect-error without a time it has none, and push() needs one
+  stream.push(fromMediaPipe(result, { width: 640, height: 480 }));
   const right = template('right');
   const bytes = await loadModel('joint_flow');
   const url: URL = modelUrl('palm_detection_lite');
