@@ -443,9 +443,11 @@ impl HandFlow {
                 continue;
             }
             let win = &seg.windows[blend.windows[k]];
-            let tau = win.tau(t);
+            // the basis once per window (not once per joint): 21 joints share its cos/sin
+            let mut at = [0.0f32; 3 * NUM_JOINTS];
+            win.joints.positions_into(win.tau(t), &mut at);
             for (j, out) in joints.iter_mut().enumerate() {
-                *out += Vec3::from(win.joints.position(j, tau)) * w;
+                *out += Vec3::from_slice(&at[3 * j..3 * j + 3]) * w;
             }
             score += win.score * w;
         }

@@ -202,9 +202,14 @@ impl FourierFlow {
 
     fn apply_all(&self, phi: &[f64], out: &mut [f32]) {
         let m = self.basis.per_coord();
-        let phi32: Vec<f32> = phi[..m].iter().map(|&f| f as f32).collect();
+        // on the stack: sampling allocates nothing (per frame, per window)
+        let mut phi32 = [0.0f32; 2 * MAX_HARMONICS + 1];
+        for (p, &f) in phi32.iter_mut().zip(&phi[..m]) {
+            *p = f as f32;
+        }
+        let phi32 = &phi32[..m];
         for (c, o) in self.coeffs.chunks_exact(m).zip(out.iter_mut()) {
-            *o = c.iter().zip(&phi32).map(|(a, b)| a * b).sum();
+            *o = c.iter().zip(phi32).map(|(a, b)| a * b).sum();
         }
     }
 }

@@ -24,7 +24,22 @@ use wasm_bindgen::prelude::*;
 
 #[wasm_bindgen(start)]
 fn start() {
+    run_static_constructors();
     console_error_panic_hook::set_once();
+}
+
+/// The static constructors (tract registers its ops and transforms from them), once, at start
+/// (the glue calls `start` right after instantiating, in every init path). Calling them here is
+/// also what keeps wasm-ld from wrapping *every* export in a call to them, which it does when
+/// nothing in the inputs calls them: measured 3 µs per JS → wasm call in the SIMD build (30–80
+/// ns in the core build, which has none), the registrations re-run on each call.
+fn run_static_constructors() {
+    extern "C" {
+        fn __wasm_call_ctors();
+    }
+    // SAFETY: the linker's synthetic function that runs the module's constructors; called once,
+    // before anything else runs in the instance (wasm-bindgen's start)
+    unsafe { __wasm_call_ctors() }
 }
 
 fn js(e: impl std::fmt::Display) -> JsError {
