@@ -283,7 +283,12 @@ export async function createTracker(options = {}) {
   };
   const [palm, landmark] = await Promise.all([asMessage(palmSrc, 'palm model', progress[0]), asMessage(landmarkSrc, 'landmark model', progress[1])]);
   const base = { type: 'init', palm, landmark, options: opts };
-  const worker = new Worker(workerAssetUrl() ?? new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
+  // the literal new Worker(new URL('./worker.js', import.meta.url), {type: 'module'}) is what bundlers
+  // (Vite, webpack) recognise and bundle as a worker: kept as it is, assetsBase takes the other branch
+  const fromBase = workerAssetUrl();
+  const worker = fromBase
+    ? new Worker(fromBase, { type: 'module', name: 'fourier-hand-flow tracker' })
+    : new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
   const tracker = new WorkerTracker(worker, opts);
   try {
     try {

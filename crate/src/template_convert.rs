@@ -156,34 +156,8 @@ mod tests {
     use json::Index;
     use std::borrow::Cow;
 
-    /// WebXR hand joint names, in skin order.
-    const WEBXR_NAMES: [&str; 25] = [
-        "wrist",
-        "thumb-metacarpal",
-        "thumb-phalanx-proximal",
-        "thumb-phalanx-distal",
-        "thumb-tip",
-        "index-finger-metacarpal",
-        "index-finger-phalanx-proximal",
-        "index-finger-phalanx-intermediate",
-        "index-finger-phalanx-distal",
-        "index-finger-tip",
-        "middle-finger-metacarpal",
-        "middle-finger-phalanx-proximal",
-        "middle-finger-phalanx-intermediate",
-        "middle-finger-phalanx-distal",
-        "middle-finger-tip",
-        "ring-finger-metacarpal",
-        "ring-finger-phalanx-proximal",
-        "ring-finger-phalanx-intermediate",
-        "ring-finger-phalanx-distal",
-        "ring-finger-tip",
-        "pinky-finger-metacarpal",
-        "pinky-finger-phalanx-proximal",
-        "pinky-finger-phalanx-intermediate",
-        "pinky-finger-phalanx-distal",
-        "pinky-finger-tip",
-    ];
+    /// WebXR hand joint names, in skin order (the spec's, as the generic hand's skin lists them).
+    const WEBXR_NAMES: [&str; 25] = crate::xr_joints::XR_JOINT_NAMES;
 
     /// What a minimal WebXR-like hand glb holds; tests break one part at a time.
     #[derive(Clone)]
