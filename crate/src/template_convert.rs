@@ -14,33 +14,7 @@ use crate::template::HandTemplate;
 use glam::{Mat4, Vec3};
 
 /// MediaPipe joint of each WebXR joint (`None` for the finger metacarpals).
-const WEBXR_TO_MEDIAPIPE: [Option<usize>; 25] = [
-    Some(0),
-    Some(1),
-    Some(2),
-    Some(3),
-    Some(4),
-    None,
-    Some(5),
-    Some(6),
-    Some(7),
-    Some(8),
-    None,
-    Some(9),
-    Some(10),
-    Some(11),
-    Some(12),
-    None,
-    Some(13),
-    Some(14),
-    Some(15),
-    Some(16),
-    None,
-    Some(17),
-    Some(18),
-    Some(19),
-    Some(20),
-];
+const WEBXR_TO_MEDIAPIPE: [Option<usize>; 25] = crate::xr_joints::XR_TO_MEDIAPIPE;
 
 /// Our bone (0..20) that each WebXR joint's skin weights go to.
 const WEBXR_TO_BONE: [u8; 25] = [

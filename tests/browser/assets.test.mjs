@@ -6,27 +6,18 @@
 // newest frame (the ones it replaced resolve to null). Needs pkg/ and www/pkg/ built, Chromium.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
-import path from 'node:path';
-import { chromium } from 'playwright-core';
-import { serve } from '../../scripts/serve.mjs';
-import { repo, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+import { watchPage, servedBrowser } from './fixtures.mjs';
 
-let server;
 let browser;
 let base;
+let served;
 
 before(async () => {
-  for (const d of ['pkg', 'www/pkg']) if (!fs.existsSync(path.join(repo, d, 'worker.js'))) throw new Error(`${d}/ is missing: build it (scripts/build-package.sh, scripts/build-wasm.sh)`);
-  server = await serve(0, { root: repo }).ready;
-  base = `http://127.0.0.1:${server.address().port}`;
-  browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
+  served = await servedBrowser({ needs: ['pkg/worker.js', 'www/pkg/worker.js'] });
+  ({ base, browser } = served);
 });
 
-after(async () => {
-  await browser?.close();
-  await new Promise((r) => (server ? server.close(r) : r()));
-});
+after(() => served?.close());
 
 /** Loads the page, inits with assetsBase /pkg/ and cache, loads the tracker and the flow networks, tracks the photo. */
 async function visit(page) {

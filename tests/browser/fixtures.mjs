@@ -90,3 +90,30 @@ export async function openDemo(page, server, problems, { screenshot } = {}) {
 /** Waits until the demo's upload has ended: tracked and fitted ("done"), no hand found, or an error. */
 export const uploadFinished = (page) =>
   page.waitForFunction(() => ['done', 'no-hands', 'error'].includes(window.__fhf.upload.status), null, { timeout: 180_000, polling: 250 });
+
+/**
+ * The repository root served (scripts/serve.mjs) and a headless Chromium with `args` added to
+ * CHROMIUM_ARGS, after checking that `needs` (repository paths, e.g. 'pkg/index.js') are built:
+ * {base (the server's URL), browser, close()}. For the pages under tests/browser/pages/.
+ */
+export async function servedBrowser({ args = [], needs = ['pkg/index.js'] } = {}) {
+  for (const f of needs) if (!fs.existsSync(path.join(repo, f))) throw new Error(`${f} is missing: build it first (WASM_PROFILE=wasm-dev bash scripts/build-package.sh; scripts/build-wasm.sh for www/pkg)`);
+  const { serve } = await import('../../scripts/serve.mjs');
+  const { chromium } = await import('playwright-core');
+  const server = await serve(0, { root: repo }).ready;
+  let browser;
+  try {
+    browser = await chromium.launch({ executablePath: CHROMIUM, args: [...CHROMIUM_ARGS, ...args] });
+  } catch (e) {
+    server.close();
+    throw e;
+  }
+  return {
+    base: `http://127.0.0.1:${server.address().port}`,
+    browser,
+    close: async () => {
+      await browser.close();
+      await new Promise((r) => server.close(r));
+    },
+  };
+}

@@ -9,25 +9,18 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { chromium } from 'playwright-core';
-import { serve } from '../../scripts/serve.mjs';
-import { repo, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+import { repo, watchPage, servedBrowser } from './fixtures.mjs';
 
-let server;
 let browser;
 let base;
+let served;
 
 before(async () => {
-  if (!fs.existsSync(path.join(repo, 'pkg/index.js'))) throw new Error('pkg/ is missing: run WASM_PROFILE=wasm-dev bash scripts/build-package.sh');
-  server = await serve(0, { root: repo }).ready;
-  base = `http://127.0.0.1:${server.address().port}`;
-  browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
+  served = await servedBrowser({ needs: ['pkg/index.js'] });
+  ({ base, browser } = served);
 });
 
-after(async () => {
-  await browser?.close();
-  await new Promise((r) => (server ? server.close(r) : r()));
-});
+after(() => served?.close());
 
 /** Opens the test page and runs the checks in it with the build `simd` picks; returns what they saw. */
 async function run(simd) {

@@ -7,27 +7,18 @@
 // bounds below fail it.) Needs pkg/ (scripts/build-package.sh), www/sample/joints.json, node_modules/three, Chromium.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
-import path from 'node:path';
-import { chromium } from 'playwright-core';
-import { serve } from '../../scripts/serve.mjs';
-import { repo, CHROMIUM, CHROMIUM_ARGS as ARGS, watchPage } from './fixtures.mjs';
+import { watchPage, servedBrowser } from './fixtures.mjs';
 
-let server;
 let browser;
 let base;
+let served;
 
 before(async () => {
-  if (!fs.existsSync(path.join(repo, 'pkg/index.js'))) throw new Error('pkg/ is missing: run WASM_PROFILE=wasm-dev bash scripts/build-package.sh');
-  server = await serve(0, { root: repo }).ready;
-  base = `http://127.0.0.1:${server.address().port}`;
-  browser = await chromium.launch({ executablePath: CHROMIUM, args: ARGS });
+  served = await servedBrowser({ needs: ['pkg/index.js'] });
+  ({ base, browser } = served);
 });
 
-after(async () => {
-  await browser?.close();
-  await new Promise((r) => (server ? server.close(r) : r()));
-});
+after(() => served?.close());
 
 test("XRHandMeshModel driven by fillJointPoses lands on the package's mesh (both hands)", { timeout: 180_000 }, async () => {
   const page = await browser.newPage();
