@@ -79,9 +79,11 @@ function bbox(points) {
  */
 function overlayVsCpuMesh() {
   const f = window.__fhf;
-  // live: the drawn time (newest frame + lead); the overlay is drawn again now at t, with the flow the
-  // CPU mesh below is taken from (a Ψ result may have replaced the flow since the last draw)
-  const t = f.source === 'webcam' ? f.live.shownT : f.state.t;
+  // live: the flow's end (its newest hand); the overlay is drawn again now at t, with the flow the CPU
+  // mesh below is taken from (a Ψ result may have replaced the flow since the last draw). Not the last
+  // drawn time: on a loaded machine Ψ pauses past the fit's max_gap, which splits the window's track, and
+  // the display clock (~0.7 s behind) can then stand in the gap, where the flow has no hand
+  const t = f.source === 'webcam' ? f.flow.endTime : f.state.t;
   const o = f.overlayStats(t);
   const { w, h } = f.state.mediaSize;
   const focal = w / 2 / Math.tan(Math.PI / 6);
@@ -248,8 +250,24 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(moving.draws >= moving.moved, `a frame that moved drew: ${moving.draws} draws, ${moving.moved} moving`);
   assert.ok(moving.ahead <= 0.15 + 1e-9, `${moving.ahead} s ahead, the lead is 0.15 s`);
 
-  // the method switch while live: a new stream starts from the window so far (one refit, pushAll)
-  // and the hand goes on being drawn by that method; raw holds each frame (no lead)
+  // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
+  const r = await page.evaluate(overlayVsCpuMesh);
+  console.log(`# overlay: ${(100 * r.overlay.fraction).toFixed(1)} % of pixels, bbox ${JSON.stringify(r.overlay.bbox)} vs CPU ${JSON.stringify(r.cpu)}`);
+  assertOverlayMatchesCpu(r, 'webcam');
+  const lmBox = bbox(live.last.hands[0].imageLandmarks);
+  const cx = (lmBox.x0 + lmBox.x1) / 2;
+  const cy = (lmBox.y0 + lmBox.y1) / 2;
+  assert.ok(cx > r.overlay.bbox.x0 && cx < r.overlay.bbox.x1 && cy > r.overlay.bbox.y0 && cy < r.overlay.bbox.y1, 'the mesh covers the landmarks\' centre');
+  const lm = await page.evaluate(() => window.__fhf.landmarkCanvasStats());
+  assert.ok(lm.drawn > 500, `${lm.drawn} landmark/bone pixels drawn`);
+  assert.ok((await page.evaluate(() => window.__fhf.pixelStats().hands)) >= 1, 'the 3D view draws the live hand');
+
+  await page.screenshot({ path: path.join(results, 'webcam.png') });
+  assert.deepEqual(problems, []);
+
+  // the method switch while live (after the overlay check above: a switch on a loaded machine can leave
+  // the display clock's time in a gap of the new window's flow): a new stream starts from the window so
+  // far (one refit, pushAll) and the hand goes on being drawn by that method; raw holds each frame (no lead)
   for (const method of ['raw', 'learned', 'lpf']) {
     const before = await page.evaluate(() => ({ frames: window.__fhf.live.buffer.length, draws: window.__fhf.live.draws }));
     await page.selectOption('#method', method);
@@ -268,21 +286,6 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
     if (method === 'raw') assert.ok(after.shownT <= after.end + 1e-9, `raw is drawn at most at its newest frame (${after.shownT} vs ${after.end})`);
     assert.doesNotMatch(after.notice, /Method/, 'no method error');
   }
-
-  // the mesh overlay has drawn pixels where the CPU mesh projects, and the landmarks are drawn
-  const r = await page.evaluate(overlayVsCpuMesh);
-  console.log(`# overlay: ${(100 * r.overlay.fraction).toFixed(1)} % of pixels, bbox ${JSON.stringify(r.overlay.bbox)} vs CPU ${JSON.stringify(r.cpu)}`);
-  assertOverlayMatchesCpu(r, 'webcam');
-  const lmBox = bbox(live.last.hands[0].imageLandmarks);
-  const cx = (lmBox.x0 + lmBox.x1) / 2;
-  const cy = (lmBox.y0 + lmBox.y1) / 2;
-  assert.ok(cx > r.overlay.bbox.x0 && cx < r.overlay.bbox.x1 && cy > r.overlay.bbox.y0 && cy < r.overlay.bbox.y1, 'the mesh covers the landmarks\' centre');
-  const lm = await page.evaluate(() => window.__fhf.landmarkCanvasStats());
-  assert.ok(lm.drawn > 500, `${lm.drawn} landmark/bone pixels drawn`);
-  assert.ok((await page.evaluate(() => window.__fhf.pixelStats().hands)) >= 1, 'the 3D view draws the live hand');
-
-  await page.screenshot({ path: path.join(results, 'webcam.png') });
-  assert.deepEqual(problems, []);
 
   await sampleStillWorks(page);
   const stopped = await page.evaluate(() => ({ stream: window.__fhf.live.stream, running: window.__fhf.live.running, src: !!document.getElementById('video').srcObject }));
