@@ -74,11 +74,9 @@ export async function loadModelBytes(src, what, onProgress) {
   }
   const hit = await cache.match(url);
   if (hit) return loadBytes(hit, what, onProgress);
-  const res = await fetch(url);
-  if (!res.ok) throw new Error(`${what}: could not load ${url.href}: HTTP ${res.status} ${res.statusText}`);
-  const bytes = await loadBytes(res.clone(), what, onProgress);
+  const bytes = await loadBytes(url, what, onProgress);
   try {
-    await cache.put(url, new Response(bytes, { headers: { 'Content-Type': res.headers.get('Content-Type') ?? 'application/octet-stream', 'Content-Length': String(bytes.length) } }));
+    await cache.put(url, new Response(bytes, { headers: { 'Content-Type': 'application/octet-stream', 'Content-Length': String(bytes.length) } }));
   } catch {
     // quota or a private mode: the model still loads, it is only not kept
   }

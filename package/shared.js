@@ -27,7 +27,7 @@ export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2,
   if (intrinsics !== undefined) {
     const keys = ['fx', 'fy', 'cx', 'cy', 'width', 'height'];
     if (!intrinsics || typeof intrinsics !== 'object' || keys.some((key) => typeof intrinsics[key] !== 'number')) throw new TypeError(`createTracker: intrinsics must be {${keys.join(', ')}} (numbers, pixels)`);
-    k = keys.map((key) => intrinsics[key]);
+    k = Float32Array.from(keys, (key) => intrinsics[key]); // as the core takes it (and a worker message carries it)
   }
   return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery, hfov, intrinsics: k };
 }

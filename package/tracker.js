@@ -8,7 +8,7 @@ import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, p
 function cameraOf(opts, width, height) {
   let k;
   try {
-    k = wasm.cameraIntrinsics(width, height, opts.hfov, opts.intrinsics ? Float32Array.from(opts.intrinsics) : undefined);
+    k = wasm.cameraIntrinsics(width, height, opts.hfov, opts.intrinsics);
   } catch (e) {
     throw new RangeError(`createTracker: ${e?.message ?? e}`);
   }
@@ -269,7 +269,7 @@ export async function createTracker(options = {}) {
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
-    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics ? Float32Array.from(opts.intrinsics) : undefined), opts);
+    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics), opts);
   }
   // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
   // Responses are read here. What was downloaded here is transferred (the caller's bytes are copied).

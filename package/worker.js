@@ -38,7 +38,7 @@ async function handle(msg) {
         await initWasm({ module_or_path: msg.module ?? msg.wasm });
         const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
         const o = msg.options;
-        tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics ? Float32Array.from(o.intrinsics) : undefined);
+        tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics);
       } finally {
         starting = false; // a failed init may be retried
       }
