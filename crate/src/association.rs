@@ -6,7 +6,7 @@
 //! both into a second, ghost track. Instead, frame by frame, each observation joins the live
 //! tracklet whose last observation is nearest ([`separation`], in hand sizes in the image, with a
 //! small penalty for a different label), within a gate that grows with the time since it was
-//! last seen; an observation within [`DUPLICATE`] hand sizes of one already taken in the same
+//! last seen (an observation labelled the other side only within a fixed, smaller gate); an observation within [`DUPLICATE`] hand sizes of one already taken in the same
 //! frame is the same hand seen twice and is dropped; the rest start tracklets. A tracklet ends
 //! after a gap longer than the fit's `max_gap`.
 //!
@@ -28,6 +28,18 @@ const GATE: f32 = 1.5;
 const GATE_PER_SECOND: f32 = 25.0;
 /// Extra cost (hand sizes) of joining a tracklet whose side differs from the label.
 const LABEL_PENALTY: f32 = 0.3;
+/// A tracklet takes an observation labelled the other side only this close to its last one
+/// (hand sizes; no growth with the time since): a flipped label is the same hand where it was,
+/// while the other hand reappearing after a gap can be anywhere inside the growing gate (the
+/// synthetic test set had a hand swap this way: after both hands' dropouts, the live left
+/// tracklet took the right hand two hand sizes away, the left hand then became "right").
+const FLIP_GATE: f32 = GATE;
+/// …and only this close when the tracklet's labels agree (at least [`CONFIDENT_AFTER`] of them,
+/// at most [`CONFIDENT_MINORITY`] of the vote for the other side): such a tracker rarely flips,
+/// so a differently labelled hand nearby is more likely the other hand.
+const CONFIDENT_FLIP_GATE: f32 = DUPLICATE;
+const CONFIDENT_AFTER: usize = 5;
+const CONFIDENT_MINORITY: f32 = 0.1;
 
 /// One hand over the clip: its side and its runs of frames (each run one tracklet, in time order,
 /// frames increasing within and across runs).
@@ -78,6 +90,15 @@ impl Tracklet<'_> {
             Handedness::Right
         }
     }
+    /// How far from its last observation this tracklet takes one labelled the other side.
+    fn flip_gate(&self) -> f32 {
+        let total = self.votes[0] + self.votes[1];
+        if self.obs.len() >= CONFIDENT_AFTER && self.votes[0].min(self.votes[1]) <= CONFIDENT_MINORITY * total {
+            CONFIDENT_FLIP_GATE
+        } else {
+            FLIP_GATE
+        }
+    }
     fn last(&self) -> (usize, &HandObservation) {
         *self.obs.last().expect("a tracklet has an observation")
     }
@@ -106,8 +127,9 @@ pub fn associate(seq: &JointSequence, min_score: f32, max_gap_frames: f64) -> (V
             let gate = GATE + GATE_PER_SECOND * ((f - lf) as f64 / seq.fps) as f32;
             for (oi, o) in obs.iter().enumerate() {
                 let d = separation(last, o);
-                if d <= gate {
-                    let penalty = if o.handedness == t.side() { 0.0 } else { LABEL_PENALTY };
+                let flipped = o.handedness != t.side();
+                if d <= gate && (!flipped || d <= t.flip_gate()) {
+                    let penalty = if flipped { LABEL_PENALTY } else { 0.0 };
                     pairs.push((d + penalty, ti, oi));
                 }
             }

@@ -723,6 +723,27 @@ mod tests {
         assert_ne!(flow.tracks[0].handedness, flow.tracks[1].handedness);
     });
 
+    crate::core_test!(a_hand_reappearing_after_a_gap_is_not_taken_by_the_other_hand_s_track, {
+        // both hands absent together, the right one longer (gone past max_gap): when the right
+        // hand comes back first, the left hand's still-live tracklet must not take it (the swap
+        // the synthetic test set showed: the left hand then became the "right" track)
+        let mut seq = clip(6.0, true);
+        for (f, hands) in seq.frames.iter_mut().enumerate() {
+            hands.retain(|h| !((32..50).contains(&f) && h.handedness == Handedness::Right || (44..70).contains(&f) && h.handedness == Handedness::Left));
+        }
+        let (hands, _) = associate(&seq, 0.0, 15.0);
+        for h in &hands {
+            for run in &h.runs {
+                let wrong = run.iter().filter(|(_, o)| o.handedness != h.handedness).count();
+                assert_eq!(wrong, 0, "a {:?} run of frames {}..{} took {wrong} observations of the other hand", h.handedness, run[0].0, run.last().unwrap().0);
+            }
+        }
+        let flow = HandFlow::fit_lpf(&seq, &FitOptions::default()).unwrap();
+        let mut sides: Vec<_> = flow.tracks.iter().map(|t| t.handedness).collect();
+        sides.sort_by_key(|s| s.as_str());
+        assert_eq!(sides, [Handedness::Left, Handedness::Right]);
+    });
+
     crate::core_test!(raw_flow_draws_each_frame_s_joints_at_its_time, {
         let mut seq = clip(3.0, true);
         seq.frames[40].clear();

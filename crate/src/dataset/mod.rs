@@ -397,9 +397,14 @@ impl Scenario {
     ///   Ψ's errors scaled by depth ([`NoiseVariant::at_depth`]);
     /// * noise: white (a third of the sequences) or AR(1) with ρ 0.3–0.8 per frame (Ψ's errors while
     ///   tracking are correlated in time), the sequence bias ×0.5–2 (depth bias and scale error);
+    /// * noise level ×0.1–2 on every per-frame error (log-uniform, [`NoiseVariant::level`]): the fitted
+    ///   model is Ψ on small rendered hands (27 mm per joint); Ψ on a large sharp hand jitters a few
+    ///   millimetres, and a network trained at one level adds its own error floor (~10 mm) to clean
+    ///   input (measured on the stream scenario: learned 9.9 mm against LPF 4.0 on noise-free joints);
     /// * extra dropout as `fhf dataset` (0, ½, 1 × `--dropout` by seed).
     ///
-    /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9 and a ×3 bias.
+    /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9, a ×3 bias, noise levels ×0.05
+    /// and ×3.
     pub fn wide(rng: &mut fastrand::Rng, extra_dropout: f32) -> Self {
         let log_uniform = |rng: &mut fastrand::Rng, a: f32, b: f32| a * (b / a).powf(rng.f32());
         let fps = f64::from(15.0 + 45.0 * rng.f32());
@@ -408,10 +413,11 @@ impl Scenario {
         let depth = log_uniform(rng, 0.2, 1.5);
         let ar1 = if rng.f32() < 1.0 / 3.0 { 0.0 } else { 0.3 + 0.5 * rng.f32() };
         let bias_scale = 0.5 + 1.5 * rng.f32();
+        let level = log_uniform(rng, 0.1, 2.0);
         Scenario {
             // one hand scale and depth per sequence (a narrow range around the draw)
             scene: Scene { fps, depth: (0.95 * depth, 1.05 * depth), scale: (scale, scale + 1e-3), speed },
-            variant: NoiseVariant { ar1, bias_scale, ..NoiseVariant::FITTED },
+            variant: NoiseVariant { ar1, bias_scale, level, ..NoiseVariant::FITTED },
             extra_dropout,
         }
     }

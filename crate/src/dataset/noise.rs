@@ -140,9 +140,11 @@ impl NoiseModel {
             let (u, v) = (rng.f32().max(1e-7), rng.f32());
             (-2.0 * u.ln()).sqrt() * (std::f32::consts::TAU * v).cos()
         };
-        let scale = Vec3::new(variant.xy_scale, variant.xy_scale, variant.z_scale);
+        let depth_scale = Vec3::new(variant.xy_scale, variant.xy_scale, variant.z_scale);
+        // the per-sequence bias scales with depth (and `bias_scale`); every per-frame error also with `level`
+        let bias = Vec3::new(g(rng) * self.sequence_bias[0], g(rng) * self.sequence_bias[1], g(rng) * self.sequence_bias[2]) * depth_scale * variant.bias_scale;
+        let scale = depth_scale * variant.level;
         let v3 = |rng: &mut fastrand::Rng, s: [f32; 3]| Vec3::new(g(rng) * s[0], g(rng) * s[1], g(rng) * s[2]) * scale;
-        let bias = v3(rng, self.sequence_bias) * variant.bias_scale;
         // AR(1) states of the whole-hand offset and the per-joint jitter, unit stationary variance
         let rho = variant.ar1.clamp(0.0, 0.999);
         let fresh = (1.0 - rho * rho).sqrt();
@@ -200,11 +202,15 @@ pub struct NoiseVariant {
     /// [`NoiseVariant::at_depth`] sets them (1 in the fitted model's depth range).
     pub xy_scale: f32,
     pub z_scale: f32,
+    /// Factor on every per-frame error (whole-hand offset, jitter, outliers; not the sequence bias):
+    /// Ψ's frame-to-frame error varies with how well it sees the hand (pixels, light, blur), from
+    /// a few millimetres on a large sharp hand to more than the fitted model's on a hard one.
+    pub level: f32,
 }
 
 impl NoiseVariant {
     /// The model as fitted: white per frame, its own sequence bias, its own depth range.
-    pub const FITTED: NoiseVariant = NoiseVariant { ar1: 0.0, bias_scale: 1.0, xy_scale: 1.0, z_scale: 1.0 };
+    pub const FITTED: NoiseVariant = NoiseVariant { ar1: 0.0, bias_scale: 1.0, xy_scale: 1.0, z_scale: 1.0, level: 1.0 };
 
     /// This variant for a hand at `depth` m when the model was fitted at depths `fitted` (its errors
     /// as they are inside that range, scaled by z/z₀ in x, y and (z/z₀)² in z outside it).
@@ -233,6 +239,25 @@ mod tests {
         assert!((fit.jitter_z[5] / model.jitter_z[5] - 1.0).abs() < 0.15, "{}", fit.jitter_z[5]);
         assert!((fit.sequence_bias[2] / model.sequence_bias[2] - 1.0).abs() < 0.4, "{:?}", fit.sequence_bias);
         assert!((fit.detection_rate - 1.0 + model.dropout_start * model.dropout_length).abs() < 0.03, "{}", fit.detection_rate);
+    }
+
+    #[test]
+    fn level_scales_every_per_frame_error_and_not_the_bias() {
+        let truth: Vec<Joints> = vec![*HandTemplate::builtin_ref(Handedness::Right).joints(); 50];
+        let model = NoiseModel { dropout_start: 0.0, ..NoiseModel::default_model() };
+        let one = model.apply_variant(&mut fastrand::Rng::with_seed(3), &truth, 0.0, &NoiseVariant::FITTED);
+        let half = model.apply_variant(&mut fastrand::Rng::with_seed(3), &truth, 0.0, &NoiseVariant { level: 0.5, ..NoiseVariant::FITTED });
+        let bias_only = model.apply_variant(&mut fastrand::Rng::with_seed(3), &truth, 0.0, &NoiseVariant { level: 0.0, ..NoiseVariant::FITTED });
+        let bias = bias_only[0].as_ref().unwrap().0[0] - truth[0][0];
+        assert!(bias.length() > 1e-4, "the sequence bias stays at level 0");
+        for f in 0..truth.len() {
+            let (a, b, c) = (one[f].as_ref().unwrap().0, half[f].as_ref().unwrap().0, bias_only[f].as_ref().unwrap().0);
+            for j in 0..NUM_JOINTS {
+                assert!((c[j] - truth[f][j] - bias).length() < 1e-6, "level 0 leaves the bias only");
+                let want = bias + 0.5 * (a[j] - truth[f][j] - bias);
+                assert!((b[j] - truth[f][j] - want).length() < 1e-5, "frame {f} joint {j}");
+            }
+        }
     }
 
     #[test]

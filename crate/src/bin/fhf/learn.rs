@@ -192,6 +192,9 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
         // noise families held out of the wide training distribution (AR(1) ρ ≤ 0.8, bias ×0.5–2)
         ("AR(1) noise, ρ = 0.9 per frame (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
         ("depth bias ×3 (held out)", Scenario { variant: NoiseVariant { bias_scale: 3.0, ..NoiseVariant::FITTED }, ..base }),
+        // noise levels outside the trained ×0.1–2 (every per-frame error scaled)
+        ("nearly clean: noise ×0.05 (below the trained 0.1)", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }),
+        ("noisy: noise ×3 (above the trained 2)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }),
         // the edges of the wide ranges
         ("15 fps", scene(&|s| s.fps = 15.0)),
         ("60 fps", scene(&|s| s.fps = 60.0)),
