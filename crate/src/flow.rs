@@ -87,7 +87,9 @@ pub struct FitOptions {
     pub stride: usize,
     /// Ridge of the least-squares fit, see [`crate::fourier::fit_wls`] (1e-5).
     pub ridge: f64,
-    /// Longest gap in seconds that is bridged inside one segment (0.5).
+    /// Longest gap in seconds that is bridged inside one segment (0.5); one missing frame is
+    /// bridged at any frame rate (below 4 fps a single lost Ψ result is already longer than 0.5 s,
+    /// and splitting the track there leaves a hole where a live display clock can stand).
     pub max_gap: f64,
     /// How far past a segment's ends sampling may extrapolate, seconds (0.25).
     pub extrapolation: f64,
@@ -328,7 +330,7 @@ impl HandFlow {
         let mut tracks = Vec::new();
         // observations to hands by spatial continuity, each hand's side by its frames' votes
         // (crate::association): a flipped label or a hand reported twice is not a second track
-        let max_gap_frames = (opts.max_gap * seq.fps).max(1.0);
+        let max_gap_frames = (opts.max_gap * seq.fps).max(2.0);
         let (hands, best) = associate(seq, opts.min_score, max_gap_frames);
         for hand in hands {
             let side = hand.handedness;
@@ -742,6 +744,24 @@ mod tests {
         let mut sides: Vec<_> = flow.tracks.iter().map(|t| t.handedness).collect();
         sides.sort_by_key(|s| s.as_str());
         assert_eq!(sides, [Handedness::Left, Handedness::Right]);
+    });
+
+    crate::core_test!(one_missing_frame_never_splits_a_track_even_below_4_fps, {
+        // 3 fps (a loaded machine's live Ψ): frame 6 lost is a gap of 0.67 s > max_gap, still one segment
+        let mut seq = one_hand(6.0);
+        let keep: Vec<_> = seq.frames.iter().step_by(10).cloned().collect();
+        seq.frames = keep;
+        seq.fps = 3.0;
+        assert!(seq.frames.iter().all(|h| h.len() == 1), "every kept frame has the hand");
+        seq.frames[6].clear();
+        let flow = HandFlow::fit_lpf(&seq, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks.len(), 1);
+        assert_eq!(flow.tracks[0].segments.len(), 1, "one lost frame is bridged");
+        assert!(flow.sample_track(0, 6.0 / 3.0).is_some(), "the hand is there at the lost frame's time");
+        // two lost frames (1 s) still split it
+        seq.frames[7].clear();
+        let flow = HandFlow::fit_lpf(&seq, &FitOptions::default()).unwrap();
+        assert_eq!(flow.tracks[0].segments.len(), 2, "a longer gap splits");
     });
 
     crate::core_test!(raw_flow_draws_each_frame_s_joints_at_its_time, {
