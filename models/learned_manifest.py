@@ -20,7 +20,7 @@ WHAT = {
 }
 DATA = {
     "joint_flow": "fhf dataset --wide (dataset::Scenario::wide: 15-60 fps, 0.5-2x motion, hand scale 0.75-1.25, 0.2-1.5 m, "
-                  "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
+                  "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2, noise level x0.1-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
                   "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset with the frozen joint flow network: data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
@@ -38,6 +38,10 @@ def main(name: str) -> None:
     data = onnx_path.read_bytes()
     cfg = metrics["config"]
     cmd = f"models/{name}/train.py --data {cfg['data']} --val {cfg['val']} --out models/{name} --max-minutes {cfg['max_minutes']:g} --threads {cfg['threads']} --seed {cfg['seed']}"
+    # the options that change what is trained, where they differ from train.py's defaults
+    for key, default in (("residual_input", 0), ("global_context", 0), ("convs_per_block", 1), ("w_rel", 1.0), ("w_abs", 1.0), ("aug_rot_deg", 0.0)):
+        if key in cfg and cfg[key] != default:
+            cmd += f" --{key.replace('_', '-')} {cfg[key]:g}"
     entry = {
         "file": f"{name}/{name}.onnx",
         "what": WHAT[name],

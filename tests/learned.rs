@@ -1,8 +1,9 @@
 //! The shipped joint flow network against LPF on a small fixed out-of-distribution set (the rows
-//! of `fhf eval --ood` it must not lose: the held-out AR(1) noise family, a far depth range and the
-//! narrow distribution), 8 sequences each from the held-out test seeds. It guards against a network
-//! that learned a prior the data do not support: the one trained on the a₀-penalised fit pulled
-//! every hand towards ~0.45 m and was 1.11× LPF root-relative and 1.72× absolute on the first row.
+//! of `fhf eval --ood` it must not lose: the held-out AR(1) noise family and noise level, a far and
+//! a very near depth range and the narrow distribution), 8 sequences each from the held-out test
+//! seeds. It guards against a network that learned a prior the data do not support: the one
+//! trained on the a₀-penalised fit pulled every hand towards ~0.45 m and was 1.11× LPF
+//! root-relative and 1.72× absolute on the first row.
 
 use fourier_hand_flow::dataset::noise::{NoiseModel, NoiseVariant};
 use fourier_hand_flow::dataset::{evaluate_in, Scenario, Scene, TEST_SEED_BASE};
@@ -23,6 +24,9 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
         ("narrow", base),
         ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
         ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }),
+        // below the trained depths, where Ψ's errors are small (the previous network lost here, 1.07×)
+        ("very near 0.1–0.18 m", Scenario { scene: Scene { depth: (0.1, 0.18), ..base.scene }, ..base }),
+        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }),
     ];
     for (name, sc) in rows {
         let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;

@@ -17,7 +17,9 @@ Pipeline (everything inside the exported graph):
   1. normalise: centre c = weighted mean of joint 0 over the window; joints and the a0 terms of init are
      shifted by -c and everything is scaled by 10 (decimetres). Frames with weight 0 are zeroed (Where),
      so whatever they hold, even NaN, cannot reach the output.
-  2. per frame, node features = [Linear(3->128)(xyz), xyz, weight] (132 ch), then a Chebyshev graph
+  2. per frame, node features = [Linear(3->128)(xyz), xyz, weight] (132 ch; with residual_input the
+     frame's misfit to the WLS fit, xyz - init(tau_k) in cm, joins xyz: [Linear(6->128), xyz, misfit,
+     weight], 138 ch, so the network sees how noisy the window is instead of inferring it), then a Chebyshev graph
      convolution (K = 2) to 128 channels and 3 residual blocks of two Chebyshev convolutions each over
      the 21-joint skeleton. The graph operator is the symmetric-normalised adjacency with self loops,
      D^-1/2 (A + I) D^-1/2 (the authors' code feeds the raw adjacency).
@@ -49,6 +51,7 @@ NUM_JOINTS = 21
 PARENTS = [0, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19]
 ROOT_JOINT = 9  # middle MCP: the paper's root-relative loss and MPJPE are relative to it
 SCALE = 10.0  # metres -> decimetres inside the network
+RESIDUAL_SCALE = 10.0  # the per-frame misfit to the fit (--residual-input): decimetres -> centimetres
 
 
 def normalized_adjacency() -> torch.Tensor:
@@ -91,12 +94,14 @@ class GraphResBlock(nn.Module):
 
 class JointFlowNet(nn.Module):
     def __init__(self, harmonics: int = 6, frames: int = T_FRAMES, hidden: int = 128, blocks: int = 3,
-                 mlp: int = 256, convs_per_block: int = 1, global_context: bool = False):
+                 mlp: int = 256, convs_per_block: int = 1, global_context: bool = False, residual_input: bool = False):
         super().__init__()
         self.harmonics = harmonics
         self.config = {"harmonics": harmonics, "frames": frames, "hidden": hidden, "blocks": blocks, "mlp": mlp,
-                       "convs_per_block": convs_per_block, "global_context": global_context}
+                       "convs_per_block": convs_per_block, "global_context": global_context,
+                       "residual_input": residual_input}
         self.global_context = global_context
+        self.residual_input = residual_input
         self.frames = frames
         self.per_coord = 2 * harmonics + 1
         self.per_point = 3 * self.per_coord
@@ -110,8 +115,9 @@ class JointFlowNet(nn.Module):
         self.register_buffer("a0_mask", a0, persistent=False)
         self.register_buffer("joint_ones", torch.ones(1, 1, NUM_JOINTS, 1), persistent=False)
         graph = normalized_adjacency()
-        self.embed = nn.Linear(3, hidden)
-        self.graph_in = ChebConv(hidden + 4, hidden, graph)
+        extra = 3 if residual_input else 0
+        self.embed = nn.Linear(3 + extra, hidden)
+        self.graph_in = ChebConv(hidden + 4 + extra, hidden, graph)
         self.blocks = nn.ModuleList([GraphResBlock(hidden, graph, convs_per_block) for _ in range(blocks)])
         self.temporal = nn.Sequential(
             nn.Conv1d(hidden, 96, 3, stride=2, padding=1), nn.ReLU(),
@@ -148,7 +154,13 @@ class JointFlowNet(nn.Module):
         w = weights.reshape(-1, self.frames, 1, 1) * self.joint_ones  # [B, T, J, 1]
         init_n = self.shift_a0(init, c, -1.0) * SCALE  # [B, J, 39]
 
-        h = torch.cat([self.embed(x), x, w], dim=-1)  # [B, T, J, 132]
+        if self.residual_input:
+            # each frame's misfit to the WLS fit (cm): how noisy this window is, which the network
+            # otherwise has to infer; a clean window (misfit ~0) should leave the fit as it is
+            fit = self.frame_positions(init_n)  # [B, T, J, 3], normalised units
+            r = torch.where(valid, (x - fit) * RESIDUAL_SCALE, 0.0)
+            x = torch.cat([x, r], dim=-1)
+        h = torch.cat([self.embed(x), x, w], dim=-1)  # [B, T, J, 132] (138 with the misfit)
         h = torch.relu(self.graph_in(h))
         for blk in self.blocks:
             h = blk(h)  # [B, T, J, C]
@@ -160,6 +172,12 @@ class JointFlowNet(nn.Module):
             h = torch.cat([h, h.mean(dim=1, keepdim=True) * self.joint_ones[0]], dim=-1)
         out_n = init_n + self.refine(torch.cat([h, init_n], dim=-1))
         return self.shift_a0(out_n / SCALE, c, 1.0)
+
+    def frame_positions(self, coeffs: torch.Tensor) -> torch.Tensor:
+        """positions() at the frame times with MatMul only (exported inside the graph)."""
+        c = coeffs.reshape(-1, NUM_JOINTS, 3, self.per_coord)
+        p = torch.matmul(c, self.basis.to(c.dtype).transpose(0, 1))  # [B, J, 3, T]
+        return p.permute(0, 3, 1, 2)
 
     # ---- evaluation of coefficients ------------------------------------------------------------------
     def positions(self, coeffs: torch.Tensor, taus: torch.Tensor | None = None) -> torch.Tensor:

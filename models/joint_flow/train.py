@@ -201,6 +201,8 @@ def main(argv=None) -> int:
                          "build) share the 2 cores, 2 OpenMP threads ran a step 5-30x slower than 1")
     ap.add_argument("--convs-per-block", type=int, default=1, choices=(1, 2),
                     help="Chebyshev convolutions per residual block (1 trains ~1.6x faster and did better per minute)")
+    ap.add_argument("--residual-input", type=int, default=0, choices=(0, 1),
+                    help="each frame's misfit to the WLS fit as extra node features (the noise level made visible)")
     ap.add_argument("--global-context", type=int, default=0, choices=(0, 1),
                     help="1: each joint's refinement MLP also gets the mean temporal feature over all joints")
     ap.add_argument("--amp", choices=("auto", "bf16", "off"), default="auto",
@@ -230,7 +232,8 @@ def main(argv=None) -> int:
     n_train, n_val = count(train), count(val)
     print(f"[joint_flow] train {n_train} windows ({a.data}), val {n_val} windows ({a.val or 'split'})", flush=True)
 
-    model = JointFlowNet(harmonics=a.harmonics, convs_per_block=a.convs_per_block, global_context=bool(a.global_context))
+    model = JointFlowNet(harmonics=a.harmonics, convs_per_block=a.convs_per_block, global_context=bool(a.global_context),
+                         residual_input=bool(a.residual_input))
     params = parameter_count(model)
     print(f"[joint_flow] {params} parameters ({params * 4 / 1e6:.2f} MB float32)", flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr, weight_decay=a.weight_decay)
