@@ -1,114 +1,26 @@
-// createStream in Node: a synthetic 30 fps stream (`fhf synth` at 120 fps: noisy joints like Ψ's,
-// every 4th frame fed, the noise-free truth at every display time) through a simulated pipeline:
-// a frame captured at c reaches the stream at c + PSI_LATENCY (Ψ in its worker), push() refits the
-// window (measured wall time), and a 60 Hz display samples stream.joints(d) at each vsync d.
-// Reported: end-to-end latency (capture → first display of a mesh with that frame), the age of the
-// displayed pose, and its error against the true pose at display time with lead 0 and with lead.
-// Needs pkg/ (scripts/build-package.sh) and a built fhf (FHF_BIN, else target/{release,debug}/fhf).
+// createStream in Node through the simulated pipeline of ./stream-sim.mjs (a 30 fps synthetic stream,
+// Ψ's latency simulated, push() timed for real, a 60 Hz display). Reported: end-to-end latency (capture → first
+// display of a mesh with that frame), the age of the displayed pose, and its error against the true pose at
+// display time with lead 0 and with lead.
 import { test, before } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import { execFileSync } from 'node:child_process';
-import { fileURLToPath, pathToFileURL } from 'node:url';
+import { pathToFileURL } from 'node:url';
+import { repo, loadClip, run as simulate, PSI_LATENCY, WARMUP } from './stream-sim.mjs';
 
-const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const { init, createStream, MAX_LEAD } = await import(pathToFileURL(path.join(repo, 'pkg/index.js')).href);
-
-/** Ψ's latency from capture to joints (s): about one lite-model frame in the worker. */
-const PSI_LATENCY = 0.05;
-const FEED_FPS = 30;
-const TRUTH_FPS = 120;
-const DISPLAY_HZ = 60;
-const SECONDS = 8; // of stream time
-const WARMUP = 2.5; // the first window fills up
 const LEADS = [0, 1 / 30, 0.05, 0.066, 0.1];
 
-function fhfBinary() {
-  if (process.env.FHF_BIN) return process.env.FHF_BIN;
-  const found = ['release', 'debug']
-    .map((p) => path.join(repo, 'target', p, 'fhf'))
-    .filter((p) => fs.existsSync(p))
-    .sort((a, b) => fs.statSync(b).mtimeMs - fs.statSync(a).mtimeMs);
-  if (!found.length) throw new Error('no fhf binary: run `cargo build --bin fhf` first (or set FHF_BIN)');
-  return found[0];
-}
-
+let clip;
 let observed;
-let truth;
 
 before(async () => {
   await init();
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'fhf-stream-'));
-  try {
-    const obs = path.join(dir, 'observed.json');
-    const tru = path.join(dir, 'truth.json');
-    // 16 s: enough for the clip played at twice its speed for 8 s of stream
-    execFileSync(fhfBinary(), ['synth', '--seconds', '16', '--fps', String(TRUTH_FPS), '--seed', '4', '--out', obs, '--truth', tru], { stdio: 'ignore' });
-    observed = JSON.parse(fs.readFileSync(obs, 'utf8'));
-    truth = JSON.parse(fs.readFileSync(tru, 'utf8'));
-  } finally {
-    fs.rmSync(dir, { recursive: true, force: true });
-  }
+  clip = loadClip();
+  observed = clip.observed;
 });
 
-const right = (frame) => frame?.hands.find((h) => h.handedness === 'right');
-
-/** Mean joint distance between 63 floats and 21 × [x, y, z]. */
-function mpjpe(p, want) {
-  let e = 0;
-  for (let k = 0; k < 21; k++) e += Math.hypot(p[3 * k] - want[k][0], p[3 * k + 1] - want[k][1], p[3 * k + 2] - want[k][2]);
-  return e / 21;
-}
-
-/**
- * Runs the simulated pipeline once. `input`: 'noisy' (Ψ-like noise) or 'clean' joints; `speed`:
- * the clip played that many times faster (stream time t shows clip time speed·t).
- */
-async function run({ lead, method = 'lpf', window = 2, input = 'noisy', speed = 1 }) {
-  const stream = await createStream({ window, lead, method });
-  const source = input === 'clean' ? truth : observed;
-  const rate = TRUTH_FPS * speed; // clip frames per stream second
-  const feed = [];
-  for (let i = 0; i <= SECONDS * rate; i += rate / FEED_FPS) feed.push({ capture: i / rate, hands: source.frames[Math.round(i)].hands });
-  let next = 0;
-  const errs = [];
-  const ages = [];
-  const pushMs = [];
-  const sampleMs = [];
-  const e2e = [];
-  let waiting = [];
-  for (let j = 0; j <= SECONDS * DISPLAY_HZ; j++) {
-    const d = j / DISPLAY_HZ;
-    // frames whose joints have arrived (capture + Ψ latency); push() refits (measured)
-    while (next < feed.length && feed[next].capture + PSI_LATENCY <= d) {
-      const f = feed[next++];
-      const t0 = performance.now();
-      stream.push({ time: f.capture, hands: f.hands });
-      const ms = performance.now() - t0;
-      pushMs.push(ms);
-      waiting.push({ capture: f.capture, ready: f.capture + PSI_LATENCY + ms / 1000 });
-    }
-    const t1 = performance.now();
-    const joints = stream.joints(d, 'right');
-    sampleMs.push(performance.now() - t1);
-    // end to end: capture → the first vsync whose mesh comes from a fit with this frame
-    waiting = waiting.filter((w) => {
-      if (w.ready > d) return true;
-      e2e.push(d - w.capture);
-      return false;
-    });
-    const want = right(truth.frames[Math.round(d * rate)]);
-    if (d < WARMUP || !joints || !want) continue;
-    errs.push(mpjpe(joints, want.joints));
-    ages.push(d - stream.evalTime(d));
-  }
-  stream.free();
-  const mean = (a) => a.reduce((x, y) => x + y, 0) / a.length;
-  const pct = (a, p) => [...a].sort((x, y) => x - y)[Math.min(a.length - 1, Math.floor(p * a.length))];
-  return { lead, method, input, speed, mpjpe: mean(errs), p90: pct(errs, 0.9), age: mean(ages), pushMs: mean(pushMs), pushP90: pct(pushMs, 0.9), sampleMs: mean(sampleMs), e2e: mean(e2e), displays: errs.length };
-}
+const run = (opts) => simulate(clip, opts);
 
 test('stream: lead against the pipeline latency (displayed pose vs the true pose at display time)', { timeout: 600_000 }, async () => {
   const scenarios = [
