@@ -13,20 +13,12 @@ import { fileURLToPath } from 'node:url';
 import validator from 'gltf-validator';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { fhfBinary } from './fhf-bin.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const NUM_BONES = 20;
 const VERTICES = 1360; // the shipped template (crate/src/template.rs tests the same count)
 
-function fhfBinary() {
-  if (process.env.FHF_BIN) return process.env.FHF_BIN;
-  const found = ['release', 'debug']
-    .map((p) => path.join(repo, 'target', p, 'fhf'))
-    .filter((p) => fs.existsSync(p))
-    .sort((a, b) => fs.statSync(b).mtimeMs - fs.statSync(a).mtimeMs);
-  if (!found.length) throw new Error('no fhf binary: run `cargo build --bin fhf` first (or set FHF_BIN)');
-  return found[0];
-}
 
 const fhf = (...args) => execFileSync(fhfBinary(), args, { encoding: 'utf8', maxBuffer: 1 << 28, stdio: ['ignore', 'pipe', 'pipe'] });
 

@@ -8,6 +8,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
 import { fileURLToPath, pathToFileURL } from 'node:url';
+import { fhfBinary } from './fhf-bin.mjs';
 
 export const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const { createStream } = await import(pathToFileURL(path.join(repo, 'pkg/index.js')).href);
@@ -20,15 +21,6 @@ export const DISPLAY_HZ = 60;
 export const SECONDS = 8; // of stream time
 export const WARMUP = 2.5; // the first window fills up
 
-function fhfBinary() {
-  if (process.env.FHF_BIN) return process.env.FHF_BIN;
-  const found = ['release', 'debug']
-    .map((p) => path.join(repo, 'target', p, 'fhf'))
-    .filter((p) => fs.existsSync(p))
-    .sort((a, b) => fs.statSync(b).mtimeMs - fs.statSync(a).mtimeMs);
-  if (!found.length) throw new Error('no fhf binary: run `cargo build --bin fhf` first (or set FHF_BIN)');
-  return found[0];
-}
 
 /** The clip: `fhf synth --seconds 16 --fps 120 --seed 4`, its observed (noisy) joints and its truth. */
 export function loadClip() {
