@@ -6,9 +6,10 @@
 //! both into a second, ghost track. Instead, frame by frame, each observation joins the live
 //! tracklet whose last observation is nearest ([`separation`], in hand sizes in the image, with a
 //! small penalty for a different label), within a gate that grows with the time since it was
-//! last seen (an observation labelled the other side only within a fixed, smaller gate); an observation within [`DUPLICATE`] hand sizes of one already taken in the same
-//! frame is the same hand seen twice and is dropped; the rest start tracklets. A tracklet ends
-//! after a gap longer than the fit's `max_gap`.
+//! last seen (an observation labelled the other side only within a fixed, smaller gate); an
+//! observation within [`DUPLICATE`] hand sizes of one already taken in the same frame is the same
+//! hand seen twice and is dropped; the rest start tracklets. A tracklet ends after a gap longer
+//! than the fit's `max_gap`.
 //!
 //! Each tracklet's side is the score-weighted vote of its labels; tracklets are then merged into
 //! as few tracks as possible: one joins an earlier track of its side that has ended before it
