@@ -5,7 +5,13 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
 
-stage() { echo; echo "==> [test] $*"; }
+# each stage line says how long the one before it took, so a CI log shows where the time goes
+stage_name=""; stage_start=$SECONDS
+stage() {
+  [ -n "$stage_name" ] && echo "[test] $stage_name: $((SECONDS - stage_start)) s"
+  stage_name="$1"; stage_start=$SECONDS
+  echo; echo "==> [test] $*"
+}
 
 stage "ensure tools"
 bash scripts/ensure-tools.sh
@@ -64,7 +70,7 @@ stage "node --test tests/browser/ (demo page and three.js example in headless Ch
 node --test tests/browser/*.test.mjs || failed+=("tests/browser")
 
 if [ "${#failed[@]}" -gt 0 ]; then
-  stage "FAILED: ${failed[*]}"
+  stage "FAILED: ${failed[*]} (total $SECONDS s)"
   exit 1
 fi
-stage "all passed"
+stage "all passed (total $SECONDS s)"
