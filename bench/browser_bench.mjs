@@ -18,6 +18,7 @@ import os from 'node:os';
 import { chromium } from 'playwright-core';
 import { serve } from '../scripts/serve.mjs';
 import { CHROMIUM, CHROMIUM_ARGS, webcamClip } from '../tests/browser/fixtures.mjs';
+import { liveRun } from './live-run.mjs';
 
 const PLAY_SECONDS = Number(process.env.FHF_BENCH_PLAY_S ?? 3);
 const LIVE_SECONDS = Number(process.env.FHF_BENCH_LIVE_S ?? 5);
@@ -193,108 +194,8 @@ try {
 
   // FHF_BENCH_LIVE_S=0 skips the live part (load and playback only)
   if (LIVE_SECONDS > 0) {
-    // (d) live tracking on the fake webcam, lite models, in a browser as users run it: animation
-    // frames at the display rate (no --disable-frame-rate-limit, under which an idle page spins its
-    // main thread and, on 2 cores, starves Ψ's worker)
-    const liveBrowser = await chromium.launch({
-      executablePath: CHROMIUM,
-      args: [...CHROMIUM_ARGS, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],
-    });
-    const livePage = await liveBrowser.newPage({ viewport: { width: 1100, height: 720 } });
-    livePage.on('pageerror', (e) => log(`page error: ${e.message}`));
-    await livePage.goto(url);
-    await livePage.waitForFunction(() => document.body.dataset.state === 'ready', null, { timeout: 120_000, polling: 100 });
-    log('webcam (fake camera, lite models)');
-    await livePage.evaluate(() => window.__fhf.selectSource('webcam'));
-    await livePage.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000, polling: 100 });
-    const live = await livePage.evaluate(() => ({ status: window.__fhf.live.status, error: window.__fhf.live.error }));
-    if (live.status !== 'running') {
-      out.live = { error: `webcam ${live.status}: ${live.error}` };
-    } else {
-      await livePage.waitForFunction(() => window.__fhf.live.frames >= 3, null, { timeout: 60_000, polling: 100 });
-      out.live = await livePage.evaluate(async (seconds) => {
-        const l = () => window.__fhf.live;
-        const model = [];
-        const latency = [];
-        const fit = [];
-        let seen = l().frames;
-        let on = true;
-        const watch = () => {
-          const x = l();
-          if (x.frames !== seen) {
-            seen = x.frames;
-            model.push(x.modelMs);
-            latency.push(x.latencyMs);
-            if (x.flowOk) fit.push(x.fitMs);
-          }
-          if (on) requestAnimationFrame(watch);
-        };
-        const frames0 = l().frames;
-        const hands0 = l().framesWithHands;
-        const draws0 = l().draws;
-        const t0 = performance.now();
-        requestAnimationFrame(watch);
-        await new Promise((res) => setTimeout(res, seconds * 1000));
-        on = false;
-        const elapsed = (performance.now() - t0) / 1000;
-        const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)] ?? null;
-        return {
-          variant: l().variant,
-          seconds: elapsed,
-          frames: l().frames - frames0,
-          frames_with_hands: l().framesWithHands - hands0,
-          tracker_fps: (l().frames - frames0) / elapsed,
-          draws_per_s: (l().draws - draws0) / elapsed,
-          latency_ms_median: med(latency),
-          in_worker: l().inWorker,
-          lead_ms: window.__fhf.state.lead * 1000,
-          buffer_fps: l().fps,
-          psi_ms_median: med(model),
-          psi_ms_min: model.length ? Math.min(...model) : null,
-          psi_ms_max: model.length ? Math.max(...model) : null,
-          fit_ms_median: med(fit),
-          hud: { model_ms: document.getElementById('hud-model-ms').textContent, psi_fps: document.getElementById('hud-model-fps').textContent },
-          frame: l().last ? `${l().last.width}×${l().last.height}` : null,
-        };
-      }, LIVE_SECONDS);
-      // end-to-end latency, frame capture → the drawn mesh, without and with the lead: per live
-      // draw, the newest frame's age and the age less the lead applied (src/sources/webcam.js drawLive)
-      out.live.latency_by_lead = [];
-      for (const leadMs of [0, 33.333, 100, 150]) {
-        const r = await livePage.evaluate(async ([ms, seconds]) => {
-          window.__fhf.setLead(ms);
-          const l = window.__fhf.live;
-          await new Promise((res) => setTimeout(res, 1000)); // the display clock settles at this lead
-          l.lag.length = 0;
-          const [n0, k0, m0, q0] = [l.frames, l.ticks, l.moving, l.late];
-          const t0 = performance.now();
-          await new Promise((res) => setTimeout(res, seconds * 1000));
-          const elapsed = (performance.now() - t0) / 1000;
-          const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)] ?? null;
-          const results = l.frames - n0;
-          return {
-            lead_ms: ms,
-            draws: l.lag.length,
-            psi_results: results,
-            animation_frames: l.ticks - k0,
-            moving_frames: l.moving - m0,
-            late_frames: l.late - q0,
-            psi_per_s: results / elapsed,
-            draws_per_result: results ? l.lag.length / results : null,
-            age_ms_median: med(l.lag.map((x) => x[0])),
-            behind_ms_median: med(l.lag.map((x) => x[1])),
-          };
-        }, [leadMs, Math.max(3, LIVE_SECONDS / 2)]);
-        for (const k of ['lead_ms', 'age_ms_median', 'behind_ms_median', 'psi_per_s', 'draws_per_result']) r[k] = round(r[k], 1);
-        out.live.latency_by_lead.push(r);
-        log(`  lead ${r.lead_ms} ms: ${r.draws} draws for ${r.psi_results} Ψ results (${r.psi_per_s}/s), drawn frames ${r.age_ms_median} ms old, ${r.behind_ms_median} ms behind now`);
-      }
-      await livePage.evaluate(() => window.__fhf.setLead(33.333));
-      for (const k of ['seconds', 'tracker_fps', 'draws_per_s', 'latency_ms_median', 'lead_ms', 'buffer_fps', 'psi_ms_median', 'psi_ms_min', 'psi_ms_max', 'fit_ms_median']) out.live[k] = round(out.live[k], 2);
-      out.live.camera_fps = CAMERA_FPS;
-      log(`  ${out.live.tracker_fps} fps, Ψ ${out.live.psi_ms_median} ms, latency ${out.live.latency_ms_median} ms, ${out.live.draws_per_s} draws/s`);
-    }
-    await liveBrowser.close();
+    // (d) live tracking on the fake webcam, lite models (bench/live-run.mjs)
+    out.live = await liveRun(url, { seconds: LIVE_SECONDS, cameraFps: CAMERA_FPS, clip, log });
   }
   out.load.first_draw_ms = round(out.load.first_draw_ms, 1);
   out.load.first_frame_ms = round(out.load.first_frame_ms, 1);

@@ -141,6 +141,12 @@ if lead150 and lead150.get("draws_per_result") is not None:
 if "tracker_fps" in lv:
     print(f"- 30 FPS live tracking: {lv['tracker_fps']:.1f} FPS from a 30 fps camera ({'met' if lv['tracker_fps'] >= 29 else 'not met'}).")
 print(f"- wasm ≤ 3 MB gzipped: {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}).")
-print("- The palm models are where tract's wasm kernels lag onnxruntime-web (not profiled per operator yet); "
+print("- The palm models are where tract's wasm kernels lag onnxruntime-web most (per operator: bench/PROFILE.md); "
       "they run only on frames where fewer hands are tracked than asked for (max_hands), and then, while a hand is "
       "tracked, on every redetectEvery-th frame (4 in the npm package and the demo's webcam; 1, MediaPipe's, for uploads).")
+live_txt = d / "live.txt"
+if live_txt.exists():
+    print("\n## `node bench/live.mjs` (issue #14's live benchmark, same run)\n")
+    print("```")
+    print(live_txt.read_text().strip())
+    print("```")

@@ -3,7 +3,8 @@
 #   tract native (cargo bench --bench psi / --bench flow), tract wasm+simd128 in Node, onnxruntime
 #   (PyPI, 1 thread), onnxruntime-web (npm, wasm backend, 1 thread), on the same ONNX files; then the
 #   demo page in headless Chromium (bench/browser_bench.mjs: load, playback, live tracking; bench/live_trace.mjs:
-#   a trace of one live second).
+#   a trace of one live second; bench/live.mjs: issue #14's live benchmark lines), and the per-node
+#   profile of the Ψ models (bench/profile.sh → bench/PROFILE.md).
 # Run from the repository root: bash bench/run.sh [RUNS]   (default 30 runs per measurement)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -34,6 +35,10 @@ echo "[bench] the demo in headless Chromium (load, playback, live tracking)"
 node bench/browser_bench.mjs > "$out/browser.json"
 echo "[bench] where the main thread's time goes while live (a Chromium trace of one live second, lead 150 ms)"
 node bench/live_trace.mjs --lead-ms 150 > "$out/live_trace.json"
+echo "[bench] the live benchmark (node bench/live.mjs: Ψ models side by side, then the demo live)"
+node bench/live.mjs "$runs" > "$out/live.txt"
+echo "[bench] where Ψ's time goes, node by node (bash bench/profile.sh → bench/PROFILE.md)"
+bash bench/profile.sh "$runs" --no-build
 ls -l www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
 gzip -9 -c www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | wc -c > "$out/wasm_gz_bytes"
 python3 bench/report.py "$out" "bash bench/run.sh $runs" > BENCHMARKS.md

@@ -244,6 +244,12 @@ export interface TrackerOptions {
  * "the tracker crashed (…) and cannot be used again: close it and create a new one" (in a worker the
  * frames are no longer sent); close() it and createTracker() again (a worker: a fresh wasm instance).
  */
+/**
+ * Predicted hands for a frame: 63 floats per hand (21 joints × x, y, z in metres, camera frame, MediaPipe
+ * order; HandStream.predict), or hands of 21 [x, y, z]. At most 4 hands; null/undefined for none.
+ */
+export type Prediction = Float32Array | number[] | [number, number, number][][] | null;
+
 export interface Tracker {
   /** Whether Ψ runs in a worker. */
   readonly inWorker: boolean;
@@ -266,8 +272,12 @@ export interface Tracker {
   /**
    * Hands in one frame. `time` defaults to the VideoFrame's timestamp or performance.now() / 1000.
    * Frames are processed in order; await one before sending the next to keep latency low.
+   * `predict`: where the hands will be in this frame (HandStream.predict(time)): each hand is looked
+   * for there first — the ROI of its predicted joints, projected through the tracker's camera,
+   * replaces the one from the last landmarks, and a hand lost in the last frame is looked for there
+   * before the palm model runs (fewer palm runs and lost tracks on fast motion: README, `fhf roi-eval`).
    */
-  process(source: FrameSource, options?: { time?: number; latest?: false }): Promise<TrackedFrame>;
+  process(source: FrameSource, options?: { time?: number; latest?: false; predict?: Prediction }): Promise<TrackedFrame>;
   /**
    * Live input, the newest frame wins: the frame is captured now; while one is in the worker one more
    * waits, and a newer `latest` frame takes its place — the replaced call resolves to null (dropped,
@@ -278,11 +288,11 @@ export interface Tracker {
    * @throws TypeError for a source without pixels; rejects after close() or a crash
    * @example video.requestVideoFrameCallback(async () => { const f = await tracker.process(video, { latest: true }); if (f) stream.push(f); });
    */
-  process(source: FrameSource, options: { time?: number; latest: true }): Promise<TrackedFrame | null>;
+  process(source: FrameSource, options: { time?: number; latest: true; predict?: Prediction }): Promise<TrackedFrame | null>;
   /** Frames `latest` dropped (replaced while waiting) so far. */
   readonly dropped: number;
   /** The same, synchronously: only a tracker without a worker (Node, or `worker: false`) has it. */
-  processSync?(source: FrameSource, options?: { time?: number }): TrackedFrame;
+  processSync?(source: FrameSource, options?: { time?: number; predict?: Prediction }): TrackedFrame;
   /** Forget tracked hands (after a seek or a cut). */
   reset(): Promise<void>;
   /** Frees the models (terminates the worker). */
@@ -566,6 +576,12 @@ export class HandStream {
   /** min(now, newest frame time + lead); newest + lead when now is omitted (a "raw" stream: lead 0). */
   evalTime(now?: number): number | null;
   sample(now?: number): { time: number | null; hands: Array<{ track: number; handedness: Handedness; joints: Float32Array }> };
+  /**
+   * Where the hands will be at `time` (s; e.g. the next frame's capture time): the flow's joints there
+   * (its extrapolation, at most 0.25 s past the newest frame), 63 floats per hand, for
+   * `tracker.process(frame, { time, predict })`. null without a flow, for method "raw", or past the extrapolation.
+   */
+  predict(time: number): Float32Array | null;
   joints(now: number | undefined, track?: Track): Float32Array | null;
   positions(now: number | undefined, track?: Track): Float32Array | null;
   normals(now: number | undefined, track?: Track): Float32Array | null;

@@ -128,6 +128,22 @@ export class HandStream {
     return { time: t, hands: this.#flow && t !== null ? this.#flow.sample(t) : [] };
   }
 
+  /**
+   * Where the hands will be at `time` (s), e.g. the next frame's capture time: the flow's joints
+   * there (its Fourier extrapolation past the newest frame, up to 0.25 s), 63 floats per hand (21
+   * joints × x, y, z, metres, camera frame), for tracker.process(frame, { time, predict }), which
+   * then looks for each hand where its motion says it went rather than where it was a frame ago.
+   * null without a flow, for a "raw" stream (no model to predict with), or past the extrapolation.
+   */
+  predict(time) {
+    if (!this.#flow || this.#opts.method === 'raw' || !Number.isFinite(time)) return null;
+    const hands = this.#flow.sample(time).slice(0, 4);
+    if (!hands.length) return null;
+    const out = new Float32Array(63 * hands.length);
+    hands.forEach((h, i) => out.set(h.joints, 63 * i));
+    return out;
+  }
+
   joints(now, track = 0) { return this.#call('joints', now, track); }
   positions(now, track = 0) { return this.#call('positions', now, track); }
   normals(now, track = 0) { return this.#call('normals', now, track); }

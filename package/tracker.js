@@ -46,6 +46,23 @@ function checkRgba(src) {
   return data instanceof Uint8Array || data instanceof Uint8ClampedArray ? data : new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
 }
 
+/**
+ * process()'s `predict` as the core takes it: null, or a Float32Array of 63 floats per hand (21
+ * joints × x, y, z in metres, camera frame), from a Float32Array / number array of that length or
+ * an array of hands of 21 [x, y, z] (HandStream.predict gives the first).
+ */
+function predictionOf(predict) {
+  if (predict === undefined || predict === null) return null;
+  let flat;
+  if (predict instanceof Float32Array) flat = predict;
+  else if (Array.isArray(predict) && predict.every((h) => Array.isArray(h) && h.length === 21)) flat = Float32Array.from(predict.flat(2));
+  else if (Array.isArray(predict) || ArrayBuffer.isView(predict)) flat = Float32Array.from(predict);
+  else throw new TypeError(`process: predict must be hands of 21 [x, y, z] joints or 63 floats per hand, got ${typeof predict}`);
+  if (flat.length % 63 !== 0 || flat.length > 4 * 63) throw new TypeError(`process: predict holds 63 floats per hand (at most 4 hands), got ${flat.length}`);
+  if (!flat.every(Number.isFinite)) throw new TypeError('process: predict has a joint that is not a finite number');
+  return flat;
+}
+
 function sizeFor(width, height, opts) {
   if (!(Number.isFinite(width) && width > 0 && Number.isFinite(height) && height > 0)) throw new RangeError(`tracker.sizeFor: a frame size must be positive, got ${width} × ${height}`);
   return scaledSize(width, height, opts.maxSide);
@@ -75,8 +92,8 @@ class Tracker {
   /** Frames dropped by `latest` (always 0 here: a frame runs on the calling thread as it is given). */
   get dropped() { return 0; }
 
-  async process(source, { time } = {}) {
-    return this.processSync(source, { time });
+  async process(source, { time, predict } = {}) {
+    return this.processSync(source, { time, predict });
   }
 
   /**
@@ -97,9 +114,10 @@ class Tracker {
   }
 
   /** The same, synchronously (main thread / Node only). */
-  processSync(source, { time } = {}) {
+  processSync(source, { time, predict } = {}) {
     this.#use(() => {}); // crashed or closed: say so before looking at the frame
     const t = frameTime(source, time);
+    const predicted = predictionOf(predict);
     let width;
     let height;
     let data;
@@ -114,6 +132,7 @@ class Tracker {
       data = pixelsOf(source, width, height, this.#canvas);
     }
     return this.#use((tracker) => {
+      if (predicted) tracker.predict(predicted);
       const t0 = performance.now();
       const hands = handsFromTracker(tracker.processRgba(width, height, data));
       const ms = performance.now() - t0;
@@ -173,8 +192,10 @@ class WorkerTracker {
    * its place and the one it replaces resolves to null (dropped, never run), so the results stay at
    * most one frame behind whatever rate frames come in at.
    */
-  async process(source, { time, latest = false } = {}) {
+  async process(source, { time, latest = false, predict } = {}) {
+    const predicted = predictionOf(predict);
     const [msg, transfer] = await this.#frame(source, time);
+    if (predicted) msg.predict = predicted;
     if (!latest) return this.call(msg, transfer);
     if (!this.#busy) return this.#sendLatest(msg, transfer);
     return new Promise((resolve, reject) => {

@@ -3,7 +3,8 @@
 // the main thread only sends frames (ImageBitmaps, or RGBA pixels) and gets per-frame hands back.
 //
 // Messages in:  {id, type: 'init', module | wasm, palm, landmark, options}
-//               {id, type: 'frame', time, bitmap} | {id, type: 'frame', time, width, height, data}
+//               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, width, height, data, predict?}
+//               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
 //               {id, type: 'reset'}
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
 //               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
@@ -52,6 +53,7 @@ async function handle(msg) {
         data = pixelsOf(msg.bitmap, width, height, canvas);
         msg.bitmap.close();
       }
+      if (msg.predict) tracker.predict(msg.predict);
       const t0 = performance.now();
       const hands = handsFromTracker(tracker.processRgba(width, height, data));
       const ms = performance.now() - t0;

@@ -23,6 +23,8 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
+# npm test lints through clippy-driver (stable) as the workspace wrapper: not for nightly builds
+unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
 
 seconds="${1:-30}"
 targets="${FHF_FUZZ_TARGETS:-joints_json flow_json template fit_joints}"

@@ -16,14 +16,25 @@ stage() {
 stage "ensure tools"
 bash scripts/ensure-tools.sh
 
-# house rules: rustfmt (rustfmt.toml) and clippy with warnings as errors (lints in Cargo.toml), natively
-# and for wasm32 (the web layer compiles only there)
-stage "cargo fmt --check; cargo clippy -D warnings (native and wasm32)"
+# house rules: rustfmt (rustfmt.toml), and clippy with warnings as errors (lints in Cargo.toml) natively
+# and for wasm32 (the web layer compiles only there). Clippy runs inside the builds below, not as
+# `cargo clippy` passes of its own: clippy-driver wraps rustc for this workspace's crate only
+# (RUSTC_WORKSPACE_WRAPPER, which is how `cargo clippy` calls it; CLIPPY_ARGS carries its `-D warnings`),
+# so every stable cargo build here lints the crate while it compiles it — the native test build
+# (--all-targets: lib, bins, tests, benches), the wasm32 core tests, the demo's SIMD wasm build and
+# the package's core build. The dependencies are not wrapped, so they are compiled once, for the
+# builds; the two `cargo clippy` passes checked every dependency once more (natively and for wasm32),
+# 11 of CI's minutes. A lint fails the build that found it, with clippy's message. (fuzz.sh, on
+# nightly, unsets both.) FHF_TEST_NO_CLIPPY=1 builds without the wrapper.
+stage "cargo fmt --check"
 cargo fmt --all -- --check
-flock /tmp/cargo.lock cargo clippy --all-targets -- -D warnings
-RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock cargo clippy --lib --target wasm32-unknown-unknown -- -D warnings
+if [ "${FHF_TEST_NO_CLIPPY:-0}" != 1 ]; then
+  RUSTC_WORKSPACE_WRAPPER="$(rustup which clippy-driver)"
+  export RUSTC_WORKSPACE_WRAPPER
+  export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+fi
 
-stage "cargo test --all-targets (native)"
+stage "cargo test --all-targets (native; clippy -D warnings on the crate as it builds)"
 flock /tmp/cargo.lock cargo test --all-targets
 
 # fuzzing the parsers (scripts/fuzz.sh: nightly + cargo-fuzz, installed when missing): on in CI
@@ -37,12 +48,12 @@ stage "joint flow network smoke: synthetic data → PyTorch steps → ONNX → t
 bash scripts/smoke-joint-flow.sh
 
 # the core (math) tests under wasm; Ψ's tract path is tested in wasm through the package (tests/node)
-stage "cargo test --lib --no-default-features --target wasm32-unknown-unknown (core tests under wasm-bindgen-test-runner in Node)"
+stage "cargo test --lib --no-default-features --target wasm32-unknown-unknown (core tests under wasm-bindgen-test-runner in Node; clippy)"
 CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner \
 RUSTFLAGS="-C target-feature=+simd128" \
   flock /tmp/cargo.lock cargo test --lib --no-default-features --target wasm32-unknown-unknown
 
-stage "build wasm (www/pkg)"
+stage "build wasm (www/pkg; clippy -D warnings on the wasm32 build with Ψ and the web layer)"
 bash scripts/build-wasm.sh
 
 if [ ! -f www/sample/joints.json ]; then

@@ -2,10 +2,15 @@
 //! (palm + landmarks) and tracking frames (landmarks on a tracked ROI), on a real photo.
 //! Prints one JSON object; `bash bench/run.sh` puts it beside the wasm, onnxruntime and
 //! onnxruntime-web numbers in BENCHMARKS.md. Run: `cargo bench --bench psi`.
+//! With `FHF_PROFILE=LABEL=DIR,…` it prints instead, per labelled model directory (default
+//! shipped = models/psi), the per-node profile (`OnnxModel::profile`, `FHF_BENCH_RUNS` runs) and a
+//! plain median run of each model, the directories interleaved run by run:
+//! `bash bench/profile.sh` puts it beside the wasm profile in bench/PROFILE.md.
 
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
 use std::path::Path;
+use std::time::Instant;
 
 mod common;
 use common::{median_ms, runs};
@@ -15,9 +20,55 @@ fn main() {
     let runs = runs();
     let read = |n: &str| std::fs::read(root.join("models/psi").join(n)).unwrap();
     let mut out = serde_json::Map::new();
-    for (name, side, outputs) in
-        [("palm_detection_full", 192, 2), ("palm_detection_lite", 192, 2), ("hand_landmark_full", 224, 4), ("hand_landmark_lite", 224, 4)]
-    {
+    let models = [("palm_detection_full", 192, 2), ("palm_detection_lite", 192, 2), ("hand_landmark_full", 224, 4), ("hand_landmark_lite", 224, 4)];
+    if let Some(dirs) = std::env::var_os("FHF_PROFILE") {
+        // LABEL=DIR,LABEL=DIR…: the directories run interleaved, run by run, so that a machine
+        // whose speed drifts biases none of them
+        let dirs: Vec<(String, std::path::PathBuf)> = dirs
+            .to_string_lossy()
+            .split(',')
+            .filter(|d| !d.is_empty())
+            .map(|d| d.split_once('=').map_or(("shipped".to_string(), d.into()), |(l, p)| (l.to_string(), p.into())))
+            .collect();
+        let dirs = if dirs.is_empty() { vec![("shipped".to_string(), root.join("models/psi"))] } else { dirs };
+        let start = Instant::now();
+        let now = || start.elapsed().as_secs_f64() * 1e3;
+        let mut by_dir: Vec<serde_json::Map<String, serde_json::Value>> = vec![serde_json::Map::new(); dirs.len()];
+        for (name, side, outputs) in models {
+            let ms: Vec<OnnxModel> = dirs
+                .iter()
+                .map(|(_, d)| OnnxModel::from_bytes("bench", &std::fs::read(d.join(format!("{name}.onnx"))).unwrap(), side, outputs).unwrap())
+                .collect();
+            let mut nodes: Vec<_> = ms.iter().map(|m| m.profile(1, now).unwrap()).collect();
+            for _ in 1..runs {
+                for (m, acc) in ms.iter().zip(&mut nodes) {
+                    for (a, n) in acc.iter_mut().zip(m.profile(1, now).unwrap()) {
+                        a.ms += n.ms;
+                    }
+                }
+            }
+            let input = vec![0.5f32; side * side * 3];
+            let mut times = vec![Vec::new(); ms.len()];
+            for _ in 0..runs.max(1) {
+                for (m, t) in ms.iter().zip(&mut times) {
+                    let t0 = Instant::now();
+                    drop(m.run(input.clone()).unwrap());
+                    t.push(t0.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            for (k, (mut list, mut t)) in nodes.into_iter().zip(times).enumerate() {
+                list.iter_mut().for_each(|n| n.ms /= runs as f64);
+                t.sort_by(f64::total_cmp);
+                by_dir[k].insert(name.to_string(), serde_json::json!({ "nodes": list, "tract_ms": t[t.len() / 2] }));
+            }
+        }
+        for ((label, _), m) in dirs.iter().zip(by_dir) {
+            out.insert(label.clone(), m.into());
+        }
+        println!("{}", serde_json::Value::Object(out));
+        return;
+    }
+    for (name, side, outputs) in models {
         let m = OnnxModel::from_bytes("bench", &read(&format!("{name}.onnx")), side, outputs).unwrap();
         let input = vec![0.5f32; side * side * 3];
         out.insert(format!("model/{name}"), median_ms(runs, || drop(m.run(input.clone()).unwrap())).into());

@@ -4,7 +4,8 @@
 # Source: npm @mediapipe/hands 0.4.1675469240. hand_landmark_{full,lite}.tflite are files of the
 # package; palm_detection_{full,lite}.tflite are packed in hands_solution_packed_assets.data at
 # bytes [11, 2341291) and [2341291, 4326731) (handedness.txt is [0, 11)). Each tflite is converted
-# with tf2onnx (opset 17, NHWC kept, fp16 weights become fp32) in a venv this script makes, then
+# with tf2onnx (opset 17, NHWC kept, fp16 weights become fp32) in a venv this script makes,
+# rewritten exactly for tract by rewrite.py (PRelu as Max/Min/Mul/Add: bench/PROFILE.md), then
 # MANIFEST entries (sha256, input/output shapes) are written by manifest.py.
 # Run: bash models/psi/convert.sh   (needs the npm and PyPI registries; ~5 min)
 set -euo pipefail
@@ -29,6 +30,8 @@ for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmar
   echo "[psi] converting $m.tflite → $m.onnx"
   "$venv/bin/python" -m tf2onnx.convert --tflite "$work/$m.tflite" --output "$here/$m.onnx" --opset 17 >"$work/$m.log" 2>&1 \
     || { cat "$work/$m.log"; exit 1; }
+  # exact rewrites for tract (PRelu as Max/Min/Mul/Add; checked against the original in onnxruntime)
+  "$venv/bin/python" "$here/rewrite.py" "$here/$m.onnx" "$here/$m.onnx"
 done
 cp /usr/share/common-licenses/Apache-2.0 "$here/LICENSE-mediapipe-Apache-2.0.txt"
 "$venv/bin/python" "$here/manifest.py" "$pkg" "$work" "$version"

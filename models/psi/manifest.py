@@ -1,6 +1,8 @@
 """Writes the Ψ models' entries into models/MANIFEST.json (sha256, shapes, meaning).
 
-Usage: manifest.py PACKAGE_DIR WORK_DIR VERSION (called by convert.sh).
+Usage: manifest.py PACKAGE_DIR WORK_DIR VERSION (called by convert.sh)
+       manifest.py --refresh   (the files' sha256, size and shapes again, the sources kept: after
+                               running rewrite.py on the committed models without reconverting)
 """
 import hashlib
 import json
@@ -30,6 +32,9 @@ MEANING = {
         ],
     },
 }
+
+
+MADE_BY = "models/psi/convert.sh (tf2onnx --opset 17, then rewrite.py: PRelu as Max/Min/Mul/Add)"
 
 
 def sha(p):
@@ -64,7 +69,7 @@ def main():
                 "licence": "Apache-2.0",
                 "licence_file": "psi/LICENSE-mediapipe-Apache-2.0.txt",
             },
-            "made_by": "models/psi/convert.sh (tf2onnx --opset 17)",
+            "made_by": MADE_BY,
             "inputs": [{"name": i.name, "shape": shape(i)} for i in m.graph.input],
             "outputs": [{"name": o.name, "shape": shape(o)} for o in m.graph.output],
             "meaning": MEANING[kind],
@@ -73,5 +78,24 @@ def main():
     print(f"[psi] wrote {MANIFEST}")
 
 
+def refresh():
+    doc = json.loads(MANIFEST.read_text())
+    for a in doc["assets"]:
+        if not a["file"].startswith("psi/"):
+            continue
+        path = HERE.parent / a["file"]
+        m = onnx.load(str(path))
+        a["sha256"] = sha(path)
+        a["bytes"] = path.stat().st_size
+        a["made_by"] = MADE_BY
+        a["inputs"] = [{"name": i.name, "shape": shape(i)} for i in m.graph.input]
+        a["outputs"] = [{"name": o.name, "shape": shape(o)} for o in m.graph.output]
+    MANIFEST.write_text(json.dumps(doc, indent=2) + "\n")
+    print(f"[psi] refreshed the Ψ entries of {MANIFEST}")
+
+
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--refresh"]:
+        refresh()
+    else:
+        main()

@@ -134,6 +134,37 @@ test('tracking mode: the second frame reuses the ROI (no palm run), reset forget
   console.log(`# tracking with max_hands 2: palm runs ${palm}, landmark runs ${landmark} on the second frame`);
 });
 
+// issue #14: where the motion says a lost hand went, the landmark model looks first (no palm run)
+test('predict: a hand lost to reset is found again at its predicted joints without the palm model', () => {
+  const { width, height, rgba } = photo;
+  const run = (t) => JSON.parse(t.processRgba(width, height, rgba)).hands[0];
+  // a tracker that keeps tracking: its third frame's ROI is the second frame's landmarks
+  const plain = tracker('lite', false, false, 1);
+  run(plain);
+  run(plain);
+  const third = run(plain);
+  // one that loses the hand after the second frame and is told where it is: the second frame's joints
+  const tr = tracker('lite', false, false, 1);
+  run(tr);
+  const second = run(tr);
+  tr.reset();
+  tr.predict(Float32Array.from(second.joints.flat()));
+  const again = run(tr);
+  assert.ok(again, 'found again');
+  assert.deepEqual(Array.from(tr.lastRuns()), [0, 1], 'found at the prediction: no palm run');
+  const err = Math.max(...again.image_landmarks.map((p, i) => Math.hypot(p[0] - third.image_landmarks[i][0], p[1] - third.image_landmarks[i][1])));
+  assert.ok(err < 0.5, `the landmarks the tracked third frame has (${err.toFixed(2)} px): the predicted joints project onto the landmarks`);
+  tr.reset();
+  tr.processRgba(width, height, rgba);
+  assert.deepEqual(Array.from(tr.lastRuns()), [1, 1], 'a prediction is used once: after reset the palm model runs again');
+  for (const bad of [new Float32Array(62), new Float32Array(63 * 5)]) assert.throws(() => tr.predict(bad), /63 floats per hand/);
+  // joints behind the camera: ignored, the tracker goes on as without
+  tr.reset();
+  tr.predict(Float32Array.from(second.joints.flat()).map((v, i) => (i % 3 === 2 ? -v : v)));
+  tr.processRgba(width, height, rgba);
+  assert.deepEqual(Array.from(tr.lastRuns()), [1, 1]);
+});
+
 test('a Uint8ClampedArray (ImageData.data) is accepted', () => {
   const { width, height, rgba } = photo;
   const clamped = new Uint8ClampedArray(rgba.buffer, rgba.byteOffset, rgba.length);

@@ -22,7 +22,7 @@ import {
   wasm,
   XR_JOINT_NAMES,
 } from '../../pkg/index.js';
-import type { Frame, HandRenderer, HandStream, InitInfo, Mesh, Progress, ProgressCallback, RendererOptions, TrackedFrame, Tracker, XRJointName } from '../../pkg/index.js';
+import type { Frame, HandRenderer, HandStream, InitInfo, Mesh, Prediction, Progress, ProgressCallback, RendererOptions, TrackedFrame, Tracker, XRJointName } from '../../pkg/index.js';
 
 export async function offline(video: HTMLVideoElement): Promise<Float32Array | null> {
   const bar: ProgressCallback = ({ loaded, total, fraction, what }: Progress) => {
@@ -35,6 +35,14 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   const frames: TrackedFrame[] = [];
   frames.push(await tracker.process(video));
   frames.push(await tracker.process(video, { time: 1 / 30 }));
+  // the flow's extrapolation as the next frame's prediction (HandStream.predict), and hands as joint triples
+  const live = await createStream({ lead: 1 / 30 });
+  for (const f of frames) live.push(f);
+  const predicted: Prediction = live.predict(2 / 30);
+  const next = await tracker.process(video, { time: 2 / 30, latest: true, predict: predicted });
+  if (next) frames.push(next);
+  await tracker.process(video, { time: 3 / 30, predict: [Array.from({ length: 21 }, (): [number, number, number] => [0, 0, 0.5])] });
+  live.free();
   if (tracker.crashed instanceof Error) console.warn(`replace the tracker: ${tracker.crashed.message} (${every})`);
   tracker.close();
   await loadFlowModels({ shape: false, onProgress: (p) => console.log(p.fraction ?? p.loaded) });

@@ -9,11 +9,15 @@
 //! hold the expected number of values (from the optimised plan's output facts, or, where a shape
 //! is only known at run time, from one run on a zero input), and [`OnnxModel::run`] checks the
 //! sizes again on every run. A wrong model is a [`PsiError`], never a panic (in wasm a trap).
+//!
+//! [`OnnxModel::profile`] times every node of the optimised plan (issue #14: where Ψ's time goes
+//! in tract, natively and in wasm; `bash bench/profile.sh` writes it to `bench/PROFILE.md`).
 
 use super::PsiError;
 use std::io::Cursor;
 use std::sync::Arc;
 use tract_onnx::prelude::*;
+use tract_onnx::tract_core::internal::SimpleState;
 
 type Plan = Arc<TypedRunnableModel>;
 
@@ -113,6 +117,69 @@ impl OnnxModel {
     }
 }
 
+/// One node of an optimised plan and its mean time per run ([`OnnxModel::profile`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct NodeTime {
+    /// The node's id in the optimised plan.
+    pub id: usize,
+    /// tract's operator name after optimisation (`DepthWiseConv`, `OptMatMul`, …).
+    pub op: String,
+    /// The node's name (the ONNX node it came from, with tract's suffixes).
+    pub name: String,
+    /// The shape of its first input and of its first output (empty when not concrete).
+    pub input_shape: Vec<usize>,
+    pub output_shape: Vec<usize>,
+    /// Mean milliseconds per run.
+    pub ms: f64,
+}
+
+impl OnnxModel {
+    /// Runs the plan `iterations` times (after one untimed warm-up run) on a `side × side × 3`
+    /// input of 0.5, timing each node's evaluation with `now` (a clock in milliseconds:
+    /// `Instant` natively, `performance.now()` in wasm); returns every node that ran, in plan
+    /// order, with its mean time per run. The clock calls add a little to each node, so the sum
+    /// is slightly above a plain [`OnnxModel::run`].
+    pub fn profile(&self, iterations: usize, mut now: impl FnMut() -> f64) -> Result<Vec<NodeTime>, PsiError> {
+        let err = |e: TractError| PsiError::Inference { name: self.name, reason: format!("{e:#}") };
+        let model = self.plan.model();
+        let mut state = SimpleState::new(&self.plan).map_err(err)?;
+        let mut ms = vec![0.0; model.nodes.len()];
+        let mut ran = vec![false; model.nodes.len()];
+        let input = vec![0.5f32; self.side * self.side * 3];
+        for it in 0..=iterations.max(1) {
+            let tensor = Tensor::from_shape(&[1, self.side, self.side, 3], &input).map_err(err)?;
+            state
+                .run_plan_with_eval(tvec!(tensor.into_tvalue()), |ctx, op_state, node, inputs| {
+                    let t0 = now();
+                    let out = tract_onnx::tract_core::plan::eval(ctx, op_state, node, inputs);
+                    if it > 0 {
+                        ms[node.id] += now() - t0;
+                        ran[node.id] = true;
+                    }
+                    out
+                })
+                .map_err(err)?;
+        }
+        let concrete = |shape: &ShapeFact| shape.as_concrete().map(<[usize]>::to_vec).unwrap_or_default();
+        let mut nodes = Vec::new();
+        for node in model.nodes.iter().filter(|n| ran[n.id]) {
+            let input_shape = match node.inputs.first() {
+                Some(&outlet) => concrete(&model.outlet_fact(outlet).map_err(err)?.shape),
+                None => Vec::new(),
+            };
+            nodes.push(NodeTime {
+                id: node.id,
+                op: node.op().name().to_string(),
+                name: node.name.clone(),
+                input_shape,
+                output_shape: node.outputs.first().map(|o| concrete(&o.fact.shape)).unwrap_or_default(),
+                ms: ms[node.id] / iterations.max(1) as f64,
+            });
+        }
+        Ok(nodes)
+    }
+}
+
 /// The run-time check of [`OnnxModel::run`]: `outputs` outputs, output `i` of `sizes[i]` values.
 fn check_outputs(name: &'static str, out: &[Vec<f32>], outputs: usize, sizes: Option<&[usize]>) -> Result<(), PsiError> {
     if out.len() != outputs {
@@ -159,4 +226,27 @@ mod tests {
         assert!(matches!(check_outputs("x", &out[..3], 4, None), Err(PsiError::Inference { .. })));
         assert!(matches!(check_outputs("x", &out, 3, Some(&[63, 1, 1])), Err(PsiError::Inference { .. })));
     });
+
+    // issue #14: the profile covers the plan's work. A fake clock that advances 1 ms per call makes
+    // every timed node exactly 1 ms, so the rows are the nodes evaluated per run, each once.
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn the_profile_times_each_evaluated_node_once_per_run() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/psi");
+        let bytes = std::fs::read(root.join("hand_landmark_lite.onnx")).unwrap();
+        let m = OnnxModel::from_bytes("hand landmark", &bytes, 224, 4).unwrap();
+        let mut clock = 0.0;
+        let nodes = m
+            .profile(3, || {
+                clock += 0.5;
+                clock
+            })
+            .unwrap();
+        assert!(nodes.iter().any(|n| n.op == "DepthWiseConv"), "{:?}", nodes.iter().map(|n| &n.op).collect::<Vec<_>>());
+        assert!(nodes.iter().all(|n| (n.ms - 0.5).abs() < 1e-9), "each node: one 0.5 ms tick per run");
+        assert!(nodes.len() > 50, "{} nodes", nodes.len());
+        assert!(nodes.windows(2).all(|w| w[0].id < w[1].id), "plan order");
+        let conv = nodes.iter().find(|n| n.op == "DepthWiseConv").unwrap();
+        assert_eq!(conv.input_shape.len(), 4, "{conv:?}");
+    }
 }

@@ -7,6 +7,12 @@
 //! one-hand video with `max_hands` 2 pays for it on every frame otherwise). New palms overlapping a
 //! tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
 //! whose presence falls below `min_presence` is lost and its ROI forgotten.
+//!
+//! A caller with a motion model may say where the hands will be in the next frame
+//! ([`HandTracker::predict`]: 21 joints per hand, e.g. the fitted flow's Fourier extrapolation at
+//! the frame's capture time, projected through the frame's camera): each prediction's ROI replaces the
+//! tracked ROI it overlaps (the last landmarks are one frame behind a moving hand), and one that
+//! overlaps none stands for a hand lost in the frame before, found again without the palm model.
 
 use super::models::{onnx_io_counts, OnnxModel};
 use super::palm::{anchors, decode, weighted_nms, PALM_INPUT, PALM_OUTPUT_SIZES};
@@ -107,6 +113,8 @@ pub struct HandTracker {
     anchors: Vec<[f32; 2]>,
     opts: TrackerOptions,
     tracked: Vec<RotatedRect>,
+    /// Joints of the hands predicted for the next frame ([`HandTracker::predict`]), used once.
+    predicted: Vec<[Vec3; 21]>,
     last: FrameTiming,
     /// Frames since the palm model last ran (for `redetect_every`).
     since_detect: u32,
@@ -119,7 +127,7 @@ impl HandTracker {
     pub fn from_bytes(palm: &[u8], landmark: &[u8], opts: TrackerOptions) -> Result<Self, PsiError> {
         let palm = Self::load("palm detection", palm, PALM_INPUT, &PALM_OUTPUT_SIZES, ("hand landmark", LANDMARK_OUTPUT_SIZES.len()))?;
         let landmark = Self::load("hand landmark", landmark, LANDMARK_INPUT, &LANDMARK_OUTPUT_SIZES, ("palm detection", PALM_OUTPUT_SIZES.len()))?;
-        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), last: FrameTiming::default(), since_detect: 0 })
+        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), predicted: Vec::new(), last: FrameTiming::default(), since_detect: 0 })
     }
 
     /// One model with its output sizes; a refused file that has the other model's output count
@@ -148,7 +156,21 @@ impl HandTracker {
     /// Forgets tracked hands (e.g. after a seek).
     pub fn reset(&mut self) {
         self.tracked.clear();
+        self.predicted.clear();
         self.since_detect = 0;
+    }
+
+    /// Where the hands will be in the next frame: per hand its 21 joints (metres, camera frame, as
+    /// [`HandLandmarks::joints`]) as a motion model predicts them at that frame's capture time, e.g.
+    /// the fitted flow sampled there. Used by the next [`HandTracker::process`] only (in static mode
+    /// not at all), projected through the camera at that frame's size: each prediction's ROI
+    /// ([`rect_from_landmarks`] of the projected joints) takes the place of the tracked ROI it
+    /// overlaps most (bounding-box IoU > 0), and one that overlaps none is added while fewer than
+    /// `max_hands` hands are tracked (a hand lost in the last frame, looked for where the motion says
+    /// it went before the palm model is asked). A hand with a joint that is not finite or not in
+    /// front of the camera is ignored.
+    pub fn predict(&mut self, hands: &[[Vec3; 21]]) {
+        self.predicted = hands.iter().filter(|j| j.iter().all(|p| p.is_finite() && p.z > 1e-3)).copied().collect();
     }
 
     /// Model runs of the last frame.
@@ -215,6 +237,21 @@ impl HandTracker {
         }
         let mut timing = FrameTiming::default();
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
+        let predicted = std::mem::take(&mut self.predicted);
+        if !self.opts.static_mode && !predicted.is_empty() {
+            let k = self.opts.camera.intrinsics(w, h);
+            let predicted: Vec<RotatedRect> = predicted
+                .iter()
+                .map(|j| {
+                    rect_from_landmarks(&j.map(|p| {
+                        let [x, y] = k.project(p);
+                        [x, y, 0.0]
+                    }))
+                })
+                .filter(|r| r.w.is_finite() && r.h.is_finite() && r.w > 1.0 && r.h > 1.0)
+                .collect();
+            apply_predictions(&mut rois, &predicted, self.opts.max_hands);
+        }
         // the whole frame in f32 only when the palm model needs it; tracking frames convert just the
         // pixels under each ROI (crop_patch: the same crop, a fraction of the conversion work)
         let due = rois.is_empty() || self.since_detect + 1 >= self.opts.redetect_every.max(1);
@@ -267,6 +304,32 @@ impl HandTracker {
     }
 }
 
+/// The tracked ROIs with the predicted ones ([`HandTracker::predict`]): a prediction replaces the
+/// tracked ROI it overlaps most; one overlapping none is added while there is room.
+fn apply_predictions(rois: &mut Vec<RotatedRect>, predicted: &[RotatedRect], max_hands: usize) {
+    let mut taken = vec![false; rois.len()];
+    for p in predicted {
+        let best = rois
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !taken[*i])
+            .map(|(i, r)| (i, r.bbox_iou(p)))
+            .filter(|(_, iou)| *iou > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((i, _)) => {
+                rois[i] = *p;
+                taken[i] = true;
+            }
+            None if rois.len() < max_hands => {
+                rois.push(*p);
+                taken.push(true);
+            }
+            None => {}
+        }
+    }
+}
+
 fn output_count(name: &'static str, got: usize, want: usize) -> PsiError {
     PsiError::Inference { name, reason: format!("{got} outputs, {want} expected") }
 }
@@ -316,6 +379,24 @@ mod tests {
         assert!(same_palm(&hand, &moved(0.33 * palm)), "a third of a palm off: the same hand");
         assert!(!same_palm(&hand, &moved(1.5 * palm)), "a palm and a half off: two hands");
         assert!(!same_palm(&[[0.0; 3]; 21], &[[0.0; 3]; 21]), "degenerate landmarks are not a match");
+    });
+
+    // issue #14: a predicted ROI replaces the tracked one it overlaps, one overlapping none is
+    // added while there is room, and each tracked ROI is replaced at most once
+    crate::core_test!(predictions_replace_the_overlapping_roi_or_stand_for_a_lost_hand, {
+        let rect = |cx: f32| RotatedRect { cx, cy: 100.0, w: 50.0, h: 50.0, rotation: 0.0 };
+        let mut rois = vec![rect(100.0), rect(400.0)];
+        apply_predictions(&mut rois, &[rect(120.0)], 2);
+        assert_eq!(rois, vec![rect(120.0), rect(400.0)], "the nearer tracked ROI moved to the prediction");
+        let mut rois = vec![rect(100.0)];
+        apply_predictions(&mut rois, &[rect(700.0)], 2);
+        assert_eq!(rois, vec![rect(100.0), rect(700.0)], "a lost hand's prediction is added");
+        let mut rois = vec![rect(100.0)];
+        apply_predictions(&mut rois, &[rect(700.0)], 1);
+        assert_eq!(rois, vec![rect(100.0)], "no room: max_hands tracked already");
+        let mut rois = vec![rect(100.0)];
+        apply_predictions(&mut rois, &[rect(110.0), rect(105.0)], 2);
+        assert_eq!(rois, vec![rect(110.0), rect(105.0)], "one tracked ROI is replaced once; the second prediction is another hand");
     });
 
     crate::core_test!(rgba_buffers_of_the_wrong_size_are_errors, {

@@ -462,6 +462,19 @@ impl JsHandTracker {
     pub fn reset(&mut self) {
         self.inner.reset();
     }
+
+    /// Where the hands will be in the next frame (`psi::HandTracker::predict`): 63 floats per hand,
+    /// 21 joints × (x, y, z) in metres in the camera frame (as `processRgba`'s `joints`), e.g. a
+    /// flow sampled at the next frame's capture time. The next `processRgba` looks for each hand
+    /// there first. A length that is not a multiple of 63, or more than 4 hands, is an error.
+    pub fn predict(&mut self, joints: &[f32]) -> Result<(), JsError> {
+        if joints.len() % 63 != 0 || joints.len() > 4 * 63 {
+            return Err(JsError::new(&format!("predict takes 63 floats per hand (at most 4 hands), got {}", joints.len())));
+        }
+        let hands: Vec<[glam::Vec3; 21]> = joints.chunks_exact(63).map(|h| std::array::from_fn(|j| glam::Vec3::from_slice(&h[3 * j..3 * j + 3]))).collect();
+        self.inner.predict(&hands);
+        Ok(())
+    }
 }
 
 /// The tracker's camera from its JS options: `hfov_deg` or `intrinsics` `[fx, fy, cx, cy, width,
@@ -561,6 +574,25 @@ impl JsModelBench {
         let out = self.model.run(self.input.clone()).map_err(js)?;
         Ok(out.first().and_then(|o| o.first()).copied().unwrap_or(0.0))
     }
+
+    /// Times every node of the optimised plan over `iterations` runs (after a warm-up) with
+    /// `performance.now()`: a JSON array of `{id, op, name, input_shape, output_shape, ms}`, ms the
+    /// mean per run (bench/profile_psi.mjs).
+    pub fn profile(&self, iterations: usize) -> Result<String, JsError> {
+        if iterations == 0 || iterations > 10_000 {
+            return Err(JsError::new(&format!("ModelBench.profile takes 1..=10000 iterations, got {iterations}")));
+        }
+        let nodes = self.model.profile(iterations, performance_now).map_err(js)?;
+        serde_json::to_string(&nodes).map_err(|e| JsError::new(&e.to_string()))
+    }
+}
+
+#[cfg(feature = "tract")]
+#[wasm_bindgen]
+extern "C" {
+    /// `performance.now()`: in browsers, workers and Node (a global there since Node 16).
+    #[wasm_bindgen(js_namespace = performance, js_name = now)]
+    fn performance_now() -> f64;
 }
 
 /// WebGL2 renderer of a HandFlow on a canvas.

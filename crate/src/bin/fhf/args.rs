@@ -198,6 +198,28 @@ pub enum Cmd {
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
     },
+    /// The tracker's next-frame ROI from the last landmarks against the flow's extrapolation, on
+    /// real photos moved by fast warps: palm runs, lost tracks and 2D error (issue #14).
+    #[cfg(feature = "tract")]
+    RoiEval {
+        /// Photos with one hand each.
+        #[arg(long, num_args = 1.., default_values = [concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/fullcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/halfcurl.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/handSrc.jpg"), concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/photos/nocurl.jpg")])]
+        photos: Vec<PathBuf>,
+        /// Clips per photo and speed (each its own random warp).
+        #[arg(long, default_value_t = 2)]
+        clips: u64,
+        #[arg(long, default_value_t = 120)]
+        frames: usize,
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        /// Factors on the warps' frequencies (1: `Warp::random`, a hand moving in front of a webcam).
+        #[arg(long, num_args = 1.., value_delimiter = ',', default_values_t = [1.0, 3.0, 6.0])]
+        speeds: Vec<f32>,
+        #[arg(long, value_enum, default_value = "lite")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+    },
     /// Render synthetic sequences, run Ψ on them and fit the noise model of Ψ to its errors.
     #[cfg(feature = "tract")]
     PsiNoise {

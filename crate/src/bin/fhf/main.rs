@@ -21,6 +21,8 @@ mod files;
 #[cfg(feature = "tract")]
 mod learn;
 #[cfg(feature = "tract")]
+mod roi;
+#[cfg(feature = "tract")]
 mod track;
 
 use args::{Cli, Cmd, Format, Method, What};
@@ -181,6 +183,16 @@ fn run(cli: Cli) -> AnyResult<()> {
             let net = learn::joint_flow_net(&joint_flow)?;
             let own = learn::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
             print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, &own, clips, frames, fps)?);
+        }
+        #[cfg(feature = "tract")]
+        Cmd::RoiEval { photos, clips, frames, fps, speeds, model, models } => {
+            track::check_fps(fps)?;
+            let mut reference = track::tracker(&models, model, true, false)?;
+            let mut tracker = track::tracker(&models, model, false, false)?;
+            for t in [&mut reference, &mut tracker] {
+                t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
+            }
+            print!("{}", roi::roi_eval(&photos, &mut reference, &mut tracker, clips, frames, fps, &speeds)?);
         }
         #[cfg(feature = "tract")]
         Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
