@@ -32,22 +32,10 @@ if (!fs.existsSync(`${root}www/sample/joints.json`)) {
   execFileSync('bash', [`${root}scripts/make-sample.sh`], { stdio: ['ignore', 'inherit', 'inherit'] });
 }
 
-const ort = await import('onnxruntime-web');
+const { ort, timeMedian } = await import('./timing.mjs');
 const { initSync, ModelBench } = await import('../www/pkg/wasm/simd/fourier_hand_flow.js');
 initSync({ module: fs.readFileSync(`${root}www/pkg/wasm/simd/fourier_hand_flow_bg.wasm`) });
-ort.env.wasm.numThreads = 1;
-ort.env.wasm.simd = true;
-const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-async function time(fn) {
-  await fn();
-  const t = [];
-  for (let i = 0; i < runs; i++) {
-    const t0 = performance.now();
-    await fn();
-    t.push(performance.now() - t0);
-  }
-  return median(t);
-}
+const time = (fn) => timeMedian(runs, fn);
 for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_detection_lite', 192, 2], ['hand_landmark_full', 224, 4], ['hand_landmark_lite', 224, 4]]) {
   const bytes = fs.readFileSync(`${root}models/psi/${name}.onnx`);
   const m = new ModelBench(bytes, side, outputs);

@@ -5,7 +5,7 @@
 // (which builds the release wasm first): node bench/profile_psi.mjs [RUNS] [LABEL=MODEL_DIR ...]
 // (default shipped=models/psi; onnxruntime-web runs the first directory's files)
 import fs from 'node:fs';
-import * as ort from 'onnxruntime-web';
+import { median, ort, timeMedian } from './timing.mjs';
 import { initSync, ModelBench } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
@@ -14,20 +14,8 @@ const runs = Number(process.argv[2] ?? 20);
 const dirs = process.argv.slice(3).map((a) => ({ label: a.split('=')[0], dir: a.split('=').slice(1).join('=') }));
 if (!dirs.length) dirs.push({ label: 'shipped', dir: root + 'models/psi' });
 initSync({ module: fs.readFileSync(root + 'www/pkg/wasm/simd/fourier_hand_flow_bg.wasm') });
-ort.env.wasm.numThreads = 1;
-ort.env.wasm.simd = true;
 
-const median = (xs) => xs.sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-async function time(fn) {
-  await fn();
-  const t = [];
-  for (let i = 0; i < runs; i++) {
-    const t0 = performance.now();
-    await fn();
-    t.push(performance.now() - t0);
-  }
-  return median(t);
-}
+const time = (fn) => timeMedian(runs, fn);
 
 // the model directories (the shipped models, then an optional baseline) are run interleaved, run by
 // run, so that a machine whose speed drifts (steal time on a shared VM) biases neither

@@ -3,26 +3,14 @@
 // tracking frames on a real photo. Prints one JSON object. Run by bench/run.sh.
 import fs from 'node:fs';
 import { execFileSync } from 'node:child_process';
-import * as ort from 'onnxruntime-web';
+import { median, ort, timeMedian } from './timing.mjs';
 import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 30);
 initSync({ module: fs.readFileSync(root + 'www/pkg/wasm/simd/fourier_hand_flow_bg.wasm') });
-ort.env.wasm.numThreads = 1;
-ort.env.wasm.simd = true;
 
-const median = (xs) => xs.sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-async function time(fn) {
-  await fn();
-  const t = [];
-  for (let i = 0; i < runs; i++) {
-    const t0 = performance.now();
-    await fn();
-    t.push(performance.now() - t0);
-  }
-  return median(t);
-}
+const time = (fn) => timeMedian(runs, fn);
 
 const out = { ort_web_version: JSON.parse(fs.readFileSync(root + 'node_modules/onnxruntime-web/package.json')).version };
 const models = [['palm_detection_full', 192, 2], ['palm_detection_lite', 192, 2], ['hand_landmark_full', 224, 4], ['hand_landmark_lite', 224, 4]];
