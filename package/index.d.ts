@@ -275,7 +275,8 @@ export interface Tracker {
    * `predict`: where the hands will be in this frame (HandStream.predict(time)): each hand is looked
    * for there first — the ROI of its predicted joints, projected through the tracker's camera,
    * replaces the one from the last landmarks, and a hand lost in the last frame is looked for there
-   * before the palm model runs (fewer palm runs and lost tracks on fast motion: README, `fhf roi-eval`).
+   * before the palm model runs. Experimental: with the LPF stream as the predictor it was measured worse than
+   * the default (more lost tracks and palm runs, larger 2D error: README, `fhf roi-eval`), so nothing uses it by default.
    */
   process(source: FrameSource, options?: { time?: number; latest?: false; predict?: Prediction }): Promise<TrackedFrame>;
   /**

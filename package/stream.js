@@ -132,7 +132,8 @@ export class HandStream {
    * Where the hands will be at `time` (s), e.g. the next frame's capture time: the flow's joints
    * there (its Fourier extrapolation past the newest frame, up to 0.25 s), 63 floats per hand (21
    * joints × x, y, z, metres, camera frame), for tracker.process(frame, { time, predict }), which
-   * then looks for each hand where its motion says it went rather than where it was a frame ago.
+   * then looks for each hand where its motion says it went rather than where it was a frame ago
+   * (experimental: measured worse than the tracker's own rule, README "The flow as the tracker's ROI").
    * null without a flow, for a "raw" stream (no model to predict with), or past the extrapolation.
    */
   predict(time) {

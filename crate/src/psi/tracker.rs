@@ -13,6 +13,8 @@
 //! the frame's capture time, projected through the frame's camera): each prediction's ROI replaces the
 //! tracked ROI it overlaps (the last landmarks are one frame behind a moving hand), and one that
 //! overlaps none stands for a hand lost in the frame before, found again without the palm model.
+//! Experimental: with the LPF flow of the last second as the predictor, `fhf roi-eval` measured it
+//! worse than the last landmarks (the landmark model is tuned to its own ROI; README).
 
 use super::models::{onnx_io_counts, OnnxModel};
 use super::palm::{anchors, decode, weighted_nms, PALM_INPUT, PALM_OUTPUT_SIZES};
