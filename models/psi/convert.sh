@@ -5,7 +5,8 @@
 # package; palm_detection_{full,lite}.tflite are packed in hands_solution_packed_assets.data at
 # bytes [11, 2341291) and [2341291, 4326731) (handedness.txt is [0, 11)). Each tflite is converted
 # with tf2onnx (opset 17, NHWC kept, fp16 weights become fp32) in a venv this script makes,
-# rewritten exactly for tract by rewrite.py (PRelu as Max/Min/Mul/Add: bench/PROFILE.md), then
+# rewritten exactly by rewrite.py (PRelu as Max/Min/Mul/Add for tract: bench/PROFILE.md; the weights,
+# all float16 values, stored as float16 again with a Cast: half the bytes, the same outputs), then
 # MANIFEST entries (sha256, input/output shapes) are written by manifest.py.
 # Run: bash models/psi/convert.sh   (needs the npm and PyPI registries; ~5 min)
 set -euo pipefail
@@ -30,7 +31,7 @@ for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmar
   echo "[psi] converting $m.tflite → $m.onnx"
   "$venv/bin/python" -m tf2onnx.convert --tflite "$work/$m.tflite" --output "$here/$m.onnx" --opset 17 >"$work/$m.log" 2>&1 \
     || { cat "$work/$m.log"; exit 1; }
-  # exact rewrites for tract (PRelu as Max/Min/Mul/Add; checked against the original in onnxruntime)
+  # exact rewrites (PRelu as Max/Min/Mul/Add, float16 storage; checked against the original in onnxruntime)
   "$venv/bin/python" "$here/rewrite.py" "$here/$m.onnx" "$here/$m.onnx"
 done
 cp /usr/share/common-licenses/Apache-2.0 "$here/LICENSE-mediapipe-Apache-2.0.txt"

@@ -34,7 +34,7 @@ MEANING = {
 }
 
 
-MADE_BY = "models/psi/convert.sh (tf2onnx --opset 17, then rewrite.py: PRelu as Max/Min/Mul/Add)"
+MADE_BY = "models/psi/convert.sh (tf2onnx --opset 17, then rewrite.py: PRelu as Max/Min/Mul/Add, the float16 weights stored as float16)"
 
 
 def sha(p):

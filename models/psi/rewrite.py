@@ -6,6 +6,15 @@ This writes PRelu as Max(x, 0) + Min(x, 0) · slope instead, which tract fuses i
 element-wise chains. The value is the same bit for bit (for x > 0: x + 0·slope = x; for x ≤ 0:
 0 + x·slope), which the script checks in onnxruntime on random inputs before it writes the file.
 
+The second rewrite halves the files: MediaPipe ships its models in float16, and tf2onnx writes the
+weights out as float32, so every weight is a float16 value held in four bytes. Each float32
+initializer whose values all survive float32 → float16 → float32 unchanged (all of them in the four
+models; measured by bench/quantize.py) is stored as float16 with a Cast back to float32 in front of
+its users. tract and onnxruntime fold the Cast at load, so the optimised graph and every output are
+the same as before, bit for bit (checked here in onnxruntime; tests/psi.rs checks tract against the
+goldens); a tensor that does not round-trip exactly keeps its float32 bytes. This is storage, not
+float16 arithmetic (bench/QUANTIZE.md measures that and int8: neither is shipped).
+
 Usage: rewrite.py IN.onnx OUT.onnx   (IN and OUT may be the same file)
 """
 import sys
@@ -43,6 +52,33 @@ def rewrite(model):
     return count
 
 
+F16_MIN_ELEMENTS = 16  # smaller tensors (scalars, shapes' companions) are not worth a Cast node
+
+
+def store_f16(model):
+    """float32 initializers that are exactly float16 → float16 + Cast; returns (tensors, bytes saved)."""
+    g = model.graph
+    kept, casts, count, saved = [], [], 0, 0
+    for t in g.initializer:
+        a = numpy_helper.to_array(t)
+        if a.dtype != np.float32 or a.size < F16_MIN_ELEMENTS or not np.array_equal(a.astype(np.float16).astype(np.float32), a):
+            kept.append(t)
+            continue
+        half = numpy_helper.from_array(a.astype(np.float16), f"{t.name}.f16")
+        kept.append(half)
+        casts.append(helper.make_node("Cast", [half.name], [t.name], to=onnx.TensorProto.FLOAT, name=f"{t.name}.cast"))
+        count += 1
+        saved += 2 * a.size
+    if count:
+        del g.initializer[:]
+        g.initializer.extend(kept)
+        nodes = casts + list(g.node)
+        del g.node[:]
+        g.node.extend(nodes)
+    onnx.checker.check_model(model)
+    return count, saved
+
+
 def outputs(model_bytes, feeds):
     return ort.InferenceSession(model_bytes, providers=["CPUExecutionProvider"]).run(None, feeds)
 
@@ -53,7 +89,8 @@ def main():
         original = f.read()
     after = onnx.load_from_string(original)
     count = rewrite(after)
-    if count:
+    halves, saved = store_f16(after)
+    if count or halves:
         inp = after.graph.input[0]
         shape = [d.dim_value for d in inp.type.tensor_type.shape.dim]
         rng = np.random.default_rng(0)
@@ -63,15 +100,18 @@ def main():
                 diff = float(np.abs(a - b).max())
                 if diff > 0:
                     sys.exit(f"[rewrite] {src}: the rewritten model differs by {diff}")
-    if count == 0:
-        # nothing to rewrite (the landmark models have no PRelu): the bytes stay tf2onnx's
+    if count == 0 and halves == 0:
+        # nothing to rewrite (already rewritten): the bytes stay as they are
         if dst != src:
             with open(dst, "wb") as f:
                 f.write(original)
-        print(f"[rewrite] {src}: no PRelu, unchanged")
+        print(f"[rewrite] {src}: nothing to rewrite, unchanged")
         return
     onnx.save(after, dst)
-    print(f"[rewrite] {src} → {dst}: {count} PRelu as Max/Min/Mul/Add (outputs identical in onnxruntime)")
+    done = [f"{count} PRelu as Max/Min/Mul/Add"] if count else []
+    if halves:
+        done.append(f"{halves} weight tensors stored as float16 ({saved / 1e6:.1f} MB less)")
+    print(f"[rewrite] {src} → {dst}: {', '.join(done)} (outputs identical in onnxruntime)")
 
 
 if __name__ == "__main__":
