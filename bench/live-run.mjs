@@ -62,6 +62,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
         const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)] ?? null;
         return {
           variant: l().variant,
+          workers: l().tracker?.workers ?? null,
           seconds: elapsed,
           frames: l().frames - frames0,
           frames_with_hands: l().framesWithHands - hands0,

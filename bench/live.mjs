@@ -10,6 +10,11 @@
 //      tracked_fps: Ψ results per second; psi_ms: median Ψ time per frame in its worker;
 //      latency_ms: median, over the live draws at lead 1 frame (33 ms), of how far the drawn hand's
 //      time is behind now (frame capture → the drawn mesh, less the lead's extrapolation).
+//      The demo's own pool of Ψ workers (www/src/state.js PSI_WORKERS: 2 on 2+ cores).
+//   --workers 1,2: the live run once per pool size (the demo's ?psiworkers=N: createTracker's
+//      `workers`), alternating, ROUNDS times (--rounds, default 1), one line each
+//        workers=N round=R tracked_fps=… psi_ms=… latency_ms=… draws_per_s=…
+//      then the median per pool size; the last line is the first pool size's median.
 // bash bench/run.sh runs it as its live part. Numbers depend on the machine (they differ 3–5×
 // between machines of this kind): compare lines of one run, not runs of two machines.
 import fs from 'node:fs';
@@ -19,6 +24,18 @@ import { webcamClip } from '../tests/browser/fixtures.mjs';
 import { liveRun } from './live-run.mjs';
 
 const root = new URL('..', import.meta.url).pathname;
+const flag = (name, dflt) => {
+  const i = process.argv.indexOf(name);
+  if (i < 0) return dflt;
+  const v = process.argv[i + 1];
+  process.argv.splice(i, 2);
+  return v;
+};
+const asked = flag('--workers', null);
+// null: the demo's default (no ?psiworkers), else each pool size given
+const workers = asked === null ? [null] : asked.split(',').map(Number);
+const rounds = Number(flag('--rounds', '1'));
+if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
 const runs = Number(process.argv[2] ?? 20);
 const seconds = Number(process.argv[3] ?? 5);
 const log = (msg) => console.error(`[live] ${msg}`);
@@ -50,10 +67,26 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
 
 const server = await serve(0).ready;
 try {
-  const live = await liveRun(`http://127.0.0.1:${server.address().port}/`, { seconds, cameraFps: 30, clip: webcamClip(30), leads: [33.333], log });
-  if (live.error) throw new Error(`live run: ${live.error}`);
-  const oneFrame = live.latency_by_lead.find((r) => Math.abs(r.lead_ms - 33.3) < 1);
-  console.log(`tracked_fps=${live.tracker_fps.toFixed(1)} psi_ms=${live.psi_ms_median.toFixed(1)} latency_ms=${oneFrame.behind_ms_median.toFixed(1)}`);
+  const byPool = new Map(workers.map((n) => [n, []]));
+  for (let round = 1; round <= rounds; round++) {
+    for (const n of workers) {
+      const url = `http://127.0.0.1:${server.address().port}/${n === null ? '' : `?psiworkers=${n}`}`;
+      const live = await liveRun(url, { seconds, cameraFps: 30, clip: webcamClip(30), leads: [33.333], log });
+      if (live.error) throw new Error(`live run (${n} workers): ${live.error}`);
+      const oneFrame = live.latency_by_lead.find((r) => Math.abs(r.lead_ms - 33.3) < 1);
+      const row = { tracked_fps: live.tracker_fps, psi_ms: live.psi_ms_median, latency_ms: oneFrame.behind_ms_median, draws_per_s: live.draws_per_s };
+      byPool.get(n).push(row);
+      if (n !== null && live.workers !== n) throw new Error(`?psiworkers=${n}: the demo ran ${live.workers} workers`);
+      if (workers.length > 1 || rounds > 1) console.log(`workers=${live.workers} round=${round} ${Object.entries(row).map(([k, v]) => `${k}=${v.toFixed(1)}`).join(' ')}`);
+    }
+  }
+  const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+  const summary = (n) => {
+    const rows = byPool.get(n);
+    return `tracked_fps=${med(rows.map((r) => r.tracked_fps)).toFixed(1)} psi_ms=${med(rows.map((r) => r.psi_ms)).toFixed(1)} latency_ms=${med(rows.map((r) => r.latency_ms)).toFixed(1)}`;
+  };
+  if (workers.length > 1) for (const n of workers.slice(1)) console.log(`workers=${n} median ${summary(n)}`);
+  console.log(`${workers.length > 1 ? `workers=${workers[0]} median ` : ''}${summary(workers[0])}`);
 } finally {
   await new Promise((r) => server.close(r));
 }

@@ -228,6 +228,15 @@ export interface TrackerOptions {
   intrinsics?: Intrinsics & { width: number; height: number };
   /** Run Ψ in a module worker (default true in browsers; Node always runs on the calling thread). */
   worker?: boolean;
+  /**
+   * Ψ in a pool of this many module workers, 1..8 (1): frames alternate between them, so this many
+   * run at once on as many cores, and results come back in the order the frames were given. Each
+   * worker has its own models and wasm instance (memory × n) and is told the newest hands any worker
+   * found before its frame, so a hand one found is tracked by all without another palm run. Without
+   * workers (Node, `worker: false`) the trackers take turns on the calling thread (no parallelism).
+   * Keep `workers` frames in flight to use them (Tracker.workers).
+   */
+  workers?: number;
   /** The model files instead of the package's. */
   models?: { palm?: ModelSource; landmark?: ModelSource };
   /**
@@ -253,6 +262,8 @@ export type Prediction = Float32Array | number[] | [number, number, number][][] 
 export interface Tracker {
   /** Whether Ψ runs in a worker. */
   readonly inWorker: boolean;
+  /** How many frames Ψ runs at once: TrackerOptions.workers (1 without a pool). */
+  readonly workers: number;
   /** The options as checked (the camera is in intrinsics()). */
   readonly options: Required<Omit<TrackerOptions, 'worker' | 'models' | 'onProgress' | 'hfov' | 'intrinsics'>>;
   /** The size (px) Ψ sees a width × height frame at: scaled down (never up) to options.maxSide (e.g. to decode a photo at it once). */

@@ -1,7 +1,8 @@
 // fourier-hand-flow: createTracker() — Ψ (MediaPipe's palm + landmark models in tract/wasm) on
 // frames from videos, images, canvases, VideoFrames or RGBA bytes; in a module worker (worker.js)
-// in browsers, on the calling thread in Node.
+// in browsers, on the calling thread in Node; `workers: n` makes a pool of n (pool.js).
 import { cachingModels, isNode, loadModelBytes, modelUrl, needsFull, progressParts, toUrl, wasm, wasmModule, wasmSource, workerAssetUrl } from './core.js';
+import { PoolTracker } from './pool.js';
 import { crashedMessage, handsFromTracker, isTrap, trackerOptions, scaledSize, pixelsOf, WorkerClient } from './shared.js';
 
 /** The intrinsics {fx, fy, cx, cy} (pixels) the tracker places a width × height frame's joints through (the core's camera model). */
@@ -116,6 +117,27 @@ class Tracker {
   /** The same, synchronously (main thread / Node only). */
   processSync(source, { time, predict } = {}) {
     this.#use(() => {}); // crashed or closed: say so before looking at the frame
+    return this.#run(this.#frameOf(source, time, predict, false));
+  }
+
+  /** Frames given and not answered (always 0: a frame runs as it is given). */
+  get pending() { return 0; }
+  /** How many frames run at once (1: this thread). */
+  get workers() { return 1; }
+
+  /** @internal (pool.js) the frame taken now — its pixels copied — as a message for send(). */
+  async capture(source, time, predict) {
+    this.#use(() => {});
+    return [this.#frameOf(source, time, predict, true), []];
+  }
+
+  /** @internal (pool.js) Ψ on a captured frame. */
+  async send(msg) {
+    return this.#run(msg);
+  }
+
+  /** {time, width, height, data, predict} of a frame: RGBA at Ψ's size (`copy`: never the caller's buffer). */
+  #frameOf(source, time, predict, copy) {
     const t = frameTime(source, time);
     const predicted = predictionOf(predict);
     let width;
@@ -124,15 +146,20 @@ class Tracker {
     if (isRgba(source)) {
       ({ width, height } = source);
       data = checkRgba(source);
+      if (copy) data = new Uint8Array(data);
     } else {
       if (typeof OffscreenCanvas === 'undefined' && typeof document === 'undefined') throw new TypeError('process: in Node pass ImageData-like {width, height, data} (RGBA bytes)');
       const [w, h] = sourceSize(source);
       if (!(w > 0 && h > 0)) throw new TypeError('process: the source has no pixels yet (a video before its first frame?)');
       ({ width, height } = scaledSize(w, h, this.#opts.maxSide));
-      data = pixelsOf(source, width, height, this.#canvas);
+      data = pixelsOf(source, width, height, this.#canvas); // a fresh ImageData's bytes
     }
+    return { type: 'frame', time: t, width, height, data, predict: predicted };
+  }
+
+  #run({ time: t, width, height, data, predict }) {
     return this.#use((tracker) => {
-      if (predicted) tracker.predict(predicted);
+      if (predict) tracker.predict(predict);
       const t0 = performance.now();
       const hands = handsFromTracker(tracker.processRgba(width, height, data));
       const ms = performance.now() - t0;
@@ -179,6 +206,8 @@ class WorkerTracker {
   }
   /** Frames sent and not answered yet. */
   get pending() { return this.#rpc.pending; }
+  /** How many frames run at once (1: one worker). */
+  get workers() { return 1; }
   /** null, or the Error every call now rejects with (the worker's wasm trapped, or the worker failed). */
   get crashed() { return this.#rpc.failed; }
 
@@ -193,9 +222,7 @@ class WorkerTracker {
    * most one frame behind whatever rate frames come in at.
    */
   async process(source, { time, latest = false, predict } = {}) {
-    const predicted = predictionOf(predict);
-    const [msg, transfer] = await this.#frame(source, time);
-    if (predicted) msg.predict = predicted;
+    const [msg, transfer] = await this.capture(source, time, predict);
     if (!latest) return this.call(msg, transfer);
     if (!this.#busy) return this.#sendLatest(msg, transfer);
     return new Promise((resolve, reject) => {
@@ -232,6 +259,19 @@ class WorkerTracker {
     this.#dropped++;
     w.msg.bitmap?.close();
     w.resolve(null);
+  }
+
+  /** @internal (pool.js) Ψ on a captured frame, in the worker. */
+  send(msg, transfer) {
+    return this.call(msg, transfer);
+  }
+
+  /** @internal (pool.js) the frame taken now (its pixels, time and prediction) as the worker's message and its transfer list. */
+  async capture(source, time, predict) {
+    const predicted = predictionOf(predict);
+    const [msg, transfer] = await this.#frame(source, time);
+    if (predicted) msg.predict = predicted;
+    return [msg, transfer];
   }
 
   async #frame(source, time) {
@@ -278,7 +318,9 @@ class WorkerTracker {
  * what})`: called as the two models download, the bytes of both together (total 0 when a size
  * is not known; the last call has loaded === total when it is) — with a worker the models are
  * then downloaded here and their bytes posted to it (without, the worker fetches them from their
- * URLs). Resolves once the models are loaded.
+ * URLs); `workers`: Ψ in a pool of n module workers (1..8, default 1; pool.js), n frames at once on n
+ * cores, results in the order given (without workers the n trackers take turns). Resolves once the
+ * models are loaded.
  */
 export async function createTracker(options = {}) {
   needsFull('createTracker');
@@ -288,9 +330,18 @@ export async function createTracker(options = {}) {
   const useWorker = (options.worker ?? true) && !isNode && typeof Worker !== 'undefined' && typeof OffscreenCanvas !== 'undefined';
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
+  const n = opts.workers;
+  const pooled = (members) => (n > 1 ? new PoolTracker(members) : members[0]);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
-    return new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics), opts);
+    const members = [];
+    try {
+      for (let i = 0; i < n; i++) members.push(new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics), opts));
+    } catch (e) {
+      for (const m of members) m.close();
+      throw e;
+    }
+    return pooled(members);
   }
   // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
   // Responses are read here. What was downloaded here is transferred (the caller's bytes are copied).
@@ -304,12 +355,27 @@ export async function createTracker(options = {}) {
   };
   const [palm, landmark] = await Promise.all([asMessage(palmSrc, 'palm model', progress[0]), asMessage(landmarkSrc, 'landmark model', progress[1])]);
   const base = { type: 'init', palm, landmark, options: opts };
+  // a pool's workers get copies of the models' bytes (structured clone: a transfer to one would
+  // detach them before a retry without the module could clone them for another)
+  const started = [];
+  for (let i = 0; i < n; i++) started.push(startWorker(base, n === 1 ? transfer : [], n > 1 ? ` ${i + 1}/${n}` : ''));
+  const results = await Promise.allSettled(started);
+  const failed = results.find((r) => r.status === 'rejected');
+  if (failed) {
+    for (const r of results) if (r.status === 'fulfilled') r.value.close();
+    throw failed.reason;
+  }
+  return pooled(results.map((r) => r.value));
+}
+
+/** One module worker with its tracker, initialised with `base` ({type: 'init', palm, landmark, options}). */
+async function startWorker(base, transfer, label) {
+  const opts = base.options;
   // the literal new Worker(new URL('./worker.js', import.meta.url), {type: 'module'}) is what bundlers
   // (Vite, webpack) recognise and bundle as a worker: kept as it is, assetsBase takes the other branch
   const fromBase = workerAssetUrl();
-  const worker = fromBase
-    ? new Worker(fromBase, { type: 'module', name: 'fourier-hand-flow tracker' })
-    : new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name: 'fourier-hand-flow tracker' });
+  const name = `fourier-hand-flow tracker${label}`;
+  const worker = fromBase ? new Worker(fromBase, { type: 'module', name }) : new Worker(new URL('./worker.js', import.meta.url), { type: 'module', name });
   const tracker = new WorkerTracker(worker, opts);
   try {
     try {

@@ -114,3 +114,44 @@ test('tracker.process(frame, { latest: true }): the newest frame wins, the ones 
   assert.deepEqual(problems, []);
   await page.close();
 });
+
+test('createTracker({ workers: 2 }): two module workers, answers in the order given, the hand handed from one worker to the other', { timeout: 120_000 }, async () => {
+  const page = await browser.newPage();
+  const problems = [];
+  watchPage(page, problems);
+  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  const r = await page.evaluate(async () => {
+    const { init, createTracker } = await import('fourier-hand-flow');
+    await init();
+    const pool = await createTracker({ model: 'lite', workers: 2 });
+    const photo = await createImageBitmap(await (await fetch('/tests/data/photos/halfcurl.jpg')).blob());
+    const out = { workers: pool.workers, inWorker: pool.inWorker, runs: [] };
+    // one at a time: the first worker runs the palm model, the second is told its hand
+    for (let i = 0; i < 3; i++) out.runs.push((await pool.process(photo, { time: i / 30 })).runs[0]);
+    const busy = [];
+    const four = [1, 1.1, 1.2, 1.3].map((time) => pool.process(photo, { time }));
+    await new Promise((res) => setTimeout(res, 50));
+    busy.push(pool.pending);
+    out.order = (await Promise.all(four)).map((f) => f.time);
+    out.busy = busy;
+    const latest = await Promise.all([0, 1, 2, 3, 4].map((i) => pool.process(photo, { time: 2 + i / 30, latest: true })));
+    out.latest = latest.map((f) => f && f.time);
+    out.dropped = pool.dropped;
+    pool.close();
+    out.closed = await pool.process(photo).then(() => 'resolved', (e) => e.message);
+    return out;
+  });
+  console.log(`# pool of 2: palm runs ${r.runs}; order ${r.order}; pending ${r.busy}; latest ${JSON.stringify(r.latest)}`);
+  assert.equal(r.workers, 2);
+  assert.equal(r.inWorker, true);
+  assert.deepEqual(r.runs, [1, 0, 0], 'the palm model ran once: the second worker took the hand from the first');
+  assert.deepEqual(r.order, [1, 1.1, 1.2, 1.3], 'answers in the order the frames were given');
+  assert.equal(r.latest[0], 2);
+  assert.equal(r.latest[1], 2 + 1 / 30, 'two frames run at once');
+  assert.equal(r.latest[4], 2 + 4 / 30, 'the newest frame runs');
+  assert.deepEqual(r.latest.slice(2, 4), [null, null], 'the frames between are dropped');
+  assert.equal(r.dropped, 2);
+  assert.match(r.closed, /used after close/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});

@@ -124,7 +124,8 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   const sizes = ['palm_detection_lite', 'hand_landmark_lite'].map((m) => fs.statSync(path.join(repo, 'www/pkg/models', `${m}.onnx`)).size);
   assert.equal(dl.models.total, sizes[0] + sizes[1], 'Content-Length of both models');
   assert.equal(dl.models.received, dl.models.total, 'every byte counted');
-  assert.ok(dl.progress.texts.some((t) => /Downloading the lite hand models… [\d.]+ \/ 8\.0 MB/.test(t)), `progress texts: ${dl.progress.texts.join(' | ')}`);
+  const totalMb = ((sizes[0] + sizes[1]) / 1e6).toFixed(1); // as the page writes it (status.js mb)
+  assert.ok(dl.progress.texts.some((t) => t.startsWith('Downloading the lite hand models… ') && t.endsWith(` / ${totalMb} MB`)), `progress texts (of ${totalMb} MB): ${dl.progress.texts.join(' | ')}`);
   const started = await page.evaluate(() => ({ status: window.__fhf.live.status, error: window.__fhf.live.error, variant: window.__fhf.live.variant }));
   assert.equal(started.status, 'running', `webcam: ${started.error}`);
   assert.equal(started.variant, 'lite', 'auto picks the lite models for the webcam');

@@ -250,6 +250,47 @@ test('createTracker finds the hand in a real photo (Node: no worker), like media
   await assert.rejects(createTracker({ models: { palm: new Uint8Array(100), landmark: new Uint8Array(100) } }), /model/i);
 });
 
+test('createTracker({ workers: 2 }): frames alternate, answers keep their order, a hand one tracker found is tracked by the other without the palm model', async () => {
+  const photo = decodeRgba(PHOTO);
+  const pool = await createTracker({ model: 'lite', workers: 2 });
+  trackers.push(pool);
+  assert.equal(pool.workers, 2);
+  assert.equal(pool.options.workers, 2);
+  assert.equal(pool.inWorker, false, 'Node: the two trackers take turns on this thread');
+  // one at a time: frame 0 goes to the first tracker (palm model: nothing tracked yet); frame 1 to
+  // the second, which has never seen the hand — told the first's hand, it finds it without the palm model
+  const runs = [];
+  for (let i = 0; i < 6; i++) {
+    const f = await pool.process(photo, { time: i / 30 });
+    assert.equal(f.hands.length, 1, `frame ${i}: the hand`);
+    runs.push(f.runs[0]);
+  }
+  // redetectEvery 4 counts each tracker's own frames: their 4th frames would be the pool's 7th and 8th
+  assert.deepEqual(runs, [1, 0, 0, 0, 0, 0], 'palm runs per frame: only the first');
+  // four at once: answered in the order given (each tracker's queue, then the pool's order)
+  const times = [1, 1.1, 1.2, 1.3];
+  const all = await Promise.all(times.map((time) => pool.process(photo, { time })));
+  assert.deepEqual(all.map((f) => f.time), times);
+  assert.ok(all.every((f) => f.hands.length === 1));
+  // latest: two trackers, so two frames run and one waits; the ones a newer frame replaced are null
+  const latest = await Promise.all([0, 1, 2, 3, 4].map((i) => pool.process(photo, { time: 2 + i / 30, latest: true })));
+  assert.deepEqual(latest.map((f) => f && f.time), [2, 2 + 1 / 30, null, null, 2 + 4 / 30]);
+  assert.equal(pool.dropped, 2);
+  assert.equal(pool.pending, 0);
+  // reset forgets the hand in both: the next frame runs the palm model again
+  await pool.reset();
+  assert.equal((await pool.process(photo, { time: 3 })).runs[0], 1);
+  await assert.rejects(pool.process({ width: 10, height: 10, data: new Uint8Array(7) }), /RGBA needs 400 bytes, got 7/);
+  assert.equal((await pool.process(photo, { time: 3.1 })).hands.length, 1, 'a bad frame leaves the pool usable');
+  await assert.rejects(createTracker({ workers: 0 }), /workers must be an integer in 1\.\.8/);
+  await assert.rejects(createTracker({ workers: 1.5 }), /workers must be an integer in 1\.\.8/);
+  const one = await createTracker({ model: 'lite', workers: 1 });
+  trackers.push(one);
+  assert.equal(one.workers, 1);
+  pool.close();
+  await assert.rejects(pool.process(photo), /used after close/);
+});
+
 test('createTracker: the camera (hfov or intrinsics) places the joints, and tracker.intrinsics says how', async () => {
   const photo = decodeRgba(PHOTO);
   const { width: w, height: h } = photo;

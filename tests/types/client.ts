@@ -32,6 +32,9 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   if (!info.tracker) throw new Error(`no tracker in the ${info.build} build`);
   const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4, onProgress: bar });
   const every: number = tracker.options.redetectEvery;
+  const pool: Tracker = await createTracker({ model: 'lite', workers: 2 });
+  const inFlight: number = pool.workers + pool.options.workers;
+  pool.close();
   const frames: TrackedFrame[] = [];
   frames.push(await tracker.process(video));
   frames.push(await tracker.process(video, { time: 1 / 30 }));
@@ -43,7 +46,7 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   if (next) frames.push(next);
   await tracker.process(video, { time: 3 / 30, predict: [Array.from({ length: 21 }, (): [number, number, number] => [0, 0, 0.5])] });
   live.free();
-  if (tracker.crashed instanceof Error) console.warn(`replace the tracker: ${tracker.crashed.message} (${every})`);
+  if (tracker.crashed instanceof Error) console.warn(`replace the tracker: ${tracker.crashed.message} (${every}, ${inFlight})`);
   tracker.close();
   await loadFlowModels({ shape: false, onProgress: (p) => console.log(p.fraction ?? p.loaded) });
   const flow: HandFlow = await fit(frames, { method: 'learned' });

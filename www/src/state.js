@@ -74,6 +74,18 @@ export const LIVE_SECONDS = 2;
 export const MAX_SIDE = 1280;
 /** Ψ runs in a worker (`?psi=main` keeps it on the main thread, for comparison). */
 export const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !== 'main';
+/**
+ * Ψ's workers for the webcam (`?psiworkers=N`, 1..8; createTracker's `workers`): N frames in flight at
+ * once. 2 where the browser reports 2+ cores: on this repository's 2-core VM, six live runs alternating
+ * 1 and 2 workers (`node bench/live.mjs 5 10 --workers 2,1 --rounds 3` and the reverse order) tracked
+ * 1.2–2.0× the frames per second with 2 (median 11.3 against 5.7 in one run, 8.9 against 6.6 in the
+ * other) and drew 0.7–0.9× as many (the software WebGL draws compete for the cores); README "Benchmarks".
+ */
+export const PSI_WORKERS = (() => {
+  const asked = Number.parseInt(new URLSearchParams(location.search).get('psiworkers') ?? '', 10);
+  if (Number.isInteger(asked)) return Math.min(8, Math.max(1, asked));
+  return (navigator.hardwareConcurrency ?? 1) >= 2 ? 2 : 1;
+})();
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
 /**
@@ -174,8 +186,8 @@ export function newLive() {
     framesSeen: 0,
     framesDone: 0,
     lastStep: 0,
-    /** A frame is in Ψ (the worker) now. */
-    pending: false,
+    /** Frames in Ψ (its workers) now: at most the tracker's `workers`. */
+    inFlight: 0,
     /** performance.now() at the newest tracked frame's capture, and capture → result (ms). */
     capturedAt: 0,
     latencyMs: 0,

@@ -148,8 +148,9 @@ export function stopWebcam() {
 }
 
 /**
- * Called every animation frame in webcam mode: sends a new camera frame to Ψ when it is free (one
- * frame in flight: the worker never queues stale frames) and draws the live flow at the display's
+ * Called every animation frame in webcam mode: sends a new camera frame to Ψ when a worker is free
+ * (at most tracker.workers frames in flight: a worker never queues stale frames; a pool answers in
+ * capture order) and draws the live flow at the display's
  * rate, `lead` past the newest tracked frame at most (Fourier extrapolation hides Ψ's latency).
  */
 export function liveTick(now) {
@@ -162,7 +163,7 @@ export function liveTick(now) {
   }
   const v = ui.video;
   const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
-  if (!live.pending && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
+  if (live.inFlight < (live.tracker?.workers ?? 1) && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
     live.framesDone = live.framesSeen;
     live.lastStep = now;
     traced('live:step', () => liveStep(v, state.session));
@@ -183,7 +184,7 @@ export function liveTick(now) {
 function liveStep(v, session) {
   const live = state.live;
   const captured = performance.now();
-  live.pending = true;
+  live.inFlight++;
   live.tracker
     .process(v, { time: captured / 1000 })
     .then((r) => {
@@ -192,14 +193,14 @@ function liveStep(v, session) {
     })
     .catch((e) => {
       if (session !== state.session || !live.running || e instanceof Cancelled) return;
-      live.pending = false;
+      live.inFlight--;
       failWebcam(`The hand estimator failed: ${messageOf(e)}`, 'error');
     });
 }
 
 /** A Ψ result: counted, buffered, fitted; drawn from the next animation frame on. */
 function liveResult(live, r, captured) {
-  live.pending = false;
+  live.inFlight--;
   const arrived = performance.now();
   live.intervals.push(live.interval);
   if (live.intervals.length > 256) live.intervals.shift();

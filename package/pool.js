@@ -1,0 +1,165 @@
+// fourier-hand-flow: Ψ on a pool of trackers — createTracker({ workers: n }). Frames alternate
+// between n module workers, each with its own HandTracker (models, wasm instance), so n frames run
+// at once on n cores; results come back in the order the frames were given. Before a frame goes to
+// a worker, the worker is told the newest hands any worker found, if they are newer than its own
+// (HandTracker.predict: the ROI of those joints replaces its own older one, and a hand it lost is
+// looked for there before the palm model), so a hand one worker found is tracked by all without
+// another palm run. Where there are no workers (Node, `worker: false`) the n trackers take turns on
+// the calling thread: the same results and order, no parallelism (what the Node tests exercise).
+//
+// Members (tracker.js: Tracker, WorkerTracker) have capture(source, time) → [message, transfer]
+// (the frame's pixels, taken now) and send(message, transfer) → Promise<result>, besides the
+// Tracker interface's options, sizeFor, intrinsics, pending, crashed, reset and close.
+
+/** The hands of a result as HandTracker.predict takes them: 63 floats per hand (at most 4). */
+function jointsOf(hands) {
+  const out = new Float32Array(63 * Math.min(hands.length, 4));
+  hands.slice(0, 4).forEach((h, i) => out.set(h.joints.flat(), 63 * i));
+  return out;
+}
+
+export class PoolTracker {
+  #members;
+  #busy; // per member: frames sent to it and not answered
+  #seen; // per member: the capture time of the newest frame it answered
+  #next = 0; // where the search for an idle member starts (round robin)
+  #newest = null; // {time, joints: Float32Array | null} of the newest answered frame
+  #order = Promise.resolve(); // settles after the last given frame's answer was passed on
+  #waiting = null; // the `latest` frame waiting for a member
+  #dropped = 0;
+  #closed = false;
+
+  /** @internal createTracker({ workers }) makes it. */
+  constructor(members) {
+    this.#members = members;
+    this.#busy = members.map(() => 0);
+    this.#seen = members.map(() => -Infinity);
+  }
+
+  get inWorker() { return this.#members[0].inWorker; }
+  /** How many frames Ψ runs at once: the number of trackers in the pool. */
+  get workers() { return this.#members.length; }
+  get options() { return this.#members[0].options; }
+  sizeFor(width, height) { return this.#members[0].sizeFor(width, height); }
+  intrinsics(width, height) { return this.#members[0].intrinsics(width, height); }
+  /** Frames given and not answered yet (a waiting `latest` frame included). */
+  get pending() { return this.#busy.reduce((a, b) => a + b, 0) + (this.#waiting ? 1 : 0); }
+  /** The first member's crash (or worker failure): the pool is then unusable as a whole. */
+  get crashed() {
+    for (const m of this.#members) if (m.crashed) return m.crashed;
+    return null;
+  }
+  get dropped() { return this.#dropped; }
+
+  /**
+   * Ψ on a frame, captured now and answered in order. `latest`: the newest frame wins — it goes to
+   * an idle member at once; while every member is busy, one frame waits, and a newer `latest`
+   * frame takes its place (the replaced call resolves to null). Without `latest`, a frame queues
+   * on the member with the fewest frames.
+   */
+  async process(source, { time, latest = false, predict } = {}) {
+    const refused = this.#refusal();
+    if (refused) throw refused;
+    const [msg, transfer] = await this.#members[0].capture(source, time, predict);
+    return new Promise((resolve, reject) => {
+      const job = { msg, transfer, resolve, reject, given: !!msg.predict };
+      let k = this.#idle();
+      if (k < 0 && latest) {
+        this.#drop();
+        this.#waiting = job;
+        return;
+      }
+      const w = this.#waiting;
+      if (w) {
+        // a frame without `latest` after a waiting one: the waiting one goes first (answers in the order given)
+        this.#waiting = null;
+        this.#send(k < 0 ? this.#leastBusy() : k, w);
+        k = this.#idle();
+      }
+      this.#send(k < 0 ? this.#leastBusy() : k, job);
+    });
+  }
+
+  #refusal() {
+    if (this.#closed) return new Error('tracker: used after close()');
+    return this.crashed;
+  }
+
+  #idle() {
+    const n = this.#members.length;
+    for (let i = 0; i < n; i++) {
+      const k = (this.#next + i) % n;
+      if (this.#busy[k] === 0) return k;
+    }
+    return -1;
+  }
+
+  #leastBusy() {
+    return this.#busy.indexOf(Math.min(...this.#busy));
+  }
+
+  #send(k, job) {
+    this.#next = (k + 1) % this.#members.length;
+    const newest = this.#newest;
+    if (!job.given && newest && newest.joints && newest.time > this.#seen[k]) job.msg.predict = newest.joints;
+    this.#busy[k]++;
+    const answer = this.#members[k].send(job.msg, job.transfer);
+    // passed on in the order given: after the previous frame's answer (or failure)
+    const ordered = this.#order.then(() => answer);
+    this.#order = ordered.then(
+      () => {},
+      () => {},
+    );
+    const settle = (r) => {
+      this.#busy[k]--;
+      if (r) {
+        this.#seen[k] = Math.max(this.#seen[k], r.time);
+        if (!this.#newest || r.time > this.#newest.time) this.#newest = { time: r.time, joints: r.hands.length ? jointsOf(r.hands) : null };
+      }
+      const w = this.#waiting;
+      if (w && this.#busy[k] === 0) {
+        this.#waiting = null;
+        const refused = this.#refusal();
+        if (refused) {
+          w.msg.bitmap?.close();
+          w.reject(refused);
+        } else this.#send(k, w);
+      }
+    };
+    answer.then(settle, () => settle(null));
+    ordered.then(job.resolve, job.reject);
+  }
+
+  /** The waiting frame is replaced: its bitmap closed, its call resolved with null. */
+  #drop() {
+    const w = this.#waiting;
+    if (!w) return;
+    this.#waiting = null;
+    this.#dropped++;
+    w.msg.bitmap?.close();
+    w.resolve(null);
+  }
+
+  /** Forget tracked hands in every member (after a seek or a cut). */
+  async reset() {
+    this.#newest = null;
+    this.#seen.fill(-Infinity);
+    await Promise.all(this.#members.map((m) => m.reset()));
+  }
+
+  close() {
+    this.#closed = true;
+    const w = this.#waiting;
+    this.#waiting = null;
+    if (w) {
+      w.msg.bitmap?.close();
+      w.reject(new Error('tracker: closed'));
+    }
+    for (const m of this.#members) m.close();
+  }
+
+  /** `using x = …` frees it at the end of the block (explicit resource management). */
+  [Symbol.dispose]() {
+    this.close();
+  }
+}
