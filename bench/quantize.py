@@ -203,6 +203,15 @@ def main():
     print(f"[quantize] wrote {out_dir / 'report.json'}")
 
 
+def same_plan(a, b, side):
+    """Whether tract's optimised plans of two models have the same operators (a Counter of op names)."""
+    from collections import Counter
+
+    x = np.full((1, side, side, 3), 0.5, np.float32)
+    ops = [Counter(n["op_name"] for n in json.loads(tract_runnable(p)[0].profile_json([x]))["nodes"]) for p in (a, b)]
+    return ops[0] == ops[1]
+
+
 def f32_storage(model):
     """The inverse of rewrite.py's float16 storage: each `<w>.f16` initializer + Cast back to one float32 initializer."""
     from onnx import numpy_helper
@@ -277,6 +286,11 @@ def report(out_dir, command):
             w = wasm.get(v, {}).get(name, {}).get("tract_wasm_ms")
             wc = "not run" if w is None else (f"{w:.1f}" + ("" if v == "f32" or not wbase else f" ({w / wbase:.2f}×)"))
             p(f"| {v} | {row['bytes'] / 1e6:.2f} MB | {acc} | {tn} | {on} | {wc} |")
+        if "f16-storage" in rows:
+            same = same_plan(out_dir / "f32" / f"{name}.onnx", out_dir / "f16-storage" / f"{name}.onnx", 192 if not lm else 224)
+            p()
+            p(f"f16-storage: tract's optimised plan has {'the same' if same else 'NOT the same'} operators as float32's "
+              "(so its time differences here are this VM's noise).")
         ow = wasm.get("f32", {}).get(name, {}).get("ort_web_ms")
         if ow:
             p()

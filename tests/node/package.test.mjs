@@ -70,7 +70,7 @@ test('the package layout: ESM entry, types, worker, both wasm builds, the models
   for (const name of ['init', 'modelUrl', 'loadModel', 'template', 'HandFlow', 'fit', 'loadFlowModels', 'fromMediaPipe', 'createTracker', 'createStream', 'HandStream', 'DisplayClock', 'createRenderer', 'HandRenderer']) {
     assert.equal(typeof fhf[name], 'function', `the package exports ${name}`);
   }
-  for (const f of ['index.js', 'core.js', 'template.js', 'frames.js', 'handflow.js', 'fit.js', 'mediapipe.js', 'tracker.js', 'stream.js', 'clock.js', 'renderer.js', 'index.d.ts', 'shared.js', 'worker.js', 'README.md', 'wasm/simd/fourier_hand_flow.js', 'wasm/simd/fourier_hand_flow.d.ts', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow.js', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/palm_detection_lite.onnx', 'models/palm_detection_full.onnx', 'models/hand_landmark_lite.onnx', 'models/hand_landmark_full.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'models/joint_flow.onnx']) {
+  for (const f of ['index.js', 'core.js', 'template.js', 'frames.js', 'handflow.js', 'fit.js', 'mediapipe.js', 'tracker.js', 'pool.js', 'stream.js', 'clock.js', 'renderer.js', 'index.d.ts', 'shared.js', 'worker.js', 'README.md', 'wasm/simd/fourier_hand_flow.js', 'wasm/simd/fourier_hand_flow.d.ts', 'wasm/simd/fourier_hand_flow_bg.wasm', 'wasm/core/fourier_hand_flow.js', 'wasm/core/fourier_hand_flow_bg.wasm', 'models/palm_detection_lite.onnx', 'models/palm_detection_full.onnx', 'models/hand_landmark_lite.onnx', 'models/hand_landmark_full.onnx', 'models/LICENSE-mediapipe-Apache-2.0.txt', 'models/joint_flow.onnx']) {
     assert.ok(fs.existsSync(path.join(pkgDir, f)), `pkg/${f}`);
   }
   const simd = fs.readFileSync(path.join(pkgDir, 'wasm/simd/fourier_hand_flow_bg.wasm'));

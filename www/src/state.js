@@ -79,7 +79,7 @@ export const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !==
  * once. 2 where the browser reports 2+ cores: on this repository's 2-core VM, six live runs alternating
  * 1 and 2 workers (`node bench/live.mjs 5 10 --workers 2,1 --rounds 3` and the reverse order) tracked
  * 1.2–2.0× the frames per second with 2 (median 11.3 against 5.7 in one run, 8.9 against 6.6 in the
- * other) and drew 0.7–0.9× as many (the software WebGL draws compete for the cores); README "Benchmarks".
+ * other) and drew 0.6–0.9× as many (the software WebGL draws compete for the cores); README "Benchmarks".
  */
 export const PSI_WORKERS = (() => {
   const asked = Number.parseInt(new URLSearchParams(location.search).get('psiworkers') ?? '', 10);
