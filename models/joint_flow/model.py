@@ -182,10 +182,11 @@ class JointFlowNet(nn.Module):
     # ---- evaluation of coefficients ------------------------------------------------------------------
     def positions(self, coeffs: torch.Tensor, taus: torch.Tensor | None = None) -> torch.Tensor:
         """Joint positions [B, len(taus), J, 3] of coefficients [B, J, 39] (default: the frame times)."""
-        basis = self.basis if taus is None else fourier_basis(taus, self.harmonics).to(coeffs.device)
+        if taus is None:
+            return self.frame_positions(coeffs)  # one implementation at the frame times (the graph's)
+        basis = fourier_basis(taus, self.harmonics).to(coeffs.device)
         c = coeffs.reshape(coeffs.shape[0], coeffs.shape[1], 3, self.per_coord)
-        p = torch.einsum("bjdm,tm->btjd", c, basis)
-        return p
+        return torch.einsum("bjdm,tm->btjd", c, basis)
 
 
 def parameter_count(model: nn.Module) -> int:
