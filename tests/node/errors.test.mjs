@@ -8,8 +8,8 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { execFileSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
+import { decodeRgba } from './photo.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
@@ -26,14 +26,6 @@ let exports;
 let photo;
 let flow; // fitted before any error; must keep working after all of them
 let tracker; // the same
-
-/** Decodes an image file to raw RGBA with ffmpeg (Node has no image decoder). */
-function decodeRgba(file) {
-  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
-  const [width, height] = probe.trim().split(',').map(Number);
-  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
-  return { width, height, rgba: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
-}
 
 /** Runs `fn`, which must throw a plain Error (not a wasm trap) whose message matches `re`. */
 function throwsClean(what, fn, re) {

@@ -10,6 +10,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
 import { fileURLToPath, pathToFileURL } from 'node:url';
+import { decodeRgba } from './photo.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkgDir = path.join(repo, 'pkg');
@@ -30,13 +31,6 @@ const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.jso
 const golden = JSON.parse(fs.readFileSync(path.join(repo, 'tests/data/psi_golden.json'), 'utf8'));
 const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
 const hasShape = fs.existsSync(path.join(pkgDir, 'models/shape_flow.onnx'));
-
-function decodeRgba(file) {
-  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
-  const [width, height] = probe.trim().split(',').map(Number);
-  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
-  return { width, height, data: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
-}
 
 const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - (b[2] ?? 0));
 const at = (arr, i) => [arr[3 * i], arr[3 * i + 1], arr[3 * i + 2]];

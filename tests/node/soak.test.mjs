@@ -22,8 +22,8 @@ import fs from 'node:fs';
 import path from 'node:path';
 import v8 from 'node:v8';
 import vm from 'node:vm';
-import { execFileSync } from 'node:child_process';
 import { fileURLToPath, pathToFileURL } from 'node:url';
+import { decodeRgba } from './photo.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
@@ -40,14 +40,6 @@ const REFIT_FRAMES = 30;
 v8.setFlagsFromString('--expose-gc');
 const gc = vm.runInNewContext('gc');
 const MiB = (b) => `${(b / 2 ** 20).toFixed(2)} MiB`;
-
-function decodeRgba(file) {
-  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
-  const [width, height] = probe.trim().split(',').map(Number);
-  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
-  assert.equal(rgba.length, width * height * 4);
-  return { width, height, rgba: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
-}
 
 test(`soak: ${FRAMES} frames through HandTracker keep wasm and JS memory flat`, { timeout: 3_600_000 }, () => {
   assert.ok(Number.isInteger(FRAMES) && FRAMES >= 50, `FHF_SOAK_FRAMES=${process.env.FHF_SOAK_FRAMES} (at least 50)`);

@@ -6,8 +6,8 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { execFileSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
+import { decodeRgba } from './photo.mjs';
 
 const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const pkg = path.join(repo, 'www/pkg');
@@ -17,15 +17,6 @@ const { initSync, HandTracker, HandFlow } = wasm;
 const PHOTO = path.join(repo, 'tests/data/photos/halfcurl.jpg');
 const golden = JSON.parse(fs.readFileSync(path.join(repo, 'tests/data/psi_golden.json'), 'utf8'));
 const model = (name) => fs.readFileSync(path.join(repo, 'models/psi', `${name}.onnx`));
-
-/** Decodes an image file to raw RGBA with ffmpeg. */
-function decodeRgba(file) {
-  const probe = execFileSync('ffprobe', ['-v', 'error', '-select_streams', 'v:0', '-show_entries', 'stream=width,height', '-of', 'csv=p=0', file], { encoding: 'utf8' });
-  const [width, height] = probe.trim().split(',').map(Number);
-  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', file, '-f', 'rawvideo', '-pix_fmt', 'rgba', '-'], { maxBuffer: 1 << 28 });
-  assert.equal(rgba.length, width * height * 4, 'ffmpeg gave a whole RGBA frame');
-  return { width, height, rgba: new Uint8Array(rgba.buffer, rgba.byteOffset, rgba.length) };
-}
 
 let photo;
 const trackers = [];
