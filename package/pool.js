@@ -1,4 +1,5 @@
-// fourier-hand-flow: Ψ on a pool of trackers — createTracker({ workers: n }). Frames alternate
+// fourier-hand-flow: Ψ on a pool of trackers — createTracker({ workers: n }), and the one worker of a
+// plain createTracker() in a browser (n = 1: `latest` and the answers' order live here). Frames alternate
 // between n module workers, each with its own HandTracker (models, wasm instance), so n frames run
 // at once on n cores; results come back in the order the frames were given. Before a frame goes to
 // a worker, the worker is told the newest hands any worker found, if they are newer than its own
@@ -42,8 +43,8 @@ export class PoolTracker {
   get options() { return this.#members[0].options; }
   sizeFor(width, height) { return this.#members[0].sizeFor(width, height); }
   intrinsics(width, height) { return this.#members[0].intrinsics(width, height); }
-  /** Frames given and not answered yet (a waiting `latest` frame included). */
-  get pending() { return this.#busy.reduce((a, b) => a + b, 0) + (this.#waiting ? 1 : 0); }
+  /** Frames sent to the trackers and not answered yet (a `latest` frame waiting for one not counted). */
+  get pending() { return this.#busy.reduce((a, b) => a + b, 0); }
   /** The first member's crash (or worker failure): the pool is then unusable as a whole. */
   get crashed() {
     for (const m of this.#members) if (m.crashed) return m.crashed;

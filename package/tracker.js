@@ -185,6 +185,10 @@ class Tracker {
   }
 }
 
+/**
+ * Ψ in one module worker: a member of a PoolTracker (pool.js), which gives it frames — `latest`,
+ * the order of answers and the hand-off between workers are the pool's, for one worker as for n.
+ */
 class WorkerTracker {
   #rpc;
   #opts;
@@ -213,52 +217,6 @@ class WorkerTracker {
 
   call(msg, transfer = []) {
     return this.#rpc.call(msg, transfer);
-  }
-
-  /**
-   * Ψ on a frame, captured now (its pixels and time) and answered in order. `latest`: live input, the
-   * newest frame wins — while a frame is in the worker, one more waits; a newer `latest` frame takes
-   * its place and the one it replaces resolves to null (dropped, never run), so the results stay at
-   * most one frame behind whatever rate frames come in at.
-   */
-  async process(source, { time, latest = false, predict } = {}) {
-    const [msg, transfer] = await this.capture(source, time, predict);
-    if (!latest) return this.call(msg, transfer);
-    if (!this.#busy) return this.#sendLatest(msg, transfer);
-    return new Promise((resolve, reject) => {
-      this.#drop();
-      this.#waiting = { msg, transfer, resolve, reject };
-    });
-  }
-
-  /** Frames dropped by `latest` (replaced while waiting) since the tracker was made. */
-  get dropped() { return this.#dropped; }
-
-  #busy = false;
-  #waiting = null;
-  #dropped = 0;
-
-  #sendLatest(msg, transfer) {
-    this.#busy = true;
-    const answer = this.call(msg, transfer);
-    const next = () => {
-      this.#busy = false;
-      const w = this.#waiting;
-      this.#waiting = null;
-      if (w) this.#sendLatest(w.msg, w.transfer).then(w.resolve, w.reject);
-    };
-    answer.then(next, next);
-    return answer;
-  }
-
-  /** The waiting frame is replaced: its bitmap closed, its call resolved with null. */
-  #drop() {
-    const w = this.#waiting;
-    if (!w) return;
-    this.#waiting = null;
-    this.#dropped++;
-    w.msg.bitmap?.close();
-    w.resolve(null);
   }
 
   /** @internal (pool.js) Ψ on a captured frame, in the worker. */
@@ -293,12 +251,6 @@ class WorkerTracker {
   }
 
   close() {
-    const w = this.#waiting;
-    this.#waiting = null;
-    if (w) {
-      w.msg.bitmap?.close();
-      w.reject(new Error('tracker: closed'));
-    }
     this.#rpc.close(new Error('tracker: closed'));
   }
 
@@ -331,7 +283,9 @@ export async function createTracker(options = {}) {
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   const n = opts.workers;
-  const pooled = (members) => (n > 1 ? new PoolTracker(members) : members[0]);
+  // n inline trackers take turns (one is the tracker itself: processSync); workers always go in a
+  // pool, which keeps `latest`'s waiting frame and the answers' order, for one worker as for n
+  const pooled = (members) => (n > 1 || members[0] instanceof WorkerTracker ? new PoolTracker(members) : members[0]);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
     const members = [];

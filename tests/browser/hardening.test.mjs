@@ -177,7 +177,7 @@ test('photos: each still is kept at the size Ψ sees, not the full decode; an ab
   await page.close();
 });
 
-test("the package's worker tracker: a soak of bitmaps keeps memory flat; a closed tracker closes the bitmap it made", { timeout: 180_000 }, async () => {
+test("the package's worker tracker: a soak of bitmaps keeps memory flat; a closed tracker leaves no bitmap", { timeout: 180_000 }, async () => {
   const ROUNDS = Number(process.env.FHF_BROWSER_SOAK_ROUNDS ?? 40);
   const WARMUP = Math.floor(ROUNDS / 4);
   const base = `http://127.0.0.1:${rootServer.address().port}`;
@@ -227,7 +227,7 @@ test("the package's worker tracker: a soak of bitmaps keeps memory flat; a close
   assert.ok(end - warm <= 1 << 20, `the worker's wasm memory grew ${end - warm} bytes after warm-up`);
   assert.deepEqual([...new Set(liveCounts)], [0], 'no bitmap is left holding pixels after a round');
 
-  // a frame for a closed tracker: rejected, and the bitmap made for it closed (before, it kept its pixels)
+  // a frame for a closed tracker: rejected before any bitmap is made for it (once, one was made and kept its pixels)
   const closed = await page.evaluate(async () => {
     const { img, tracker } = window.__soak;
     tracker.close();
@@ -241,8 +241,8 @@ test("the package's worker tracker: a soak of bitmaps keeps memory flat; a close
     return { error, made: window.__bitmaps.length - made, live: window.__liveBitmaps() };
   });
   assert.equal(closed.error, 'tracker: used after close()');
-  assert.equal(closed.made, 1, 'process() made a bitmap of the image');
-  assert.deepEqual(closed.live, [], 'and closed it');
+  assert.equal(closed.made, 0, 'refused before a bitmap of the image was made (package/pool.js checks first)');
+  assert.deepEqual(closed.live, [], 'no bitmap left holding pixels');
   assert.deepEqual(problems, []);
   await page.close();
 });
