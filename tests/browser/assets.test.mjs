@@ -42,6 +42,15 @@ async function visit(page) {
   return { ...r, requests };
 }
 
+/** A fresh page on tests/browser/pages/assets.html (the package under its import map), watched for errors. */
+async function assetsPage() {
+  const page = await browser.newPage();
+  const problems = [];
+  watchPage(page, problems);
+  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  return { page, problems };
+}
+
 test('assetsBase: every file from there; cache: the models from the Cache API on the next visit', { timeout: 180_000 }, async () => {
   const context = await browser.newContext();
   const page = await context.newPage();
@@ -71,10 +80,7 @@ test('assetsBase: every file from there; cache: the models from the Cache API on
 });
 
 test('tracker.process(frame, { latest: true }): the newest frame wins, the ones it replaced resolve to null', { timeout: 120_000 }, async () => {
-  const page = await browser.newPage();
-  const problems = [];
-  watchPage(page, problems);
-  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  const { page, problems } = await assetsPage();
   const r = await page.evaluate(async () => {
     const { init, createTracker } = await import('fourier-hand-flow');
     await init();
@@ -116,10 +122,7 @@ test('tracker.process(frame, { latest: true }): the newest frame wins, the ones 
 });
 
 test('createTracker({ workers: 2 }): two module workers, answers in the order given, the hand handed from one worker to the other', { timeout: 120_000 }, async () => {
-  const page = await browser.newPage();
-  const problems = [];
-  watchPage(page, problems);
-  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  const { page, problems } = await assetsPage();
   const r = await page.evaluate(async () => {
     const { init, createTracker } = await import('fourier-hand-flow');
     await init();
