@@ -176,15 +176,18 @@ def main():
         side = 192 if name.startswith("palm") else 224
         x = np.full((1, side, side, 3), 0.5, np.float32)
         runners = {}
+        ref_out = None  # float32's first output in tract (paths: f32 first)
         for v, p in paths.items():
             r, err = tract_runnable(p)
             if r is None:
                 rows[v]["tract"] = f"does not load: {err}"
             else:
                 runners[f"tract/{v}"] = (lambda r=r: r.run([x]))
-                if v != "f32":
-                    a = tract_runnable(f32)[0].run([x])[0].to_numpy()
-                    rows[v]["tract_out_dmax_vs_f32"] = float(np.abs(r.run([x])[0].to_numpy() - a).max())
+                out = r.run([x])[0].to_numpy()
+                if v == "f32":
+                    ref_out = out
+                else:
+                    rows[v]["tract_out_dmax_vs_f32"] = float(np.abs(out - ref_out).max())
             s = session(p)
             runners[f"ort/{v}"] = (lambda s=s: s.run(None, {"input_1": x}))
         times = {k: [] for k in runners}

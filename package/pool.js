@@ -63,7 +63,7 @@ export class PoolTracker {
     if (refused) throw refused;
     const [msg, transfer] = await this.#members[0].capture(source, time, predict);
     return new Promise((resolve, reject) => {
-      const job = { msg, transfer, resolve, reject, given: !!msg.predict };
+      const job = { msg, transfer, resolve, reject };
       let k = this.#idle();
       if (k < 0 && latest) {
         this.#drop();
@@ -101,8 +101,9 @@ export class PoolTracker {
 
   #send(k, job) {
     this.#next = (k + 1) % this.#members.length;
+    // the caller's own prediction wins (a job is sent once, so a predict here is the caller's)
     const newest = this.#newest;
-    if (!job.given && newest && newest.joints && newest.time > this.#seen[k]) job.msg.predict = newest.joints;
+    if (!job.msg.predict && newest?.joints && newest.time > this.#seen[k]) job.msg.predict = newest.joints;
     this.#busy[k]++;
     const answer = this.#members[k].send(job.msg, job.transfer);
     // passed on in the order given: after the previous frame's answer (or failure)
@@ -117,14 +118,14 @@ export class PoolTracker {
         this.#seen[k] = Math.max(this.#seen[k], r.time);
         if (!this.#newest || r.time > this.#newest.time) this.#newest = { time: r.time, joints: r.hands.length ? jointsOf(r.hands) : null };
       }
-      const w = this.#waiting;
-      if (w && this.#busy[k] === 0) {
-        this.#waiting = null;
+      if (this.#waiting && this.#busy[k] === 0) {
         const refused = this.#refusal();
-        if (refused) {
-          w.msg.bitmap?.close();
-          w.reject(refused);
-        } else this.#send(k, w);
+        if (refused) this.#rejectWaiting(refused);
+        else {
+          const w = this.#waiting;
+          this.#waiting = null;
+          this.#send(k, w);
+        }
       }
     };
     answer.then(settle, () => settle(null));
@@ -141,6 +142,15 @@ export class PoolTracker {
     w.resolve(null);
   }
 
+  /** The waiting frame is refused: its bitmap closed, its call rejected with `error`. */
+  #rejectWaiting(error) {
+    const w = this.#waiting;
+    if (!w) return;
+    this.#waiting = null;
+    w.msg.bitmap?.close();
+    w.reject(error);
+  }
+
   /** Forget tracked hands in every member (after a seek or a cut). */
   async reset() {
     this.#newest = null;
@@ -150,12 +160,7 @@ export class PoolTracker {
 
   close() {
     this.#closed = true;
-    const w = this.#waiting;
-    this.#waiting = null;
-    if (w) {
-      w.msg.bitmap?.close();
-      w.reject(new Error('tracker: closed'));
-    }
+    this.#rejectWaiting(new Error('tracker: closed'));
     for (const m of this.#members) m.close();
   }
 

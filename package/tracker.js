@@ -283,9 +283,6 @@ export async function createTracker(options = {}) {
   const palmSrc = options.models?.palm ?? modelUrl(`palm_detection_${opts.model}`);
   const landmarkSrc = options.models?.landmark ?? modelUrl(`hand_landmark_${opts.model}`);
   const n = opts.workers;
-  // n inline trackers take turns (one is the tracker itself: processSync); workers always go in a
-  // pool, which keeps `latest`'s waiting frame and the answers' order, for one worker as for n
-  const pooled = (members) => (n > 1 || members[0] instanceof WorkerTracker ? new PoolTracker(members) : members[0]);
   if (!useWorker) {
     const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
     const members = [];
@@ -295,7 +292,8 @@ export async function createTracker(options = {}) {
       for (const m of members) m.close();
       throw e;
     }
-    return pooled(members);
+    // n inline trackers take turns in a pool; one is the tracker itself (it has processSync)
+    return n > 1 ? new PoolTracker(members) : members[0];
   }
   // URLs go to the worker (it fetches the models itself) unless progress is wanted; bytes and
   // Responses are read here. What was downloaded here is transferred (the caller's bytes are copied).
@@ -319,7 +317,8 @@ export async function createTracker(options = {}) {
     for (const r of results) if (r.status === 'fulfilled') r.value.close();
     throw failed.reason;
   }
-  return pooled(results.map((r) => r.value));
+  // workers always go in a pool: it keeps `latest`'s waiting frame and the answers' order, for one worker as for n
+  return new PoolTracker(results.map((r) => r.value));
 }
 
 /** One module worker with its tracker, initialised with `base` ({type: 'init', palm, landmark, options}). */
