@@ -22,7 +22,8 @@ DATA = {
     "joint_flow": "fhf dataset --wide (dataset::Scenario::wide: 15-60 fps, 0.5-2x motion, hand scale 0.75-1.25, 0.2-1.5 m, "
                   "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2, noise level x0.1-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
                   "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
-    "shape_flow": "fhf shape-dataset with the frozen joint flow network: data/shape_train = 2000 sequences, seeds 500000..501999; "
+    "shape_flow": "fhf shape-dataset --wide (the joint flow's wide distribution) with the frozen joint flow network "
+                  "(models/joint_flow/joint_flow.onnx, its entry here): data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
 }
 

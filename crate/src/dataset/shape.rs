@@ -11,8 +11,8 @@
 //! data set every vertex is seen, at a seventh of the bytes.
 
 use super::mesh_metrics::{chamfer_l1, correspondence_error, surface_samples, volume_iou, Sealer, SURFACE_SAMPLES, VOXEL};
-use super::noise::NoiseModel;
-use super::{make_sequence, observe, raw_predictions, F32Files, Sequence};
+use super::noise::{NoiseModel, NoiseVariant};
+use super::{make_sequence_in, observe_variant, raw_predictions, F32Files, Scenario, Scene, Sequence};
 use crate::flow::{FitOptions, HandFlow};
 use crate::joint_flow::WindowRefiner;
 use crate::joints_json::JointSequence;
@@ -165,7 +165,7 @@ impl MeshErrors {
 
 /// Method names of [`evaluate_meshes`]' results, in order.
 pub const MESH_METHODS: [&str; 5] = [
-    "per-frame skinned template (raw Ψ joints)",
+    "per-frame skinned template (Ψ noise model joints, simulated)",
     "LPF pose flow",
     "learned pose flow (w/o shape flow)",
     "full (learned pose + shape flow)",
@@ -214,11 +214,28 @@ pub fn evaluate_meshes(
     shaper: &dyn WindowShaper,
     without_pose: Option<&dyn WindowShaper>,
 ) -> crate::Result<[MeshErrors; 5]> {
+    let scenario = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout };
+    evaluate_meshes_in(seeds, frames, every, noise, &scenario, refiner, shaper, without_pose)
+}
+
+/// [`evaluate_meshes`] under a [`Scenario`] (the out-of-distribution suite's mesh rows): the
+/// sequences drawn from its scene, the observations from its noise variant.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_meshes_in(
+    seeds: impl Iterator<Item = u64>,
+    frames: usize,
+    every: usize,
+    noise: &NoiseModel,
+    scenario: &Scenario,
+    refiner: &dyn WindowRefiner,
+    shaper: &dyn WindowShaper,
+    without_pose: Option<&dyn WindowShaper>,
+) -> crate::Result<[MeshErrors; 5]> {
     let opts = FitOptions::default();
     let mut out: [MeshErrors; 5] = Default::default();
     for seed in seeds {
-        let seq = make_sequence(seed, frames, 30.0, 0.3);
-        let obs: JointSequence = observe(&seq, noise, seed, extra_dropout);
+        let seq = make_sequence_in(seed, frames, &scenario.scene, 0.3);
+        let obs: JointSequence = observe_variant(&seq, noise, &scenario.variant, seed, scenario.extra_dropout);
         let lpf = HandFlow::fit_lpf(&obs, &opts).ok();
         let full = HandFlow::fit_full(&obs, &opts, Some(refiner), Some(shaper)).ok();
         let ablation = without_pose.and_then(|s| HandFlow::fit_full(&obs, &opts, Some(refiner), Some(s)).ok());
@@ -271,7 +288,7 @@ pub fn evaluate_meshes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::TEST_SEED_BASE;
+    use crate::dataset::{make_sequence, observe, TEST_SEED_BASE};
     use crate::fourier::{Basis, FourierFlow};
 
     struct Keep;

@@ -266,6 +266,9 @@ pub enum Cmd {
         /// Mesh metrics on every k-th frame.
         #[arg(long, default_value_t = 6)]
         mesh_every: usize,
+        /// Sequences per row of `--ood`'s mesh table (default: `--sequences`).
+        #[arg(long)]
+        mesh_sequences: Option<u64>,
         /// The w/o-pose-flow ablation network (`train.py --no-pose-flow`), if trained.
         #[arg(long)]
         shape_flow_without_pose: Option<PathBuf>,
@@ -280,7 +283,8 @@ pub enum Cmd {
         #[arg(long)]
         ablations: bool,
         /// Only the out-of-distribution suite: each row moves one range out of the training
-        /// distribution (noise family, frame rate, depth, hand size, motion speed).
+        /// distribution (noise family, frame rate, depth, hand size, motion speed); with a shape
+        /// flow network (not `none`) also its mesh rows.
         #[arg(long)]
         ood: bool,
     },

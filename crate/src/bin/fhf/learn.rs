@@ -240,6 +240,59 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRe
     Ok(s)
 }
 
+/// The out-of-distribution row left out of the mesh table: at 1.6–2.5 m the joints are ~25 cm off,
+/// the skinned meshes span most of a metre, and the 2 mm voxel grid of the IoU over them took over
+/// 8 minutes for one row of 20 sequences (the other rows: about a minute each).
+pub const OOD_MESH_SKIPPED: &str = "very far: 1.6–2.5 m (beyond the trained 1.5)";
+
+/// The mesh rows of `fhf eval --ood` (with a shape flow network): the scenarios of
+/// [`ood_scenarios`] but [`OOD_MESH_SKIPPED`], the methods of `MESH_METHODS` on the same frames
+/// (every `every`-th), the ratios to the LPF pose flow. Identities outside the training ranges are
+/// the hand-size rows. Each row is also written to stderr as it is done.
+pub fn ood_mesh_table(
+    noise: &NoiseModel,
+    net: &dyn WindowRefiner,
+    shaper: &dyn fourier_hand_flow::shape_flow::WindowShaper,
+    sequences: u64,
+    frames: usize,
+    every: usize,
+) -> AnyResult<String> {
+    use fourier_hand_flow::dataset::shape::{evaluate_meshes_in, MESH_METHODS};
+    let mut s = String::new();
+    writeln!(s, "| scenario | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr / LPF | CD / LPF | frames |")?;
+    writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|")?;
+    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED) {
+        let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
+        // the same seconds between mesh frames at every frame rate
+        let k = ((every as f64) * sc.scene.fps / 30.0).round().max(1.0) as usize;
+        let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None)?;
+        let lpf = &errs[1];
+        for (method, e) in MESH_METHODS.iter().zip(&errs).take(4) {
+            let line = format!(
+                "| {name} | {method} | {:.2} | {:.2} | {:.1} | {:.2}× | {:.2}× | {} |",
+                e.corr_mm(),
+                e.chamfer_mm(),
+                e.iou_percent(),
+                e.corr_mm() / lpf.corr_mm(),
+                e.chamfer_mm() / lpf.chamfer_mm(),
+                e.frames()
+            );
+            eprintln!("[ood mesh] {line}");
+            writeln!(s, "{line}")?;
+        }
+        eprintln!(
+            "[ood mesh] {name}: L1-Corr LPF {:.2}, learned pose {:.2}, full {:.2} mm; CD {:.2} / {:.2} / {:.2} mm",
+            lpf.corr_mm(),
+            errs[2].corr_mm(),
+            errs[3].corr_mm(),
+            lpf.chamfer_mm(),
+            errs[2].chamfer_mm(),
+            errs[3].chamfer_mm()
+        );
+    }
+    Ok(s)
+}
+
 /// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
 pub fn real_pixels(
     photos: &[std::path::PathBuf],

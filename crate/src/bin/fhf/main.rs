@@ -215,12 +215,16 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "tract")]
-        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, shape_flow_without_pose, sequences, frames, dropout, ablations, ood } => {
+        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, mesh_sequences, shape_flow_without_pose, sequences, frames, dropout, ablations, ood } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
                 let own = learn::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
                 print!("{}", learn::ood_table(&noise, &net, &own, sequences, frames)?);
+                if shape_flow.as_os_str() != "none" {
+                    let shaper = learn::shape_flow_net(&shape_flow)?;
+                    print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every)?);
+                }
                 return Ok(());
             }
             let rates: Vec<f32> = dropout.split(',').map(|r| r.trim().parse()).collect::<Result<_, _>>()?;
