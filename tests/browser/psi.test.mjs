@@ -270,7 +270,10 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   // the display clock's time in a gap of the new window's flow): a new stream starts from the window so
   // far (one refit, pushAll) and the hand goes on being drawn by that method; raw holds each frame (no lead)
   for (const method of ['raw', 'learned', 'lpf']) {
-    const before = await page.evaluate(() => ({ frames: window.__fhf.live.buffer.length, draws: window.__fhf.live.draws }));
+    const before = await page.evaluate(() => {
+      const b = window.__fhf.live.buffer;
+      return { frames: b.length, draws: window.__fhf.live.draws, newest: b.length ? b[b.length - 1].time : -Infinity };
+    });
     await page.selectOption('#method', method);
     await page.waitForFunction(
       ([m, d]) => {
@@ -280,10 +283,23 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       [method, before.draws],
       { timeout: 90_000, polling: 100 },
     );
-    const after = await page.evaluate(() => ({ frames: window.__fhf.live.buffer.length, shownT: window.__fhf.live.shownT, t: window.__fhf.live.t, end: window.__fhf.flow.endTime, notice: document.getElementById('notice-text')?.textContent ?? '' }));
-    console.log(`# live method ${method}: ${before.frames} frames before the switch, ${after.frames} after; drawn ${(1000 * (after.shownT - after.t)).toFixed(0)} ms from the newest frame`);
-    // the window slides while the switch loads (a frame or two leave it); a stream started empty would have 1–3
-    assert.ok(after.frames >= Math.max(2, before.frames - 3), `${method}: the new stream kept the window (${after.frames} frames, ${before.frames} before)`);
+    const after = await page.evaluate(
+      (newest) => ({
+        frames: window.__fhf.live.buffer.length,
+        kept: window.__fhf.live.buffer.filter((f) => f.time <= newest).length,
+        shownT: window.__fhf.live.shownT,
+        t: window.__fhf.live.t,
+        end: window.__fhf.flow.endTime,
+        notice: document.getElementById('notice-text')?.textContent ?? '',
+      }),
+      before.newest,
+    );
+    console.log(`# live method ${method}: ${before.frames} frames before the switch, ${after.frames} after, ${after.kept} of them from before it; drawn ${(1000 * (after.shownT - after.t)).toFixed(0)} ms from the newest frame`);
+    // the new stream starts from the window so far: frames captured before the switch are in it. How
+    // many depends on how long the switch took on this machine (the oldest slide out of the ~2 s
+    // window meanwhile, the count is not compared); a stream started empty would hold none of them,
+    // or only a result that was in flight in one of the Ψ workers
+    assert.ok(after.kept >= 3, `${method}: the new stream kept the window (${after.kept} of its ${after.frames} frames from before the switch, ${before.frames} before)`);
     if (method === 'raw') assert.ok(after.shownT <= after.end + 1e-9, `raw is drawn at most at its newest frame (${after.shownT} vs ${after.end})`);
     assert.doesNotMatch(after.notice, /Method/, 'no method error');
   }
