@@ -1,7 +1,7 @@
-//! The shipped joint flow network against LPF on a small fixed out-of-distribution set (the rows
-//! of `fhf eval --ood` it must not lose: the held-out AR(1) noise family and noise level, a far and
-//! a very near depth range and the narrow distribution), 8 sequences each from the held-out test
-//! seeds. It guards against a network that learned a prior the data do not support: the one
+//! The shipped joint flow network against LPF on a small fixed out-of-distribution set (rows of
+//! `fhf eval --ood` it must not lose: the held-out AR(1) noise family and noise level ×3, a far
+//! and a very near depth range, 10 fps and the narrow distribution; nearly clean joints, where it
+//! must stay level), 8 sequences each from the held-out test seeds. It guards against a network that learned a prior the data do not support: the one
 //! trained on the a₀-penalised fit pulled every hand towards ~0.45 m and was 1.11× LPF
 //! root-relative and 1.72× absolute on the first row.
 //!
@@ -21,34 +21,47 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The shipped noise model and joint flow network (T = 17, N = 6), as `fhf eval` loads them.
+fn shipped_noise_and_joint_flow() -> (NoiseModel, JointFlowNet) {
+    let noise = serde_json::from_str(&std::fs::read_to_string(root().join("models/joint_flow/noise_model.json")).unwrap()).unwrap();
+    let net = JointFlowNet::from_bytes(&std::fs::read(root().join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
+    (noise, net)
+}
+
 #[test]
 fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
-    let noise: NoiseModel = serde_json::from_str(&std::fs::read_to_string(root().join("models/joint_flow/noise_model.json")).unwrap()).unwrap();
-    let net = JointFlowNet::from_bytes(&std::fs::read(root().join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
+    let (noise, net) = shipped_noise_and_joint_flow();
     let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+    // (row, the most the network may be of LPF root-relative)
     let rows = [
-        ("narrow", base),
-        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
-        ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }),
-        // below the trained depths, where Ψ's errors are small (the previous network lost here, 1.07×)
-        ("very near 0.1–0.18 m", Scenario { scene: Scene { depth: (0.1, 0.18), ..base.scene }, ..base }),
-        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }),
+        ("narrow", base, 1.0),
+        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 1.0),
+        ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }, 1.0),
+        // below the trained depths, where Ψ's errors are small (the second network lost here, 1.07×)
+        ("very near 0.1–0.18 m", Scenario { scene: Scene { depth: (0.1, 0.18), ..base.scene }, ..base }, 1.0),
+        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 1.0),
+        // 10 fps, below the trained rates: the third network lost it (1.05×)
+        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 1.0),
+        // nearly clean joints, where LPF is nearly exact: the shipped network is level with LPF here
+        // (0.99× on the 60 sequences of `fhf eval --ood`, 1.004× on these 8), not below it; the bound
+        // catches an error floor coming back (the third network 1.20×, one trained without window
+        // weights 1.73×)
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.03),
     ];
-    for (name, sc) in rows {
+    for (name, sc, most) in rows {
         let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
         let [_, lpf, lrn] = evaluate_in(seeds, 150, &noise, &sc, &FitOptions::default(), Some(&net)).unwrap();
         let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
         eprintln!("{name}: learned / LPF root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm());
-        assert!(rel <= 1.0, "{name}: the shipped joint flow is {rel:.3}× LPF root-relative");
-        // the global translation is the WLS fit's (joint_flow::Translation::Fit): never worse than LPF
+        assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× LPF root-relative (at most {most}×)");
+        // the global translation is the WLS fit's (joint_flow::keep_fit_translation): never worse than LPF
         assert!(abs <= 1.0, "{name}: the shipped joint flow is {abs:.3}× LPF absolute");
     }
 }
 
 #[test]
 fn shipped_shape_flow_beats_the_lpf_pose_flow_on_meshes() {
-    let noise: NoiseModel = serde_json::from_str(&std::fs::read_to_string(root().join("models/joint_flow/noise_model.json")).unwrap()).unwrap();
-    let net = JointFlowNet::from_bytes(&std::fs::read(root().join("models/joint_flow/joint_flow.onnx")).unwrap(), 17, 6).unwrap();
+    let (noise, net) = shipped_noise_and_joint_flow();
     let shaper = ShapeFlowNet::from_bytes(&std::fs::read(root().join("models/shape_flow/shape_flow.onnx")).unwrap(), 17, 6).unwrap();
     let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
     let rows = [

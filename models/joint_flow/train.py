@@ -5,6 +5,15 @@
 
 Loss (mm): mean L2 distance of the predicted joints at the 17 frame times to the ground truth, relative
 to joint 9 (the paper's loss), plus the absolute mean L2 distance (weights --w-rel, --w-abs; 1:1).
+The absolute term scores what inference keeps (--translation fit, the default): the joints' centroid
+trajectory is the WLS fit's (`joint_flow::Translation::Fit` in the crate), so the network's own change to
+it is taken out before the loss and never trained or selected on. `--translation own` scores the
+network's own translation (the networks trained before 2026-12-17).
+--window-weight inverse (the default) weights each window by 1 / (its WLS fit's root-relative error + 1 mm),
+normalised over the batch, so the loss measures each window's error relative to LPF's on it, as the
+out-of-distribution targets do: with plain means (--window-weight uniform, the networks before 2026-12-17)
+the noisy windows' tens of mm outweighed the clean ones, and the network added ~1.4 mm to nearly clean
+joints (1.73x LPF at noise x0.05). Validation and the epoch choice use the same weights.
 Adam, learning rate cosine from --lr to --lr-min over the run (the run's progress is the larger of the
 epoch fraction and the time-budget fraction), early stopping on the validation loss; the best
 validation weights are exported.
@@ -69,6 +78,24 @@ def errors_mm(pred: torch.Tensor, truth: torch.Tensor):
     return 1000.0 * rel.norm(dim=-1), 1000.0 * (pred - truth).norm(dim=-1)
 
 
+def with_fit_translation(pred: torch.Tensor, fit: torch.Tensor) -> torch.Tensor:
+    """`pred` [B, T, J, 3] with its joints' centroid per frame replaced by `fit`'s: the positions of the
+    crate's `Translation::Fit` (it removes the centroid change per coefficient; the series are linear)."""
+    return pred - pred.mean(dim=2, keepdim=True) + fit.mean(dim=2, keepdim=True)
+
+
+def window_loss(rel: torch.Tensor, ab: torch.Tensor, init_rel: torch.Tensor, w_rel: float, w_abs: float,
+                weighting: str) -> tuple[torch.Tensor, torch.Tensor]:
+    """The loss of a batch from per-joint errors [B, T, J] (mm) and the WLS fit's root-relative errors
+    `init_rel` [B, T, J]: returns (sum of window weights x window losses, sum of weights)."""
+    per_window = w_rel * rel.mean(dim=(1, 2)) + w_abs * ab.mean(dim=(1, 2))
+    if weighting == "uniform":
+        wgt = torch.ones_like(per_window)
+    else:
+        wgt = 1.0 / (init_rel.mean(dim=(1, 2)).detach() + 1.0)
+    return (wgt * per_window).sum(), wgt.sum()
+
+
 def rotate_z(d: dict, ang: torch.Tensor, per_coord: int) -> dict:
     """Rotates a batch about the camera axis (exact for the WLS init too: the fit is linear and isotropic)."""
     c, s = torch.cos(ang), torch.sin(ang)
@@ -85,25 +112,36 @@ def rotate_z(d: dict, ang: torch.Tensor, per_coord: int) -> dict:
 
 
 @torch.no_grad()
-def evaluate(model: JointFlowNet, d: dict, batch: int = 1024) -> dict:
+def evaluate(model: JointFlowNet, d: dict, translation: str, a=None, batch: int = 1024) -> dict:
+    """Mean errors (mm) of the network and of its input fit; `net_abs` with `translation` (fit or own),
+    `net_abs_own` always with the network's own; with `a` (the arguments) also the weighted loss."""
     model.eval()
-    sums = {k: 0.0 for k in ("net_rel", "net_abs", "init_rel", "init_abs", "net_rel_missing",
+    sums = {k: 0.0 for k in ("net_rel", "net_abs", "net_abs_own", "init_rel", "init_abs", "net_rel_missing",
                              "net_abs_missing", "init_rel_missing", "init_abs_missing")}
     n_all = 0
     n_missing = 0
+    loss_num, loss_den = 0.0, 0.0
     for s in range(0, count(d), batch):
         j, w, i, g = (d[k][s:s + batch] for k in ("joints", "weights", "init", "truth"))
         missing = (w <= 0).unsqueeze(-1).expand(-1, -1, NUM_JOINTS)  # [B, T, J]
-        for tag, coeffs in (("net", model(j, w, i)), ("init", i)):
-            rel, ab = errors_mm(model.positions(coeffs), g)
+        net, fit = model.positions(model(j, w, i)), model.positions(i)
+        sums["net_abs_own"] += errors_mm(net, g)[1].sum().item()
+        init_rel = errors_mm(fit, g)[0]
+        for tag, pos in (("net", with_fit_translation(net, fit) if translation == "fit" else net), ("init", fit)):
+            rel, ab = errors_mm(pos, g)
+            if tag == "net" and a is not None:
+                num, den = window_loss(rel, ab, init_rel, a.w_rel, a.w_abs, a.window_weight)
+                loss_num += num.item()
+                loss_den += den.item()
             sums[f"{tag}_rel"] += rel.sum().item()
             sums[f"{tag}_abs"] += ab.sum().item()
             sums[f"{tag}_rel_missing"] += rel[missing].sum().item()
             sums[f"{tag}_abs_missing"] += ab[missing].sum().item()
         n_all += rel.numel()
         n_missing += int(missing.sum())
-    out = {k: v / max(n_all if "missing" not in k else n_missing, 1) for k, v in sums.items()}
+    out = {k: v / max(n_missing if "missing" in k else n_all, 1) for k, v in sums.items()}
     out["missing_frame_fraction"] = n_missing / max(n_all, 1)
+    out["loss"] = loss_num / max(loss_den, 1e-12)
     return out
 
 
@@ -192,6 +230,12 @@ def main(argv=None) -> int:
     ap.add_argument("--weight-decay", type=float, default=0.0)
     ap.add_argument("--w-rel", type=float, default=1.0, help="weight of the root-relative loss")
     ap.add_argument("--w-abs", type=float, default=1.0, help="weight of the absolute loss")
+    ap.add_argument("--translation", choices=("fit", "own"), default="fit",
+                    help="the translation the absolute loss and the epoch choice score: the WLS fit's (what "
+                         "inference keeps) or the network's own")
+    ap.add_argument("--window-weight", choices=("inverse", "uniform"), default="inverse",
+                    help="inverse: each window weighted by 1 / (its WLS fit's root-relative error + 1 mm); "
+                         "uniform: plain mean")
     ap.add_argument("--aug-rot-deg", type=float, default=0.0,
                     help="random rotation about the camera axis, uniform in ±this (0 = off)")
     ap.add_argument("--patience", type=int, default=12, help="epochs without validation improvement")
@@ -241,7 +285,7 @@ def main(argv=None) -> int:
     total_steps = max(1, a.epochs * steps_per_epoch)
     budget_s = a.max_minutes * 60.0
 
-    base = evaluate(model, val)
+    base = evaluate(model, val, a.translation)
     print(f"[joint_flow] init-only val MPJPE: rel {base['init_rel']:.2f} mm, abs {base['init_abs']:.2f} mm", flush=True)
     history = []
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
@@ -266,8 +310,12 @@ def main(argv=None) -> int:
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=a.amp == "bf16"):
                 coeffs = model(b["joints"], b["weights"], b["init"])
             pred = model.positions(coeffs.float())
+            if a.translation == "fit":
+                pred = with_fit_translation(pred, model.positions(b["init"]))
             rel, ab = errors_mm(pred, b["truth"])
-            loss = a.w_rel * rel.mean() + a.w_abs * ab.mean()
+            init_rel = errors_mm(model.positions(b["init"]), b["truth"])[0]
+            num, den = window_loss(rel, ab, init_rel, a.w_rel, a.w_abs, a.window_weight)
+            loss = num / den
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -281,11 +329,11 @@ def main(argv=None) -> int:
                 break
             if time.time() - t_train >= budget_s:
                 break
-        ev = evaluate(model, val)
-        val_loss = a.w_rel * ev["net_rel"] + a.w_abs * ev["net_abs"]
+        ev = evaluate(model, val, a.translation, a)
+        val_loss = ev["loss"]
         rec = {"epoch": epoch + 1, "lr": lr, "train_loss": tot["loss"] / seen, "train_rel_mm": tot["rel"] / seen,
                "train_abs_mm": tot["abs"] / seen, "val_loss": val_loss, "val_rel_mm": ev["net_rel"],
-               "val_abs_mm": ev["net_abs"], "elapsed_s": time.time() - t_start}
+               "val_abs_mm": ev["net_abs"], "val_abs_own_mm": ev["net_abs_own"], "elapsed_s": time.time() - t_start}
         history.append(rec)
         improved = val_loss < best["val_loss"] - 1e-4
         if improved:
@@ -307,7 +355,7 @@ def main(argv=None) -> int:
     train_s = time.time() - t_train
     if best["state"] is not None:
         model.load_state_dict(best["state"])
-    final = evaluate(model, val)
+    final = evaluate(model, val, a.translation)
 
     os.makedirs(a.out, exist_ok=True)
     onnx_info = export_onnx(model, os.path.join(a.out, ONNX_NAME), val)
@@ -333,6 +381,7 @@ def main(argv=None) -> int:
         "val_mpjpe_mm": {
             "init_root_relative": final["init_rel"], "init_absolute": final["init_abs"],
             "net_root_relative": final["net_rel"], "net_absolute": final["net_abs"],
+            "net_absolute_own_translation": final["net_abs_own"], "translation": a.translation,
             "missing_frames": {"init_root_relative": final["init_rel_missing"], "init_absolute": final["init_abs_missing"],
                                "net_root_relative": final["net_rel_missing"], "net_absolute": final["net_abs_missing"],
                                "fraction_of_frames": final["missing_frame_fraction"]},

@@ -1,17 +1,18 @@
 //! The joint flow: what refines a window's LPF Fourier coefficients of the 21 joints. Always
 //! compiled: the interface the fit calls ([`WindowRefiner`]), a window's inputs ([`WindowData`],
-//! [`window_data`]: the T samples, their weights and the LPF fit they refine) and whose global
-//! translation a refined window keeps ([`Translation`]). The network itself, `JointFlowNet`
-//! (`network.rs`), runs in tract and is compiled with feature `tract` only.
+//! [`window_data`]: the T samples, their weights and the LPF fit they refine) and the global
+//! translation a refined window keeps ([`keep_fit_translation`]). The network itself,
+//! `JointFlowNet` (`network.rs`), runs in tract and is compiled with feature `tract` only.
 //!
-//! By default the network refines the hand's articulation only: its change to the 21 joints'
-//! centroid trajectory is taken back out, so the global translation (depth included) is the
-//! translation-equivariant WLS fit's ([`Translation::Fit`]). Measured on the out-of-distribution
-//! suite and the real-pixel clips (README, "Learned joint flow"), the network's own translation
-//! carries a depth prior from its training depths that moves hands it was not trained on;
-//! [`Translation::Network`] keeps it (for the comparison rows of `fhf eval --ood`). Keeping only the
-//! fit's mean position and the network's centroid motion was measured too and lost (real pixels
-//! 9.88 px against 7.88 px for the fit's whole centroid trajectory, 10.31 px for the network's).
+//! The network refines the hand's articulation only: its change to the 21 joints' centroid
+//! trajectory is taken back out, so the global translation (depth included) is the
+//! translation-equivariant WLS fit's. The networks trained before 2026-12-17 kept their own
+//! translation as an option; measured on the out-of-distribution suite and the real-pixel clips
+//! (README, "Learned joint flow") it carried a depth prior from the training depths that moved
+//! hands it was not trained on, and keeping only the fit's mean position with the network's
+//! centroid motion lost too (real pixels 9.88 px against 7.88 px for the fit's whole centroid
+//! trajectory, 10.31 px for the network's). `models/joint_flow/train.py` now scores the fit's
+//! translation in training as here (`--translation fit`), so the network's own is not trained.
 
 #[cfg(feature = "tract")]
 mod network;
@@ -80,26 +81,12 @@ pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, bas
     Ok(WindowData { start, span, samples: s17, weights: w17, init, score })
 }
 
-/// Whose global translation a refined window keeps.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Translation {
-    /// The WLS fit's: the network's change to the joints' centroid (every coefficient, so the
-    /// centroid's whole trajectory) is removed; root-relative poses are the network's.
-    #[default]
-    Fit,
-    /// The network's own output, as trained.
-    Network,
-}
-
-impl Translation {
-    /// Applies this choice to a network's output `coeffs` (the coefficients of `init`'s points,
-    /// point-major, in `init`'s basis), `init` being the LPF fit the network refined.
-    pub fn apply(self, coeffs: &mut [f32], init: &FourierFlow) {
-        match self {
-            Translation::Fit => keep_centroid(coeffs, init.coeffs(), init.basis().per_point()),
-            Translation::Network => {}
-        }
-    }
+/// Gives a network's output `coeffs` (the coefficients of `init`'s points, point-major, in
+/// `init`'s basis) the global translation of `init`, the LPF fit the network refined: the
+/// network's change to the joints' centroid (every coefficient, so the centroid's whole
+/// trajectory) is removed; root-relative poses stay the network's.
+pub fn keep_fit_translation(coeffs: &mut [f32], init: &FourierFlow) {
+    keep_centroid(coeffs, init.coeffs(), init.basis().per_point());
 }
 
 /// Removes from `out` its change to the points' centroid against `init`, per coefficient (both

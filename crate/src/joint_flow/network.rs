@@ -2,11 +2,11 @@
 //! from its 17 samples (graph convolution over the skeleton, temporal convolution, MLP), as the
 //! paper's joint flow network does, behind [`WindowRefiner`]. Trained by
 //! `models/joint_flow/train.py`; ONNX inputs `joints` [1, 17, 21, 3], `weights` [1, 17], `init`
-//! [1, 21, 39]; output `coeffs` [1, 21, 39], whose global translation is then the one
-//! [`Translation`] picks. This, `shape_flow::network` and `psi::models` are the only modules that
+//! [1, 21, 39]; output `coeffs` [1, 21, 39], whose global translation is then the
+//! fit's ([`keep_fit_translation`]). This, `shape_flow::network` and `psi::models` are the only modules that
 //! use tract.
 
-use super::{Translation, WindowRefiner};
+use super::{keep_fit_translation, WindowRefiner};
 use crate::error::{Error, Result};
 use crate::fourier::FourierFlow;
 use crate::skeleton::NUM_JOINTS;
@@ -19,12 +19,11 @@ pub struct JointFlowNet {
     plan: Arc<TypedRunnableModel>,
     window: usize,
     per_point: usize,
-    translation: Translation,
 }
 
 impl std::fmt::Debug for JointFlowNet {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "JointFlowNet(T = {}, {} coefficients per joint, translation {:?})", self.window, self.per_point, self.translation)
+        write!(f, "JointFlowNet(T = {}, {} coefficients per joint)", self.window, self.per_point)
     }
 }
 
@@ -50,14 +49,7 @@ impl JointFlowNet {
             .with_input_fact(2, f32::fact([1, NUM_JOINTS, per_point]).into())
             .map_err(err)?;
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
-        Ok(JointFlowNet { plan, window, per_point, translation: Translation::default() })
-    }
-
-    /// The same network, keeping `translation`'s global translation.
-    #[must_use]
-    pub fn with_translation(mut self, translation: Translation) -> Self {
-        self.translation = translation;
-        self
+        Ok(JointFlowNet { plan, window, per_point })
     }
 }
 
@@ -75,7 +67,7 @@ impl WindowRefiner for JointFlowNet {
         if coeffs.len() != init.coeffs().len() {
             return Err(Error::Fit(format!("joint flow network: {} output coefficients, {} expected", coeffs.len(), init.coeffs().len())));
         }
-        self.translation.apply(&mut coeffs, init);
+        keep_fit_translation(&mut coeffs, init);
         FourierFlow::from_coeffs(init.basis(), coeffs)
     }
 }

@@ -211,30 +211,30 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
     ]
 }
 
-/// `net`: the shipped network (translation from the WLS fit); `own`: the same network keeping its
-/// own translation, for the comparison row.
-pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, own: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
+/// `count` frames at 30 fps as a frame count at `fps`: the same seconds at every frame rate.
+fn at_fps(count: usize, fps: f64) -> usize {
+    ((count as f64) * fps / 30.0).round() as usize
+}
+
+/// `fhf eval --ood`'s joint rows: raw (the noise model), LPF and `net` on each scenario of
+/// [`ood_scenarios`], the ratios to LPF.
+pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
     let mut s = String::new();
     writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
     for (name, sc) in ood_scenarios() {
-        let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
+        let n = at_fps(frames, sc.scene.fps);
         let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
-        let [_, _, lrn_own] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(own))?;
-        for (method, e) in
-            [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("learned, the network's own translation", &lrn_own)]
-        {
+        for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
             let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
             writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
         }
         eprintln!(
-            "[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm (own translation {:.2} / {:.2})",
+            "[ood] {name}: LPF {:.2} / {:.2} mm, learned {:.2} / {:.2} mm",
             lpf.mpjpe_rel_mm(),
             lpf.mpjpe_abs_mm(),
             lrn.mpjpe_rel_mm(),
-            lrn.mpjpe_abs_mm(),
-            lrn_own.mpjpe_rel_mm(),
-            lrn_own.mpjpe_abs_mm()
+            lrn.mpjpe_abs_mm()
         );
     }
     Ok(s)
@@ -262,9 +262,8 @@ pub fn ood_mesh_table(
     writeln!(s, "| scenario | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr / LPF | CD / LPF | frames |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|")?;
     for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED) {
-        let n = ((frames as f64) * sc.scene.fps / 30.0).round() as usize;
-        // the same seconds between mesh frames at every frame rate
-        let k = ((every as f64) * sc.scene.fps / 30.0).round().max(1.0) as usize;
+        let n = at_fps(frames, sc.scene.fps);
+        let k = at_fps(every, sc.scene.fps).max(1); // the same seconds between mesh frames at every rate
         let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None)?;
         let lpf = &errs[1];
         for (method, e) in MESH_METHODS.iter().zip(&errs).take(4) {
@@ -280,15 +279,6 @@ pub fn ood_mesh_table(
             eprintln!("[ood mesh] {line}");
             writeln!(s, "{line}")?;
         }
-        eprintln!(
-            "[ood mesh] {name}: L1-Corr LPF {:.2}, learned pose {:.2}, full {:.2} mm; CD {:.2} / {:.2} / {:.2} mm",
-            lpf.corr_mm(),
-            errs[2].corr_mm(),
-            errs[3].corr_mm(),
-            lpf.chamfer_mm(),
-            errs[2].chamfer_mm(),
-            errs[3].chamfer_mm()
-        );
     }
     Ok(s)
 }
@@ -299,7 +289,6 @@ pub fn real_pixels(
     reference: &mut HandTracker,
     tracker: &mut HandTracker,
     net: &dyn WindowRefiner,
-    own: &dyn WindowRefiner,
     clips: u64,
     frames: usize,
     fps: f64,
@@ -309,8 +298,8 @@ pub fn real_pixels(
     use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
     use fourier_hand_flow::HandFlow;
     let mut made = Vec::new();
-    let mut errs: [Errors2d; 4] = Default::default();
-    let mut depths: Vec<(f32, f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned, learned (own translation)
+    let mut errs: [Errors2d; 3] = Default::default();
+    let mut depths: Vec<(f32, f32, f32)> = Vec::new(); // per clip: median wrist depth of Ψ, LPF, learned
     let median = |mut v: Vec<f32>| {
         v.sort_by(f32::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
@@ -334,20 +323,18 @@ pub fn real_pixels(
             let opts = FitOptions::default();
             let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, &opts)?, clip.side, frames);
             let lrn = flow_predictions(&HandFlow::fit(&seq, &opts, Some(net))?, clip.side, frames);
-            let lrn_own = flow_predictions(&HandFlow::fit(&seq, &opts, Some(own))?, clip.side, frames);
-            for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn, &lrn_own]) {
+            for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
                 e.add(&project(&k, pred), &clip.truth);
             }
             let wrist = |p: &[Option<Joints>]| median(p.iter().flatten().map(|j| j[0].z).collect());
-            depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn), wrist(&lrn_own)));
+            depths.push((wrist(&raw), wrist(&lpf), wrist(&lrn)));
             let d = depths.last().unwrap();
             eprintln!(
-                "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2}, own translation {:.2})",
+                "[real-pixels] {} clip {c}: Ψ found the hand in {detected}/{frames} frames, wrist at {:.2} m (LPF {:.2}, learned {:.2})",
                 path.file_name().unwrap_or_default().to_string_lossy(),
                 d.0,
                 d.1,
-                d.2,
-                d.3
+                d.2
             );
             made.push(clip);
         }
@@ -368,21 +355,11 @@ pub fn real_pixels(
     }
     writeln!(s, "\n| method | 2D error (px) | 2D accel. error (px/frame²) | error / raw | accel. / raw |")?;
     writeln!(s, "|---|---:|---:|---:|---:|")?;
-    for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)", "learned, the network's own translation"]
-        .iter()
-        .zip(&errs)
-    {
+    for (name, e) in ["raw Ψ (tracking, real pixels)", "LPF (N = 6)", "learned (N = 6; full has the same joints)"].iter().zip(&errs) {
         writeln!(s, "| {name} | {:.2} | {:.3} | {:.2}× | {:.2}× |", e.px(), e.accel(), e.px() / errs[0].px(), e.accel() / errs[0].accel())?;
     }
-    let mean = |f: fn(&(f32, f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
-    writeln!(
-        s,
-        "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m, learned with its own translation {:.3} m.",
-        mean(|d| d.0),
-        mean(|d| d.1),
-        mean(|d| d.2),
-        mean(|d| d.3)
-    )?;
+    let mean = |f: fn(&(f32, f32, f32)) -> f32| depths.iter().map(f).sum::<f32>() / depths.len() as f32;
+    writeln!(s, "\nMedian wrist depth per clip, mean over clips: Ψ {:.3} m, LPF {:.3} m, learned {:.3} m.", mean(|d| d.0), mean(|d| d.1), mean(|d| d.2))?;
     Ok(s)
 }
 

@@ -181,8 +181,7 @@ fn run(cli: Cli) -> AnyResult<()> {
                 t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
             }
             let net = learn::joint_flow_net(&joint_flow)?;
-            let own = learn::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
-            print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, &own, clips, frames, fps)?);
+            print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps)?);
         }
         #[cfg(feature = "tract")]
         Cmd::RoiEval { photos, clips, frames, fps, speeds, model, models } => {
@@ -219,8 +218,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
-                let own = learn::joint_flow_net(&joint_flow)?.with_translation(fourier_hand_flow::joint_flow::Translation::Network);
-                print!("{}", learn::ood_table(&noise, &net, &own, sequences, frames)?);
+                print!("{}", learn::ood_table(&noise, &net, sequences, frames)?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
                     print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every)?);
