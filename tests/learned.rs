@@ -1,9 +1,9 @@
 //! The shipped joint flow network against LPF on a small fixed out-of-distribution set (rows of
 //! `fhf eval --ood` it must not lose: the held-out AR(1) noise family and noise level ×3, a far
 //! and a very near depth range, 10 fps and the narrow distribution; nearly clean joints, where it
-//! must stay level), 8 sequences each from the held-out test seeds. It guards against a network that learned a prior the data do not support: the one
-//! trained on the a₀-penalised fit pulled every hand towards ~0.45 m and was 1.11× LPF
-//! root-relative and 1.72× absolute on the first row.
+//! must stay level), 8 sequences each from the held-out test seeds. It guards against a network
+//! that learned a prior the data do not support: the one trained on the a₀-penalised fit pulled
+//! every hand towards ~0.45 m and was 1.11× LPF root-relative and 1.72× absolute on the first row.
 //!
 //! The shipped shape flow network likewise: the full method's meshes against the LPF pose flow's
 //! (L1-Corr and Chamfer-L1) on the narrow distribution and identities outside the trained hand

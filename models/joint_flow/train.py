@@ -6,7 +6,7 @@
 Loss (mm): mean L2 distance of the predicted joints at the 17 frame times to the ground truth, relative
 to joint 9 (the paper's loss), plus the absolute mean L2 distance (weights --w-rel, --w-abs; 1:1).
 The absolute term scores what inference keeps (--translation fit, the default): the joints' centroid
-trajectory is the WLS fit's (`joint_flow::Translation::Fit` in the crate), so the network's own change to
+trajectory is the WLS fit's (`joint_flow::keep_fit_translation` in the crate), so the network's own change to
 it is taken out before the loss and never trained or selected on. `--translation own` scores the
 network's own translation (the networks trained before 2026-12-17).
 --window-weight inverse (the default) weights each window by 1 / (its WLS fit's root-relative error + 1 mm),
@@ -80,7 +80,7 @@ def errors_mm(pred: torch.Tensor, truth: torch.Tensor):
 
 def with_fit_translation(pred: torch.Tensor, fit: torch.Tensor) -> torch.Tensor:
     """`pred` [B, T, J, 3] with its joints' centroid per frame replaced by `fit`'s: the positions of the
-    crate's `Translation::Fit` (it removes the centroid change per coefficient; the series are linear)."""
+    crate's `keep_fit_translation` (it removes the centroid change per coefficient; the series are linear)."""
     return pred - pred.mean(dim=2, keepdim=True) + fit.mean(dim=2, keepdim=True)
 
 
@@ -112,9 +112,10 @@ def rotate_z(d: dict, ang: torch.Tensor, per_coord: int) -> dict:
 
 
 @torch.no_grad()
-def evaluate(model: JointFlowNet, d: dict, translation: str, a=None, batch: int = 1024) -> dict:
-    """Mean errors (mm) of the network and of its input fit; `net_abs` with `translation` (fit or own),
-    `net_abs_own` always with the network's own; with `a` (the arguments) also the weighted loss."""
+def evaluate(model: JointFlowNet, d: dict, a, batch: int = 1024) -> dict:
+    """Mean errors (mm) of the network and of its input fit, and the loss of `a` (the arguments: its
+    weights, window weighting and translation); `net_abs` with `a.translation`, `net_abs_own` always with
+    the network's own."""
     model.eval()
     sums = {k: 0.0 for k in ("net_rel", "net_abs", "net_abs_own", "init_rel", "init_abs", "net_rel_missing",
                              "net_abs_missing", "init_rel_missing", "init_abs_missing")}
@@ -127,9 +128,9 @@ def evaluate(model: JointFlowNet, d: dict, translation: str, a=None, batch: int 
         net, fit = model.positions(model(j, w, i)), model.positions(i)
         sums["net_abs_own"] += errors_mm(net, g)[1].sum().item()
         init_rel = errors_mm(fit, g)[0]
-        for tag, pos in (("net", with_fit_translation(net, fit) if translation == "fit" else net), ("init", fit)):
+        for tag, pos in (("net", with_fit_translation(net, fit) if a.translation == "fit" else net), ("init", fit)):
             rel, ab = errors_mm(pos, g)
-            if tag == "net" and a is not None:
+            if tag == "net":
                 num, den = window_loss(rel, ab, init_rel, a.w_rel, a.w_abs, a.window_weight)
                 loss_num += num.item()
                 loss_den += den.item()
@@ -285,7 +286,7 @@ def main(argv=None) -> int:
     total_steps = max(1, a.epochs * steps_per_epoch)
     budget_s = a.max_minutes * 60.0
 
-    base = evaluate(model, val, a.translation)
+    base = evaluate(model, val, a)
     print(f"[joint_flow] init-only val MPJPE: rel {base['init_rel']:.2f} mm, abs {base['init_abs']:.2f} mm", flush=True)
     history = []
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
@@ -309,11 +310,11 @@ def main(argv=None) -> int:
                 g["lr"] = lr
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=a.amp == "bf16"):
                 coeffs = model(b["joints"], b["weights"], b["init"])
-            pred = model.positions(coeffs.float())
+            pred, fit = model.positions(coeffs.float()), model.positions(b["init"])
             if a.translation == "fit":
-                pred = with_fit_translation(pred, model.positions(b["init"]))
+                pred = with_fit_translation(pred, fit)
             rel, ab = errors_mm(pred, b["truth"])
-            init_rel = errors_mm(model.positions(b["init"]), b["truth"])[0]
+            init_rel = errors_mm(fit, b["truth"])[0]
             num, den = window_loss(rel, ab, init_rel, a.w_rel, a.w_abs, a.window_weight)
             loss = num / den
             opt.zero_grad(set_to_none=True)
@@ -329,7 +330,7 @@ def main(argv=None) -> int:
                 break
             if time.time() - t_train >= budget_s:
                 break
-        ev = evaluate(model, val, a.translation, a)
+        ev = evaluate(model, val, a)
         val_loss = ev["loss"]
         rec = {"epoch": epoch + 1, "lr": lr, "train_loss": tot["loss"] / seen, "train_rel_mm": tot["rel"] / seen,
                "train_abs_mm": tot["abs"] / seen, "val_loss": val_loss, "val_rel_mm": ev["net_rel"],
@@ -355,7 +356,7 @@ def main(argv=None) -> int:
     train_s = time.time() - t_train
     if best["state"] is not None:
         model.load_state_dict(best["state"])
-    final = evaluate(model, val, a.translation)
+    final = evaluate(model, val, a)
 
     os.makedirs(a.out, exist_ok=True)
     onnx_info = export_onnx(model, os.path.join(a.out, ONNX_NAME), val)
