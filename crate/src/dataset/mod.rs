@@ -455,10 +455,44 @@ pub fn evaluate_in(
     Ok(out)
 }
 
+/// The fit's own floor under a [`Scene`]: LPF on the exact, complete joints (no noise, no dropout, score
+/// 1). What is left is the window basis's truncation and the ridge, which no method that outputs the
+/// same N harmonics removes: it bounds how far below LPF a learned refiner can go on nearly clean input.
+pub fn basis_floor_in(seeds: impl Iterator<Item = u64>, frames: usize, scene: &Scene, opts: &FitOptions) -> crate::Result<Errors> {
+    let mut out = Errors::default();
+    for seed in seeds {
+        let seq = make_sequence_in(seed, frames, scene, 0.3);
+        let truth = seq.truth();
+        let mut obs: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
+        for (side, gt) in &truth {
+            for (f, joints) in gt.iter().enumerate() {
+                obs[f].push(HandObservation { handedness: *side, score: 1.0, joints: *joints });
+            }
+        }
+        let flow = HandFlow::fit_lpf(&JointSequence { fps: seq.fps, frames: obs }, opts)?;
+        for (side, gt) in &truth {
+            out.add(&flow_predictions(&flow, *side, frames), gt);
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::skeleton::{bone_child, bone_parent, NUM_BONES};
+
+    #[test]
+    fn basis_floor_is_small_and_grows_with_the_window() {
+        let scene = Scene::training(30.0);
+        let floor = |stride| basis_floor_in(0..2, 120, &scene, &FitOptions { stride, ..FitOptions::default() }).unwrap();
+        let (short, long) = (floor(3), floor(6));
+        assert!(short.coverage() > 0.99, "exact joints cover every frame: {}", short.coverage());
+        // N = 6 over 48 frames follows the synthetic motion to about a millimetre (measured 0.91 mm on 60 sequences)
+        assert!(short.mpjpe_rel_mm() > 0.05 && short.mpjpe_rel_mm() < 2.0, "floor {} mm", short.mpjpe_rel_mm());
+        // the same harmonics over twice the time truncate more of the motion
+        assert!(long.mpjpe_rel_mm() > 1.5 * short.mpjpe_rel_mm(), "stride 6 {} against stride 3 {} mm", long.mpjpe_rel_mm(), short.mpjpe_rel_mm());
+    }
 
     #[test]
     fn sequences_are_deterministic_and_keep_identity_bone_lengths() {

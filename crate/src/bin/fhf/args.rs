@@ -197,6 +197,9 @@ pub enum Cmd {
         models: PathBuf,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
+        /// Window stride of the LPF and learned fits (the fit's default 3; the network was trained at 3).
+        #[arg(long, default_value_t = 3)]
+        stride: usize,
     },
     /// The tracker's next-frame ROI from the last landmarks against the flow's extrapolation, on
     /// real photos moved by fast warps: palm runs, lost tracks and 2D error (issue #14).
@@ -287,6 +290,10 @@ pub enum Cmd {
         /// flow network (not `none`) also its mesh rows.
         #[arg(long)]
         ood: bool,
+        /// `--ood`'s joint rows with this window stride (source frames between the T window
+        /// samples; the fit's default is 3, what the joint flow network was trained with).
+        #[arg(long, default_value_t = 3)]
+        stride: usize,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {

@@ -3,7 +3,7 @@ use crate::files::AnyResult;
 use fourier_hand_flow::dataset::noise::NoiseModel;
 use fourier_hand_flow::dataset::noise::NoiseVariant;
 use fourier_hand_flow::dataset::{
-    evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE,
+    basis_floor_in, evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE,
 };
 use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::JointSequence;
@@ -217,15 +217,19 @@ fn at_fps(count: usize, fps: f64) -> usize {
 }
 
 /// `fhf eval --ood`'s joint rows: raw (the noise model), LPF and `net` on each scenario of
-/// [`ood_scenarios`], the ratios to LPF.
-pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize) -> AnyResult<String> {
+/// [`ood_scenarios`] fitted with `opts`, the ratios to LPF, and the basis floor (LPF on the exact joints of the same
+/// sequences, [`basis_floor_in`]): how much of LPF's error no N = 6 output can remove.
+pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, opts: &FitOptions) -> AnyResult<String> {
     let mut s = String::new();
     writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
     for (name, sc) in ood_scenarios() {
         let n = at_fps(frames, sc.scene.fps);
-        let [raw, lpf, lrn] = evaluate_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, noise, &sc, &FitOptions::default(), Some(net))?;
-        for (method, e) in [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn)] {
+        let seeds = TEST_SEED_BASE..TEST_SEED_BASE + sequences;
+        let [raw, lpf, lrn] = evaluate_in(seeds.clone(), n, noise, &sc, opts, Some(net))?;
+        let floor = basis_floor_in(seeds, n, &sc.scene, opts)?;
+        let rows = [("Ψ noise model (simulated)", &raw), ("LPF (N = 6)", &lpf), ("learned (N = 6)", &lrn), ("basis floor: LPF on the exact joints", &floor)];
+        for (method, e) in rows {
             let (r, a) = (e.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), e.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
             writeln!(s, "| {name} | {method} | {:.2} | {:.2} | {:.3} | {r:.2}× | {a:.2}× |", e.mpjpe_rel_mm(), e.mpjpe_abs_mm(), e.accel_mm())?;
         }
@@ -283,7 +287,8 @@ pub fn ood_mesh_table(
     Ok(s)
 }
 
-/// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods.
+/// `fhf real-pixels`: Ψ's error spectrum on real-pixel clips and the 2D errors of the methods (fits with `opts`).
+#[allow(clippy::too_many_arguments)]
 pub fn real_pixels(
     photos: &[std::path::PathBuf],
     reference: &mut HandTracker,
@@ -292,6 +297,7 @@ pub fn real_pixels(
     clips: u64,
     frames: usize,
     fps: f64,
+    opts: &FitOptions,
 ) -> AnyResult<String> {
     use fourier_hand_flow::dataset::real_pixels::{error_spectrum, intrinsics, make_clip, project, Errors2d, Warp};
     use fourier_hand_flow::dataset::{flow_predictions, raw_predictions};
@@ -320,9 +326,8 @@ pub fn real_pixels(
             let detected = clip.psi.iter().filter(|p| p.is_some()).count();
             let k = intrinsics(clip.size);
             let raw = raw_predictions(&seq, clip.side);
-            let opts = FitOptions::default();
-            let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, &opts)?, clip.side, frames);
-            let lrn = flow_predictions(&HandFlow::fit(&seq, &opts, Some(net))?, clip.side, frames);
+            let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, opts)?, clip.side, frames);
+            let lrn = flow_predictions(&HandFlow::fit(&seq, opts, Some(net))?, clip.side, frames);
             for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
                 e.add(&project(&k, pred), &clip.truth);
             }

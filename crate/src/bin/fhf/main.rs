@@ -174,14 +174,15 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("tracked {} frames ({with_hand} with a hand) → {}", seq.frames.len(), out.display());
         }
         #[cfg(feature = "tract")]
-        Cmd::RealPixels { photos, clips, frames, fps, model, models, joint_flow } => {
+        Cmd::RealPixels { photos, clips, frames, fps, model, models, joint_flow, stride } => {
             let mut reference = track::tracker(&models, model, true, false)?;
             let mut tracker = track::tracker(&models, model, false, false)?;
             for t in [&mut reference, &mut tracker] {
                 t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
             }
             let net = learn::joint_flow_net(&joint_flow)?;
-            print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps)?);
+            let opts = fourier_hand_flow::FitOptions { stride, ..Default::default() };
+            print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps, &opts)?);
         }
         #[cfg(feature = "tract")]
         Cmd::RoiEval { photos, clips, frames, fps, speeds, model, models } => {
@@ -214,11 +215,24 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "tract")]
-        Cmd::Eval { noise, joint_flow, shape_flow, mesh_every, mesh_sequences, shape_flow_without_pose, sequences, frames, dropout, ablations, ood } => {
+        Cmd::Eval {
+            noise,
+            joint_flow,
+            shape_flow,
+            mesh_every,
+            mesh_sequences,
+            shape_flow_without_pose,
+            sequences,
+            frames,
+            dropout,
+            ablations,
+            ood,
+            stride,
+        } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
-                print!("{}", learn::ood_table(&noise, &net, sequences, frames)?);
+                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &fourier_hand_flow::FitOptions { stride, ..Default::default() })?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
                     print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every)?);
