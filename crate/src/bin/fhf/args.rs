@@ -291,8 +291,9 @@ pub enum Cmd {
         #[arg(long)]
         ood: bool,
         /// `--ood`'s joint rows with this window stride (source frames between the T window
-        /// samples; the fit's default is 3, what the joint flow network was trained with).
-        #[arg(long, default_value_t = 3)]
+        /// samples; the fit's default is 3, what the joint flow network was trained with). Only
+        /// with `--ood`: the in-distribution tables keep the default.
+        #[arg(long, default_value_t = 3, requires = "ood")]
         stride: usize,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
