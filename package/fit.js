@@ -53,6 +53,9 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   if (method !== 'lpf' && (stride !== undefined || harmonics !== undefined)) {
     throw new TypeError(`${what}: stride and harmonics are for method "lpf" (the networks are trained for stride 3, 6 harmonics)`);
   }
+  if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) {
+    throw new TypeError(`${what}: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
+  }
   if ((method === 'learned' || method === 'full') && !nets.jointFlow) throw new Error(`${what}: method "${method}" needs the joint flow network: await loadFlowModels(${method === 'learned' ? '{ shape: false }' : ''}) first (fit() does it)`);
   if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
   let text;
@@ -69,7 +72,7 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   }
   let inner;
   if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
-  else if (method === 'lpf') inner = wasm.HandFlow.fitJoints(text, stride, harmonics);
+  else if (method === 'lpf') inner = stride === 'auto' ? wasm.HandFlow.fitJoints(text, undefined, harmonics, true) : wasm.HandFlow.fitJoints(text, stride, harmonics);
   else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow);
   else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow);
   return new HandFlow(inner, timeOffset, merged);
@@ -82,6 +85,8 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
  * `method`: "raw" (the per-frame joints themselves, no temporal model: what the flows are compared
  * against), "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
  * (+ the shape flow network). `fps`: the grid the frames are placed on (default: from their times).
+ * `stride` (LPF only): source frames between a window's 17 samples (3), or "auto": chosen per input
+ * among 2–6 from the fit's own residuals (the core's window_choice).
  */
 export async function fit(frames, options = {}) {
   ready('fit');

@@ -397,8 +397,9 @@ export interface FitOptions {
   method?: FitMethod;
   /** Frame rate of the grid the frames are placed on; default: from the frames' times. */
   fps?: number;
-  /** LPF only: source frames between window samples (3). */
-  stride?: number;
+  /** LPF only: source frames between window samples (3), or "auto": chosen per input among 2–6 from the fit's
+   * own residuals (an error estimate per stride under an AR(1) noise model). */
+  stride?: number | 'auto';
   /** LPF only: harmonics N (6). */
   harmonics?: number;
   models?: FlowModels;
@@ -547,12 +548,14 @@ export interface StreamOptions {
   method?: FitMethod;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
+  /** LPF only: as fit()'s stride, a number of frames (3) or "auto". */
+  stride?: number | 'auto';
   models?: FlowModels;
 }
 
 /**
  * A live HandStream: push() each tracked frame; it refits the last `window` seconds and samples `lead` past the newest.
- * @param options - window, lead, method, grid fps, network sources
+ * @param options - window, lead, method, grid fps, LPF stride, network sources
  * @returns the stream (after loading the networks its method needs)
  * @throws rejects with a TypeError or RangeError naming a bad option, or as loadFlowModels() does
  * @example const stream = await createStream({ lead: 1 / 30 }); stream.push(await tracker.process(video)); stream.mesh(performance.now() / 1000, 'right');

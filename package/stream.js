@@ -11,13 +11,16 @@ import { fitNow, loadFlowModels } from './fit.js';
  * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
  * "lpf" or "learned" (the joint flow network refines
  * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
+ * `stride` (LPF only): as fit()'s, a number of frames or "auto".
  */
-export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, models } = {}) {
+export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models } = {}) {
   ready('createStream');
   if (!['raw', 'lpf', 'learned', 'full'].includes(method)) throw new TypeError(`createStream: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
+  if (stride !== undefined && method !== 'lpf') throw new TypeError(`createStream: stride is for method "lpf" (the networks are trained for stride 3), got method ${JSON.stringify(method)}`);
+  if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) throw new TypeError(`createStream: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
-  return new HandStream({ span, lead, method, fps });
+  return new HandStream({ span, lead, method, fps, stride });
 }
 
 function checkLead(lead) {
@@ -43,8 +46,8 @@ export class HandStream {
   fitError = null;
 
   /** @internal use createStream(). */
-  constructor({ span, lead, method, fps }) {
-    this.#opts = { span, method, fps };
+  constructor({ span, lead, method, fps, stride }) {
+    this.#opts = { span, method, fps, stride };
     this.#lead = checkLead(lead);
   }
 
@@ -100,7 +103,7 @@ export class HandStream {
     const t0 = performance.now();
     const old = this.#flow;
     try {
-      this.#flow = this.#frames.some((f) => f.hands.length) && this.#frames.length >= 2 ? fitNow(this.#frames, { method: this.#opts.method, fps: this.#opts.fps }, 'stream') : null;
+      this.#flow = this.#frames.some((f) => f.hands.length) && this.#frames.length >= 2 ? fitNow(this.#frames, { method: this.#opts.method, fps: this.#opts.fps, stride: this.#opts.stride }, 'stream') : null;
       this.fitError = null;
     } catch (e) {
       this.#flow = null;

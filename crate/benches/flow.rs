@@ -1,5 +1,5 @@
 //! Flow benchmark (native): the learned stages per window (joint flow network, pose-flow inputs of
-//! the shape flow, shape flow network, all in tract), whole fits of the demo clip (LPF, learned,
+//! the shape flow, shape flow network, all in tract), whole fits of the demo clip (LPF, LPF with the stride chosen per input, learned,
 //! full), and CPU sampling of the skinned mesh with shape flow (vertex-samples per second) against
 //! the memory-bandwidth bound (a 64 MiB copy), and the joints sampled at every frame of a 10-second
 //! and a 10-minute clip (the cost per sample must not grow with the clip).
@@ -38,6 +38,12 @@ fn main() {
     let inputs = ShapeInputs::of_window(template, &w.joints, tr.scale, 17).unwrap();
     out.insert("window/shape_flow_ms".into(), median_ms(runs, || drop(sf.shape(&inputs).unwrap())).into());
     out.insert("fit/lpf_ms".into(), median_ms(runs, || drop(HandFlow::fit_lpf(&seq, &opts).unwrap())).into());
+    // the window length chosen per input (window_choice): the choice itself, and the whole auto fit
+    out.insert(
+        "fit/lpf_auto_choice_ms".into(),
+        median_ms(runs, || drop(fourier_hand_flow::window_choice::choose_stride(&seq, &opts, &fourier_hand_flow::window_choice::AUTO_STRIDES).unwrap())).into(),
+    );
+    out.insert("fit/lpf_auto_ms".into(), median_ms(runs, || drop(HandFlow::fit_lpf(&seq, &FitOptions { auto_stride: true, ..opts.clone() }).unwrap())).into());
     out.insert("fit/learned_ms".into(), median_ms(runs, || drop(HandFlow::fit(&seq, &opts, Some(&jf)).unwrap())).into());
     out.insert("fit/full_ms".into(), median_ms(runs.clamp(1, 5), || drop(HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap())).into());
     // CPU sampling: one skinned mesh with shape flow at a time between frames

@@ -95,16 +95,21 @@ pub struct FitOptions {
     pub extrapolation: f64,
     /// Observations with a lower score are ignored (0.0).
     pub min_score: f32,
+    /// An LPF fit chooses its stride itself among [`crate::window_choice::AUTO_STRIDES`] from the
+    /// input's residuals ([`crate::window_choice::choose_stride`]), and `stride` is not used
+    /// (false). A learned fit keeps `stride`, the one its network was trained with, and is an
+    /// argument error with this set.
+    pub auto_stride: bool,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { harmonics: DEFAULT_HARMONICS, window: 17, stride: 3, ridge: 1e-5, max_gap: 0.5, extrapolation: 0.25, min_score: 0.0 }
+        FitOptions { harmonics: DEFAULT_HARMONICS, window: 17, stride: 3, ridge: 1e-5, max_gap: 0.5, extrapolation: 0.25, min_score: 0.0, auto_stride: false }
     }
 }
 
 impl FitOptions {
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
             return Err(Error::Argument(format!("harmonics must be 1..={MAX_HARMONICS}, got {}", self.harmonics)));
         }
@@ -284,6 +289,14 @@ impl HandFlow {
             (Some(_), None) => Method::Learned,
             _ => Method::Lpf,
         };
+        if opts.auto_stride {
+            if method != Method::Lpf {
+                return Err(Error::Argument(format!("auto_stride is for LPF fits: a {method} fit keeps the stride its network was trained with")));
+            }
+            opts.validate()?;
+            let chosen = crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
+            return Self::fit_full(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, None, None);
+        }
         let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
         Self::fit_tracks(seq, opts, method, |run, side, scale| {
             let learned = Learned { refiner, shaper, side, scale };
@@ -829,6 +842,14 @@ mod tests {
             Ok(f)
         }
     }
+
+    crate::core_test!(a_learned_fit_with_auto_stride_is_an_argument_error, {
+        let seq = clip(4.0, true);
+        let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
+        let e = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap_err();
+        assert!(matches!(e, Error::Argument(_)) && e.to_string().contains("auto_stride"), "{e}");
+        assert!(HandFlow::fit_lpf(&seq, &opts).is_ok());
+    });
 
     crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {
         let seq = clip(4.0, true);

@@ -240,47 +240,33 @@ pub fn fit_wls(basis: Basis, taus: &[f32], samples: &[f32], weights: Option<&[f3
         return Err(Error::Argument(format!("ridge must be finite and ≥ 0, got {ridge}")));
     }
     let m = basis.per_coord();
-    let mut gram = vec![0.0f64; m * m];
+    // a sample's weight, 0 for an unusable one (non-positive weight or a non-finite value)
+    let used: Vec<f64> = (0..frames)
+        .map(|k| {
+            let w = weights.map_or(1.0, |w| w[k] as f64);
+            let finite = samples[k * points * 3..(k + 1) * points * 3].iter().all(|x| x.is_finite());
+            if w.is_finite() && w > 0.0 && finite {
+                w
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let chol = ridged_normal_factor(basis, taus, &used, ridge)?;
     let mut rhs = vec![0.0f64; points * 3 * m];
     let mut phi = vec![0.0f64; m];
-    let mut total = 0.0f64;
-    for k in 0..frames {
-        let w = weights.map_or(1.0, |w| w[k] as f64);
-        if !(w.is_finite() && w > 0.0) {
+    for (k, &w) in used.iter().enumerate() {
+        if w == 0.0 {
             continue;
         }
-        let frame = &samples[k * points * 3..(k + 1) * points * 3];
-        if frame.iter().any(|x| !x.is_finite()) {
-            continue;
-        }
-        total += w;
         basis.eval(taus[k] as f64, &mut phi);
-        for i in 0..m {
-            for j in 0..m {
-                gram[i * m + j] += w * phi[i] * phi[j];
-            }
-        }
-        for (pd, &x) in frame.iter().enumerate() {
+        for (pd, &x) in samples[k * points * 3..(k + 1) * points * 3].iter().enumerate() {
             let dst = &mut rhs[pd * m..(pd + 1) * m];
             for (a, &f) in dst.iter_mut().zip(&phi) {
                 *a += w * f * x as f64;
             }
         }
     }
-    if total <= 0.0 {
-        return Err(Error::Fit("no sample has a positive weight".into()));
-    }
-    // a₀ (i = 0) stays free: translation equivariance; its diagonal Σw·1² > 0 keeps it solvable
-    for i in 1..m {
-        let n = basis.harmonic_of(i) as f64;
-        gram[i * m + i] += ridge * total * (1.0 + n * n).powi(2);
-    }
-    let chol = cholesky(&gram, m).ok_or_else(|| {
-        Error::Fit(format!(
-            "the normal equations are singular ({frames} samples, {m} unknowns per coordinate); \
-             use a positive ridge"
-        ))
-    })?;
     let mut coeffs = Vec::with_capacity(rhs.len());
     for b in rhs.chunks_exact(m) {
         let x = cholesky_solve(&chol, m, b);
@@ -293,6 +279,78 @@ pub fn fit_wls(basis: Basis, taus: &[f32], samples: &[f32], weights: Option<&[f3
 ///
 /// Hand-written on purpose: the system is at most 33 × 33 and a linear-algebra crate would add
 /// build time and wasm size for twenty lines.
+/// The Cholesky factor of `fit_wls`'s normal matrix `ΦᵀWΦ + ridge·Σw·diag((1 + n²)²)` (a₀ free)
+/// for samples at `taus` with weights `used` (0 = not used).
+fn ridged_normal_factor(basis: Basis, taus: &[f32], used: &[f64], ridge: f64) -> Result<Vec<f64>> {
+    let m = basis.per_coord();
+    let mut gram = vec![0.0f64; m * m];
+    let mut phi = vec![0.0f64; m];
+    let mut total = 0.0f64;
+    for (k, &w) in used.iter().enumerate() {
+        if w == 0.0 {
+            continue;
+        }
+        total += w;
+        basis.eval(taus[k] as f64, &mut phi);
+        for i in 0..m {
+            for j in 0..m {
+                gram[i * m + j] += w * phi[i] * phi[j];
+            }
+        }
+    }
+    if total <= 0.0 {
+        return Err(Error::Fit("no sample has a positive weight".into()));
+    }
+    // a₀ (i = 0) stays free: translation equivariance; its diagonal Σw·1² > 0 keeps it solvable
+    for i in 1..m {
+        let n = basis.harmonic_of(i) as f64;
+        gram[i * m + i] += ridge * total * (1.0 + n * n).powi(2);
+    }
+    cholesky(&gram, m).ok_or_else(|| {
+        Error::Fit(format!(
+            "the normal equations are singular ({} samples, {m} unknowns per coordinate); \
+             use a positive ridge",
+            taus.len()
+        ))
+    })
+}
+
+/// The hat matrix of [`fit_wls`] for samples at `taus` with `weights` (every sample finite):
+/// `H[f·n + g]` is how much sample g moves the fit at sample f, so the fitted values are `H·x`
+/// for each coordinate x. Row-major `n × n`, n = `taus.len()`; a weight-0 sample's column is 0.
+/// What a choice of the smoother (its window length) is scored with ([`crate::window_choice`]).
+pub fn wls_hat(basis: Basis, taus: &[f32], weights: &[f32], ridge: f64) -> Result<Vec<f64>> {
+    let n = taus.len();
+    if weights.len() != n {
+        return Err(Error::Argument("one weight per sample is needed".into()));
+    }
+    if !(ridge.is_finite() && ridge >= 0.0) {
+        return Err(Error::Argument(format!("ridge must be finite and ≥ 0, got {ridge}")));
+    }
+    let used: Vec<f64> = weights.iter().map(|&w| if w.is_finite() && w > 0.0 { w as f64 } else { 0.0 }).collect();
+    let chol = ridged_normal_factor(basis, taus, &used, ridge)?;
+    let m = basis.per_coord();
+    let mut phi = vec![0.0f64; m];
+    // A⁻¹φ_g for every sample g, and φ_f
+    let mut phis = vec![0.0f64; n * m];
+    let mut solved = vec![0.0f64; n * m];
+    for k in 0..n {
+        basis.eval(taus[k] as f64, &mut phi);
+        phis[k * m..(k + 1) * m].copy_from_slice(&phi);
+        solved[k * m..(k + 1) * m].copy_from_slice(&cholesky_solve(&chol, m, &phi));
+    }
+    let mut hat = vec![0.0f64; n * n];
+    for f in 0..n {
+        for g in 0..n {
+            if used[g] > 0.0 {
+                let dot: f64 = phis[f * m..(f + 1) * m].iter().zip(&solved[g * m..(g + 1) * m]).map(|(a, b)| a * b).sum();
+                hat[f * n + g] = used[g] * dot;
+            }
+        }
+    }
+    Ok(hat)
+}
+
 fn cholesky(a: &[f64], m: usize) -> Option<Vec<f64>> {
     let mut l = vec![0.0f64; m * m];
     let scale = (0..m).map(|i| a[i * m + i].abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
@@ -390,6 +448,26 @@ mod tests {
             let (a, b) = (flow.position(0, taus[k] as f64), fit.position(0, taus[k] as f64));
             assert_close(a[0], b[0], 1e-3);
         }
+    });
+
+    crate::core_test!(wls_hat_times_the_samples_is_the_fit, {
+        // H·x = the WLS fit at the sample times, for uneven weights, a gap and a strong ridge
+        let basis = Basis::new(6);
+        let mut rng = SeededRng::new(13);
+        let taus: Vec<f32> = (0..41).map(|k| k as f32 / 40.0).collect();
+        let x: Vec<f32> = (0..41 * 3).map(|_| rng.range(-1.0, 1.0)).collect();
+        let w: Vec<f32> = (0..41).map(|k| if (10..14).contains(&k) { 0.0 } else { rng.range(0.2, 1.0) }).collect();
+        let fit = fit_wls(basis, &taus, &x, Some(&w), 1, 1e-3).unwrap();
+        let hat = wls_hat(basis, &taus, &w, 1e-3).unwrap();
+        for f in 0..41 {
+            let want = fit.position(0, taus[f] as f64);
+            for d in 0..3 {
+                let got: f64 = (0..41).map(|g| hat[f * 41 + g] * x[g * 3 + d] as f64).sum();
+                assert_close(got as f32, want[d], 1e-4);
+            }
+        }
+        // a weight-0 sample moves nothing
+        assert!((0..41).all(|f| hat[f * 41 + 11] == 0.0));
     });
 
     crate::core_test!(wls_is_translation_equivariant, {

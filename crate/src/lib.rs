@@ -49,6 +49,7 @@ pub mod testing;
 pub mod texture;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+pub mod window_choice;
 pub mod xr_joints;
 
 pub use error::{Error, Result};

@@ -55,12 +55,17 @@ test('webcam → tracker → stream → HandObject over the video: the hand land
   watchPage(page, problems);
   await page.goto(`${base}/examples/webcam-three/`);
   await page.waitForFunction(() => window.__example?.stream?.flow && window.__example.hands.meshes.some((m) => m.visible), null, { timeout: 150_000, polling: 250 });
-  // hold the video on one frame; once the window holds only that frame's results the flow is still
+  // hold the video on one frame; once the window holds only that frame's results the flow is still.
+  // Wait for exactly that (every frame in the window tracked after the pause, at least 4 of them), not
+  // for a count of frames: a count is reached in 0.13 s on a fast machine and the window still holds
+  // the moving frames before it, so the bound would depend on the machine's speed. The wait is the
+  // stream's window (2 s) plus one tracker call, on any machine.
   await page.evaluate(() => window.__example.video.pause());
   const r = await page.evaluate(async () => {
     const { THREE, tracker, stream, hands, scene, camera, renderer, video } = window.__example;
-    const after = performance.now() / 1000;
-    while (stream.frames.filter((f) => f.time > after).length < 4) await new Promise((res) => setTimeout(res, 100));
+    const after = performance.now() / 1000 + 0.1; // frames are stamped when taken; 0.1 s for a frame still on its way to the video element
+    const still = () => { const f = stream.frames; return f.length >= 4 && f.every((x) => x.time > after); };
+    while (!still()) await new Promise((res) => setTimeout(res, 100));
     const seen = await tracker.process(video); // the landmarks of the frame on screen
     const now = performance.now() / 1000;
     hands.update(stream, now);

@@ -63,10 +63,11 @@ function scaledNoise(clip, k) {
 /**
  * Runs the simulated pipeline once. `input`: 'noisy' (Ψ-like noise) or 'clean' joints; `noise`: a factor on the
  * noisy input's errors (1 as synthesised); `speed`: the clip played that many times faster (stream time t shows
- * clip time speed·t); `lag`: the display samples that many seconds in the past (inside the window, not its edge).
+ * clip time speed·t); `lag`: the display samples that many seconds in the past (inside the window, not its edge);
+ * `stride`: the LPF fit's (createStream's option; default the fit's 3).
  */
-export async function run(clip, { lead, method = 'lpf', window = 2, input = 'noisy', noise = 1, speed = 1, lag = 0 }) {
-  const stream = await createStream({ window, lead, method });
+export async function run(clip, { lead, method = 'lpf', window = 2, input = 'noisy', noise = 1, speed = 1, lag = 0, stride }) {
+  const stream = await createStream({ window, lead, method, stride });
   const source = input === 'clean' ? clip.truth : scaledNoise(clip, noise);
   const rate = TRUTH_FPS * speed; // clip frames per stream second
   const feed = [];
@@ -106,5 +107,5 @@ export async function run(clip, { lead, method = 'lpf', window = 2, input = 'noi
   stream.free();
   const mean = (a) => a.reduce((x, y) => x + y, 0) / a.length;
   const pct = (a, p) => [...a].sort((x, y) => x - y)[Math.min(a.length - 1, Math.floor(p * a.length))];
-  return { lead, method, input, noise, speed, lag, mpjpe: mean(errs), p90: pct(errs, 0.9), age: mean(ages), pushMs: mean(pushMs), pushP90: pct(pushMs, 0.9), sampleMs: mean(sampleMs), e2e: mean(e2e), displays: errs.length };
+  return { lead, method, input, noise, speed, lag, stride, mpjpe: mean(errs), p90: pct(errs, 0.9), age: mean(ages), pushMs: mean(pushMs), pushP90: pct(pushMs, 0.9), sampleMs: mean(sampleMs), e2e: mean(e2e), displays: errs.length };
 }

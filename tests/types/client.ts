@@ -51,6 +51,8 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   await loadFlowModels({ shape: false, onProgress: (p) => console.log(p.fraction ?? p.loaded) });
   const flow: HandFlow = await fit(frames, { method: 'learned' });
   const raw: HandFlow = await fit(frames, { method: 'raw' });
+  const chosen: HandFlow = await fit(frames, { method: 'lpf', stride: 'auto' });
+  chosen.free();
   raw.free();
   const size: { width: number; height: number } = tracker.sizeFor(1920, 1080);
   const fromText: HandFlow = fitSync(JSON.stringify({ fps: 30, frames: [] }), { method: 'lpf' });
@@ -86,7 +88,7 @@ export function live(stream: HandStream, clock: DisplayClock, frame: TrackedFram
 
 export async function fromOtherTracker(result: { landmarks: { x: number; y: number; z: number }[][]; worldLandmarks: { x: number; y: number; z: number }[][]; handedness: { categoryName: string; score: number }[][] }): Promise<number> {
   const frame: Frame = fromMediaPipe(result, { width: 640, height: 480, time: 0, hfov: 60 });
-  const stream = await createStream({ window: 2, lead: 1 / 30, method: 'lpf' });
+  const stream = await createStream({ window: 2, lead: 1 / 30, method: 'lpf', stride: 'auto' });
   stream.push({ ...frame, time: 0 });
   // with a time, fromMediaPipe's frame goes to push() as it is
   stream.push(fromMediaPipe(result, { width: 640, height: 480, time: 1 / 30 }));

@@ -208,12 +208,22 @@ pub struct JsHandFlow {
 impl JsHandFlow {
     /// Fits the LPF flow to a per-frame joints JSON document. Throws on malformed JSON, a wrong
     /// joint count, a `null` (NaN) or non-finite coordinate (with its frame, hand and joint), an
-    /// fps outside [0.001, 10000] or fewer than two frames with a hand.
+    /// fps outside [0.001, 10000] or fewer than two frames with a hand. `autoStride`: the stride
+    /// is chosen per input from the fit's residuals (`window_choice`; `stride` must then be absent).
     #[wasm_bindgen(js_name = fitJoints)]
-    pub fn fit_joints(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, stride: Option<usize>, harmonics: Option<usize>) -> Result<JsHandFlow, JsError> {
+    pub fn fit_joints(
+        #[wasm_bindgen(js_name = jointsJson)] joints_json: &str,
+        stride: Option<usize>,
+        harmonics: Option<usize>,
+        #[wasm_bindgen(js_name = autoStride)] auto_stride: Option<bool>,
+    ) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
         let d = FitOptions::default();
-        let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), ..d };
+        let auto_stride = auto_stride.unwrap_or(false);
+        if auto_stride && stride.is_some() {
+            return Err(JsError::new("invalid argument: a stride and autoStride together"));
+        }
+        let opts = FitOptions { stride: stride.unwrap_or(d.stride), harmonics: harmonics.unwrap_or(d.harmonics), auto_stride, ..d };
         // FitOptions multiplies window × stride: keep that product inside wasm32's usize
         if opts.stride > 100_000 {
             return Err(JsError::new(&format!("invalid argument: stride {} is not usable (1 to 5882 with 17 samples a window)", opts.stride)));

@@ -32,6 +32,35 @@ pub enum Model {
     Lite,
 }
 
+/// `--stride`: source frames between the 17 samples of a window, or `auto`: an LPF fit chooses
+/// it per input among 2–6 from its own residuals (`fourier_hand_flow::window_choice`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stride {
+    Fixed(usize),
+    Auto,
+}
+
+impl std::str::FromStr for Stride {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "auto" {
+            return Ok(Stride::Auto);
+        }
+        s.parse().map(Stride::Fixed).map_err(|_| format!("a stride is a whole number of frames or \"auto\", got {s:?}"))
+    }
+}
+
+impl Stride {
+    /// The fit options with this stride (`auto`: the options' `auto_stride`, `stride` left at 3).
+    pub fn options(self) -> fourier_hand_flow::FitOptions {
+        let d = fourier_hand_flow::FitOptions::default();
+        match self {
+            Stride::Fixed(stride) => fourier_hand_flow::FitOptions { stride, ..d },
+            Stride::Auto => fourier_hand_flow::FitOptions { auto_stride: true, ..d },
+        }
+    }
+}
+
 pub const DEFAULT_MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/psi");
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -90,9 +119,10 @@ pub enum Cmd {
         /// The shape flow network (ONNX) for --method full.
         #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
         shape_flow: PathBuf,
-        /// Source frames between the 17 samples of a window.
-        #[arg(long, default_value_t = 3)]
-        stride: usize,
+        /// Source frames between the 17 samples of a window, or `auto` (LPF only: chosen per
+        /// input among 2–6 from the fit's residuals; README, "Window length per input").
+        #[arg(long, default_value = "3")]
+        stride: Stride,
         /// Fourier harmonics N.
         #[arg(long, default_value_t = 6)]
         harmonics: usize,
@@ -197,9 +227,10 @@ pub enum Cmd {
         models: PathBuf,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
-        /// Window stride of the LPF and learned fits (the fit's default 3; the network was trained at 3).
-        #[arg(long, default_value_t = 3)]
-        stride: usize,
+        /// Window stride of the LPF and learned fits (the fit's default 3; the network was trained at
+        /// 3), or `auto`: LPF chooses it per clip, the learned flow keeps 3.
+        #[arg(long, default_value = "3")]
+        stride: Stride,
     },
     /// The tracker's next-frame ROI from the last landmarks against the flow's extrapolation, on
     /// real photos moved by fast warps: palm runs, lost tracks and 2D error (issue #14).
@@ -292,9 +323,10 @@ pub enum Cmd {
         ood: bool,
         /// `--ood`'s joint rows with this window stride (source frames between the T window
         /// samples; the fit's default is 3, what the joint flow network was trained with). Only
-        /// with `--ood`: the in-distribution tables keep the default.
-        #[arg(long, default_value_t = 3, requires = "ood")]
-        stride: usize,
+        /// with `--ood`: the in-distribution tables keep the default. `auto`: LPF chooses it per
+        /// sequence, the learned flow keeps 3.
+        #[arg(long, default_value = "3", requires = "ood")]
+        stride: Stride,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {

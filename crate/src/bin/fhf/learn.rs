@@ -327,7 +327,7 @@ pub fn real_pixels(
             let k = intrinsics(clip.size);
             let raw = raw_predictions(&seq, clip.side);
             let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, opts)?, clip.side, frames);
-            let lrn = flow_predictions(&HandFlow::fit(&seq, opts, Some(net))?, clip.side, frames);
+            let lrn = flow_predictions(&HandFlow::fit(&seq, &FitOptions { auto_stride: false, ..opts.clone() }, Some(net))?, clip.side, frames);
             for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
                 e.add(&project(&k, pred), &clip.truth);
             }

@@ -1,7 +1,7 @@
 //! `fhf`: the native command line of FourierHandFlow.
 //!
 //! ```text
-//! fhf fit    --joints in.json --out flow.json [--method lpf|learned|full] [--stride 3] [--harmonics 6]
+//! fhf fit    --joints in.json --out flow.json [--method lpf|learned|full] [--stride 3|auto] [--harmonics 6]
 //! fhf sample --flow flow.json --t SECONDS [--what joints|mesh] [--format json|obj]
 //! fhf export --flow flow.json --out hand.glb [--fps 60] [--morph-fps 30] [--track N|all]
 //! fhf synth  --out joints.json [--seconds 8] [--fps 30] [--seed 1] [--two-hands] [--no-noise] [--truth t.json]
@@ -78,7 +78,7 @@ fn run(cli: Cli) -> AnyResult<()> {
         Cmd::Fit { joints, out, method, joint_flow, shape_flow, stride, harmonics } => {
             distinct(&[&joints, &joint_flow, &shape_flow], &[&out])?;
             let seq = JointSequence::from_json(&read(&joints)?)?;
-            let opts = FitOptions { stride, harmonics, ..FitOptions::default() };
+            let opts = FitOptions { harmonics, ..stride.options() };
             // input errors first, whatever the method
             HandFlow::fit_lpf(&seq, &opts)?;
             let flow = if method == Method::Lpf {
@@ -86,7 +86,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             } else if method == Method::Raw {
                 HandFlow::fit_raw(&seq, &opts)?
             } else {
-                if stride != 3 || harmonics != 6 || opts.window != 17 {
+                if stride != args::Stride::Fixed(3) || harmonics != 6 || opts.window != 17 {
                     return Err("--method learned/full is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
                 }
                 let bytes = read_bytes(&joint_flow)?;
@@ -181,7 +181,7 @@ fn run(cli: Cli) -> AnyResult<()> {
                 t.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..t.options().clone() });
             }
             let net = learn::joint_flow_net(&joint_flow)?;
-            let opts = fourier_hand_flow::FitOptions { stride, ..Default::default() };
+            let opts = stride.options();
             print!("{}", learn::real_pixels(&photos, &mut reference, &mut tracker, &net, clips, frames, fps, &opts)?);
         }
         #[cfg(feature = "tract")]
@@ -232,7 +232,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
-                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &fourier_hand_flow::FitOptions { stride, ..Default::default() })?);
+                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &stride.options())?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
                     print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every)?);

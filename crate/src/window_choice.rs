@@ -1,0 +1,303 @@
+//! Window length per input: the stride of an LPF fit chosen from the input's own residuals.
+//!
+//! The LPF window (17 samples, `stride` frames apart) trades noise against the basis floor: on
+//! Ψ-level noise a 96-frame window (stride 6) is 20–45 % better than the default 48 frames, on
+//! nearly clean joints or fast motion a short one wins (README, "A stronger LPF baseline"), and a
+//! user's input does not state its noise level or speed. So each candidate stride is scored by
+//! an estimate of the mean squared error it would make at the observed frames, and the lowest
+//! wins.
+//!
+//! The score is Mallows' C_p for a linear smoother, generalised to temporally correlated noise:
+//! for fitted values `Hy` of observations `y = μ + e`, `E‖Hy − μ‖² = E‖y − Hy‖² − tr Σ + 2 tr(HΣ)`
+//! with Σ the covariance of e. Each window of the fit's own tiling ([`crate::flow::window_starts`])
+//! is one smoother H ([`crate::fourier::wls_hat`], the same weights and ridge as the fit), summed
+//! over the 63 coordinates and every window of every segment, per frame. Ψ's errors are
+//! correlated over frames (lag-1 0.78 on the real-pixel clips), and white-noise C_p (or GCV)
+//! would then take the correlated part for signal and pick the shortest window; so Σ = σ²·R(ρ)
+//! with `R_fg = ρ^|f−g|` (f, g in frames), an AR(1) model whose σ² and ρ are estimated from the
+//! residuals of the shortest candidate (the least biased) by moments: the pooled lag-1
+//! autocovariance over the variance of the residuals against its expectation under that
+//! smoother, `(Σ (MRMᵀ)_{f,f+1}) / tr(MRMᵀ)` with `M = I − H`, solved for ρ by bisection, then
+//! `σ² = ‖r‖² / tr(MRMᵀ)`. Residual signal the short window misses (fast motion) reads as
+//! correlated noise; it only makes the choice more conservative (longer windows are penalised by
+//! their own larger residuals).
+//!
+//! Cost: per candidate and window one `n × n` hat matrix (n ≤ 16·stride + 1 frames) and its
+//! residuals, plus for the noise estimate two `n³` products per pilot window (at most
+//! [`NOISE_WINDOWS`] of them); every trace against R(ρ) is a polynomial in ρ whose coefficients
+//! are the matrix's sums per frame lag, so the bisection costs no matrix work. Measured by
+//! `cargo bench --bench flow` (`fit/lpf_auto_ms` against `fit/lpf_ms`).
+
+use crate::association::associate;
+use crate::error::{Error, Result};
+use crate::flow::{window_starts, FitOptions};
+use crate::fourier::{fit_wls, wls_hat, Basis};
+use crate::joints_json::JointSequence;
+use crate::skeleton::NUM_JOINTS;
+
+/// The strides an automatic choice picks from: 32- to 96-frame windows at 17 samples.
+pub const AUTO_STRIDES: [usize; 5] = [2, 3, 4, 5, 6];
+
+/// At most this many windows of the pilot stride estimate the noise (spread over the clip).
+pub const NOISE_WINDOWS: usize = 48;
+
+/// What [`choose_stride`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrideChoice {
+    /// The stride with the lowest estimated error.
+    pub stride: usize,
+    /// Estimated noise per coordinate, RMS in the joints' units (metres).
+    pub sigma: f64,
+    /// Estimated lag-1 correlation of the noise (per frame).
+    pub rho: f64,
+    /// `(stride, estimated mean squared error per frame, summed over the 63 coordinates)`, per candidate.
+    pub risks: Vec<(usize, f64)>,
+}
+
+/// One window of a candidate tiling: its frames (indices into the clip), the smoother, the data.
+struct Win {
+    frames: Vec<usize>,
+    hat: Vec<f64>,
+    /// Residuals `y − Hy` of the window's LPF fit, coordinate-major (`63 × n`).
+    residuals: Vec<f64>,
+}
+
+impl Win {
+    fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// `Σ_{f,g} mat[f·n + g]` grouped by the frame lag `|frame f − frame g|`: then
+    /// `Σ_{f,g} mat_fg·ρ^|f−g|` (the trace of `mat`'s product with the AR(1) correlation matrix)
+    /// is a polynomial in ρ with these coefficients, evaluated for any ρ without the matrices.
+    fn lag_profile(&self, mat: &[f64], out: &mut Vec<f64>) {
+        let n = self.len();
+        let span = self.frames[n - 1] - self.frames[0];
+        if out.len() <= span {
+            out.resize(span + 1, 0.0);
+        }
+        for f in 0..n {
+            for g in 0..n {
+                out[self.frames[f].abs_diff(self.frames[g])] += mat[f * n + g];
+            }
+        }
+    }
+
+    /// Lag profiles of the residuals' expected variance and lag-1 autocovariance under
+    /// correlation R: `Σ_p (M R Mᵀ)_pp` and `Σ_{consecutive p} (M R Mᵀ)_{p,p+1}` with `M = I − H`
+    /// are `Σ_fg R_fg (MᵀM)_fg` and `Σ_fg R_fg Σ_p M_pf M_{p+1,g}`.
+    fn residual_profiles(&self, var: &mut Vec<f64>, lag: &mut Vec<f64>) {
+        let n = self.len();
+        let m: Vec<f64> = (0..n * n).map(|i| f64::from(u8::from(i / n == i % n)) - self.hat[i]).collect();
+        let mut a = vec![0.0f64; n * n];
+        let mut b = vec![0.0f64; n * n];
+        for p in 0..n {
+            let next = (p + 1 < n && self.frames[p + 1] == self.frames[p] + 1).then_some(p + 1);
+            for f in 0..n {
+                let mpf = m[p * n + f];
+                if mpf == 0.0 {
+                    continue;
+                }
+                for g in 0..n {
+                    a[f * n + g] += mpf * m[p * n + g];
+                    if let Some(q) = next {
+                        b[f * n + g] += mpf * m[q * n + g];
+                    }
+                }
+            }
+        }
+        self.lag_profile(&a, var);
+        self.lag_profile(&b, lag);
+    }
+}
+
+/// `Σ_k profile[k]·ρ^k` (Horner).
+fn at(profile: &[f64], rho: f64) -> f64 {
+    profile.iter().rev().fold(0.0, |acc, &c| acc * rho + c)
+}
+
+/// The windows an LPF fit at `stride` makes of `seq` (the fit's association, segments and tiling).
+fn tiling(seq: &JointSequence, opts: &FitOptions, stride: usize) -> Result<Vec<Win>> {
+    let basis = Basis::new(opts.harmonics);
+    let max_gap_frames = (opts.max_gap * seq.fps).max(2.0);
+    let (hands, _) = associate(seq, opts.min_score, max_gap_frames);
+    let l = ((opts.window - 1) * stride) as f64;
+    let mut out = Vec::new();
+    for run in hands.iter().flat_map(|h| &h.runs) {
+        let (fa, fb) = (run[0].0, run[run.len() - 1].0);
+        let len = (fb - fa) as f64;
+        for start in window_starts(len, l) {
+            let span = l.min(len).max(1.0);
+            let (s, e) = (fa as f64 + start, fa as f64 + start + span);
+            let inside: Vec<_> = run.iter().filter(|(f, _)| (*f as f64) >= s - 1e-9 && (*f as f64) <= e + 1e-9).collect();
+            let taus: Vec<f32> = inside.iter().map(|(f, _)| ((*f as f64 - s) / span) as f32).collect();
+            let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
+            let hat = wls_hat(basis, &taus, &weights, opts.ridge)?;
+            let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
+            // the residuals of the fit itself (fit_wls: O(63·n·(2N+1)), not H·y's O(63·n²))
+            let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
+            let n = taus.len();
+            let c = 3 * NUM_JOINTS;
+            let mut at_frame = vec![0.0f32; c];
+            let mut residuals = vec![0.0f64; c * n];
+            for (f, &tau) in taus.iter().enumerate() {
+                fit.positions_into(f64::from(tau), &mut at_frame);
+                for d in 0..c {
+                    residuals[d * n + f] = f64::from(values[f * c + d]) - f64::from(at_frame[d]);
+                }
+            }
+            out.push(Win { frames: inside.iter().map(|(f, _)| *f).collect(), hat, residuals });
+        }
+    }
+    Ok(out)
+}
+
+/// σ² (summed over the coordinates) and ρ of the AR(1) noise model, from the residuals of `wins`.
+fn estimate_noise(wins: &[Win]) -> (f64, f64) {
+    let c = 3 * NUM_JOINTS;
+    let step = wins.len().div_ceil(NOISE_WINDOWS).max(1);
+    let picked: Vec<&Win> = wins.iter().step_by(step).filter(|w| w.len() >= 3).collect();
+    let (mut var, mut lag) = (0.0f64, 0.0f64);
+    for w in &picked {
+        let r = &w.residuals;
+        let n = w.len();
+        for d in 0..c {
+            let rd = &r[d * n..(d + 1) * n];
+            var += rd.iter().map(|x| x * x).sum::<f64>();
+            lag += (0..n - 1).filter(|&f| w.frames[f + 1] == w.frames[f] + 1).map(|f| rd[f] * rd[f + 1]).sum::<f64>();
+        }
+    }
+    if picked.is_empty() || var <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let (mut var_profile, mut lag_profile) = (Vec::new(), Vec::new());
+    for w in &picked {
+        w.residual_profiles(&mut var_profile, &mut lag_profile);
+    }
+    // the expected lag-1 / variance ratio grows with ρ: bisection on [0, 0.99]
+    let target = lag / var;
+    let ratio = |rho: f64| at(&lag_profile, rho) / at(&var_profile, rho);
+    let (mut lo, mut hi) = (0.0f64, 0.99f64);
+    let rho = if target <= ratio(lo) {
+        lo
+    } else if target >= ratio(hi) {
+        hi
+    } else {
+        for _ in 0..20 {
+            let mid = 0.5 * (lo + hi);
+            if ratio(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let v = at(&var_profile, rho);
+    let sigma2 = if v > 0.0 { var / v } else { 0.0 };
+    (sigma2, rho)
+}
+
+/// Chooses the stride of an LPF fit of `seq` among `candidates` (the fit's other options from
+/// `opts`) by the estimated error of each (module docs). `candidates` must not be empty; the
+/// first is the pilot the noise is estimated from, so give them shortest first. Ties go to the
+/// earlier candidate.
+pub fn choose_stride(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<StrideChoice> {
+    let Some(&pilot) = candidates.first() else {
+        return Err(Error::Argument("choose_stride: no candidate stride".into()));
+    };
+    for &s in candidates {
+        FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
+    }
+    let pilot_wins = tiling(seq, opts, pilot)?;
+    let (sigma2, rho) = estimate_noise(&pilot_wins);
+    let c = 3 * NUM_JOINTS;
+    let mut risks = Vec::with_capacity(candidates.len());
+    let mut profile = Vec::new();
+    for &s in candidates {
+        let wins = if s == pilot { None } else { Some(tiling(seq, opts, s)?) };
+        let wins = wins.as_deref().unwrap_or(&pilot_wins);
+        let (mut total, mut frames) = (0.0f64, 0usize);
+        for w in wins {
+            let rss: f64 = w.residuals.iter().map(|x| x * x).sum();
+            profile.iter_mut().for_each(|c| *c = 0.0);
+            w.lag_profile(&w.hat, &mut profile);
+            total += rss + sigma2 * (2.0 * at(&profile, rho) - w.len() as f64);
+            frames += w.len();
+        }
+        risks.push((s, if frames > 0 { total / frames as f64 } else { 0.0 }));
+    }
+    let stride = risks.iter().fold((pilot, f64::INFINITY), |best, &(s, r)| if r < best.1 { (s, r) } else { best }).0;
+    Ok(StrideChoice { stride, sigma: (sigma2 / c as f64).sqrt(), rho, risks })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::joints_json::HandObservation;
+    use crate::template::{HandTemplate, Handedness};
+    use crate::testing::SeededRng;
+    use glam::Vec3;
+
+    /// A right hand moving along a smooth path at `speed` cycles a second, observed at 30 fps with
+    /// AR(1) noise of `sigma` metres and correlation `rho` per frame.
+    fn clip(frames: usize, speed: f64, sigma: f32, rho: f32, seed: u64) -> JointSequence {
+        let canonical = *HandTemplate::builtin_ref(Handedness::Right).joints();
+        let mut rng = SeededRng::new(seed);
+        let mut e = vec![Vec3::ZERO; NUM_JOINTS];
+        let innov = sigma * (1.0 - rho * rho).sqrt();
+        let normal = |rng: &mut SeededRng| (-2.0 * rng.range(1e-7, 1.0).ln()).sqrt() * (std::f32::consts::TAU * rng.range(0.0, 1.0)).cos();
+        let gauss = |rng: &mut SeededRng| Vec3::new(normal(rng), normal(rng), normal(rng));
+        for v in &mut e {
+            *v = gauss(&mut rng) * sigma;
+        }
+        let frames = (0..frames)
+            .map(|f| {
+                let t = f as f64 / 30.0;
+                let w = std::f64::consts::TAU * speed * t;
+                let offset = Vec3::new((0.08 * w.sin()) as f32, (0.05 * (1.3 * w).cos()) as f32, 0.45 + (0.03 * (0.7 * w).sin()) as f32);
+                for v in &mut e {
+                    *v = *v * rho + gauss(&mut rng) * innov;
+                }
+                let joints: [Vec3; NUM_JOINTS] = std::array::from_fn(|j| canonical[j] + offset + e[j]);
+                vec![HandObservation { handedness: Handedness::Right, score: 0.9, joints }]
+            })
+            .collect();
+        JointSequence { fps: 30.0, frames }
+    }
+
+    crate::core_test!(noisy_slow_input_gets_a_long_window_and_clean_fast_input_a_short_one, {
+        let opts = FitOptions::default();
+        let noisy = choose_stride(&clip(300, 0.3, 0.01, 0.0, 1), &opts, &AUTO_STRIDES).unwrap();
+        assert_eq!(noisy.stride, 6, "{noisy:?}");
+        assert!((noisy.sigma - 0.01).abs() < 0.002, "σ {} against 0.01", noisy.sigma);
+        assert!(noisy.rho < 0.15, "ρ {} of white noise", noisy.rho);
+        let clean = choose_stride(&clip(300, 1.5, 0.0005, 0.0, 2), &opts, &AUTO_STRIDES).unwrap();
+        assert!(clean.stride <= 3, "{clean:?}");
+    });
+
+    crate::core_test!(correlated_noise_is_measured_as_correlated, {
+        let opts = FitOptions::default();
+        let c = choose_stride(&clip(600, 0.3, 0.01, 0.8, 3), &opts, &AUTO_STRIDES).unwrap();
+        assert!((c.rho - 0.8).abs() < 0.1, "ρ {} against 0.8", c.rho);
+        assert!((c.sigma - 0.01).abs() < 0.003, "σ {} against 0.01", c.sigma);
+    });
+
+    crate::core_test!(an_auto_fit_is_the_fit_at_the_chosen_stride, {
+        let seq = clip(300, 0.3, 0.01, 0.0, 5);
+        let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
+        let chosen = choose_stride(&seq, &opts, &AUTO_STRIDES).unwrap();
+        let auto = crate::HandFlow::fit_lpf(&seq, &opts).unwrap();
+        let fixed = crate::HandFlow::fit_lpf(&seq, &FitOptions { stride: chosen.stride, ..FitOptions::default() }).unwrap();
+        assert_eq!(auto.stride, chosen.stride);
+        assert_eq!(auto, fixed);
+        // the estimated errors order the strides as the true errors do, at the two ends
+        let risk = |s: usize| chosen.risks.iter().find(|r| r.0 == s).unwrap().1;
+        assert!(risk(6) < risk(2), "{:?}", chosen.risks);
+    });
+
+    crate::core_test!(no_candidate_is_an_argument_error, {
+        let e = choose_stride(&clip(60, 0.3, 0.01, 0.0, 4), &FitOptions::default(), &[]).unwrap_err();
+        assert!(matches!(e, Error::Argument(_)), "{e}");
+    });
+}
