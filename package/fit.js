@@ -85,14 +85,20 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
  * `method`: "raw" (the per-frame joints themselves, no temporal model: what the flows are compared
  * against), "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
  * (+ the shape flow network). `fps`: the grid the frames are placed on (default: from their times).
- * `stride` (LPF only): source frames between a window's 17 samples (3), or "auto": chosen per input
- * among 2–6 from the fit's own residuals (the core's window_choice).
+ * `stride` (LPF only): source frames between a window's 17 samples, or "auto" (the default): chosen per
+ * input among 2–6 from the fit's own residuals (the core's window_choice).
  */
 export async function fit(frames, options = {}) {
   ready('fit');
   const method = options.method ?? 'lpf';
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...options.models, shape: method === 'full' });
-  return fitNow(frames, options);
+  return fitNow(frames, withDefaultStride(options));
+}
+
+/** fit()'s LPF stride is "auto" unless given (at or below stride 3 on every measured clip row; the README's
+ * "Window length per input"); the stream keeps 3 (auto loses two of its lead cells at twice the speed). */
+function withDefaultStride(options) {
+  return (options.method ?? 'lpf') === 'lpf' && options.stride === undefined ? { ...options, stride: 'auto' } : options;
 }
 
 /**
@@ -100,5 +106,5 @@ export async function fit(frames, options = {}) {
  * "learned" and "full" need their networks loaded first (await loadFlowModels()), else it throws.
  */
 export function fitSync(frames, options = {}) {
-  return fitNow(frames, options, 'fitSync');
+  return fitNow(frames, withDefaultStride(options), 'fitSync');
 }

@@ -397,8 +397,8 @@ export interface FitOptions {
   method?: FitMethod;
   /** Frame rate of the grid the frames are placed on; default: from the frames' times. */
   fps?: number;
-  /** LPF only: source frames between window samples (3), or "auto": chosen per input among 2–6 from the fit's
-   * own residuals (an error estimate per stride under an AR(1) noise model). */
+  /** LPF only: source frames between window samples, or "auto" (fit()'s default): chosen per input among 2–6
+   * from the fit's own residuals (an error estimate per stride under an AR(1) noise model). */
   stride?: number | 'auto';
   /** LPF only: harmonics N (6). */
   harmonics?: number;
@@ -548,7 +548,8 @@ export interface StreamOptions {
   method?: FitMethod;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
-  /** LPF only: as fit()'s stride, a number of frames (3) or "auto". */
+  /** LPF only: as fit()'s stride, a number of frames or "auto"; the stream's default is 3 (README, "Window length
+   * per input": auto loses two lead cells of the stream table at twice the speed). */
   stride?: number | 'auto';
   models?: FlowModels;
 }

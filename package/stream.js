@@ -11,7 +11,8 @@ import { fitNow, loadFlowModels } from './fit.js';
  * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
  * "lpf" or "learned" (the joint flow network refines
  * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
- * `stride` (LPF only): as fit()'s, a number of frames or "auto".
+ * `stride` (LPF only): as fit()'s, a number of frames or "auto"; default 3 (auto is below it on the noisy
+ * and clean streams but loses two lead cells at twice the speed: README, "Window length per input").
  */
 export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models } = {}) {
   ready('createStream');

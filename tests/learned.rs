@@ -59,6 +59,40 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
     }
 }
 
+/// Against LPF with the stride chosen per input (`--stride auto`, the default of `fhf fit` and
+/// the package's `fit()`), the stronger baseline (README, "Window length per input"): on 60
+/// sequences the network is 0.63–0.91× root-relative on 15 rows and 1.04× on nearly clean joints,
+/// and its absolute error (the stride-3 fit's translation) is up to 1.11× (90 fps). The bounds
+/// are those measured results with a margin for 8 sequences: a regression guard, not a win.
+#[test]
+fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
+    let (noise, net) = shipped_noise_and_joint_flow();
+    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+    // (row, the most the network may be of LPF root-relative)
+    let rows = [
+        ("narrow", base, 0.95),
+        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 0.95),
+        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 0.95),
+        ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 1.0),
+        // lost: LPF's shortest window is nearly exact here and the network is 1.04× it
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.08),
+    ];
+    let auto = FitOptions { auto_stride: true, ..FitOptions::default() };
+    for (name, sc, most) in rows {
+        let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
+        let frames = if sc.scene.fps > 30.0 { 300 } else { 150 };
+        let [_, lpf, lrn] = evaluate_in(seeds, frames, &noise, &sc, &auto, Some(&net)).unwrap();
+        let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
+        eprintln!(
+            "{name}: learned / LPF (auto stride) root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)",
+            lpf.mpjpe_rel_mm(),
+            lpf.mpjpe_abs_mm()
+        );
+        assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× LPF (auto stride) root-relative (at most {most}×)");
+        assert!(abs <= 1.12, "{name}: the shipped joint flow is {abs:.3}× LPF (auto stride) absolute");
+    }
+}
+
 #[test]
 fn shipped_shape_flow_beats_the_lpf_pose_flow_on_meshes() {
     let (noise, net) = shipped_noise_and_joint_flow();

@@ -17,7 +17,7 @@ const pkgDir = path.join(repo, 'pkg');
 if (!fs.existsSync(path.join(pkgDir, 'index.js'))) throw new Error('pkg/ is missing: run WASM_PROFILE=wasm-dev bash scripts/build-package.sh');
 const entry = pathToFileURL(path.join(pkgDir, 'index.js')).href;
 const fhf = await import(entry);
-const { init, createTracker, fit, fromMediaPipe, template, HandFlow, JOINT_COUNT, BONE_COUNT } = fhf;
+const { init, createTracker, createStream, fit, fitSync, fromMediaPipe, template, HandFlow, JOINT_COUNT, BONE_COUNT } = fhf;
 const hasValidator = (() => {
   try {
     execFileSync('wasm-validate', ['--version'], { stdio: 'ignore' });
@@ -606,6 +606,35 @@ test('fit refuses bad frames with clear Errors', async () => {
   const f = await fit(flat);
   assert.equal(f.trackCount, 2);
   f.free();
+});
+
+test('fit\'s LPF stride: "auto" by default (chosen per input among 2–6), a number when given, checked', async () => {
+  const auto = await fit(sample);
+  const chosen = auto.toJSON().stride;
+  assert.ok(Number.isInteger(chosen) && chosen >= 2 && chosen <= 6, `the auto fit chose stride ${chosen}`);
+  const same = await fit(sample, { stride: chosen });
+  const three = await fit(sample, { stride: 3 });
+  const named = fitSync(sample, { stride: 'auto' });
+  try {
+    assert.equal(three.toJSON().stride, 3);
+    assert.deepEqual(named.toJSON(), auto.toJSON(), 'stride "auto" is the default');
+    assert.deepEqual(same.toJSON(), auto.toJSON(), 'the auto fit is the fit at the stride it chose');
+  } finally {
+    for (const f of [auto, same, three, named]) f.free();
+  }
+  for (const bad of [0, 2.5, -1, 'long', null]) {
+    await assert.rejects(fit(sample, { stride: bad }), /stride must be a whole number of frames ≥ 1 or "auto"/, `stride ${bad}`);
+  }
+  await assert.rejects(fit(sample, { method: 'learned', stride: 'auto' }), /stride and harmonics are for method "lpf"/);
+  await assert.rejects(createStream({ stride: 'sometimes' }), /createStream: stride must be/);
+  await assert.rejects(createStream({ method: 'raw', stride: 'auto' }), /createStream: stride is for method "lpf"/);
+  const stream = await createStream({ stride: 'auto' });
+  try {
+    sample.frames.slice(0, 60).forEach((f, i) => stream.push({ time: i / 30, hands: f.hands }));
+    assert.ok(stream.flow && [2, 3, 4, 5, 6].includes(stream.flow.toJSON().stride), 'the stream refits with a chosen stride');
+  } finally {
+    stream.free();
+  }
 });
 
 test('fit method "raw": the per-frame joints themselves, at each frame\'s time, on the fit\'s hands', async () => {

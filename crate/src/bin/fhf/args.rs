@@ -119,10 +119,12 @@ pub enum Cmd {
         /// The shape flow network (ONNX) for --method full.
         #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
         shape_flow: PathBuf,
-        /// Source frames between the 17 samples of a window, or `auto` (LPF only: chosen per
-        /// input among 2–6 from the fit's residuals; README, "Window length per input").
-        #[arg(long, default_value = "3")]
-        stride: Stride,
+        /// Source frames between the 17 samples of a window, or `auto`: chosen per input among
+        /// 2–6 from the fit's residuals (README, "Window length per input"). Default: `auto` for
+        /// --method lpf (it is at or below stride 3 on every measured row), 3 for learned and
+        /// full (the networks' training stride, the only one they take).
+        #[arg(long)]
+        stride: Option<Stride>,
         /// Fourier harmonics N.
         #[arg(long, default_value_t = 6)]
         harmonics: usize,

@@ -78,6 +78,7 @@ fn run(cli: Cli) -> AnyResult<()> {
         Cmd::Fit { joints, out, method, joint_flow, shape_flow, stride, harmonics } => {
             distinct(&[&joints, &joint_flow, &shape_flow], &[&out])?;
             let seq = JointSequence::from_json(&read(&joints)?)?;
+            let stride = stride.unwrap_or(if method == Method::Lpf { args::Stride::Auto } else { args::Stride::Fixed(3) });
             let opts = FitOptions { harmonics, ..stride.options() };
             // input errors first, whatever the method
             HandFlow::fit_lpf(&seq, &opts)?;
