@@ -48,8 +48,9 @@ print(f"| shape flow inputs (pose flow of the window, skinning 17 × {flow['samp
 print(f"\nWhole fits of the demo clip ({flow['clip/seconds']:.1f} s, {flow['clip/windows']} windows):\n")
 print("| fit | tract native | tract wasm (Node) |")
 print("|---|---:|---:|")
-for k in ["lpf", "learned", "full"]:
-    print(f"| {k} | {flow[f'fit/{k}_ms']:.1f} | {wasm[f'tract_wasm/fit/{k}']:.1f} |")
+for k in ["lpf", "lpf_auto", "learned", "full"]:
+    name = "lpf, stride chosen per input (auto)" if k == "lpf_auto" else k
+    print(f"| {name} | {flow[f'fit/{k}_ms']:.1f} | {wasm[f'tract_wasm/fit/{k}']:.1f} |")
 hop = flow["clip/window_hop_s"]
 print(f"\nA window arrives every {hop:.2f} s of video (hop of the window layout on this clip); reconstructing one "
       f"(joint + shape flow) in tract-wasm takes {(wasm['tract_wasm/fit/full'] - wasm['tract_wasm/fit/lpf']) / max(flow['clip/windows'], 1) / 1e3:.3f} s "

@@ -47,6 +47,7 @@ const jf = new JointFlow(fs.readFileSync(root + 'models/joint_flow/joint_flow.on
 const sf = new ShapeFlow(fs.readFileSync(root + 'models/shape_flow/shape_flow.onnx'));
 const few = Math.max(3, Math.min(runs, 7));
 out['tract_wasm/fit/lpf'] = await time(() => HandFlow.fitJoints(clip).free());
+out['tract_wasm/fit/lpf_auto'] = await time(() => HandFlow.fitJoints(clip, undefined, undefined, true).free()); // the stride chosen per input
 out['tract_wasm/fit/learned'] = await time(() => HandFlow.fitLearned(clip, jf).free());
 {
   const t = [];
