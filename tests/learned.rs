@@ -61,9 +61,10 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
 
 /// Against LPF with the stride chosen per input (`--stride auto`, the default of `fhf fit` and
 /// the package's `fit()`), the stronger baseline (README, "Window length per input"): on 60
-/// sequences the network is 0.63–0.91× root-relative on 15 rows and 1.04× on nearly clean joints,
-/// and its absolute error (the stride-3 fit's translation) is up to 1.11× (90 fps). The bounds
-/// are those measured results with a margin for 8 sequences: a regression guard, not a win.
+/// sequences the network is 0.63–0.91× root-relative on 15 rows and 1.04× on nearly clean joints;
+/// its absolute error is that fit's (its translation is taken from it) and ≤ 1.0003× on every
+/// row. The root-relative bounds are those results with a margin for 8 sequences: a regression
+/// guard, not a win.
 #[test]
 fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
     let (noise, net) = shipped_noise_and_joint_flow();
@@ -89,7 +90,7 @@ fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
             lpf.mpjpe_abs_mm()
         );
         assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× LPF (auto stride) root-relative (at most {most}×)");
-        assert!(abs <= 1.12, "{name}: the shipped joint flow is {abs:.3}× LPF (auto stride) absolute");
+        assert!(abs <= 1.005, "{name}: the shipped joint flow is {abs:.3}× LPF (auto stride) absolute");
     }
 }
 

@@ -267,6 +267,9 @@ struct Learned<'a> {
     shaper: Option<&'a dyn WindowShaper>,
     side: Handedness,
     scale: f32,
+    /// The LPF fit (stride chosen per input) and its track of this run: a refined window's
+    /// joints' centroid trajectory is set to that fit's ([`crate::joint_flow::set_centroid`]).
+    translation: Option<(&'a HandFlow, usize)>,
 }
 
 impl HandFlow {
@@ -298,8 +301,19 @@ impl HandFlow {
             return Self::fit_full(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, None, None);
         }
         let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
+        // a learned fit's global translation is the default LPF fit's (the stride chosen per input):
+        // that fit, and its track of each run in the order fit_tracks visits them (same association)
+        let translation = match refiner {
+            Some(_) => Some(Self::fit_full(seq, &FitOptions { auto_stride: true, ..opts.clone() }, None, None)?),
+            None => None,
+        };
+        let order: Vec<usize> =
+            translation.iter().flat_map(|f| f.tracks.iter().enumerate().flat_map(|(i, t)| std::iter::repeat_n(i, t.segments.len()))).collect();
+        let mut next = 0;
         Self::fit_tracks(seq, opts, method, |run, side, scale| {
-            let learned = Learned { refiner, shaper, side, scale };
+            let track = order.get(next).copied();
+            next += 1;
+            let learned = Learned { refiner, shaper, side, scale, translation: translation.as_ref().zip(track) };
             Self::fit_segment(seq.fps, run, basis, opts, &learned)
         })
     }
@@ -380,7 +394,10 @@ impl HandFlow {
             // the network is trained on full-length windows; shorter segments keep the LPF fit
             let (joints, vertices) = match learned.refiner {
                 Some(r) if span_frames >= l => {
-                    let joints = r.refine(&data.samples, &data.weights, &data.init)?;
+                    let mut joints = r.refine(&data.samples, &data.weights, &data.init)?;
+                    if let Some((lpf, track)) = learned.translation {
+                        Self::take_translation(&mut joints, lpf, track, run, data.start, span_frames, fps, opts)?;
+                    }
                     let vertices = match learned.shaper {
                         Some(s) => {
                             let inputs = ShapeInputs::of_window(HandTemplate::builtin_ref(learned.side), &joints, learned.scale, opts.window)?;
@@ -395,6 +412,37 @@ impl HandFlow {
             windows.push(Window { t0: data.start / fps, span: span_frames / fps, score: data.score, joints, vertices });
         }
         Ok(Segment { t_start: fa as f64 / fps, t_end: fb as f64 / fps, windows })
+    }
+
+    /// Sets the centroid trajectory of a refined window (`joints`, from frame `start`, `span`
+    /// frames) to the one `lpf`'s `track` has at the window's frames of `run`, fitted in the
+    /// window's basis: the learned flow refines the hand's articulation, its global translation
+    /// is the default LPF fit's (README, "Window length per input").
+    #[allow(clippy::too_many_arguments)]
+    fn take_translation(
+        joints: &mut FourierFlow,
+        lpf: &HandFlow,
+        track: usize,
+        run: &[(usize, &HandObservation)],
+        start: f64,
+        span: f64,
+        fps: f64,
+        opts: &FitOptions,
+    ) -> Result<()> {
+        let (mut taus, mut centroid) = (Vec::new(), Vec::new());
+        for &(f, _) in run.iter().filter(|(f, _)| (*f as f64) >= start - 1e-9 && (*f as f64) <= start + span + 1e-9) {
+            if let Some(h) = lpf.sample_track(track, f as f64 / fps) {
+                taus.push(((f as f64 - start) / span) as f32);
+                let c = h.observation.joints.iter().copied().sum::<Vec3>() / NUM_JOINTS as f32;
+                centroid.extend(c.to_array());
+            }
+        }
+        if taus.len() < 2 {
+            return Ok(());
+        }
+        let target = crate::fourier::fit_wls(joints.basis(), &taus, &centroid, None, 1, opts.ridge)?;
+        crate::joint_flow::set_centroid(joints.coeffs_mut(), target.coeffs());
+        Ok(())
     }
 
     /// First time any hand is present.
@@ -842,6 +890,30 @@ mod tests {
             Ok(f)
         }
     }
+
+    crate::core_test!(a_learned_fit_takes_its_translation_from_the_auto_stride_lpf_fit, {
+        // with an identity refiner the refined windows are the stride-3 LPF fit's, except for the
+        // joints' centroid trajectory, which is the automatic-stride LPF fit's (refitted in the window)
+        let seq = clip(6.0, true);
+        let opts = FitOptions::default();
+        let learned = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let lpf3 = HandFlow::fit_lpf(&seq, &opts).unwrap();
+        let auto = HandFlow::fit_lpf(&seq, &FitOptions { auto_stride: true, ..opts.clone() }).unwrap();
+        let centroid = |f: &HandFlow, t: f64| f.sample_track(0, t).unwrap().observation.joints.iter().copied().sum::<Vec3>() / NUM_JOINTS as f32;
+        let rel = |f: &HandFlow, t: f64| {
+            let h = f.sample_track(0, t).unwrap().observation.joints;
+            h[8] - h[0]
+        };
+        let (mut to_auto, mut auto_to_3) = (0.0f32, 0.0f32);
+        for k in 0..150 {
+            let t = 0.5 + k as f64 / 30.0;
+            to_auto = to_auto.max((centroid(&learned, t) - centroid(&auto, t)).length());
+            auto_to_3 = auto_to_3.max((centroid(&auto, t) - centroid(&lpf3, t)).length());
+            assert!((rel(&learned, t) - rel(&lpf3, t)).length() < 1e-5, "the articulation is the refiner's at {t}");
+        }
+        assert!(to_auto < 2e-4, "centroid {to_auto} m from the auto fit's");
+        assert!(auto_to_3 > 5.0 * to_auto, "the auto fit's centroid differs from stride 3's ({auto_to_3} m): the test tells them apart");
+    });
 
     crate::core_test!(a_learned_fit_with_auto_stride_is_an_argument_error, {
         let seq = clip(4.0, true);

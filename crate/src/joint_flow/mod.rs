@@ -89,6 +89,17 @@ pub fn keep_fit_translation(coeffs: &mut [f32], init: &FourierFlow) {
     keep_centroid(coeffs, init.coeffs(), init.basis().per_point());
 }
 
+/// Sets the centroid of the points `coeffs` (point-major) to `target` (one point's coefficients),
+/// per coefficient, by the same shift for every point: relative positions stay.
+pub fn set_centroid(coeffs: &mut [f32], target: &[f32]) {
+    let per_point = target.len();
+    let points = coeffs.len() / per_point.max(1);
+    let shift: Vec<f32> = (0..per_point).map(|k| target[k] - (0..points).map(|p| coeffs[p * per_point + k]).sum::<f32>() / points as f32).collect();
+    for (i, v) in coeffs.iter_mut().enumerate() {
+        *v += shift[i % per_point];
+    }
+}
+
 /// Removes from `out` its change to the points' centroid against `init`, per coefficient (both
 /// point-major, `per_point` coefficients a point): the centroid trajectory becomes `init`'s.
 fn keep_centroid(out: &mut [f32], init: &[f32], per_point: usize) {
