@@ -28,11 +28,30 @@ fn shipped_noise_and_joint_flow() -> (NoiseModel, JointFlowNet) {
     (noise, net)
 }
 
+/// The shipped joint flow against LPF fitted with `opts` on `rows` (name, scenario, the most the
+/// network may be of LPF root-relative), 8 held-out sequences each (150 frames at 30 fps and
+/// below, the same seconds above): root-relative within each row's bound, absolute at most
+/// `abs_most` of LPF's.
+fn learned_against_lpf(baseline: &str, opts: &FitOptions, rows: &[(&str, Scenario, f64)], abs_most: f64) {
+    let (noise, net) = shipped_noise_and_joint_flow();
+    for &(name, sc, most) in rows {
+        let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
+        let frames = if sc.scene.fps > 30.0 { (150.0 * sc.scene.fps / 30.0).round() as usize } else { 150 };
+        let [_, lpf, lrn] = evaluate_in(seeds, frames, &noise, &sc, opts, Some(&net)).unwrap();
+        let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
+        eprintln!("{name}: learned / {baseline} root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm());
+        assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× {baseline} root-relative (at most {most}×)");
+        assert!(abs <= abs_most, "{name}: the shipped joint flow is {abs:.3}× {baseline} absolute (at most {abs_most}×)");
+    }
+}
+
+fn base() -> Scenario {
+    Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 }
+}
+
 #[test]
 fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
-    let (noise, net) = shipped_noise_and_joint_flow();
-    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
-    // (row, the most the network may be of LPF root-relative)
+    let base = base();
     let rows = [
         ("narrow", base, 1.0),
         ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 1.0),
@@ -48,15 +67,9 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
         // weights 1.73×)
         ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.03),
     ];
-    for (name, sc, most) in rows {
-        let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
-        let [_, lpf, lrn] = evaluate_in(seeds, 150, &noise, &sc, &FitOptions::default(), Some(&net)).unwrap();
-        let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
-        eprintln!("{name}: learned / LPF root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)", lpf.mpjpe_rel_mm(), lpf.mpjpe_abs_mm());
-        assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× LPF root-relative (at most {most}×)");
-        // the global translation is the WLS fit's (joint_flow::keep_fit_translation): never worse than LPF
-        assert!(abs <= 1.0, "{name}: the shipped joint flow is {abs:.3}× LPF absolute");
-    }
+    // the global translation is the automatic-stride LPF fit's (HandFlow::fit_full), which is at
+    // or below stride 3's: never worse than LPF at stride 3 in absolute error
+    learned_against_lpf("LPF (stride 3)", &FitOptions::default(), &rows, 1.0);
 }
 
 /// Against LPF with the stride chosen per input (`--stride auto`, the default of `fhf fit` and
@@ -67,9 +80,7 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
 /// guard, not a win.
 #[test]
 fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
-    let (noise, net) = shipped_noise_and_joint_flow();
-    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
-    // (row, the most the network may be of LPF root-relative)
+    let base = base();
     let rows = [
         ("narrow", base, 0.95),
         ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 0.95),
@@ -78,27 +89,14 @@ fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
         // lost: LPF's shortest window is nearly exact here and the network is 1.04× it
         ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.08),
     ];
-    let auto = FitOptions { auto_stride: true, ..FitOptions::default() };
-    for (name, sc, most) in rows {
-        let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
-        let frames = if sc.scene.fps > 30.0 { 300 } else { 150 };
-        let [_, lpf, lrn] = evaluate_in(seeds, frames, &noise, &sc, &auto, Some(&net)).unwrap();
-        let (rel, abs) = (lrn.mpjpe_rel_mm() / lpf.mpjpe_rel_mm(), lrn.mpjpe_abs_mm() / lpf.mpjpe_abs_mm());
-        eprintln!(
-            "{name}: learned / LPF (auto stride) root-relative {rel:.3}×, absolute {abs:.3}× (LPF {:.2} / {:.2} mm)",
-            lpf.mpjpe_rel_mm(),
-            lpf.mpjpe_abs_mm()
-        );
-        assert!(rel <= most, "{name}: the shipped joint flow is {rel:.3}× LPF (auto stride) root-relative (at most {most}×)");
-        assert!(abs <= 1.005, "{name}: the shipped joint flow is {abs:.3}× LPF (auto stride) absolute");
-    }
+    learned_against_lpf("LPF (auto stride)", &FitOptions { auto_stride: true, ..FitOptions::default() }, &rows, 1.005);
 }
 
 #[test]
 fn shipped_shape_flow_beats_the_lpf_pose_flow_on_meshes() {
     let (noise, net) = shipped_noise_and_joint_flow();
     let shaper = ShapeFlowNet::from_bytes(&std::fs::read(root().join("models/shape_flow/shape_flow.onnx")).unwrap(), 17, 6).unwrap();
-    let base = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout: 0.0 };
+    let base = base();
     let rows = [
         ("narrow", base),
         ("small hands 0.6–0.72", Scenario { scene: Scene { scale: (0.6, 0.72), ..base.scene }, ..base }),
