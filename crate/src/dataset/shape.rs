@@ -308,9 +308,13 @@ mod tests {
     fn mesh_evaluation_is_consistent() {
         let noise = NoiseModel::default_model();
         let e = evaluate_meshes(TEST_SEED_BASE..TEST_SEED_BASE + 2, 90, 15, &noise, 0.0, &Keep, &Zero, None).unwrap();
-        // zero displacement: the full model is the pose flow; Keep = LPF
+        // zero displacement: the full model is the pose flow. Keep = LPF's articulation; its global
+        // translation is the auto-stride LPF fit's (HandFlow::fit_full), so the root-aligned metrics
+        // are LPF's and only the absolute correspondence differs
         assert_eq!(e[2], e[3]);
-        assert_eq!(e[1], e[2]);
+        for (a, b) in [(e[1].corr_mm(), e[2].corr_mm()), (e[1].chamfer_mm(), e[2].chamfer_mm()), (e[1].iou_percent(), e[2].iou_percent())] {
+            assert!((a - b).abs() <= 1e-4 * a.abs(), "{:?} against {:?}", e[1], e[2]);
+        }
         assert_eq!(e[4].frames(), 0);
         for m in &e[..4] {
             assert!(m.frames() > 0 && m.iou_percent() > 5.0 && m.iou_percent() < 100.0, "{m:?}");
