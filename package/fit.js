@@ -50,8 +50,11 @@ const METHODS = new Set(['raw', 'lpf', 'learned', 'full']);
 export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, what = 'fit') {
   ready(what);
   if (!METHODS.has(method)) throw new TypeError(`${what}: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
-  if (method !== 'lpf' && (stride !== undefined || harmonics !== undefined)) {
-    throw new TypeError(`${what}: stride and harmonics are for method "lpf" (the networks are trained for stride 3, 6 harmonics)`);
+  if (method === 'raw' && (stride !== undefined || harmonics !== undefined)) {
+    throw new TypeError(`${what}: stride and harmonics are for the methods "lpf", "learned" and "full"`);
+  }
+  if ((method === 'learned' || method === 'full') && ((stride !== undefined && stride !== 'auto' && stride !== 3) || harmonics !== undefined)) {
+    throw new TypeError(`${what}: method "${method}" takes stride "auto" or 3 and no harmonics (the networks are trained for 6 harmonics at a 0.1 s sample spacing), got stride ${JSON.stringify(stride)}`);
   }
   if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) {
     throw new TypeError(`${what}: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
@@ -73,8 +76,8 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   let inner;
   if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
   else if (method === 'lpf') inner = stride === 'auto' ? wasm.HandFlow.fitJoints(text, undefined, harmonics, true) : wasm.HandFlow.fitJoints(text, stride, harmonics);
-  else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow);
-  else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow);
+  else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow, stride === 'auto');
+  else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow, stride === 'auto');
   return new HandFlow(inner, timeOffset, merged);
 }
 
@@ -85,8 +88,9 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
  * `method`: "raw" (the per-frame joints themselves, no temporal model: what the flows are compared
  * against), "lpf" (least squares per window), "learned" (+ the joint flow network), "full"
  * (+ the shape flow network). `fps`: the grid the frames are placed on (default: from their times).
- * `stride` (LPF only): source frames between a window's 17 samples, or "auto" (the default): chosen per
- * input among 2–6 from the fit's own residuals (the core's window_choice).
+ * `stride`: source frames between a window's 17 samples, or "auto" (the default): chosen per input among
+ * 2–6, for "lpf" from the fit's own residuals, for "learned" and "full" the stride nearest the networks'
+ * trained 0.1 s sample spacing up to LPF's choice (the core's window_choice); those two take "auto" or 3.
  */
 export async function fit(frames, options = {}) {
   ready('fit');
@@ -95,10 +99,11 @@ export async function fit(frames, options = {}) {
   return fitNow(frames, withDefaultStride(options));
 }
 
-/** fit()'s LPF stride is "auto" unless given (at or below stride 3 on every measured clip row; the README's
- * "Window length per input"); the stream keeps 3 (auto loses two of its lead cells at twice the speed). */
+/** fit()'s stride is "auto" unless given, for every method but "raw" (at or below stride 3 on every measured
+ * clip row; the README's "Window length per input"); the stream keeps 3 (auto loses two of its lead cells
+ * at twice the speed). */
 function withDefaultStride(options) {
-  return (options.method ?? 'lpf') === 'lpf' && options.stride === undefined ? { ...options, stride: 'auto' } : options;
+  return (options.method ?? 'lpf') !== 'raw' && options.stride === undefined ? { ...options, stride: 'auto' } : options;
 }
 
 /**

@@ -397,8 +397,10 @@ export interface FitOptions {
   method?: FitMethod;
   /** Frame rate of the grid the frames are placed on; default: from the frames' times. */
   fps?: number;
-  /** LPF only: source frames between window samples, or "auto" (fit()'s default): chosen per input among 2–6
-   * from the fit's own residuals (an error estimate per stride under an AR(1) noise model). */
+  /** Source frames between window samples, or "auto" (fit()'s default): chosen per input among 2–6, for "lpf"
+   * from the fit's own residuals (an error estimate per stride under an AR(1) noise model), for "learned" and
+   * "full" the stride nearest the networks' trained 0.1 s sample spacing, at most LPF's choice. "learned" and
+   * "full" take "auto" or 3; "raw" takes none. */
   stride?: number | 'auto';
   /** LPF only: harmonics N (6). */
   harmonics?: number;
@@ -412,7 +414,7 @@ export type FitInput = Frame[] | { fps: number; frames: Frame[] } | string;
  * Fits a HandFlow, loading the networks its method needs first.
  * @param frames - tracker/fromMediaPipe frames, a joints document {fps, frames}, or that document's JSON
  *   text (parsed and bounded by the core: a file's fastest path; no `fps` option)
- * @param options - method, grid fps, LPF stride and harmonics, network sources
+ * @param options - method, grid fps, stride, LPF harmonics, network sources
  * @returns the flow, sampled at the frames' own (absolute) times
  * @throws rejects with a TypeError naming the first malformed frame or hand, a RangeError for an fps out of
  *   0.001–10⁴, more than 10⁶ frames or grid slots or more than 64 hands in a frame, an Error when a network is missing

@@ -53,6 +53,30 @@ fn synth_fit_sample_round_trip() {
 }
 
 #[test]
+fn a_learned_fit_chooses_its_stride_and_takes_auto_or_3() {
+    let (joints, flow) = (tmp("jl.json"), tmp("fl.json"));
+    let (code, _, err) = fhf(&["synth", "--seconds", "4", "--out", joints.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let stride_of = |extra: &[&str]| {
+        let mut args = vec!["fit", "--joints", joints.to_str().unwrap(), "--out", flow.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (code, _, err) = fhf(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&flow).unwrap()).unwrap();
+        (doc["method"].as_str().unwrap().to_string(), doc["stride"].as_u64().unwrap())
+    };
+    // auto by default: at 30 fps the stride nearest the network's 0.1 s sample spacing (3), or LPF's shorter choice
+    let (_, lpf) = stride_of(&[]);
+    let (method, learned) = stride_of(&["--method", "learned"]);
+    assert_eq!(method, "learned");
+    assert_eq!(learned, lpf.min(3), "learned auto against LPF's choice {lpf}");
+    assert_eq!(stride_of(&["--method", "learned", "--stride", "3"]).1, 3);
+    let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", flow.to_str().unwrap(), "--method", "learned", "--stride", "6"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("take --stride auto or 3"), "{err}");
+}
+
+#[test]
 fn bad_input_is_a_clear_error_and_nonzero_exit() {
     let hand = |n: usize| {
         let j: Vec<String> = (0..n).map(|k| format!("[{},0.1,0.5]", k as f64 * 0.01)).collect();

@@ -72,12 +72,14 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
     learned_against_lpf("LPF (stride 3)", &FitOptions::default(), &rows, 1.0);
 }
 
-/// Against LPF with the stride chosen per input (`--stride auto`, the default of `fhf fit` and
-/// the package's `fit()`), the stronger baseline (README, "Window length per input"): on 60
-/// sequences the network is 0.63–0.91× root-relative on 15 rows and 1.04× on nearly clean joints;
-/// its absolute error is that fit's (its translation is taken from it) and ≤ 1.0003× on every
-/// row. The root-relative bounds are those results with a margin for 8 sequences: a regression
-/// guard, not a win.
+/// Both with the stride chosen per input (`--stride auto`, the default of `fhf fit` and the
+/// package's `fit()`): LPF from its residuals, the learned fit the stride nearest its trained
+/// 0.1 s sample spacing up to LPF's choice (`window_choice::learned_stride`; README, "Window
+/// length per input"). On 60 sequences the learned fit is 0.61–0.88× root-relative on 15 rows
+/// and 0.955× on nearly clean joints; its absolute error is that LPF fit's (its translation is
+/// taken from it), ≤ 1.00× on every row. The root-relative bounds are those results with a
+/// margin for 8 sequences: a regression guard (the learned fit at stride 3 against this LPF was
+/// 1.04× on nearly clean joints and 0.91× at 60 fps).
 #[test]
 fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
     let base = base();
@@ -85,9 +87,11 @@ fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
         ("narrow", base, 0.95),
         ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 0.95),
         ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 0.95),
-        ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 1.0),
-        // lost: LPF's shortest window is nearly exact here and the network is 1.04× it
-        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.08),
+        ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 0.85),
+        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 0.95),
+        // LPF's shortest window is nearly exact here: the learned fit at stride 2 is 0.955× it on 60
+        // sequences, 0.986× on these 8 (deterministic seeds): the bound is "not above LPF"
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.0),
     ];
     learned_against_lpf("LPF (auto stride)", &FitOptions { auto_stride: true, ..FitOptions::default() }, &rows, 1.005);
 }
@@ -104,7 +108,7 @@ fn shipped_shape_flow_beats_the_lpf_pose_flow_on_meshes() {
     ];
     for (name, sc) in rows {
         let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 504;
-        let errs = evaluate_meshes_in(seeds, 120, 15, &noise, &sc, &net, &shaper, None).unwrap();
+        let errs = evaluate_meshes_in(seeds, 120, 15, &noise, &sc, &net, &shaper, None, &FitOptions::default()).unwrap();
         let (lpf, full) = (&errs[1], &errs[3]);
         assert!(full.frames() > 0, "{name}: no frame compared");
         let (corr, cd) = (full.corr_mm() / lpf.corr_mm(), full.chamfer_mm() / lpf.chamfer_mm());

@@ -292,28 +292,43 @@ impl HandFlow {
             (Some(_), None) => Method::Learned,
             _ => Method::Lpf,
         };
-        if opts.auto_stride {
-            if method != Method::Lpf {
-                return Err(Error::Argument(format!("auto_stride is for LPF fits: a {method} fit keeps the stride its network was trained with")));
+        opts.validate()?;
+        if refiner.is_none() {
+            if !opts.auto_stride {
+                return Self::fit_at(seq, opts, method, None, None, None);
             }
-            opts.validate()?;
             let chosen = crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
-            return Self::fit_full(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, None, None);
+            return Self::fit_at(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, method, None, None, None);
         }
-        let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
-        // a learned fit's global translation is the default LPF fit's (the stride chosen per input):
-        // that fit, and its track of each run in the order fit_tracks visits them (same association)
-        let translation = match refiner {
-            Some(_) => Some(Self::fit_full(seq, &FitOptions { auto_stride: true, ..opts.clone() }, None, None)?),
-            None => None,
+        // a learned fit's global translation is the default LPF fit's (the stride chosen per
+        // input); with auto_stride its own stride follows that choice (learned_stride, full_stride)
+        let chosen = crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
+        let lpf = Self::fit_at(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, Method::Lpf, None, None, None)?;
+        let stride = match (opts.auto_stride, method) {
+            (false, _) => opts.stride,
+            (true, Method::Full) => crate::window_choice::full_stride(chosen.stride, seq.fps),
+            (true, _) => crate::window_choice::learned_stride(chosen.stride, seq.fps),
         };
+        Self::fit_at(seq, &FitOptions { stride, auto_stride: false, ..opts.clone() }, method, refiner, shaper, Some(&lpf))
+    }
+
+    /// [`Self::fit_full`] at `opts.stride` (not auto), a learned fit's translation from `translation`.
+    fn fit_at(
+        seq: &JointSequence,
+        opts: &FitOptions,
+        method: Method,
+        refiner: Option<&dyn WindowRefiner>,
+        shaper: Option<&dyn WindowShaper>,
+        translation: Option<&HandFlow>,
+    ) -> Result<Self> {
+        let basis = Basis::new(opts.harmonics.clamp(1, MAX_HARMONICS));
         let order: Vec<usize> =
             translation.iter().flat_map(|f| f.tracks.iter().enumerate().flat_map(|(i, t)| std::iter::repeat_n(i, t.segments.len()))).collect();
         let mut next = 0;
         Self::fit_tracks(seq, opts, method, |run, side, scale| {
             let track = order.get(next).copied();
             next += 1;
-            let learned = Learned { refiner, shaper, side, scale, translation: translation.as_ref().zip(track) };
+            let learned = Learned { refiner, shaper, side, scale, translation: translation.zip(track) };
             Self::fit_segment(seq.fps, run, basis, opts, &learned)
         })
     }
@@ -430,7 +445,7 @@ impl HandFlow {
         opts: &FitOptions,
     ) -> Result<()> {
         let (mut taus, mut centroid) = (Vec::new(), Vec::new());
-        for &(f, _) in run.iter().filter(|(f, _)| (*f as f64) >= start - 1e-9 && (*f as f64) <= start + span + 1e-9) {
+        for &(f, _) in crate::joint_flow::frames_inside(run, start, span) {
             if let Some(h) = lpf.sample_track(track, f as f64 / fps) {
                 taus.push(((f as f64 - start) / span) as f32);
                 let c = h.observation.joints.iter().copied().sum::<Vec3>() / NUM_JOINTS as f32;
@@ -915,12 +930,16 @@ mod tests {
         assert!(auto_to_3 > 5.0 * to_auto, "the auto fit's centroid differs from stride 3's ({auto_to_3} m): the test tells them apart");
     });
 
-    crate::core_test!(a_learned_fit_with_auto_stride_is_an_argument_error, {
-        let seq = clip(4.0, true);
+    crate::core_test!(a_learned_fit_with_auto_stride_refines_at_the_learned_stride_of_the_lpf_choice, {
+        let seq = clip(6.0, true);
         let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
-        let e = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap_err();
-        assert!(matches!(e, Error::Argument(_)) && e.to_string().contains("auto_stride"), "{e}");
-        assert!(HandFlow::fit_lpf(&seq, &opts).is_ok());
+        let chosen = crate::window_choice::choose_stride(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap();
+        let stride = crate::window_choice::learned_stride(chosen.stride, seq.fps);
+        let auto = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let fixed = HandFlow::fit(&seq, &FitOptions { stride, ..FitOptions::default() }, Some(&Keep)).unwrap();
+        assert_eq!(auto.stride, stride);
+        assert_eq!(auto.method, Method::Learned);
+        assert_eq!(auto, fixed, "the auto fit is the fit at the stride it chose (translation from the same LPF fit)");
     });
 
     crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {

@@ -28,10 +28,11 @@
 //! are the matrix's sums per frame lag, so the bisection costs no matrix work. Measured by
 //! `cargo bench --bench flow` (`fit/lpf_auto_ms` against `fit/lpf_ms`).
 
-use crate::association::associate;
+use crate::association::{associate, AssociatedHand};
 use crate::error::{Error, Result};
 use crate::flow::{window_starts, FitOptions};
-use crate::fourier::{fit_wls, wls_hat, Basis};
+use crate::fourier::{wls_hat, Basis};
+use crate::joint_flow::{frames_inside, window_data};
 use crate::joints_json::JointSequence;
 use crate::skeleton::NUM_JOINTS;
 
@@ -116,11 +117,9 @@ fn at(profile: &[f64], rho: f64) -> f64 {
     profile.iter().rev().fold(0.0, |acc, &c| acc * rho + c)
 }
 
-/// The windows an LPF fit at `stride` makes of `seq` (the fit's association, segments and tiling).
-fn tiling(seq: &JointSequence, opts: &FitOptions, stride: usize) -> Result<Vec<Win>> {
+/// The windows an LPF fit at `stride` makes of the associated `hands` (the fit's segments and tiling).
+fn tiling(hands: &[AssociatedHand<'_>], opts: &FitOptions, stride: usize) -> Result<Vec<Win>> {
     let basis = Basis::new(opts.harmonics);
-    let max_gap_frames = (opts.max_gap * seq.fps).max(2.0);
-    let (hands, _) = associate(seq, opts.min_score, max_gap_frames);
     let l = ((opts.window - 1) * stride) as f64;
     let mut out = Vec::new();
     for run in hands.iter().flat_map(|h| &h.runs) {
@@ -128,14 +127,14 @@ fn tiling(seq: &JointSequence, opts: &FitOptions, stride: usize) -> Result<Vec<W
         let len = (fb - fa) as f64;
         for start in window_starts(len, l) {
             let span = l.min(len).max(1.0);
-            let (s, e) = (fa as f64 + start, fa as f64 + start + span);
-            let inside: Vec<_> = run.iter().filter(|(f, _)| (*f as f64) >= s - 1e-9 && (*f as f64) <= e + 1e-9).collect();
+            let s = fa as f64 + start;
+            let inside = frames_inside(run, s, span);
             let taus: Vec<f32> = inside.iter().map(|(f, _)| ((*f as f64 - s) / span) as f32).collect();
             let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
             let hat = wls_hat(basis, &taus, &weights, opts.ridge)?;
             let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
-            // the residuals of the fit itself (fit_wls: O(63·n·(2N+1)), not H·y's O(63·n²))
-            let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
+            // the residuals of the window's own LPF fit (the fit's, to the bit; O(63·n·(2N+1)), not H·y's O(63·n²))
+            let fit = window_data(run, s, span, basis, opts)?.init;
             let n = taus.len();
             let c = 3 * NUM_JOINTS;
             let mut at_frame = vec![0.0f32; c];
@@ -198,6 +197,39 @@ fn estimate_noise(wins: &[Win]) -> (f64, f64) {
     (sigma2, rho)
 }
 
+/// The sample spacing the joint flow network was trained around: 3 frames at 30 fps (training
+/// spans 15–60 fps at stride 3, 0.05–0.2 s between a window's samples).
+pub const LEARNED_SAMPLE_SPACING_S: f64 = 0.1;
+
+/// The stride of a learned fit with `auto_stride`: the candidate whose sample spacing is nearest
+/// [`LEARNED_SAMPLE_SPACING_S`] at `fps` (what the network was trained around), but never longer
+/// than `lpf_stride`, the LPF choice for the same input (the longest window its motion allows
+/// before the basis floor dominates; the network removes noise, it does not undo a window too
+/// long for the motion). Measured against LPF's choice alone and the frame-rate match alone on
+/// the out-of-distribution suite (README, "Window length per input"): each of those loses rows
+/// this keeps (LPF's choice: 15 and 10 fps, fast motion, large hands; the frame-rate match:
+/// nearly clean joints).
+#[must_use]
+pub fn learned_stride(lpf_stride: usize, fps: f64) -> usize {
+    let spacing = |s: usize| (s as f64 / fps - LEARNED_SAMPLE_SPACING_S).abs();
+    let matched = AUTO_STRIDES.iter().copied().min_by(|&a, &b| spacing(a).total_cmp(&spacing(b))).unwrap_or(3);
+    lpf_stride.min(matched)
+}
+
+/// The stride the shape flow network was trained on (its windows: 17 samples 3 frames apart).
+pub const SHAPE_FLOW_STRIDE: usize = 3;
+
+/// The stride of a full fit (learned joint flow + shape flow) with `auto_stride`: the learned
+/// stride ([`learned_stride`]), at most [`SHAPE_FLOW_STRIDE`]. Measured on the mesh rows of the
+/// out-of-distribution suite (README, "Learned shape flow"): at 60 and 90 fps the learned stride
+/// 6 gives better joints but the shape flow on those 96-frame windows is 14–16 % worse in
+/// L1-Corr than on the 48-frame windows it was trained with; at 10 and 15 fps stride 2 is 8–11 %
+/// better than 3.
+#[must_use]
+pub fn full_stride(lpf_stride: usize, fps: f64) -> usize {
+    learned_stride(lpf_stride, fps).min(SHAPE_FLOW_STRIDE)
+}
+
 /// Chooses the stride of an LPF fit of `seq` among `candidates` (the fit's other options from
 /// `opts`) by the estimated error of each (module docs). `candidates` must not be empty; the
 /// first is the pilot the noise is estimated from, so give them shortest first. Ties go to the
@@ -209,13 +241,15 @@ pub fn choose_stride(seq: &JointSequence, opts: &FitOptions, candidates: &[usize
     for &s in candidates {
         FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
     }
-    let pilot_wins = tiling(seq, opts, pilot)?;
+    // the fit's association, once for every candidate
+    let (hands, _) = associate(seq, opts.min_score, (opts.max_gap * seq.fps).max(2.0));
+    let pilot_wins = tiling(&hands, opts, pilot)?;
     let (sigma2, rho) = estimate_noise(&pilot_wins);
     let c = 3 * NUM_JOINTS;
     let mut risks = Vec::with_capacity(candidates.len());
     let mut profile = Vec::new();
     for &s in candidates {
-        let wins = if s == pilot { None } else { Some(tiling(seq, opts, s)?) };
+        let wins = if s == pilot { None } else { Some(tiling(&hands, opts, s)?) };
         let wins = wins.as_deref().unwrap_or(&pilot_wins);
         let (mut total, mut frames) = (0.0f64, 0usize);
         for w in wins {
@@ -294,6 +328,21 @@ mod tests {
         // the estimated errors order the strides as the true errors do, at the two ends
         let risk = |s: usize| chosen.risks.iter().find(|r| r.0 == s).unwrap().1;
         assert!(risk(6) < risk(2), "{:?}", chosen.risks);
+    });
+
+    crate::core_test!(a_learned_stride_keeps_the_trained_sample_spacing_within_the_lpf_choice, {
+        // 0.1 s between samples: 3 frames at 30 fps, 6 at 60 (and 90: the longest candidate), 2 at 15
+        assert_eq!(learned_stride(6, 30.0), 3);
+        assert_eq!(learned_stride(2, 30.0), 2, "never longer than LPF's choice");
+        assert_eq!(learned_stride(6, 60.0), 6);
+        assert_eq!(learned_stride(4, 60.0), 4);
+        assert_eq!(learned_stride(6, 90.0), 6);
+        assert_eq!(learned_stride(5, 15.0), 2);
+        assert_eq!(learned_stride(6, 10.0), 2);
+        // a full fit: at most the shape flow's training stride
+        assert_eq!(full_stride(6, 60.0), 3);
+        assert_eq!(full_stride(2, 60.0), 2);
+        assert_eq!(full_stride(5, 15.0), 2);
     });
 
     crate::core_test!(no_candidate_is_an_argument_error, {

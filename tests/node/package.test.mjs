@@ -576,7 +576,8 @@ test('fit refuses bad frames with clear Errors', async () => {
     ['a bad side', { fps: 30, frames: [{ hands: [{ ...hand, handedness: 'both' }] }] }, {}, /handedness must be "left" or "right"/],
     ['a bad score', { fps: 30, frames: [{ hands: [{ ...hand, score: 2 }] }] }, {}, /score must be in \[0, 1\]/],
     ['one frame', { fps: 30, frames: [{ hands: [hand] }] }, {}, /frame/i],
-    ['harmonics with learned', sample, { method: 'learned', harmonics: 4 }, /stride and harmonics are for method "lpf"/],
+    ['harmonics with learned', sample, { method: 'learned', harmonics: 4 }, /method "learned" takes stride "auto" or 3 and no harmonics/],
+    ['stride 6 with full', sample, { method: 'full', stride: 6 }, /method "full" takes stride "auto" or 3/],
     // a grid the size of the times' span: frames 0.1 ms apart (fps 10⁴), then one 200 s later, would be 2,000,001 slots
     ['a huge grid', [0, 1e-4, 2e-4, 200].map((time) => ({ time, hands: [hand] })), { fps: 1e4 }, /2000001 grid slots, more than 1000000/],
     ['fps from µs-apart times', [0, 1e-5, 2e-5, 20].map((time) => ({ time, hands: [hand] })), {}, /fps must be 0\.001 to 10000 .*from the frame times/],
@@ -608,7 +609,7 @@ test('fit refuses bad frames with clear Errors', async () => {
   f.free();
 });
 
-test('fit\'s LPF stride: "auto" by default (chosen per input among 2–6), a number when given, checked', async () => {
+test('fit\'s stride: "auto" by default (LPF: chosen per input among 2–6; learned: at most that), a number when given, checked', async () => {
   const auto = await fit(sample);
   const chosen = auto.toJSON().stride;
   assert.ok(Number.isInteger(chosen) && chosen >= 2 && chosen <= 6, `the auto fit chose stride ${chosen}`);
@@ -625,7 +626,17 @@ test('fit\'s LPF stride: "auto" by default (chosen per input among 2–6), a num
   for (const bad of [0, 2.5, -1, 'long', null]) {
     await assert.rejects(fit(sample, { stride: bad }), /stride must be a whole number of frames ≥ 1 or "auto"/, `stride ${bad}`);
   }
-  await assert.rejects(fit(sample, { method: 'learned', stride: 'auto' }), /stride and harmonics are for method "lpf"/);
+  // a learned fit: "auto" by default too (the stride nearest the network's 0.1 s sample spacing, at most LPF's
+  // choice: at the sample's 30 fps that is 3 or LPF's shorter one), 3 when given
+  const learnedAuto = await fit(sample, { method: 'learned' });
+  const learnedThree = await fit(sample, { method: 'learned', stride: 3 });
+  try {
+    assert.equal(learnedAuto.toJSON().stride, Math.min(chosen, 3), `learned auto against LPF's choice ${chosen}`);
+    assert.equal(learnedThree.toJSON().stride, 3);
+  } finally {
+    learnedAuto.free();
+    learnedThree.free();
+  }
   await assert.rejects(createStream({ stride: 'sometimes' }), /createStream: stride must be/);
   await assert.rejects(createStream({ method: 'raw', stride: 'auto' }), /createStream: stride is for method "lpf"/);
   const stream = await createStream({ stride: 'auto' });
@@ -654,7 +665,7 @@ test('fit method "raw": the per-frame joints themselves, at each frame\'s time, 
       });
       assert.ok(checked > 10, `${checked} frames of track ${track}`);
     }
-    await assert.rejects(fit(sample, { method: 'raw', stride: 2 }), /stride and harmonics are for method "lpf"/);
+    await assert.rejects(fit(sample, { method: 'raw', stride: 2 }), /stride and harmonics are for the methods "lpf", "learned" and "full"/);
   } finally {
     raw.free();
   }

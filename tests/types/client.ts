@@ -52,6 +52,8 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   const flow: HandFlow = await fit(frames, { method: 'learned' });
   const raw: HandFlow = await fit(frames, { method: 'raw' });
   const chosen: HandFlow = await fit(frames, { method: 'lpf', stride: 'auto' });
+  const learnedChosen: HandFlow = await fit(frames, { method: 'learned', stride: 'auto' });
+  learnedChosen.free();
   chosen.free();
   raw.free();
   const size: { width: number; height: number } = tracker.sizeFor(1920, 1080);

@@ -424,7 +424,7 @@ impl Scenario {
 }
 
 /// [`evaluate`] under a [`Scenario`]: raw (the noise model's observations), LPF and learned. With
-/// `opts.auto_stride` LPF chooses its stride per sequence and the learned fit keeps `opts.stride`.
+/// `opts.auto_stride` each chooses its stride per sequence (`window_choice`: LPF from its residuals, the learned fit from that and the frame rate).
 pub fn evaluate_in(
     seeds: impl Iterator<Item = u64>,
     frames: usize,
@@ -440,7 +440,7 @@ pub fn evaluate_in(
         let truth = seq.truth();
         let lpf = HandFlow::fit_lpf(&obs, opts).ok();
         let lrn = match learned {
-            Some(r) => HandFlow::fit(&obs, &FitOptions { auto_stride: false, ..opts.clone() }, Some(r)).ok(),
+            Some(r) => HandFlow::fit(&obs, opts, Some(r)).ok(),
             None => None,
         };
         for (side, gt) in &truth {

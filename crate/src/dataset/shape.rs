@@ -215,7 +215,7 @@ pub fn evaluate_meshes(
     without_pose: Option<&dyn WindowShaper>,
 ) -> crate::Result<[MeshErrors; 5]> {
     let scenario = Scenario { scene: Scene::training(30.0), variant: NoiseVariant::FITTED, extra_dropout };
-    evaluate_meshes_in(seeds, frames, every, noise, &scenario, refiner, shaper, without_pose)
+    evaluate_meshes_in(seeds, frames, every, noise, &scenario, refiner, shaper, without_pose, &FitOptions::default())
 }
 
 /// [`evaluate_meshes`] under a [`Scenario`] (the out-of-distribution suite's mesh rows): the
@@ -230,15 +230,15 @@ pub fn evaluate_meshes_in(
     refiner: &dyn WindowRefiner,
     shaper: &dyn WindowShaper,
     without_pose: Option<&dyn WindowShaper>,
+    opts: &FitOptions,
 ) -> crate::Result<[MeshErrors; 5]> {
-    let opts = FitOptions::default();
     let mut out: [MeshErrors; 5] = Default::default();
     for seed in seeds {
         let seq = make_sequence_in(seed, frames, &scenario.scene, 0.3);
         let obs: JointSequence = observe_variant(&seq, noise, &scenario.variant, seed, scenario.extra_dropout);
-        let lpf = HandFlow::fit_lpf(&obs, &opts).ok();
-        let full = HandFlow::fit_full(&obs, &opts, Some(refiner), Some(shaper)).ok();
-        let ablation = without_pose.and_then(|s| HandFlow::fit_full(&obs, &opts, Some(refiner), Some(s)).ok());
+        let lpf = HandFlow::fit_lpf(&obs, opts).ok();
+        let full = HandFlow::fit_full(&obs, opts, Some(refiner), Some(shaper)).ok();
+        let ablation = without_pose.and_then(|s| HandFlow::fit_full(&obs, opts, Some(refiner), Some(s)).ok());
         let pose_only = full.clone().map(|mut f| {
             f.tracks.iter_mut().flat_map(|t| &mut t.segments).flat_map(|s| &mut s.windows).for_each(|w| w.vertices = None);
             f

@@ -48,17 +48,24 @@ pub struct WindowData {
     pub score: f32,
 }
 
+/// The frames of `run` (sorted by frame, as the association makes runs) from `start` to
+/// `start + span`, both ends included: two binary searches, so a window visits O(window) frames,
+/// not O(run). What a window's LPF fit, its network inputs, its stride score
+/// ([`crate::window_choice`]) and its translation use.
+pub fn frames_inside<'r, 'o>(run: &'r [(usize, &'o HandObservation)], start: f64, span: f64) -> &'r [(usize, &'o HandObservation)] {
+    let first = run.partition_point(|(f, _)| (*f as f64) < start - 1e-9);
+    let end = run.partition_point(|(f, _)| (*f as f64) <= start + span + 1e-9);
+    &run[first..end.max(first)]
+}
+
 /// Inputs of one window starting at frame `start` and `span` frames long, from the frames of a
 /// run (frame index, observation). The LPF fit uses every frame inside; the T samples are the
 /// frames nearest to `start + k·span/(T−1)`.
 pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, basis: Basis, opts: &FitOptions) -> Result<WindowData> {
-    let end = start + span;
     let mut taus = Vec::new();
     let mut samples = Vec::new();
     let mut weights = Vec::new();
-    // the run is sorted by frame: only the frames inside are visited (O(window), not O(run))
-    let first = run.partition_point(|(f, _)| (*f as f64) < start - 1e-9);
-    for (f, h) in run[first..].iter().take_while(|(f, _)| (*f as f64) <= end + 1e-9) {
+    for (f, h) in frames_inside(run, start, span) {
         taus.push(((*f as f64 - start) / span) as f32);
         samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
         weights.push(h.score.max(1e-3));

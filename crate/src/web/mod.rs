@@ -241,20 +241,34 @@ impl JsHandFlow {
     }
 
     /// Fits the learned joint flow: every full-length window's LPF fit refined by the network.
+    /// `autoStride`: the stride nearest the network's trained sample spacing up to the LPF
+    /// choice for the input (`window_choice::learned_stride`); otherwise 3, the training stride.
     #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitLearned)]
-    pub fn fit_learned(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow) -> Result<JsHandFlow, JsError> {
+    pub fn fit_learned(
+        #[wasm_bindgen(js_name = jointsJson)] joints_json: &str,
+        net: &JsJointFlow,
+        #[wasm_bindgen(js_name = autoStride)] auto_stride: Option<bool>,
+    ) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
-        Ok(JsHandFlow { inner: HandFlow::fit(&seq, &FitOptions::default(), Some(&net.inner)).map_err(js)? })
+        let opts = FitOptions { auto_stride: auto_stride.unwrap_or(false), ..FitOptions::default() };
+        Ok(JsHandFlow { inner: HandFlow::fit(&seq, &opts, Some(&net.inner)).map_err(js)? })
     }
 
     /// Fits the full model: the learned joint flow, and on every window it refined the shape
     /// flow network's per-vertex displacement flow (sampled by `meshPositions` and the renderer).
+    /// `autoStride` as `fitLearned`'s.
     #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitFull)]
-    pub fn fit_full(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, net: &JsJointFlow, shape: &JsShapeFlow) -> Result<JsHandFlow, JsError> {
+    pub fn fit_full(
+        #[wasm_bindgen(js_name = jointsJson)] joints_json: &str,
+        net: &JsJointFlow,
+        shape: &JsShapeFlow,
+        #[wasm_bindgen(js_name = autoStride)] auto_stride: Option<bool>,
+    ) -> Result<JsHandFlow, JsError> {
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
-        Ok(JsHandFlow { inner: HandFlow::fit_full(&seq, &FitOptions::default(), Some(&net.inner), Some(&shape.inner)).map_err(js)? })
+        let opts = FitOptions { auto_stride: auto_stride.unwrap_or(false), ..FitOptions::default() };
+        Ok(JsHandFlow { inner: HandFlow::fit_full(&seq, &opts, Some(&net.inner), Some(&shape.inner)).map_err(js)? })
     }
 
     /// Whether any window carries shape flow (per-vertex displacement).

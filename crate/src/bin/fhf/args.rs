@@ -33,7 +33,8 @@ pub enum Model {
 }
 
 /// `--stride`: source frames between the 17 samples of a window, or `auto`: an LPF fit chooses
-/// it per input among 2–6 from its own residuals (`fourier_hand_flow::window_choice`).
+/// it per input among 2–6 from its own residuals, a learned fit takes the stride nearest its
+/// trained 0.1 s sample spacing up to that choice (`fourier_hand_flow::window_choice`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stride {
     Fixed(usize),
@@ -120,9 +121,10 @@ pub enum Cmd {
         #[arg(long, default_value = DEFAULT_SHAPE_FLOW)]
         shape_flow: PathBuf,
         /// Source frames between the 17 samples of a window, or `auto`: chosen per input among
-        /// 2–6 from the fit's residuals (README, "Window length per input"). Default: `auto` for
-        /// --method lpf (it is at or below stride 3 on every measured row), 3 for learned and
-        /// full (the networks' training stride, the only one they take).
+        /// 2–6 from the fit's residuals, for learned and full the stride nearest the networks'
+        /// trained 0.1 s sample spacing up to that choice (README, "Window length per input").
+        /// Default `auto` (at or below stride 3 on every measured row, every method); learned
+        /// and full take `auto` or 3.
         #[arg(long)]
         stride: Option<Stride>,
         /// Fourier harmonics N.
@@ -230,7 +232,8 @@ pub enum Cmd {
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
         /// Window stride of the LPF and learned fits (the fit's default 3; the network was trained at
-        /// 3), or `auto`: LPF chooses it per clip, the learned flow keeps 3.
+        /// 3), or `auto`: chosen per clip (LPF from its residuals, the learned flow from that and
+        /// the frame rate).
         #[arg(long, default_value = "3")]
         stride: Stride,
     },
@@ -325,8 +328,9 @@ pub enum Cmd {
         ood: bool,
         /// `--ood`'s joint rows with this window stride (source frames between the T window
         /// samples; the fit's default is 3, what the joint flow network was trained with). Only
-        /// with `--ood`: the in-distribution tables keep the default. `auto`: LPF chooses it per
-        /// sequence, the learned flow keeps 3.
+        /// with `--ood`: the in-distribution tables keep the default. `auto`: chosen per sequence
+        /// (LPF from its residuals, the learned flow and full from that and the frame rate), the
+        /// mesh rows too.
         #[arg(long, default_value = "3", requires = "ood")]
         stride: Stride,
     },

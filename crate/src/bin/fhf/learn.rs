@@ -260,6 +260,7 @@ pub fn ood_mesh_table(
     sequences: u64,
     frames: usize,
     every: usize,
+    opts: &FitOptions,
 ) -> AnyResult<String> {
     use fourier_hand_flow::dataset::shape::{evaluate_meshes_in, MESH_METHODS};
     let mut s = String::new();
@@ -268,7 +269,7 @@ pub fn ood_mesh_table(
     for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED) {
         let n = at_fps(frames, sc.scene.fps);
         let k = at_fps(every, sc.scene.fps).max(1); // the same seconds between mesh frames at every rate
-        let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None)?;
+        let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None, opts)?;
         let lpf = &errs[1];
         for (method, e) in MESH_METHODS.iter().zip(&errs).take(4) {
             let line = format!(
@@ -327,7 +328,7 @@ pub fn real_pixels(
             let k = intrinsics(clip.size);
             let raw = raw_predictions(&seq, clip.side);
             let lpf = flow_predictions(&HandFlow::fit_lpf(&seq, opts)?, clip.side, frames);
-            let lrn = flow_predictions(&HandFlow::fit(&seq, &FitOptions { auto_stride: false, ..opts.clone() }, Some(net))?, clip.side, frames);
+            let lrn = flow_predictions(&HandFlow::fit(&seq, opts, Some(net))?, clip.side, frames);
             for (e, pred) in errs.iter_mut().zip([&raw, &lpf, &lrn]) {
                 e.add(&project(&k, pred), &clip.truth);
             }

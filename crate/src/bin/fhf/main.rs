@@ -78,7 +78,9 @@ fn run(cli: Cli) -> AnyResult<()> {
         Cmd::Fit { joints, out, method, joint_flow, shape_flow, stride, harmonics } => {
             distinct(&[&joints, &joint_flow, &shape_flow], &[&out])?;
             let seq = JointSequence::from_json(&read(&joints)?)?;
-            let stride = stride.unwrap_or(if method == Method::Lpf { args::Stride::Auto } else { args::Stride::Fixed(3) });
+            // auto for every method: LPF's window from its residuals, a learned fit's from that
+            // choice and the frame rate (window_choice::learned_stride)
+            let stride = stride.unwrap_or(args::Stride::Auto);
             let opts = FitOptions { harmonics, ..stride.options() };
             // input errors first, whatever the method
             HandFlow::fit_lpf(&seq, &opts)?;
@@ -87,8 +89,11 @@ fn run(cli: Cli) -> AnyResult<()> {
             } else if method == Method::Raw {
                 HandFlow::fit_raw(&seq, &opts)?
             } else {
-                if stride != args::Stride::Fixed(3) || harmonics != 6 || opts.window != 17 {
-                    return Err("--method learned/full is trained for --stride 3 --harmonics 6; use --method lpf for others".into());
+                if !matches!(stride, args::Stride::Auto | args::Stride::Fixed(3)) || harmonics != 6 || opts.window != 17 {
+                    return Err(
+                        "--method learned/full take --stride auto or 3 and --harmonics 6 (what the networks are trained for); use --method lpf for others"
+                            .into(),
+                    );
                 }
                 let bytes = read_bytes(&joint_flow)?;
                 let net = fourier_hand_flow::joint_flow::JointFlowNet::from_bytes(&bytes, opts.window, harmonics)?;
@@ -236,7 +241,7 @@ fn run(cli: Cli) -> AnyResult<()> {
                 print!("{}", learn::ood_table(&noise, &net, sequences, frames, &stride.options())?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
-                    print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every)?);
+                    print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every, &stride.options())?);
                 }
                 return Ok(());
             }
