@@ -95,10 +95,11 @@ pub struct FitOptions {
     pub extrapolation: f64,
     /// Observations with a lower score are ignored (0.0).
     pub min_score: f32,
-    /// An LPF fit chooses its stride itself among [`crate::window_choice::AUTO_STRIDES`] from the
-    /// input's residuals ([`crate::window_choice::choose_stride`]), and `stride` is not used
-    /// (false). A learned fit keeps `stride`, the one its network was trained with, and is an
-    /// argument error with this set.
+    /// The fit chooses its stride itself among [`crate::window_choice::AUTO_STRIDES`] and
+    /// `stride` is not used (false): an LPF fit from the input's residuals
+    /// ([`crate::window_choice::choose_stride`]), a learned fit the stride nearest its network's
+    /// trained sample spacing up to that choice ([`crate::window_choice::learned_stride`]), a
+    /// full fit at most the shape flow's stride ([`crate::window_choice::full_stride`]).
     pub auto_stride: bool,
 }
 
