@@ -932,15 +932,21 @@ mod tests {
     });
 
     crate::core_test!(a_learned_fit_with_auto_stride_refines_at_the_learned_stride_of_the_lpf_choice, {
-        let seq = clip(6.0, true);
+        // 60 fps, where the learned stride is not the default 3 (the test tells them apart)
+        let seq = synthesize(&SynthOptions { seconds: 6.0, fps: 60.0, seed: 3, two_hands: true, noise: true, ..SynthOptions::default() }).observed;
         let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
         let chosen = crate::window_choice::choose_stride(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap();
         let stride = crate::window_choice::learned_stride(chosen.stride, seq.fps);
+        assert_ne!(stride, 3, "LPF chose {}", chosen.stride);
         let auto = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
         let fixed = HandFlow::fit(&seq, &FitOptions { stride, ..FitOptions::default() }, Some(&Keep)).unwrap();
         assert_eq!(auto.stride, stride);
         assert_eq!(auto.method, Method::Learned);
         assert_eq!(auto, fixed, "the auto fit is the fit at the stride it chose (translation from the same LPF fit)");
+        // a full fit: at most the shape flow's stride 3
+        let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&PushX(0.0))).unwrap();
+        assert_eq!(full.stride, crate::window_choice::full_stride(chosen.stride, seq.fps));
+        assert!(full.stride <= 3 && full.method == Method::Full, "full at stride {}", full.stride);
     });
 
     crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {
