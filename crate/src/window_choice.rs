@@ -34,8 +34,8 @@
 use crate::association::{associate, AssociatedHand};
 use crate::error::{Error, Result};
 use crate::flow::{window_starts, FitOptions};
-use crate::fourier::{wls_hat, Basis};
-use crate::joint_flow::{frames_inside, window_data};
+use crate::fourier::{fit_wls, wls_hat, Basis};
+use crate::joint_flow::frames_inside;
 use crate::joints_json::JointSequence;
 use crate::skeleton::NUM_JOINTS;
 
@@ -136,8 +136,9 @@ fn tiling(hands: &[AssociatedHand<'_>], opts: &FitOptions, stride: usize) -> Res
             let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
             let hat = wls_hat(basis, &taus, &weights, opts.ridge)?;
             let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
-            // the residuals of the window's own LPF fit (the fit's, to the bit; O(63·n·(2N+1)), not H·y's O(63·n²))
-            let fit = window_data(run, s, span, basis, opts)?.init;
+            // the residuals of the window's own LPF fit (window_data's fit of the same frames, taus
+            // and weights, to the bit; O(63·n·(2N+1)), not H·y's O(63·n²))
+            let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
             let n = taus.len();
             let c = 3 * NUM_JOINTS;
             let mut at_frame = vec![0.0f32; c];

@@ -82,10 +82,10 @@ fn run(cli: Cli) -> AnyResult<()> {
             // choice and the frame rate (window_choice::learned_stride)
             let stride = stride.unwrap_or(args::Stride::Auto);
             let opts = FitOptions { harmonics, ..stride.options() };
-            // input errors first, whatever the method
-            HandFlow::fit_lpf(&seq, &opts)?;
+            // input errors first, whatever the method (and the LPF method's result)
+            let lpf = HandFlow::fit_lpf(&seq, &opts)?;
             let flow = if method == Method::Lpf {
-                HandFlow::fit_lpf(&seq, &opts)?
+                lpf
             } else if method == Method::Raw {
                 HandFlow::fit_raw(&seq, &opts)?
             } else {
