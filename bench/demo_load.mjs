@@ -4,8 +4,12 @@
 // both alike; prints each load and the medians as JSON. Launch flags: tests/browser/fixtures.mjs's.
 //   node bench/demo_load.mjs [DIR ...]      default: www/ alone; e.g. a copy of an older commit's www/
 //   FHF_BENCH_ROUNDS=5                       (with its own www/pkg) first, then www
+//   FHF_BENCH_NETNS=fhf-netem                serve from that network namespace (bash bench/netem.sh up
+//                                            RATE: a rate-limited link) instead of 127.0.0.1
 // Needs each DIR's pkg/ built, sample/joints.json and /usr/bin/chromium.
+import { spawn } from 'node:child_process';
 import path from 'node:path';
+import { createInterface } from 'node:readline';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { serve } from '../scripts/serve.mjs';
@@ -15,13 +19,33 @@ const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const roots = process.argv.length > 2 ? process.argv.slice(2).map((d) => path.resolve(d)) : [path.join(repo, 'www')];
 const ROUNDS = Number(process.env.FHF_BENCH_ROUNDS ?? 5);
 const median = (xs) => [...xs].sort((a, b) => a - b)[xs.length >> 1];
+const NETNS = process.env.FHF_BENCH_NETNS;
+const NETNS_HOST = '10.77.0.2'; // bench/netem.sh's
+
+/** `root` served: here on 127.0.0.1, or from the namespace NETNS by scripts/serve.mjs as a child process. */
+async function startServer(root) {
+  if (!NETNS) {
+    const server = await serve(0, { root }).ready;
+    return { url: `http://127.0.0.1:${server.address().port}/`, close: () => new Promise((r) => server.close(r)) };
+  }
+  const child = spawn('ip', ['netns', 'exec', NETNS, process.execPath, path.join(repo, 'scripts/serve.mjs'), '0', '--root', root, '--host', NETNS_HOST], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const exited = new Promise((resolve) => child.once('exit', resolve));
+  const url = await new Promise((resolve, reject) => {
+    createInterface({ input: child.stdout }).on('line', (line) => {
+      const m = /at (http:\S+)$/.exec(line);
+      if (m) resolve(m[1]);
+    });
+    exited.then((code) => reject(new Error(`the server in namespace ${NETNS} exited (${code}); bash bench/netem.sh up`)));
+  });
+  return { url, close: () => (child.kill(), exited) };
+}
 
 async function load(root) {
-  const server = await serve(0, { root }).ready;
+  const server = await startServer(root);
   const browser = await chromium.launch({ executablePath: CHROMIUM, args: CHROMIUM_ARGS });
   try {
     const page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
-    await page.goto(`http://127.0.0.1:${server.address().port}/`);
+    await page.goto(server.url);
     await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: 120_000 });
     return await page.evaluate(async () => {
       if (!performance.getEntriesByName('fhf:first-frame').length) await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
@@ -32,7 +56,7 @@ async function load(root) {
     });
   } finally {
     await browser.close();
-    await new Promise((r) => server.close(r));
+    await server.close();
   }
 }
 
@@ -45,7 +69,7 @@ for (let k = 0; k < ROUNDS; k++) {
     console.error(`[demo-load] round ${k + 1}: ${path.relative(repo, root) || root} first draw ${r.first_draw_ms.toFixed(0)} ms`);
   }
 }
-const out = { bench: 'demo_load', date: new Date().toISOString(), rounds: ROUNDS, roots: {} };
+const out = { bench: 'demo_load', date: new Date().toISOString(), rounds: ROUNDS, served: NETNS ? `from namespace ${NETNS} (bench/netem.sh)` : '127.0.0.1', roots: {} };
 for (const root of roots) {
   const rs = runs[root];
   out.roots[root] = {

@@ -123,7 +123,18 @@ export function serve(port = 8080, { root = ROOT, host = '127.0.0.1' } = {}) {
 }
 
 if (process.argv[1] && import.meta.url === pathToFileURL(path.resolve(process.argv[1])).href) {
-  const port = Number(process.argv[2] ?? process.env.PORT ?? 8080);
-  const server = await serve(port).ready;
-  console.log(`[serve] ${ROOT} at http://127.0.0.1:${server.address().port}/`);
+  // node scripts/serve.mjs [port] [--root DIR] [--host ADDRESS]   (bench/netem.sh serves from a network namespace)
+  const args = process.argv.slice(2);
+  const option = (name) => {
+    const i = args.indexOf(name);
+    if (i < 0) return undefined;
+    if (i + 1 >= args.length) throw new Error(`${name} takes a value`);
+    return args.splice(i, 2)[1];
+  };
+  const root = path.resolve(option('--root') ?? ROOT);
+  const host = option('--host') ?? '127.0.0.1';
+  const port = Number(args[0] ?? process.env.PORT ?? 8080);
+  const server = await serve(port, { root, host }).ready;
+  const shown = host.includes(':') ? `[${host}]` : host;
+  console.log(`[serve] ${root} at http://${shown}:${server.address().port}/`);
 }

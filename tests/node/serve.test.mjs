@@ -3,6 +3,7 @@
 // keeps serving after each (a NUL byte used to kill it).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import http from 'node:http';
 import os from 'node:os';
@@ -91,4 +92,28 @@ test('only loopback Host names (DNS rebinding), only GET and HEAD', async () => 
   const post = await request('/a.txt', { method: 'POST' });
   assert.equal(post.status, 405);
   assert.equal(post.headers.allow, 'GET, HEAD');
+});
+
+test('the command line serves --root on --host and prints the URL; a flag without its value is an error', async () => {
+  const script = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../../scripts/serve.mjs');
+  const child = spawn(process.execPath, [script, '0', '--root', path.join(dir, 'root'), '--host', '127.0.0.1'], { stdio: ['ignore', 'pipe', 'pipe'] });
+  try {
+    const url = await new Promise((resolve, reject) => {
+      let out = '';
+      child.stdout.on('data', (c) => {
+        out += c;
+        const m = /at (http:\/\/127\.0\.0\.1:\d+\/)\n/.exec(out);
+        if (m) resolve(m[1]);
+      });
+      child.once('exit', (code) => reject(new Error(`serve.mjs exited (${code}) before it printed its URL: ${out}`)));
+    });
+    const r = await fetch(`${url}a.txt`);
+    assert.equal(r.status, 200);
+    assert.equal(await r.text(), 'a');
+  } finally {
+    child.kill();
+  }
+  const bad = spawnSync(process.execPath, [script, '0', '--root'], { encoding: 'utf8' });
+  assert.notEqual(bad.status, 0);
+  assert.match(bad.stderr, /--root takes a value/);
 });
