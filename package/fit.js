@@ -61,24 +61,36 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   }
   if ((method === 'learned' || method === 'full') && !nets.jointFlow) throw new Error(`${what}: method "${method}" needs the joint flow network: await loadFlowModels(${method === 'learned' ? '{ shape: false }' : ''}) first (fit() does it)`);
   if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
-  let text;
-  let timeOffset = 0;
-  let merged = 0;
-  if (typeof frames === 'string') {
-    // a per-frame joints JSON text ({fps, frames: [{hands}]}): the core parses and bounds it as it is
-    if (fps !== undefined) throw new TypeError(`${what}: a joints JSON text carries its own fps`);
-    text = frames;
-  } else {
-    let doc;
-    ({ doc, timeOffset, merged } = jointsDocument(frames, fps, what));
-    text = JSON.stringify(doc);
-  }
+  const { text, timeOffset, merged } = documentText(frames, fps, what);
   let inner;
   if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
   else if (method === 'lpf') inner = stride === 'auto' ? wasm.HandFlow.fitJoints(text, undefined, harmonics, true) : wasm.HandFlow.fitJoints(text, stride, harmonics);
   else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow, stride === 'auto');
   else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow, stride === 'auto');
   return new HandFlow(inner, timeOffset, merged);
+}
+
+/** The joints document the core fits, as JSON text, with the frames' time offset and merged count. */
+function documentText(frames, fps, what) {
+  if (typeof frames === 'string') {
+    // a per-frame joints JSON text ({fps, frames: [{hands}]}): the core parses and bounds it as it is
+    if (fps !== undefined) throw new TypeError(`${what}: a joints JSON text carries its own fps`);
+    return { text: frames, timeOffset: 0, merged: 0 };
+  }
+  const { doc, timeOffset, merged } = jointsDocument(frames, fps, what);
+  return { text: JSON.stringify(doc), timeOffset, merged };
+}
+
+/**
+ * The stride an LPF stream with stride "auto" fits its window at (stream.js, on every frame added): scores
+ * each candidate (2–6) by how well its newest window predicts the frames after it and folds that into
+ * `memory` (a Float64Array(5) the stream keeps, NaN at first: the exponential averages, updated in place),
+ * whose lowest wins (the core's window_choice::ForwardMemory). fit()'s "auto" scores the fit inside the
+ * window instead, which chose windows too long for the leads on fast motion (README, "Window length per input").
+ */
+export function streamStride(frames, { fps } = {}, memory, what = 'stream') {
+  ready(what);
+  return wasm.HandFlow.streamStride(documentText(frames, fps, what).text, memory);
 }
 
 /**

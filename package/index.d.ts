@@ -550,8 +550,9 @@ export interface StreamOptions {
   method?: FitMethod;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
-  /** LPF only: as fit()'s stride, a number of frames or "auto"; the stream's default is 3 (README, "Window length
-   * per input": auto loses two lead cells of the stream table at twice the speed). */
+  /** LPF only: a number of frames, or "auto" (the default): chosen on every refit by how well each candidate
+   * stride (2–6) predicts the frames just after its newest window, the extrapolation the leads sample (README,
+   * "Window length per input"; not fit()'s "auto", which scores the fit inside the window). */
   stride?: number | 'auto';
   models?: FlowModels;
 }

@@ -2,7 +2,7 @@
 // refits them on every push and samples a lead past the newest frame.
 import { MAX_LEAD, ready } from './core.js';
 import { checkHands } from './frames.js';
-import { fitNow, loadFlowModels } from './fit.js';
+import { fitNow, loadFlowModels, streamStride } from './fit.js';
 
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
@@ -11,8 +11,10 @@ import { fitNow, loadFlowModels } from './fit.js';
  * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
  * "lpf" or "learned" (the joint flow network refines
  * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
- * `stride` (LPF only): as fit()'s, a number of frames or "auto"; default 3 (auto is below it on the noisy
- * and clean streams but loses two lead cells at twice the speed: README, "Window length per input").
+ * `stride` (LPF only): a number of frames, or "auto" (the default): chosen on every refit by how well each
+ * candidate (2–6) predicts the frames just after its newest window over the last third of a second, the
+ * extrapolation the leads sample (the core's window_choice::ForwardMemory; README, "Window length per
+ * input"). fit()'s own "auto" scores the fit inside the window and is not used here.
  */
 export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models } = {}) {
   ready('createStream');
@@ -21,7 +23,7 @@ export async function createStream({ window: span = 2, lead = 1 / 30, method = '
   if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) throw new TypeError(`createStream: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
-  return new HandStream({ span, lead, method, fps, stride });
+  return new HandStream({ span, lead, method, fps, stride: method === 'lpf' ? (stride ?? 'auto') : stride });
 }
 
 function checkLead(lead) {
@@ -41,6 +43,9 @@ export class HandStream {
   #flow = null;
   #opts;
   #lead;
+  /** Stride "auto": the forward scores' averages (fit.js streamStride) and the stride they chose. */
+  #memory = new Float64Array(5).fill(NaN);
+  #chosen = 3;
   /** Milliseconds the last refit took. */
   fitMs = 0;
   /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
@@ -82,14 +87,29 @@ export class HandStream {
       last = f.time;
     });
     if (!checked.length) return this.#flow;
-    for (const f of checked) this.#frames.push(f);
-    this.#trim();
+    // frame by frame, as pushes would: the window trimmed and (stride "auto") scored at each
+    for (const f of checked) this.#append(f);
     return this.refit();
   }
 
   #add(frame, last, what) {
-    this.#frames.push(checkFrame(frame, last, what));
+    this.#append(checkFrame(frame, last, what));
+  }
+
+  #append(frame) {
+    this.#frames.push(frame);
     this.#trim();
+    const { method, fps, stride } = this.#opts;
+    if (method !== 'lpf' || stride !== 'auto' || !this.#fits()) return;
+    try {
+      this.#chosen = streamStride(this.#frames, { fps }, this.#memory);
+    } catch {
+      // a window the core cannot score (e.g. a bad grid): the fit reports it; the averages stay
+    }
+  }
+
+  #fits() {
+    return this.#frames.length >= 2 && this.#frames.some((f) => f.hands.length);
   }
 
   #trim() {
@@ -99,12 +119,13 @@ export class HandStream {
     if (drop) this.#frames.splice(0, drop);
   }
 
-  /** Refits the window now (push() does it). */
+  /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose). */
   refit() {
     const t0 = performance.now();
     const old = this.#flow;
     try {
-      this.#flow = this.#frames.some((f) => f.hands.length) && this.#frames.length >= 2 ? fitNow(this.#frames, { method: this.#opts.method, fps: this.#opts.fps, stride: this.#opts.stride }, 'stream') : null;
+      const { method, fps, stride } = this.#opts;
+      this.#flow = this.#fits() ? fitNow(this.#frames, { method, fps, stride: stride === 'auto' ? this.#chosen : stride }, 'stream') : null;
       this.fitError = null;
     } catch (e) {
       this.#flow = null;
@@ -177,6 +198,8 @@ export class HandStream {
   /** Forgets every frame. */
   reset() {
     this.#frames = [];
+    this.#memory.fill(NaN);
+    this.#chosen = 3;
     this.#flow?.free();
     this.#flow = null;
   }

@@ -269,6 +269,129 @@ pub fn choose_stride(seq: &JointSequence, opts: &FitOptions, candidates: &[usize
     Ok(StrideChoice { stride, sigma: (sigma2 / c as f64).sqrt(), rho, risks })
 }
 
+/// Seconds past its origin that a forward score predicts ([`forward_scores`]): the leads a stream
+/// samples past its newest frame (0–50 ms) with Ψ's latency (~50 ms) on top.
+pub const FORWARD_HORIZON_S: f64 = 0.1;
+
+/// The weight [`ForwardMemory`] keeps of its scores at each refit (an exponential average over
+/// about the last ten refits, a third of a second at 30 fps): the choice follows the motion
+/// without jumping with each frame's noise.
+pub const FORWARD_MEMORY: f64 = 0.9;
+
+/// How well each of `candidates` predicts the newest frames of a stream's window: for every hand
+/// whose newest run reaches the window's newest frame, the window (up to the candidate's length,
+/// the fit's weights and ridge) ending [`FORWARD_HORIZON_S`] before that run's last frame is fitted,
+/// and its Fourier extrapolation compared with the observed frames after it. The mean squared
+/// difference per coordinate (joints' units squared), per candidate, NaN where no hand could be
+/// scored: a candidate counts only where every candidate can fit (at least 2N+1 frames).
+///
+/// The observed frames are noisy, but their noise after the origin is outside the window, so for
+/// noise that is white over the horizon it adds the same σ² to every candidate. [`choose_stride`]'s
+/// C_p scores the fit inside the window instead, which on a stream at twice the speed chose
+/// windows too long for the extrapolation the leads sample (README, "Window length per input").
+pub fn forward_scores(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<Vec<f64>> {
+    if candidates.is_empty() {
+        return Err(Error::Argument("forward_scores: no candidate stride".into()));
+    }
+    for &s in candidates {
+        FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
+    }
+    let (hands, _) = associate(seq, opts.min_score, (opts.max_gap * seq.fps).max(2.0));
+    let basis = Basis::new(opts.harmonics);
+    let horizon = (FORWARD_HORIZON_S * seq.fps).round().max(1.0) as usize;
+    let newest = seq.frames.len().saturating_sub(1);
+    let c = 3 * NUM_JOINTS;
+    let mut sums = vec![(0.0f64, 0usize); candidates.len()];
+    let mut errs = vec![(0.0f64, 0usize); candidates.len()];
+    let mut at_frame = vec![0.0f32; c];
+    for run in hands.iter().flat_map(|h| &h.runs) {
+        let (first, last) = (run[0].0, run[run.len() - 1].0);
+        if last != newest || last < first + horizon + 1 {
+            continue; // a hand not in the newest frame is not what the stream extrapolates
+        }
+        let o = last - horizon;
+        let held = frames_inside(run, (o + 1) as f64, (horizon - 1) as f64);
+        let mut ok = !held.is_empty();
+        for (k, &s) in candidates.iter().enumerate() {
+            if !ok {
+                break;
+            }
+            let span = (((opts.window - 1) * s) as f64).min((o - first) as f64);
+            let start = o as f64 - span;
+            let inside = frames_inside(run, start, span);
+            if inside.len() < basis.per_coord() {
+                ok = false;
+                break;
+            }
+            let taus: Vec<f32> = inside.iter().map(|(f, _)| ((*f as f64 - start) / span) as f32).collect();
+            let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
+            let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
+            let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
+            let (mut e, mut n) = (0.0f64, 0usize);
+            for (f, h) in held {
+                fit.positions_into((*f as f64 - start) / span, &mut at_frame);
+                for (d, j) in h.joints.iter().flat_map(|j| j.to_array()).enumerate() {
+                    e += (f64::from(j) - f64::from(at_frame[d])).powi(2);
+                }
+                n += c;
+            }
+            errs[k] = (e, n);
+        }
+        if ok {
+            for (sum, e) in sums.iter_mut().zip(&errs) {
+                sum.0 += e.0;
+                sum.1 += e.1;
+            }
+        }
+    }
+    Ok(sums.iter().map(|&(e, n)| if n > 0 { e / n as f64 } else { f64::NAN }).collect())
+}
+
+/// A stream's window length, chosen on every refit ([`Self::choose`]): the candidate (of
+/// [`AUTO_STRIDES`]) whose exponential average of [`forward_scores`] over the refits so far is
+/// lowest. The average is what makes it work: one refit's score compares 3 frames of noisy
+/// joints and picks a wrong stride about as often as a right one (measured on the stream: worse
+/// than stride 3 at twice the speed), and an average over origins inside one window cannot score
+/// the long candidates at its older origins (their windows would reach before the window's start).
+/// The state is the averages alone, so a stream fed frame by frame and one fed the same frames
+/// in a burst (scored frame by frame, `HandStream.pushAll`) choose alike.
+#[derive(Clone, Debug)]
+pub struct ForwardMemory {
+    /// The averaged score per candidate of [`AUTO_STRIDES`]; NaN until a refit scored it.
+    pub scores: [f64; AUTO_STRIDES.len()],
+}
+
+impl Default for ForwardMemory {
+    fn default() -> Self {
+        ForwardMemory { scores: [f64::NAN; AUTO_STRIDES.len()] }
+    }
+}
+
+impl ForwardMemory {
+    /// Scores `seq` (the stream's window, newest frame last), folds the scores into the averages
+    /// and returns the stride to fit it at: the lowest average, `opts.stride` while none is known.
+    pub fn choose(&mut self, seq: &JointSequence, opts: &FitOptions) -> Result<usize> {
+        let now = forward_scores(seq, opts, &AUTO_STRIDES)?;
+        for (avg, x) in self.scores.iter_mut().zip(now) {
+            if x.is_finite() {
+                *avg = if avg.is_finite() { FORWARD_MEMORY * *avg + (1.0 - FORWARD_MEMORY) * x } else { x };
+            }
+        }
+        Ok(self.stride(opts))
+    }
+
+    /// The stride the averages so far choose: the lowest (ties to the shorter), `opts.stride` while none is known.
+    #[must_use]
+    pub fn stride(&self, opts: &FitOptions) -> usize {
+        AUTO_STRIDES
+            .iter()
+            .zip(&self.scores)
+            .filter(|(_, x)| x.is_finite())
+            .fold((opts.stride, f64::INFINITY), |best, (&s, &x)| if x < best.1 { (s, x) } else { best })
+            .0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,5 +475,38 @@ mod tests {
     crate::core_test!(no_candidate_is_an_argument_error, {
         let e = choose_stride(&clip(60, 0.3, 0.01, 0.0, 4), &FitOptions::default(), &[]).unwrap_err();
         assert!(matches!(e, Error::Argument(_)), "{e}");
+        let e = forward_scores(&clip(60, 0.3, 0.01, 0.0, 4), &FitOptions::default(), &[]).unwrap_err();
+        assert!(matches!(e, Error::Argument(_)), "{e}");
+    });
+
+    /// The stream's choice after `seq` arrived frame by frame into a `window`-frame window.
+    fn streamed(seq: &JointSequence, window: usize) -> (ForwardMemory, usize) {
+        let opts = FitOptions::default();
+        let mut memory = ForwardMemory::default();
+        let mut stride = 0;
+        for n in 2..=seq.frames.len() {
+            let w = JointSequence { fps: seq.fps, frames: seq.frames[n.saturating_sub(window)..n].to_vec() };
+            stride = memory.choose(&w, &opts).unwrap();
+        }
+        (memory, stride)
+    }
+
+    crate::core_test!(a_stream_predicts_best_with_a_long_window_on_noisy_slow_motion_and_a_short_one_on_clean_fast_motion, {
+        // a 4 s stream window at 30 fps, so every candidate's window fits
+        let (noisy, stride) = streamed(&clip(240, 0.3, 0.01, 0.0, 6), 120);
+        assert!(stride >= 4, "{noisy:?}");
+        // white noise of 0.01 m per coordinate adds its σ² to every score
+        assert!(noisy.scores.iter().all(|&x| x > 0.9e-4), "{noisy:?}");
+        let (clean, stride) = streamed(&clip(240, 1.5, 0.0005, 0.0, 7), 120);
+        assert!(stride <= 3, "{clean:?}");
+    });
+
+    crate::core_test!(a_stream_window_too_short_to_score_keeps_the_default_stride, {
+        let opts = FitOptions::default();
+        let seq = clip(8, 0.3, 0.01, 0.0, 8);
+        assert!(forward_scores(&seq, &opts, &AUTO_STRIDES).unwrap().iter().all(|s| s.is_nan()));
+        let mut memory = ForwardMemory::default();
+        assert_eq!(memory.choose(&seq, &opts).unwrap(), 3);
+        assert!(memory.scores.iter().all(|s| s.is_nan()), "nothing scored, nothing kept: {memory:?}");
     });
 }

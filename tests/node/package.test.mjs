@@ -639,12 +639,22 @@ test('fit\'s stride: "auto" by default (LPF: chosen per input among 2–6; learn
   }
   await assert.rejects(createStream({ stride: 'sometimes' }), /createStream: stride must be/);
   await assert.rejects(createStream({ method: 'raw', stride: 'auto' }), /createStream: stride is for method "lpf"/);
+  // an LPF stream chooses its stride on every refit by default (the forward score: window_choice::forward_stride)
   const stream = await createStream({ stride: 'auto' });
+  const plain = await createStream();
+  const fixed = await createStream({ stride: 3 });
   try {
-    sample.frames.slice(0, 60).forEach((f, i) => stream.push({ time: i / 30, hands: f.hands }));
-    assert.ok(stream.flow && [2, 3, 4, 5, 6].includes(stream.flow.toJSON().stride), 'the stream refits with a chosen stride');
+    const strides = new Set();
+    sample.frames.slice(0, 90).forEach((f, i) => {
+      for (const s of [stream, plain, fixed]) s.push({ time: i / 30, hands: f.hands });
+      if (i === 0) return assert.ok(!stream.flow && !plain.flow, 'one frame: no flow yet');
+      assert.deepEqual(plain.flow.toJSON(), stream.flow.toJSON(), `the default is "auto" (frame ${i})`);
+      strides.add(stream.flow.toJSON().stride);
+      assert.equal(fixed.flow.toJSON().stride, 3);
+    });
+    assert.ok([...strides].every((s) => [2, 3, 4, 5, 6].includes(s)), `the stream refits with a chosen stride: ${[...strides]}`);
   } finally {
-    stream.free();
+    for (const s of [stream, plain, fixed]) s.free();
   }
 });
 

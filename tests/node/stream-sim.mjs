@@ -22,14 +22,14 @@ export const SECONDS = 8; // of stream time
 export const WARMUP = 2.5; // the first window fills up
 
 
-/** The clip: `fhf synth --seconds 16 --fps 120 --seed 4`, its observed (noisy) joints and its truth. */
-export function loadClip() {
+/** The clip: `fhf synth --seconds 16 --fps 120 --seed 4` (or `seed`), its observed (noisy) joints and its truth. */
+export function loadClip(seed = 4) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'fhf-stream-'));
   try {
     const obs = path.join(dir, 'observed.json');
     const tru = path.join(dir, 'truth.json');
     // 16 s: enough for the clip played at twice its speed for 8 s of stream
-    execFileSync(fhfBinary(), ['synth', '--seconds', '16', '--fps', String(TRUTH_FPS), '--seed', '4', '--out', obs, '--truth', tru], { stdio: 'ignore' });
+    execFileSync(fhfBinary(), ['synth', '--seconds', '16', '--fps', String(TRUTH_FPS), '--seed', String(seed), '--out', obs, '--truth', tru], { stdio: 'ignore' });
     return { observed: JSON.parse(fs.readFileSync(obs, 'utf8')), truth: JSON.parse(fs.readFileSync(tru, 'utf8')) };
   } finally {
     fs.rmSync(dir, { recursive: true, force: true });
@@ -64,7 +64,7 @@ function scaledNoise(clip, k) {
  * Runs the simulated pipeline once. `input`: 'noisy' (Ψ-like noise) or 'clean' joints; `noise`: a factor on the
  * noisy input's errors (1 as synthesised); `speed`: the clip played that many times faster (stream time t shows
  * clip time speed·t); `lag`: the display samples that many seconds in the past (inside the window, not its edge);
- * `stride`: the LPF fit's (createStream's option; default the fit's 3).
+ * `stride`: the LPF fit's (createStream's option; default "auto", chosen on every refit).
  */
 export async function run(clip, { lead, method = 'lpf', window = 2, input = 'noisy', noise = 1, speed = 1, lag = 0, stride }) {
   const stream = await createStream({ window, lead, method, stride });

@@ -231,6 +231,24 @@ impl JsHandFlow {
         Ok(JsHandFlow { inner: HandFlow::fit_lpf(&seq, &opts).map_err(js)? })
     }
 
+    /// The stride a live stream fits its window at (the package's `createStream`, stride "auto"):
+    /// scores each candidate (2–6) by how well its newest window predicts the frames after it and
+    /// folds that into `memory`, the stream's exponential averages (a Float64Array of 5, NaN at
+    /// first, updated in place), whose lowest wins (`window_choice::ForwardMemory`). Errors as
+    /// `fitJoints`, or a `memory` of another length.
+    #[wasm_bindgen(js_name = streamStride)]
+    pub fn stream_stride(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, memory: &mut [f64]) -> Result<usize, JsError> {
+        let mut m = crate::window_choice::ForwardMemory::default();
+        if memory.len() != m.scores.len() {
+            return Err(JsError::new(&format!("invalid argument: memory must hold {} numbers, got {}", m.scores.len(), memory.len())));
+        }
+        m.scores.copy_from_slice(memory);
+        let seq = JointSequence::from_json(joints_json).map_err(js)?;
+        let stride = m.choose(&seq, &FitOptions::default()).map_err(js)?;
+        memory.copy_from_slice(&m.scores);
+        Ok(stride)
+    }
+
     /// "raw": the per-frame joints themselves as a flow (no temporal model; one constant window per
     /// observation, the hands and sides of the fit), what a viewer compares the flows against.
     /// Throws as `fitJoints` does.
