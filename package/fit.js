@@ -112,8 +112,8 @@ export async function fit(frames, options = {}) {
 }
 
 /** fit()'s stride is "auto" unless given, for every method but "raw" (at or below stride 3 on every measured
- * clip row; the README's "Window length per input"); the stream keeps 3 (auto loses two of its lead cells
- * at twice the speed). */
+ * clip row; the README's "Window length per input"); a stream chooses its own way (streamStride: this C_p lost
+ * two of its lead cells at twice the speed). */
 function withDefaultStride(options) {
   return (options.method ?? 'lpf') !== 'raw' && options.stride === undefined ? { ...options, stride: 'auto' } : options;
 }

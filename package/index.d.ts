@@ -576,7 +576,7 @@ export class HandStream {
   readonly flow: HandFlow | null;
   readonly frames: Frame[];
   readonly lastFrameTime: number | null;
-  /** Milliseconds of the last refit. */
+  /** Milliseconds of the last refit; after push() / pushAll() with the stride choice of each frame added (stride "auto"). */
   fitMs: number;
   /** Why the last refit made no flow, else null. */
   fitError: string | null;

@@ -46,7 +46,7 @@ export class HandStream {
   /** Stride "auto": the forward scores' averages (fit.js streamStride) and the stride they chose. */
   #memory = new Float64Array(5).fill(NaN);
   #chosen = 3;
-  /** Milliseconds the last refit took. */
+  /** Milliseconds the last refit took (after a push or pushAll: with the stride choice of each frame added). */
   fitMs = 0;
   /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
   fitError = null;
@@ -69,8 +69,11 @@ export class HandStream {
 
   /** Adds a frame {time, hands} (times must increase) and refits the window. Returns the flow or null. */
   push(frame) {
+    const t0 = performance.now();
     this.#add(frame, this.lastFrameTime, 'push');
-    return this.refit();
+    const flow = this.refit();
+    this.fitMs = performance.now() - t0;
+    return flow;
   }
 
   /**
@@ -87,9 +90,12 @@ export class HandStream {
       last = f.time;
     });
     if (!checked.length) return this.#flow;
+    const t0 = performance.now();
     // frame by frame, as pushes would: the window trimmed and (stride "auto") scored at each
     for (const f of checked) this.#append(f);
-    return this.refit();
+    const flow = this.refit();
+    this.fitMs = performance.now() - t0;
+    return flow;
   }
 
   #add(frame, last, what) {
