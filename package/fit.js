@@ -59,8 +59,7 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) {
     throw new TypeError(`${what}: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
   }
-  if ((method === 'learned' || method === 'full') && !nets.jointFlow) throw new Error(`${what}: method "${method}" needs the joint flow network: await loadFlowModels(${method === 'learned' ? '{ shape: false }' : ''}) first (fit() does it)`);
-  if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
+  needNetworks(method, what);
   const { text, timeOffset, merged } = documentText(frames, fps, what);
   let inner;
   if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
@@ -68,6 +67,12 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
   else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow, stride === 'auto');
   else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow, stride === 'auto');
   return new HandFlow(inner, timeOffset, merged);
+}
+
+/** Throws unless the networks `method` needs are loaded. */
+function needNetworks(method, what) {
+  if ((method === 'learned' || method === 'full') && !nets.jointFlow) throw new Error(`${what}: method "${method}" needs the joint flow network: await loadFlowModels(${method === 'learned' ? '{ shape: false }' : ''}) first (fit() does it)`);
+  if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
 }
 
 /** The joints document the core fits, as JSON text, with the frames' time offset and merged count. */
@@ -91,6 +96,25 @@ function documentText(frames, fps, what) {
 export function streamStride(frames, { fps } = {}, memory, what = 'stream') {
   ready(what);
   return wasm.HandFlow.streamStride(documentText(frames, fps, what).text, memory);
+}
+
+/**
+ * A stream's refit with stride "auto" (stream.js), from one parse of the window: with `score`, the newest
+ * frame's forward scores folded into `memory` first (streamStride), else the stride `memory` already
+ * chooses; then the fit at that stride: "lpf" at it, "learned" and "full" with their translation from the
+ * LPF fit at it and their own stride following it as fit()'s "auto" does (the core's
+ * HandFlow::fit_with_lpf_stride). Returns the flow.
+ */
+export function fitStream(frames, { method = 'lpf', fps } = {}, memory, score, what = 'stream') {
+  ready(what);
+  needNetworks(method, what);
+  const { text, timeOffset, merged } = documentText(frames, fps, what);
+  let inner;
+  if (method === 'lpf') inner = wasm.HandFlow.fitStream(text, memory, score);
+  else if (method === 'learned') inner = wasm.HandFlow.fitStreamLearned(text, memory, score, nets.jointFlow);
+  else if (method === 'full') inner = wasm.HandFlow.fitStreamFull(text, memory, score, nets.jointFlow, nets.shapeFlow);
+  else throw new TypeError(`${what}: method must be "lpf", "learned" or "full" for a stream's own stride, got ${JSON.stringify(method)}`);
+  return new HandFlow(inner, timeOffset, merged);
 }
 
 /**

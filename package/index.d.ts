@@ -550,16 +550,18 @@ export interface StreamOptions {
   method?: FitMethod;
   /** Frame rate of the fit's grid; default: from the frame times. */
   fps?: number;
-  /** LPF only: a number of frames, or "auto" (the default): chosen on every refit by how well each candidate
-   * stride (2–6) predicts the frames just after its newest window, the extrapolation the leads sample (README,
-   * "Window length per input"; not fit()'s "auto", which scores the fit inside the window). */
+  /** "auto" (the default): the LPF window length chosen on every refit by how well each candidate stride (2–6)
+   * predicts the frames just after its newest window, the extrapolation the leads sample (README, "Window length
+   * per input"; not fit()'s "auto", which scores the fit inside the window); "learned" and "full" take their
+   * translation from the LPF fit at that stride and their own stride from it. Or a number of frames: any for
+   * "lpf", 3 for "learned" and "full" (translation then from fit()'s choice). Not for "raw". */
   stride?: number | 'auto';
   models?: FlowModels;
 }
 
 /**
  * A live HandStream: push() each tracked frame; it refits the last `window` seconds and samples `lead` past the newest.
- * @param options - window, lead, method, grid fps, LPF stride, network sources
+ * @param options - window, lead, method, grid fps, stride, network sources
  * @returns the stream (after loading the networks its method needs)
  * @throws rejects with a TypeError or RangeError naming a bad option, or as loadFlowModels() does
  * @example const stream = await createStream({ lead: 1 / 30 }); stream.push(await tracker.process(video)); stream.mesh(performance.now() / 1000, 'right');

@@ -2,7 +2,7 @@
 // refits them on every push and samples a lead past the newest frame.
 import { MAX_LEAD, ready } from './core.js';
 import { checkHands } from './frames.js';
-import { fitNow, loadFlowModels, streamStride } from './fit.js';
+import { fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
 
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
@@ -10,20 +10,24 @@ import { fitNow, loadFlowModels, streamStride } from './fit.js';
  * hide the pipeline's latency. `method`: "raw" (each frame's joints as they are: no temporal
  * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
  * "lpf" or "learned" (the joint flow network refines
- * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps).
- * `stride` (LPF only): a number of frames, or "auto" (the default): chosen on every refit by how well each
- * candidate (2–6) predicts the frames just after its newest window over the last third of a second, the
+ * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps) or "full".
+ * `stride`: "auto" (the default): the LPF window length chosen on every refit by how well each candidate
+ * (2–6) predicts the frames just after its newest window over the last third of a second, the
  * extrapolation the leads sample (the core's window_choice::ForwardMemory; README, "Window length per
- * input"). fit()'s own "auto" scores the fit inside the window and is not used here.
+ * input"); "learned" and "full" take their translation from the LPF fit at that choice and their own
+ * stride from it as fit()'s "auto" does. fit()'s own "auto" scores the fit inside the window and is not
+ * used here. Or a number of frames: any for "lpf", 3 for "learned" and "full" (the networks' training
+ * stride; their translation then from fit()'s choice, the stream's rule before 2026-12-18).
  */
 export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models } = {}) {
   ready('createStream');
   if (!['raw', 'lpf', 'learned', 'full'].includes(method)) throw new TypeError(`createStream: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
-  if (stride !== undefined && method !== 'lpf') throw new TypeError(`createStream: stride is for method "lpf" (the networks are trained for stride 3), got method ${JSON.stringify(method)}`);
+  if (stride !== undefined && method === 'raw') throw new TypeError('createStream: stride is for the methods "lpf", "learned" and "full"');
   if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) throw new TypeError(`createStream: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
+  if ((method === 'learned' || method === 'full') && stride !== undefined && stride !== 'auto' && stride !== 3) throw new TypeError(`createStream: method "${method}" takes stride "auto" or 3 (the networks are trained for stride 3), got ${JSON.stringify(stride)}`);
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
-  return new HandStream({ span, lead, method, fps, stride: method === 'lpf' ? (stride ?? 'auto') : stride });
+  return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto') });
 }
 
 function checkLead(lead) {
@@ -43,9 +47,9 @@ export class HandStream {
   #flow = null;
   #opts;
   #lead;
-  /** Stride "auto": the forward scores' averages (fit.js streamStride) and the stride they chose. */
+  /** Stride "auto": the forward scores' averages (fit.js streamStride), and whether the newest frame is not yet in them. */
   #memory = new Float64Array(5).fill(NaN);
-  #chosen = 3;
+  #unscored = false;
   /** Milliseconds the last refit took (after a push or pushAll: with the stride choice of each frame added). */
   fitMs = 0;
   /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
@@ -103,15 +107,17 @@ export class HandStream {
   }
 
   #append(frame) {
+    // a frame of a pushAll burst before its last: scored against the window it ended (the refit scores the last)
+    if (this.#unscored) {
+      try {
+        streamStride(this.#frames, { fps: this.#opts.fps }, this.#memory);
+      } catch {
+        // a window the core cannot score (e.g. a bad grid): the fit reports it; the averages stay
+      }
+    }
     this.#frames.push(frame);
     this.#trim();
-    const { method, fps, stride } = this.#opts;
-    if (method !== 'lpf' || stride !== 'auto' || !this.#fits()) return;
-    try {
-      this.#chosen = streamStride(this.#frames, { fps }, this.#memory);
-    } catch {
-      // a window the core cannot score (e.g. a bad grid): the fit reports it; the averages stay
-    }
+    this.#unscored = this.#opts.stride === 'auto' && this.#fits();
   }
 
   #fits() {
@@ -125,13 +131,17 @@ export class HandStream {
     if (drop) this.#frames.splice(0, drop);
   }
 
-  /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose). */
+  /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose, the newest scored first). */
   refit() {
     const t0 = performance.now();
     const old = this.#flow;
     try {
       const { method, fps, stride } = this.#opts;
-      this.#flow = this.#fits() ? fitNow(this.#frames, { method, fps, stride: stride === 'auto' ? this.#chosen : stride }, 'stream') : null;
+      const score = this.#unscored;
+      this.#unscored = false;
+      if (!this.#fits()) this.#flow = null;
+      else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps }, this.#memory, score, 'stream');
+      else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
       this.fitError = null;
     } catch (e) {
       this.#flow = null;
@@ -205,7 +215,7 @@ export class HandStream {
   reset() {
     this.#frames = [];
     this.#memory.fill(NaN);
-    this.#chosen = 3;
+    this.#unscored = false;
     this.#flow?.free();
     this.#flow = null;
   }

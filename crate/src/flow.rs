@@ -304,11 +304,33 @@ impl HandFlow {
         // a learned fit's global translation is the default LPF fit's (the stride chosen per
         // input); with auto_stride its own stride follows that choice (learned_stride, full_stride)
         let chosen = crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
-        let lpf = Self::fit_at(seq, &FitOptions { stride: chosen.stride, auto_stride: false, ..opts.clone() }, Method::Lpf, None, None, None)?;
+        Self::fit_with_lpf_stride(seq, opts, chosen.stride, refiner, shaper)
+    }
+
+    /// [`Self::fit_full`] with the LPF stride already chosen (`lpf_stride`, instead of
+    /// [`crate::window_choice::choose_stride`]'s): an LPF fit at it; a learned or full fit whose
+    /// translation is the LPF fit at it and whose own stride, with `opts.auto_stride`, follows it
+    /// ([`crate::window_choice::learned_stride`], [`crate::window_choice::full_stride`]), else
+    /// `opts.stride`. A live stream passes its own choice ([`crate::window_choice::ForwardMemory`]).
+    pub fn fit_with_lpf_stride(
+        seq: &JointSequence,
+        opts: &FitOptions,
+        lpf_stride: usize,
+        refiner: Option<&dyn WindowRefiner>,
+        shaper: Option<&dyn WindowShaper>,
+    ) -> Result<Self> {
+        let lpf_opts = FitOptions { stride: lpf_stride, auto_stride: false, ..opts.clone() };
+        lpf_opts.validate()?;
+        let lpf = Self::fit_at(seq, &lpf_opts, Method::Lpf, None, None, None)?;
+        let method = match (refiner, shaper) {
+            (Some(_), Some(_)) => Method::Full,
+            (Some(_), None) => Method::Learned,
+            _ => return Ok(lpf),
+        };
         let stride = match (opts.auto_stride, method) {
             (false, _) => opts.stride,
-            (true, Method::Full) => crate::window_choice::full_stride(chosen.stride, seq.fps),
-            (true, _) => crate::window_choice::learned_stride(chosen.stride, seq.fps),
+            (true, Method::Full) => crate::window_choice::full_stride(lpf_stride, seq.fps),
+            (true, _) => crate::window_choice::learned_stride(lpf_stride, seq.fps),
         };
         Self::fit_at(seq, &FitOptions { stride, auto_stride: false, ..opts.clone() }, method, refiner, shaper, Some(&lpf))
     }
@@ -947,6 +969,25 @@ mod tests {
         let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&PushX(0.0))).unwrap();
         assert_eq!(full.stride, crate::window_choice::full_stride(chosen.stride, seq.fps));
         assert!(full.stride <= 3 && full.method == Method::Full, "full at stride {}", full.stride);
+    });
+
+    crate::core_test!(a_fit_with_its_lpf_stride_given_is_the_fit_that_chose_it, {
+        // what a stream passes (its forward choice) stands in for choose_stride's, for every method
+        let seq = synthesize(&SynthOptions { seconds: 6.0, fps: 60.0, seed: 3, two_hands: true, noise: true, ..SynthOptions::default() }).observed;
+        let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
+        let chosen = crate::window_choice::choose_stride(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap().stride;
+        assert_eq!(HandFlow::fit_with_lpf_stride(&seq, &opts, chosen, Some(&Keep), None).unwrap(), HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap());
+        assert_eq!(HandFlow::fit_with_lpf_stride(&seq, &opts, chosen, None, None).unwrap(), HandFlow::fit_lpf(&seq, &opts).unwrap());
+        // another LPF stride: the LPF fit at it, and the learned fit's translation and stride follow it
+        let other = if chosen == 2 { 5 } else { 2 };
+        let lpf = HandFlow::fit_with_lpf_stride(&seq, &opts, other, None, None).unwrap();
+        assert_eq!(lpf, HandFlow::fit_lpf(&seq, &FitOptions { stride: other, ..FitOptions::default() }).unwrap());
+        let learned = HandFlow::fit_with_lpf_stride(&seq, &opts, other, Some(&Keep), None).unwrap();
+        assert_eq!(learned.stride, crate::window_choice::learned_stride(other, seq.fps));
+        assert_ne!(learned, HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap(), "the translation is the other LPF fit's");
+        let full = HandFlow::fit_with_lpf_stride(&seq, &opts, other, Some(&Keep), Some(&PushX(0.0))).unwrap();
+        assert_eq!(full.stride, crate::window_choice::full_stride(other, seq.fps));
+        assert!(HandFlow::fit_with_lpf_stride(&seq, &opts, 0, None, None).is_err(), "stride 0 is an argument error");
     });
 
     crate::core_test!(shape_flow_displacement_is_mirrored_back_and_added_after_skinning, {

@@ -35,7 +35,7 @@ use crate::association::{associate, AssociatedHand};
 use crate::error::{Error, Result};
 use crate::flow::{window_starts, FitOptions};
 use crate::fourier::{fit_wls, wls_hat, Basis};
-use crate::joint_flow::frames_inside;
+use crate::joint_flow::{frames_inside, WindowInput};
 use crate::joints_json::JointSequence;
 use crate::skeleton::NUM_JOINTS;
 
@@ -131,11 +131,8 @@ fn tiling(hands: &[AssociatedHand<'_>], opts: &FitOptions, stride: usize) -> Res
         for start in window_starts(len, l) {
             let span = l.min(len).max(1.0);
             let s = fa as f64 + start;
-            let inside = frames_inside(run, s, span);
-            let taus: Vec<f32> = inside.iter().map(|(f, _)| ((*f as f64 - s) / span) as f32).collect();
-            let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
+            let WindowInput { taus, weights, values } = WindowInput::of(run, s, span);
             let hat = wls_hat(basis, &taus, &weights, opts.ridge)?;
-            let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
             // the residuals of the window's own LPF fit (window_data's fit of the same frames, taus
             // and weights, to the bit; O(63·n·(2N+1)), not H·y's O(63·n²))
             let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
@@ -149,7 +146,7 @@ fn tiling(hands: &[AssociatedHand<'_>], opts: &FitOptions, stride: usize) -> Res
                     residuals[d * n + f] = f64::from(values[f * c + d]) - f64::from(at_frame[d]);
                 }
             }
-            out.push(Win { frames: inside.iter().map(|(f, _)| *f).collect(), hat, residuals });
+            out.push(Win { frames: frames_inside(run, s, span).iter().map(|(f, _)| *f).collect(), hat, residuals });
         }
     }
     Ok(out)
@@ -234,19 +231,25 @@ pub fn full_stride(lpf_stride: usize, fps: f64) -> usize {
     learned_stride(lpf_stride, fps).min(SHAPE_FLOW_STRIDE)
 }
 
+/// What both scores start from: `candidates` checked (not empty, each a usable fit stride) and
+/// the fit's association of `seq`, once for every candidate; with the first candidate.
+fn candidate_input<'a>(seq: &'a JointSequence, opts: &FitOptions, candidates: &[usize], what: &str) -> Result<(Vec<AssociatedHand<'a>>, usize)> {
+    let Some(&first) = candidates.first() else {
+        return Err(Error::Argument(format!("{what}: no candidate stride")));
+    };
+    for &s in candidates {
+        FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
+    }
+    let (hands, _) = associate(seq, opts.min_score, (opts.max_gap * seq.fps).max(2.0));
+    Ok((hands, first))
+}
+
 /// Chooses the stride of an LPF fit of `seq` among `candidates` (the fit's other options from
 /// `opts`) by the estimated error of each (module docs). `candidates` must not be empty; the
 /// first is the pilot the noise is estimated from, so give them shortest first. Ties go to the
 /// earlier candidate.
 pub fn choose_stride(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<StrideChoice> {
-    let Some(&pilot) = candidates.first() else {
-        return Err(Error::Argument("choose_stride: no candidate stride".into()));
-    };
-    for &s in candidates {
-        FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
-    }
-    // the fit's association, once for every candidate
-    let (hands, _) = associate(seq, opts.min_score, (opts.max_gap * seq.fps).max(2.0));
+    let (hands, pilot) = candidate_input(seq, opts, candidates, "choose_stride")?;
     let pilot_wins = tiling(&hands, opts, pilot)?;
     let (sigma2, rho) = estimate_noise(&pilot_wins);
     let c = 3 * NUM_JOINTS;
@@ -290,13 +293,7 @@ pub const FORWARD_MEMORY: f64 = 0.9;
 /// C_p scores the fit inside the window instead, which on a stream at twice the speed chose
 /// windows too long for the extrapolation the leads sample (README, "Window length per input").
 pub fn forward_scores(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<Vec<f64>> {
-    if candidates.is_empty() {
-        return Err(Error::Argument("forward_scores: no candidate stride".into()));
-    }
-    for &s in candidates {
-        FitOptions { stride: s, auto_stride: false, ..opts.clone() }.validate()?;
-    }
-    let (hands, _) = associate(seq, opts.min_score, (opts.max_gap * seq.fps).max(2.0));
+    let (hands, _) = candidate_input(seq, opts, candidates, "forward_scores")?;
     let basis = Basis::new(opts.harmonics);
     let horizon = (FORWARD_HORIZON_S * seq.fps).round().max(1.0) as usize;
     let newest = seq.frames.len().saturating_sub(1);
@@ -318,15 +315,12 @@ pub fn forward_scores(seq: &JointSequence, opts: &FitOptions, candidates: &[usiz
             }
             let span = (((opts.window - 1) * s) as f64).min((o - first) as f64);
             let start = o as f64 - span;
-            let inside = frames_inside(run, start, span);
-            if inside.len() < basis.per_coord() {
+            let input = WindowInput::of(run, start, span);
+            if input.taus.len() < basis.per_coord() {
                 ok = false;
                 break;
             }
-            let taus: Vec<f32> = inside.iter().map(|(f, _)| ((*f as f64 - start) / span) as f32).collect();
-            let weights: Vec<f32> = inside.iter().map(|(_, h)| h.score.max(1e-3)).collect();
-            let values: Vec<f32> = inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect();
-            let fit = fit_wls(basis, &taus, &values, Some(&weights), NUM_JOINTS, opts.ridge)?;
+            let fit = input.fit(basis, opts.ridge)?;
             let (mut e, mut n) = (0.0f64, 0usize);
             for (f, h) in held {
                 fit.positions_into((*f as f64 - start) / span, &mut at_frame);

@@ -638,7 +638,8 @@ test('fit\'s stride: "auto" by default (LPF: chosen per input among 2–6; learn
     learnedThree.free();
   }
   await assert.rejects(createStream({ stride: 'sometimes' }), /createStream: stride must be/);
-  await assert.rejects(createStream({ method: 'raw', stride: 'auto' }), /createStream: stride is for method "lpf"/);
+  await assert.rejects(createStream({ method: 'raw', stride: 'auto' }), /createStream: stride is for the methods "lpf", "learned" and "full"/);
+  await assert.rejects(createStream({ method: 'learned', stride: 4 }), /createStream: method "learned" takes stride "auto" or 3/);
   // an LPF stream chooses its stride on every refit by default (the forward score: window_choice::forward_stride)
   const stream = await createStream({ stride: 'auto' });
   const plain = await createStream();
@@ -655,6 +656,36 @@ test('fit\'s stride: "auto" by default (LPF: chosen per input among 2–6; learn
     assert.ok([...strides].every((s) => [2, 3, 4, 5, 6].includes(s)), `the stream refits with a chosen stride: ${[...strides]}`);
   } finally {
     for (const s of [stream, plain, fixed]) s.free();
+  }
+});
+
+test('a learned stream: translation from the LPF stream\'s own stride choice, articulation from the network', async () => {
+  const lpf = await createStream();
+  const learned = await createStream({ method: 'learned' });
+  const three = await createStream({ method: 'learned', stride: 3 });
+  const centroid = (j) => [0, 1, 2].map((d) => j.filter((_, i) => i % 3 === d).reduce((a, b) => a + b, 0) / 21);
+  try {
+    let [worst, moved, refined] = [0, 0, 0];
+    sample.frames.slice(0, 90).forEach((f, i) => {
+      for (const s of [lpf, learned, three]) s.push({ time: i / 30, hands: f.hands });
+      if (i < 55) return; // 49 frames make the first window the network refines
+      const t = lpf.lastFrameTime;
+      const [a, b, c] = [lpf, learned, three].map((s) => s.joints(t));
+      worst = Math.max(worst, dist(centroid(b), centroid(a)));
+      moved = Math.max(moved, dist(centroid(c), centroid(a)));
+      // the root-relative pose is the network's, not LPF's
+      refined = Math.max(refined, dist(at(b, 8).map((x, d) => x - b[d]), at(a, 8).map((x, d) => x - a[d])));
+    });
+    console.log(`# learned stream: centroid ${(worst * 1000).toFixed(3)} mm from LPF's (stride 3: ${(moved * 1000).toFixed(3)} mm), articulation ${(refined * 1000).toFixed(1)} mm`);
+    // (refitted in each 48-frame window the network refines, so near, not equal, at the newest frame)
+    assert.ok(worst < 1e-3 && worst < 0.5 * moved, `the learned stream's centroid is ${worst} m from the LPF stream's (${moved} m at stride 3, whose translation is fit()'s choice)`);
+    assert.ok(refined > 1e-3, `the network changed the articulation (${refined} m at the index tip)`);
+    // refit() with no new frame scores nothing twice: the same flow
+    const before = learned.flow.toJSON();
+    learned.refit();
+    assert.deepEqual(learned.flow.toJSON(), before);
+  } finally {
+    for (const s of [lpf, learned, three]) s.free();
   }
 });
 

@@ -91,6 +91,8 @@ export function live(stream: HandStream, clock: DisplayClock, frame: TrackedFram
 export async function fromOtherTracker(result: { landmarks: { x: number; y: number; z: number }[][]; worldLandmarks: { x: number; y: number; z: number }[][]; handedness: { categoryName: string; score: number }[][] }): Promise<number> {
   const frame: Frame = fromMediaPipe(result, { width: 640, height: 480, time: 0, hfov: 60 });
   const stream = await createStream({ window: 2, lead: 1 / 30, method: 'lpf', stride: 'auto' });
+  const learnedStream = await createStream({ method: 'learned', stride: 3 });
+  learnedStream.free();
   stream.push({ ...frame, time: 0 });
   // with a time, fromMediaPipe's frame goes to push() as it is
   stream.push(fromMediaPipe(result, { width: 640, height: 480, time: 1 / 30 }));

@@ -58,20 +58,44 @@ pub fn frames_inside<'r, 'o>(run: &'r [(usize, &'o HandObservation)], start: f64
     &run[first..end.max(first)]
 }
 
+/// A window's LPF least-squares inputs, from the frames of a run inside it ([`frames_inside`]):
+/// each frame's position in the window (τ in [0, 1]), its weight (the observation's score, at least
+/// 1e-3) and its 21 joints (x, y, z each, frame-major). What the window's fit ([`window_data`]),
+/// its stride scores ([`crate::window_choice`]) and nothing else build, so they fit the same data.
+pub struct WindowInput {
+    /// τ of each frame.
+    pub taus: Vec<f32>,
+    /// Weight of each frame.
+    pub weights: Vec<f32>,
+    /// `frames × 21 × 3` joint coordinates.
+    pub values: Vec<f32>,
+}
+
+impl WindowInput {
+    /// The inputs of the frames of `run` from `start` to `start + span` (`span` > 0).
+    #[must_use]
+    pub fn of(run: &[(usize, &HandObservation)], start: f64, span: f64) -> Self {
+        let inside = frames_inside(run, start, span);
+        WindowInput {
+            taus: inside.iter().map(|(f, _)| ((*f as f64 - start) / span) as f32).collect(),
+            weights: inside.iter().map(|(_, h)| h.score.max(1e-3)).collect(),
+            values: inside.iter().flat_map(|(_, h)| h.joints.iter().flat_map(|j| j.to_array())).collect(),
+        }
+    }
+
+    /// The weighted least-squares fit of the inputs (`fit_wls` with the fit's ridge).
+    pub fn fit(&self, basis: Basis, ridge: f64) -> Result<FourierFlow> {
+        fit_wls(basis, &self.taus, &self.values, Some(&self.weights), NUM_JOINTS, ridge)
+    }
+}
+
 /// Inputs of one window starting at frame `start` and `span` frames long, from the frames of a
 /// run (frame index, observation). The LPF fit uses every frame inside; the T samples are the
 /// frames nearest to `start + k·span/(T−1)`.
 pub fn window_data(run: &[(usize, &HandObservation)], start: f64, span: f64, basis: Basis, opts: &FitOptions) -> Result<WindowData> {
-    let mut taus = Vec::new();
-    let mut samples = Vec::new();
-    let mut weights = Vec::new();
-    for (f, h) in frames_inside(run, start, span) {
-        taus.push(((*f as f64 - start) / span) as f32);
-        samples.extend(h.joints.iter().flat_map(|j| j.to_array()));
-        weights.push(h.score.max(1e-3));
-    }
-    let init = fit_wls(basis, &taus, &samples, Some(&weights), NUM_JOINTS, opts.ridge)?;
-    let score = weights.iter().sum::<f32>() / (span as f32 + 1.0);
+    let input = WindowInput::of(run, start, span);
+    let init = input.fit(basis, opts.ridge)?;
+    let score = input.weights.iter().sum::<f32>() / (span as f32 + 1.0);
     let t = opts.window;
     let mut s17 = vec![0.0f32; t * NUM_JOINTS * 3];
     let mut w17 = vec![0.0f32; t];

@@ -42,6 +42,34 @@ fn run_static_constructors() {
     unsafe { __wasm_call_ctors() }
 }
 
+/// A stream's averages (`streamStride`'s `memory`) in, the newest frame scored into them when
+/// `score`, the stride they choose returned and the averages written back.
+fn stream_choice(seq: &JointSequence, memory: &mut [f64], score: bool) -> Result<usize, JsError> {
+    let mut m = crate::window_choice::ForwardMemory::default();
+    if memory.len() != m.scores.len() {
+        return Err(JsError::new(&format!("invalid argument: memory must hold {} numbers, got {}", m.scores.len(), memory.len())));
+    }
+    m.scores.copy_from_slice(memory);
+    let opts = FitOptions::default();
+    let stride = if score { m.choose(seq, &opts).map_err(js)? } else { m.stride(&opts) };
+    memory.copy_from_slice(&m.scores);
+    Ok(stride)
+}
+
+/// A stream's refit from one parse: the forward choice ([`stream_choice`]), then the fit at it.
+fn stream_fit(
+    joints_json: &str,
+    memory: &mut [f64],
+    score: bool,
+    refiner: Option<&dyn crate::joint_flow::WindowRefiner>,
+    shaper: Option<&dyn crate::shape_flow::WindowShaper>,
+) -> Result<JsHandFlow, JsError> {
+    let seq = JointSequence::from_json(joints_json).map_err(js)?;
+    let stride = stream_choice(&seq, memory, score)?;
+    let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
+    Ok(JsHandFlow { inner: HandFlow::fit_with_lpf_stride(&seq, &opts, stride, refiner, shaper).map_err(js)? })
+}
+
 fn js(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }
@@ -238,15 +266,43 @@ impl JsHandFlow {
     /// `fitJoints`, or a `memory` of another length.
     #[wasm_bindgen(js_name = streamStride)]
     pub fn stream_stride(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, memory: &mut [f64]) -> Result<usize, JsError> {
-        let mut m = crate::window_choice::ForwardMemory::default();
-        if memory.len() != m.scores.len() {
-            return Err(JsError::new(&format!("invalid argument: memory must hold {} numbers, got {}", m.scores.len(), memory.len())));
-        }
-        m.scores.copy_from_slice(memory);
         let seq = JointSequence::from_json(joints_json).map_err(js)?;
-        let stride = m.choose(&seq, &FitOptions::default()).map_err(js)?;
-        memory.copy_from_slice(&m.scores);
-        Ok(stride)
+        stream_choice(&seq, memory, true)
+    }
+
+    /// A live stream's refit (the package's `createStream`): with `score`, `streamStride` on the
+    /// same parse (the newest frame's scores folded into `memory`), else the stride `memory`
+    /// already chooses (a refit of frames it has scored); then the LPF fit at that stride.
+    /// Errors as `streamStride`.
+    #[wasm_bindgen(js_name = fitStream)]
+    pub fn fit_stream(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, memory: &mut [f64], score: bool) -> Result<JsHandFlow, JsError> {
+        stream_fit(joints_json, memory, score, None, None)
+    }
+
+    /// `fitStream` for a learned stream: the learned fit whose translation is the LPF fit at the
+    /// stream's chosen stride and whose own stride follows it (`window_choice::learned_stride`).
+    #[cfg(feature = "tract")]
+    #[wasm_bindgen(js_name = fitStreamLearned)]
+    pub fn fit_stream_learned(
+        #[wasm_bindgen(js_name = jointsJson)] joints_json: &str,
+        memory: &mut [f64],
+        score: bool,
+        net: &JsJointFlow,
+    ) -> Result<JsHandFlow, JsError> {
+        stream_fit(joints_json, memory, score, Some(&net.inner), None)
+    }
+
+    /// `fitStream` for a full stream (`fitStreamLearned` plus the shape flow, at most its stride 3).
+    #[cfg(feature = "tract")]
+    #[wasm_bindgen(js_name = fitStreamFull)]
+    pub fn fit_stream_full(
+        #[wasm_bindgen(js_name = jointsJson)] joints_json: &str,
+        memory: &mut [f64],
+        score: bool,
+        net: &JsJointFlow,
+        shape: &JsShapeFlow,
+    ) -> Result<JsHandFlow, JsError> {
+        stream_fit(joints_json, memory, score, Some(&net.inner), Some(&shape.inner))
     }
 
     /// "raw": the per-frame joints themselves as a flow (no temporal model; one constant window per
