@@ -304,3 +304,22 @@ fn roi_eval_reports_the_last_landmarks_and_the_flow_rule() {
         }
     }
 }
+
+// issue #11: `fhf eval --ood --rows` runs the named rows of the out-of-distribution suite only,
+// the two camera rows among them (the field of view moves Ψ's errors as depth does)
+#[cfg(feature = "tract")]
+#[test]
+fn eval_ood_runs_only_the_rows_asked_for() {
+    let noise = root().join("models/joint_flow/noise_model.json");
+    let (code, out, err) =
+        fhf(&["eval", "--ood", "--noise", noise.to_str().unwrap(), "--sequences", "2", "--frames", "60", "--shape-flow", "none", "--rows", "camera"]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<Vec<&str>> =
+        out.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| scenario")).map(|l| l.split('|').map(str::trim).collect()).collect();
+    assert_eq!(rows.len(), 8, "two scenarios × raw, LPF, learned, basis floor: {out}");
+    assert!(rows.iter().all(|r| r[1].contains("camera")), "{out}");
+    let lpf = |name: &str| -> f64 { rows.iter().find(|r| r[1].starts_with(name) && r[2] == "LPF (N = 6)").unwrap()[3].parse().unwrap() };
+    assert!(lpf("wide camera") > lpf("narrow camera"), "a 90° camera sees the hand with fewer pixels than a 45° one: {out}");
+    let (code, _, err) = fhf(&["eval", "--ood", "--noise", noise.to_str().unwrap(), "--sequences", "1", "--shape-flow", "none", "--rows", "no such row"]);
+    assert_eq!(code, 0, "{err}");
+}

@@ -40,6 +40,8 @@ pub struct Sequence {
     pub hands: Vec<(Handedness, Vec<PosedHand>)>,
     /// Lighting and colours.
     pub look: Look,
+    /// The camera's horizontal field of view, degrees (the scene's).
+    pub hfov_deg: f32,
 }
 
 /// The ranges a sequence is drawn from. [`Scene::training`] is the distribution the shipped networks
@@ -55,6 +57,23 @@ pub struct Scene {
     pub scale: (f32, f32),
     /// Motion speed: the gesture program and wrist motion play this many times faster.
     pub speed: f32,
+    /// The camera's horizontal field of view, degrees (the fitted noise model's 60 by default).
+    /// A wider one sees a hand at depth z with the pixels a 60° camera has at
+    /// z · tan(hfov/2) / tan(30°) ([`effective_depth`]): the lateral placement (the same image
+    /// region) and Ψ's errors scale with that, as they do with depth.
+    pub hfov_deg: f32,
+}
+
+/// The depth at which the noise model's 60° camera sees a hand with the pixels per metre that a
+/// camera of `hfov_deg` has at `depth`: what Ψ's image-plane errors scale with.
+#[must_use]
+pub fn effective_depth(depth: f32, hfov_deg: f32) -> f32 {
+    depth * fov_factor(hfov_deg)
+}
+
+/// tan(hfov/2) / tan(30°): metres a camera of `hfov_deg` spans at a depth per metre the 60° camera spans.
+fn fov_factor(hfov_deg: f32) -> f32 {
+    (hfov_deg.to_radians() / 2.0).tan() / (DEFAULT_HFOV_DEG.to_radians() / 2.0).tan()
 }
 
 /// The training ranges of depth (m) and hand scale.
@@ -66,7 +85,7 @@ impl Scene {
     /// 0.85–1.15, motion at 1×.
     #[must_use]
     pub fn training(fps: f64) -> Self {
-        Scene { fps, depth: TRAINING_DEPTH, scale: TRAINING_SCALE, speed: 1.0 }
+        Scene { fps, depth: TRAINING_DEPTH, scale: TRAINING_SCALE, speed: 1.0, hfov_deg: DEFAULT_HFOV_DEG }
     }
 }
 
@@ -102,8 +121,9 @@ pub fn make_sequence_in(seed: u64, frames: usize, scene: &Scene, two_hands: f32)
         let sign = if side == Handedness::Right { 1.0 } else { -1.0 };
         let x = if two { sign * (0.07 + 0.05 * rng.f32()) } else { 0.12 * (rng.f32() - 0.5) };
         let (y, z) = (0.02 + 0.08 * rng.f32(), lerp(scene.depth, rng.f32()));
-        // outside the training depths the lateral placement scales with depth (the same image region)
-        let lateral = z / z.clamp(TRAINING_DEPTH.0, TRAINING_DEPTH.1);
+        // outside the training depths the lateral placement scales with depth, and with the field
+        // of view's span (the same image region)
+        let lateral = z / z.clamp(TRAINING_DEPTH.0, TRAINING_DEPTH.1) * fov_factor(scene.hfov_deg);
         let base = Vec3::new(x * lateral, y * lateral, z);
         let speed = scene.speed;
         let m = HandMotion::random(&mut rng, seconds * speed, base);
@@ -111,15 +131,15 @@ pub fn make_sequence_in(seed: u64, frames: usize, scene: &Scene, two_hands: f32)
         hands.push((side, posed));
     }
     let look = Look::random(&mut rng, hands.len());
-    Sequence { fps, hands, look }
+    Sequence { fps, hands, look, hfov_deg: scene.hfov_deg }
 }
 
 impl Sequence {
-    /// Renders frame `f` with the estimator's default camera.
+    /// Renders frame `f` with the scene's camera.
     #[must_use]
     pub fn render(&self, f: usize) -> image::RgbImage {
         let (w, h) = FRAME_SIZE;
-        let k = Intrinsics::from_fov(w, h, DEFAULT_HFOV_DEG);
+        let k = Intrinsics::from_fov(w, h, self.hfov_deg);
         let tris = HandTemplate::builtin_ref(Handedness::Right).triangles();
         let parts: Vec<(&[f32], &[f32])> = self.hands.iter().map(|(_, p)| (&p[f].vertices[..], &p[f].normals[..])).collect();
         render(&k, w, h, &parts, tris, &self.look)
@@ -139,8 +159,9 @@ pub fn observe(seq: &Sequence, noise: &NoiseModel, seed: u64, extra_dropout: f32
 }
 
 /// [`observe`] with the noise drawn as `variant` (time-correlated, a larger bias). Outside the
-/// depths the noise model was fitted at (the training scene's), each hand's errors scale with its
-/// depth ([`NoiseVariant::at_depth`]).
+/// depths the noise model was fitted at (the training scene's, at its 60° field of view), each
+/// hand's errors scale with its depth ([`NoiseVariant::at_depth`]), at another field of view with
+/// its [`effective_depth`].
 #[must_use]
 pub fn observe_variant(seq: &Sequence, noise: &NoiseModel, variant: &NoiseVariant, seed: u64, extra_dropout: f32) -> JointSequence {
     let mut rng = fastrand::Rng::with_seed(seed ^ 0x0B_5E4E);
@@ -149,7 +170,7 @@ pub fn observe_variant(seq: &Sequence, noise: &NoiseModel, variant: &NoiseVarian
     for (side, truth) in seq.truth() {
         let mut z: Vec<f32> = truth.iter().map(|j| j[0].z).collect();
         z.sort_by(f32::total_cmp);
-        let v = variant.at_depth(z[z.len() / 2], TRAINING_DEPTH);
+        let v = variant.at_depth(effective_depth(z[z.len() / 2], seq.hfov_deg), TRAINING_DEPTH);
         for (f, o) in noise.apply_variant(&mut rng, &truth, extra_dropout, &v).into_iter().enumerate() {
             if let Some((joints, score)) = o {
                 out[f].push(HandObservation { handedness: side, score, joints });
@@ -401,10 +422,16 @@ impl Scenario {
     ///   model is Ψ on small rendered hands (27 mm per joint); Ψ on a large sharp hand jitters a few
     ///   millimetres, and a network trained at one level adds its own error floor (~10 mm) to clean
     ///   input (measured on the stream scenario: learned 9.9 mm against LPF 4.0 on noise-free joints);
-    /// * extra dropout as `fhf dataset` (0, ½, 1 × `--dropout` by seed).
+    /// * extra dropout as `fhf dataset` (0, ½, 1 × `--dropout` by seed);
+    /// * field of view: the noise model's 60°, not drawn. A camera of field of view f sees a hand at
+    ///   depth z with the pixels the 60° camera has at [`effective_depth`]`(z, f)`, and that is all
+    ///   the field of view changes here (Ψ's errors scale with it; the placement in the image is
+    ///   removed by the network's centring): the depths 0.2–1.5 m at 60° are a 90° camera's
+    ///   0.12–0.87 m and a 45° camera's 0.28–2.1 m. The out-of-distribution suite measures 45° and 90°.
     ///
     /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9, a ×3 bias, noise levels ×0.05
-    /// and ×3.
+    /// and ×3, outlier fingers held for runs of frames ([`NoiseVariant::outlier_run`]) and adjacent
+    /// fingers traded ([`NoiseVariant::finger_swap`]).
     pub fn wide(rng: &mut fastrand::Rng, extra_dropout: f32) -> Self {
         let log_uniform = |rng: &mut fastrand::Rng, a: f32, b: f32| a * (b / a).powf(rng.f32());
         let fps = f64::from(15.0 + 45.0 * rng.f32());
@@ -416,7 +443,7 @@ impl Scenario {
         let level = log_uniform(rng, 0.1, 2.0);
         Scenario {
             // one hand scale and depth per sequence (a narrow range around the draw)
-            scene: Scene { fps, depth: (0.95 * depth, 1.05 * depth), scale: (scale, scale + 1e-3), speed },
+            scene: Scene { fps, depth: (0.95 * depth, 1.05 * depth), scale: (scale, scale + 1e-3), speed, hfov_deg: DEFAULT_HFOV_DEG },
             variant: NoiseVariant { ar1, bias_scale, level, ..NoiseVariant::FITTED },
             extra_dropout,
         }
@@ -508,6 +535,34 @@ mod tests {
             }
             assert!(frames.iter().all(|f| f.joints.iter().all(|p| p.z > 0.2)), "in front of the camera");
         }
+    }
+
+    #[test]
+    fn a_wider_camera_sees_the_hand_as_a_farther_one() {
+        assert!((effective_depth(0.5, 60.0) - 0.5).abs() < 1e-6);
+        assert!((effective_depth(0.5, 90.0) - 0.5 * 3f32.sqrt()).abs() < 1e-5);
+        let at = |hfov_deg| make_sequence_in(7, 60, &Scene { hfov_deg, ..Scene::training(30.0) }, 0.0);
+        let (s60, s90) = (at(60.0), at(90.0));
+        // the same image region: the wrist's base projects to about the same pixel in each camera
+        let (w, h) = FRAME_SIZE;
+        let px = |s: &Sequence| Intrinsics::from_fov(w, h, s.hfov_deg).project(s.hands[0].1[0].joints[0]);
+        let (a, b) = (px(&s60), px(&s90));
+        assert!((a[0] - b[0]).abs() < 40.0 && (a[1] - b[1]).abs() < 40.0, "{a:?} vs {b:?}");
+        // Ψ's errors in x and y scale as at the effective depth (the same draws, scaled)
+        let z = s90.hands[0].1[30].joints[0].z;
+        let k = effective_depth(z, 90.0) / effective_depth(z, 90.0).clamp(TRAINING_DEPTH.0, TRAINING_DEPTH.1);
+        assert!(k > 1.2, "the 90° camera's hand is seen past the fitted depths ({k})");
+        let noise = NoiseModel { dropout_start: 0.0, outlier_rate: 0.0, ..NoiseModel::default_model() };
+        let err = |s: &Sequence| {
+            let obs = observe(s, &noise, 3, 0.0);
+            let truth = &s.hands[0].1;
+            obs.frames.iter().zip(truth).map(|(o, t)| (0..21).map(|j| (o[0].joints[j].x - t.joints[j].x).abs()).sum::<f32>()).sum::<f32>()
+        };
+        let wide = err(&s90);
+        let mut s90_at_60 = s90;
+        s90_at_60.hfov_deg = 60.0;
+        let ratio = wide / err(&s90_at_60);
+        assert!((ratio / k - 1.0).abs() < 0.1, "x errors ×{ratio}, expected ×{k}");
     }
 
     #[test]

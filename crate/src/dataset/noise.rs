@@ -152,6 +152,12 @@ impl NoiseModel {
         let mut jit_state = [Vec3::ZERO; NUM_JOINTS];
         let mut dropout_left = 0usize;
         let start = (self.dropout_start + extra_dropout / self.dropout_length.max(1.0)).min(0.9);
+        // runs of one outlier finger, and of a swapped pair (drawn only when the variant has them,
+        // so the fitted variant makes the same draws as before)
+        let outlier_run = variant.outlier_run.max(1.0);
+        let (mut outlier_left, mut outlier) = (0usize, (0usize, Vec3::ZERO));
+        let (mut swap_left, mut swap) = (0usize, 0usize);
+        let run_length = |rng: &mut fastrand::Rng, mean: f32| (-mean * rng.f32().max(1e-6).ln()).round().max(1.0) as usize;
         truth
             .iter()
             .map(|gt| {
@@ -173,13 +179,34 @@ impl NoiseModel {
                     *p += off + jit_state[k];
                 }
                 let mut score = 0.85 + 0.15 * rng.f32();
-                if rng.f32() < self.outlier_rate {
-                    let f = rng.usize(0..5);
-                    let d = v3(rng, [self.outlier_size; 3]);
+                if outlier_left > 0 {
+                    outlier_left -= 1;
+                } else if rng.f32() < self.outlier_rate / outlier_run {
+                    outlier = (rng.usize(0..5), v3(rng, [self.outlier_size; 3]));
+                    if outlier_run > 1.0 {
+                        outlier_left = run_length(rng, outlier_run) - 1;
+                    }
+                } else {
+                    outlier.1 = Vec3::ZERO;
+                }
+                if outlier.1 != Vec3::ZERO {
                     for k in 0..4 {
-                        j[1 + 4 * f + k] += d * (k as f32 + 1.0) / 4.0;
+                        j[1 + 4 * outlier.0 + k] += outlier.1 * (k as f32 + 1.0) / 4.0;
                     }
                     score *= 0.8;
+                }
+                if variant.finger_swap > 0.0 {
+                    if swap_left > 0 {
+                        swap_left -= 1;
+                    } else if rng.f32() < variant.finger_swap {
+                        swap = 1 + rng.usize(0..3); // index (1) … ring (3) with the next finger
+                        swap_left = run_length(rng, 5.0);
+                    }
+                    if swap_left > 0 {
+                        for k in 0..4 {
+                            j.swap(1 + 4 * swap + k, 5 + 4 * swap + k);
+                        }
+                    }
                 }
                 Some((j, score))
             })
@@ -206,11 +233,19 @@ pub struct NoiseVariant {
     /// Ψ's frame-to-frame error varies with how well it sees the hand (pixels, light, blur), from
     /// a few millimetres on a large sharp hand to more than the fitted model's on a hard one.
     pub level: f32,
+    /// Mean length in frames of an outlier finger (1: one frame each, as fitted). Longer runs start
+    /// `outlier_run` times less often (the same share of frames), the finger held at its wrong
+    /// place for the run: Ψ misreading an occluded finger for a while, not frame by frame.
+    pub outlier_run: f32,
+    /// Probability per frame that two adjacent fingers (index–middle, middle–ring or ring–little,
+    /// MCP to tip) trade places for a run of about 5 frames (0 as fitted): Ψ taking one finger for
+    /// its neighbour.
+    pub finger_swap: f32,
 }
 
 impl NoiseVariant {
     /// The model as fitted: white per frame, its own sequence bias, its own depth range.
-    pub const FITTED: NoiseVariant = NoiseVariant { ar1: 0.0, bias_scale: 1.0, xy_scale: 1.0, z_scale: 1.0, level: 1.0 };
+    pub const FITTED: NoiseVariant = NoiseVariant { ar1: 0.0, bias_scale: 1.0, xy_scale: 1.0, z_scale: 1.0, level: 1.0, outlier_run: 1.0, finger_swap: 0.0 };
 
     /// This variant for a hand at `depth` m when the model was fitted at depths `fitted` (its errors
     /// as they are inside that range, scaled by z/z₀ in x, y and (z/z₀)² in z outside it).
@@ -258,6 +293,40 @@ mod tests {
                 assert!((b[j] - truth[f][j] - want).length() < 1e-5, "frame {f} joint {j}");
             }
         }
+    }
+
+    #[test]
+    fn outlier_runs_keep_the_share_of_frames_and_swaps_trade_adjacent_fingers() {
+        let truth: Vec<Joints> = vec![*HandTemplate::builtin_ref(Handedness::Right).joints(); 6000];
+        let model = NoiseModel { dropout_start: 0.0, outlier_rate: 0.2, outlier_size: 0.05, ..NoiseModel::default_model() };
+        let quiet = NoiseModel { frame_offset: [0.0; 3], jitter_xy: [0.0; NUM_JOINTS], jitter_z: [0.0; NUM_JOINTS], sequence_bias: [0.0; 3], ..model.clone() };
+        // which frames carry an outlier (score × 0.8, below the 0.85 floor of a clean frame), and in runs of what length
+        let marked = |v: &NoiseVariant| -> Vec<bool> {
+            quiet.apply_variant(&mut fastrand::Rng::with_seed(5), &truth, 0.0, v).iter().map(|o| o.as_ref().unwrap().1 < 0.85).collect()
+        };
+        let runs = |m: &[bool]| m.windows(2).filter(|w| w[1] && !w[0]).count().max(1);
+        let (one, ten) = (marked(&NoiseVariant::FITTED), marked(&NoiseVariant { outlier_run: 10.0, ..NoiseVariant::FITTED }));
+        let share = |m: &[bool]| m.iter().filter(|&&x| x).count() as f32 / m.len() as f32;
+        assert!((share(&one) - 0.2).abs() < 0.03 && (share(&ten) - 0.2).abs() < 0.06, "{} {}", share(&one), share(&ten));
+        let mean_run = |m: &[bool]| m.iter().filter(|&&x| x).count() as f32 / runs(m) as f32;
+        assert!(mean_run(&one) < 1.5 && mean_run(&ten) > 6.0, "runs {} and {}", mean_run(&one), mean_run(&ten));
+        // swaps: without other noise, a swapped frame is the truth with two adjacent fingers traded
+        let clean = NoiseModel { outlier_rate: 0.0, ..quiet };
+        let swapped = clean.apply_variant(&mut fastrand::Rng::with_seed(6), &truth, 0.0, &NoiseVariant { finger_swap: 0.05, ..NoiseVariant::FITTED });
+        let mut frames = 0;
+        for (o, t) in swapped.iter().zip(&truth) {
+            let j = o.as_ref().unwrap().0;
+            let moved: Vec<usize> = (0..NUM_JOINTS).filter(|&k| (j[k] - t[k]).length() > 1e-6).collect();
+            if moved.is_empty() {
+                continue;
+            }
+            frames += 1;
+            let f = (moved[0] - 1) / 4;
+            assert!((1..=3).contains(&f) && moved.len() == 8, "{moved:?}");
+            assert!((0..4).all(|k| (j[1 + 4 * f + k] - t[5 + 4 * f + k]).length() < 1e-6), "finger {f} has its neighbour's joints");
+        }
+        let share = frames as f32 / truth.len() as f32;
+        assert!(share > 0.1 && share < 0.35, "{share} of frames swapped (5 % start a run of ~5)");
     }
 
     #[test]

@@ -333,6 +333,9 @@ pub enum Cmd {
         /// mesh rows too.
         #[arg(long, default_value = "3", requires = "ood")]
         stride: Stride,
+        /// Only `--ood`'s rows whose scenario name contains this text (e.g. `camera`); all by default.
+        #[arg(long, requires = "ood")]
+        rows: Option<String>,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {

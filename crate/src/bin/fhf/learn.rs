@@ -192,6 +192,15 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
         // noise families held out of the wide training distribution (AR(1) ρ ≤ 0.8, bias ×0.5–2)
         ("AR(1) noise, ρ = 0.9 per frame (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }),
         ("depth bias ×3 (held out)", Scenario { variant: NoiseVariant { bias_scale: 3.0, ..NoiseVariant::FITTED }, ..base }),
+        // outlier fingers held for runs of frames, and adjacent fingers traded (neither in training)
+        (
+            "outlier runs: each outlier finger held ~10 frames (held out)",
+            Scenario { variant: NoiseVariant { outlier_run: 10.0, ..NoiseVariant::FITTED }, ..base },
+        ),
+        (
+            "finger swaps: neighbours traded for ~5 frames, from 5 % of frames (held out)",
+            Scenario { variant: NoiseVariant { finger_swap: 0.05, ..NoiseVariant::FITTED }, ..base },
+        ),
         // noise levels outside the trained ×0.1–2 (every per-frame error scaled)
         ("nearly clean: noise ×0.05 (below the trained 0.1)", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }),
         ("noisy: noise ×3 (above the trained 2)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }),
@@ -208,6 +217,9 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
         ("large hands: scale 1.28–1.45 (above the trained 1.25)", scene(&|s| s.scale = (1.28, 1.45))),
         ("fast motion: 3× (above the trained 2×)", scene(&|s| s.speed = 3.0)),
         ("slow motion: 0.3× (below the trained 0.5×)", scene(&|s| s.speed = 0.3)),
+        // the camera: the noise model's 60° is the only field of view in training (Scenario::wide)
+        ("wide camera: 90° field of view (trained at 60°)", scene(&|s| s.hfov_deg = 90.0)),
+        ("narrow camera: 45° field of view (trained at 60°)", scene(&|s| s.hfov_deg = 45.0)),
     ]
 }
 
@@ -217,13 +229,13 @@ fn at_fps(count: usize, fps: f64) -> usize {
 }
 
 /// `fhf eval --ood`'s joint rows: raw (the noise model), LPF and `net` on each scenario of
-/// [`ood_scenarios`] fitted with `opts`, the ratios to LPF, and the basis floor (LPF on the exact joints of the same
+/// [`ood_scenarios`] (those whose name contains `rows`) fitted with `opts`, the ratios to LPF, and the basis floor (LPF on the exact joints of the same
 /// sequences, [`basis_floor_in`]): how much of LPF's error no N = 6 output can remove.
-pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, opts: &FitOptions) -> AnyResult<String> {
+pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, opts: &FitOptions, rows: &str) -> AnyResult<String> {
     let mut s = String::new();
     writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
-    for (name, sc) in ood_scenarios() {
+    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| name.contains(rows)) {
         let n = at_fps(frames, sc.scene.fps);
         let seeds = TEST_SEED_BASE..TEST_SEED_BASE + sequences;
         let [raw, lpf, lrn] = evaluate_in(seeds.clone(), n, noise, &sc, opts, Some(net))?;
@@ -250,9 +262,10 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, fr
 pub const OOD_MESH_SKIPPED: &str = "very far: 1.6–2.5 m (beyond the trained 1.5)";
 
 /// The mesh rows of `fhf eval --ood` (with a shape flow network): the scenarios of
-/// [`ood_scenarios`] but [`OOD_MESH_SKIPPED`], the methods of `MESH_METHODS` on the same frames
+/// [`ood_scenarios`] but [`OOD_MESH_SKIPPED`] (those whose name contains `rows`), the methods of `MESH_METHODS` on the same frames
 /// (every `every`-th), the ratios to the LPF pose flow. Identities outside the training ranges are
 /// the hand-size rows. Each row is also written to stderr as it is done.
+#[allow(clippy::too_many_arguments)]
 pub fn ood_mesh_table(
     noise: &NoiseModel,
     net: &dyn WindowRefiner,
@@ -261,12 +274,13 @@ pub fn ood_mesh_table(
     frames: usize,
     every: usize,
     opts: &FitOptions,
+    rows: &str,
 ) -> AnyResult<String> {
     use fourier_hand_flow::dataset::shape::{evaluate_meshes_in, MESH_METHODS};
     let mut s = String::new();
     writeln!(s, "| scenario | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr / LPF | CD / LPF | frames |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|")?;
-    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED) {
+    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED && name.contains(rows)) {
         let n = at_fps(frames, sc.scene.fps);
         let k = at_fps(every, sc.scene.fps).max(1); // the same seconds between mesh frames at every rate
         let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None, opts)?;

@@ -234,14 +234,17 @@ fn run(cli: Cli) -> AnyResult<()> {
             ablations,
             ood,
             stride,
+            rows,
         } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
-                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &stride.options())?);
+                let rows = rows.as_deref().unwrap_or("");
+                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &stride.options(), rows)?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
-                    print!("\n{}", learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every, &stride.options())?);
+                    let mesh = learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every, &stride.options(), rows)?;
+                    print!("\n{mesh}");
                 }
                 return Ok(());
             }
