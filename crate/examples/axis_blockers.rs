@@ -5,8 +5,9 @@
 //! (`optim::change_axes::change_axes`) for the move at each depthwise convolution of the
 //! decluttered model and prints its debug log's verdict: the node that blocked it, or that it passed.
 //!
-//! `cargo run --example axis_blockers -- MODEL.onnx [SIDE]` (input `[1, SIDE, SIDE, 3]`, default 192);
-//! `bench/palm_layout.py` writes the palm models with their blockers rewritten.
+//! `cargo run --example axis_blockers -- MODEL.onnx [SIDE] [--movable]` (input `[1, SIDE, SIDE, 3]`,
+//! default 192; `--movable`: after `psi::layout::make_movable`, as the crate loads Ψ's models);
+//! `bench/palm_layout.py` writes the palm models with their blockers rewritten at the ONNX level.
 use tract_onnx::prelude::*;
 use tract_onnx::tract_core::ops::change_axes::{AxisChange, AxisOp};
 use tract_onnx::tract_core::ops::cnn::Conv;
@@ -29,20 +30,25 @@ impl log::Log for Verdicts {
 }
 
 fn main() -> TractResult<()> {
-    let mut args = std::env::args().skip(1);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let movable = args.iter().any(|a| a == "--movable");
+    let mut args = args.iter().filter(|a| *a != "--movable");
     let Some(path) = args.next() else {
-        eprintln!("usage: axis_blockers MODEL.onnx [SIDE]");
+        eprintln!("usage: axis_blockers MODEL.onnx [SIDE] [--movable]");
         std::process::exit(2);
     };
     let side: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(192);
-    let model = tract_onnx::onnx().model_for_path(&path)?.with_input_fact(0, f32::fact([1, side, side, 3]).into())?.into_typed()?.into_decluttered()?;
+    let mut model = tract_onnx::onnx().model_for_path(path)?.with_input_fact(0, f32::fact([1, side, side, 3]).into())?.into_typed()?.into_decluttered()?;
+    if movable {
+        println!("{} nodes made movable", fourier_hand_flow::psi::layout::make_movable(&mut model)?);
+    }
     // the verdicts of the moves asked for below only, not of declutter's own attempts
     log::set_logger(&Verdicts).map_err(|e| TractError::msg(e.to_string()))?;
     log::set_max_level(log::LevelFilter::Debug);
     let mut locked = model.output_outlets()?.to_vec();
     locked.extend(model.input_outlets()?.iter());
     let (mut first, mut last) = (0, 0);
-    for node in &model.nodes {
+    for node in model.eval_order()?.into_iter().map(|i| model.node(i)) {
         let Some(conv) = node.op_as::<Conv>() else { continue };
         if conv.group <= 1 {
             continue;

@@ -6,10 +6,12 @@
 //! * [`roi`]: rotated ROIs, crops (imageproc bilinear warp) and projection back to the image;
 //! * [`camera`]: metric joints in the camera frame from world + image landmarks (`crate::camera`,
 //!   re-exported: it needs no tract);
-//! * [`models`]: the tract plans (the only module that uses tract);
+//! * [`models`]: the tract plans, and [`layout`]: the ops that let tract move the palm models'
+//!   channel axis (the only modules that use tract);
 //! * [`tracker`]: the per-frame pipeline with tracking.
 
 pub use crate::camera;
+pub mod layout;
 pub mod models;
 pub mod palm;
 pub mod roi;

@@ -19,7 +19,7 @@ use std::sync::Arc;
 use tract_onnx::prelude::*;
 use tract_onnx::tract_core::internal::SimpleState;
 
-type Plan = Arc<TypedRunnableModel>;
+pub(crate) type Plan = Arc<TypedRunnableModel>;
 
 /// One optimised model.
 pub struct OnnxModel {
@@ -60,7 +60,14 @@ impl OnnxModel {
             return Err(PsiError::Model { name, reason: format!("{} inputs, 1 expected", model.inputs.len()) });
         }
         let model = model.with_input_fact(0, f32::fact([1, side, side, 3]).into()).map_err(err)?;
-        let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
+        // decluttered, with MaxPool, Pad and Resize made movable (layout.rs: so that tract can run
+        // the palm models' depthwise convolutions channels-last where it has the kernel for it)
+        let mut typed = model.into_typed().map_err(err)?;
+        if super::layout::needs_wrappers(&typed) {
+            typed = typed.into_decluttered().map_err(err)?;
+            super::layout::make_movable(&mut typed).map_err(err)?;
+        }
+        let plan = typed.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
         let got = plan.model().outputs.len();
         if got != outputs {
             return Err(PsiError::Model { name, reason: format!("{got} outputs, {outputs} expected (is it another model?)") });
