@@ -21,8 +21,8 @@ use tract_onnx::tract_core::ops::nn::{DataFormat, Resize};
 
 /// Wraps every `MaxPool`, `Pad` and constant-scale `Resize` of `model` (decluttered) in its movable
 /// twin; returns how many nodes were wrapped. A model with no `Pad` and no `Resize` is left as it
-/// is: the landmark models, whose one `MaxPool` does not keep them channels-first (their plan is the
-/// same either way; `bench/psi_builds.mjs` measured them 1.03–1.06× slower with the wrappers in).
+/// is: the landmark models, whose one `MaxPool` does not keep them channels-first, so they have
+/// nothing to gain (README, "What ships instead": their timing across builds is not settled).
 pub fn make_movable(model: &mut TypedModel) -> TractResult<usize> {
     if !needs_wrappers(model) {
         return Ok(0);
