@@ -61,7 +61,10 @@ impl OnnxModel {
         }
         let model = model.with_input_fact(0, f32::fact([1, side, side, 3]).into()).map_err(err)?;
         // decluttered, with MaxPool, Pad and Resize made movable (layout.rs: so that tract can run
-        // the palm models' depthwise convolutions channels-last where it has the kernel for it)
+        // the palm models' depthwise convolutions channels-last where it has the kernel for it).
+        // Those models are decluttered twice on purpose: the wrappers are put into the decluttered
+        // graph, and the axis move itself is tract's `ChangeAxes`, the last pass of declutter, which
+        // `into_optimized` runs again (declutter, then codegen) now that nothing blocks it.
         let mut typed = model.into_typed().map_err(err)?;
         if super::layout::needs_wrappers(&typed) {
             typed = typed.into_decluttered().map_err(err)?;

@@ -223,6 +223,11 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
     ]
 }
 
+/// The scenarios of [`ood_scenarios`] whose name contains `rows` (`fhf eval --ood --rows`; all for "").
+fn ood_rows(rows: &str) -> impl Iterator<Item = (&'static str, Scenario)> + '_ {
+    ood_scenarios().into_iter().filter(move |(name, _)| name.contains(rows))
+}
+
 /// `count` frames at 30 fps as a frame count at `fps`: the same seconds at every frame rate.
 fn at_fps(count: usize, fps: f64) -> usize {
     ((count as f64) * fps / 30.0).round() as usize
@@ -235,7 +240,7 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, fr
     let mut s = String::new();
     writeln!(s, "| scenario | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | rel. / LPF | abs. / LPF |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|")?;
-    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| name.contains(rows)) {
+    for (name, sc) in ood_rows(rows) {
         let n = at_fps(frames, sc.scene.fps);
         let seeds = TEST_SEED_BASE..TEST_SEED_BASE + sequences;
         let [raw, lpf, lrn] = evaluate_in(seeds.clone(), n, noise, &sc, opts, Some(net))?;
@@ -280,7 +285,7 @@ pub fn ood_mesh_table(
     let mut s = String::new();
     writeln!(s, "| scenario | method | L1-Corr (mm) | CD (mm) | IoU (%) | L1-Corr / LPF | CD / LPF | frames |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|")?;
-    for (name, sc) in ood_scenarios().into_iter().filter(|(name, _)| *name != OOD_MESH_SKIPPED && name.contains(rows)) {
+    for (name, sc) in ood_rows(rows).filter(|(name, _)| *name != OOD_MESH_SKIPPED) {
         let n = at_fps(frames, sc.scene.fps);
         let k = at_fps(every, sc.scene.fps).max(1); // the same seconds between mesh frames at every rate
         let errs = evaluate_meshes_in(TEST_SEED_BASE..TEST_SEED_BASE + sequences, n, k, noise, &sc, net, shaper, None, opts)?;
