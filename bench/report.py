@@ -125,13 +125,13 @@ print(f"\n## Sizes\n\nwasm (release profile `wasm`, with tract): {size / 1e6:.2f
 print("\n## Against the targets\n")
 tl = wasm["tract_wasm/frame/track_lite"]
 tf = wasm["tract_wasm/frame/track_full"]
-print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'under' if tl < 33 else 'over'} the 33 ms target), "
+print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'within' if tl <= 20 else 'over'} issue #14's 20 ms target), "
       f"{tf:.1f} ms with the full ones. Of a lite tracking frame, the landmark model is "
       f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (the ROI's pixels to f32, "
       "the rotated 224² warp) and the landmark decoding.")
 for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]:
     r = wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
-    print(f"- {m}: tract wasm / onnxruntime-web = {r:.2f}× ({'within' if r <= 1.5 else 'beyond'} the 1.5× target).")
+    print(f"- {m}: tract wasm / onnxruntime-web = {r:.2f}× ({'within' if r <= 1.2 else 'beyond'} issue #14's 1.2× target).")
 if "fps" in pb.get("full", {}):
     print(f"- Playback ≥ 120 FPS: {pb['full']['fps']:.0f} FPS with the shape flow, {pb['lpf_plot_off']['fps']:.0f} FPS LPF without the plot "
           f"({'met' if pb['full']['fps'] >= 120 else 'not met'}; in SwiftShader, i.e. rasterised on this CPU).")
@@ -151,3 +151,7 @@ if live_txt.exists():
     print("```")
     print(live_txt.read_text().strip())
     print("```")
+# measurements made on their own (before / after comparisons of earlier changes), kept across runs
+notes = pathlib.Path(__file__).with_name("BENCHMARKS-separate.md")
+if notes.exists():
+    print("\n" + notes.read_text().strip())

@@ -30,13 +30,15 @@ echo "[bench] onnxruntime (Python)"
 "$venv/bin/python" bench/ort_bench.py "$runs" > "$out/ort.json"
 echo "[bench] tract wasm + onnxruntime-web (Node)"
 node bench/wasm_bench.mjs "$runs" > "$out/wasm.json"
+# before the other browser runs: after them the machine is still busy for a while (its landmark
+# lines came out 1.7-1.9x slower than on their own, 2026-12-18)
+echo "[bench] the live benchmark (node bench/live.mjs: Ψ models side by side, then the demo live)"
+node bench/live.mjs "$runs" > "$out/live.txt"
 echo "[bench] the demo in headless Chromium (load, playback, live tracking)"
 [ -f www/sample/joints.json ] || bash scripts/make-sample.sh
 node bench/browser_bench.mjs > "$out/browser.json"
 echo "[bench] where the main thread's time goes while live (a Chromium trace of one live second, lead 150 ms)"
 node bench/live_trace.mjs --lead-ms 150 > "$out/live_trace.json"
-echo "[bench] the live benchmark (node bench/live.mjs: Ψ models side by side, then the demo live)"
-node bench/live.mjs "$runs" > "$out/live.txt"
 echo "[bench] where Ψ's time goes, node by node (bash bench/profile.sh → bench/PROFILE.md)"
 bash bench/profile.sh "$runs" --no-build
 ls -l www/pkg/wasm/simd/fourier_hand_flow_bg.wasm | awk '{print $5}' > "$out/wasm_bytes"
