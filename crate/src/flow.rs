@@ -303,8 +303,8 @@ impl HandFlow {
         }
         // a learned fit's global translation is the default LPF fit's (the stride chosen per
         // input); with auto_stride its own stride follows that choice (learned_stride, full_stride)
-        let chosen = crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
-        Self::fit_with_lpf_stride(seq, opts, chosen.stride, refiner, shaper)
+        let chosen = crate::window_choice::choose_stride_passing(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
+        Self::fit_with_strides(seq, opts, chosen.stride, crate::window_choice::learned_cap(&chosen), refiner, shaper)
     }
 
     /// [`Self::fit_full`] with the LPF stride already chosen (`lpf_stride`, instead of
@@ -319,6 +319,19 @@ impl HandFlow {
         refiner: Option<&dyn WindowRefiner>,
         shaper: Option<&dyn WindowShaper>,
     ) -> Result<Self> {
+        Self::fit_with_strides(seq, opts, lpf_stride, lpf_stride, refiner, shaper)
+    }
+
+    /// [`Self::fit_with_lpf_stride`] whose learned stride (with `opts.auto_stride`) follows `cap`
+    /// instead of `lpf_stride` ([`crate::window_choice::learned_cap`] in [`Self::fit_full`]).
+    fn fit_with_strides(
+        seq: &JointSequence,
+        opts: &FitOptions,
+        lpf_stride: usize,
+        cap: usize,
+        refiner: Option<&dyn WindowRefiner>,
+        shaper: Option<&dyn WindowShaper>,
+    ) -> Result<Self> {
         let lpf_opts = FitOptions { stride: lpf_stride, auto_stride: false, ..opts.clone() };
         lpf_opts.validate()?;
         let lpf = Self::fit_at(seq, &lpf_opts, Method::Lpf, None, None, None)?;
@@ -329,8 +342,8 @@ impl HandFlow {
         };
         let stride = match (opts.auto_stride, method) {
             (false, _) => opts.stride,
-            (true, Method::Full) => crate::window_choice::full_stride(lpf_stride, seq.fps),
-            (true, _) => crate::window_choice::learned_stride(lpf_stride, seq.fps),
+            (true, Method::Full) => crate::window_choice::full_stride(cap, seq.fps),
+            (true, _) => crate::window_choice::learned_stride(cap, seq.fps),
         };
         Self::fit_at(seq, &FitOptions { stride, auto_stride: false, ..opts.clone() }, method, refiner, shaper, Some(&lpf))
     }
@@ -957,9 +970,11 @@ mod tests {
         // 60 fps, where the learned stride is not the default 3 (the test tells them apart)
         let seq = synthesize(&SynthOptions { seconds: 6.0, fps: 60.0, seed: 3, two_hands: true, noise: true, ..SynthOptions::default() }).observed;
         let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
-        let chosen = crate::window_choice::choose_stride(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap();
-        let stride = crate::window_choice::learned_stride(chosen.stride, seq.fps);
-        assert_ne!(stride, 3, "LPF chose {}", chosen.stride);
+        let chosen = crate::window_choice::choose_stride_passing(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap();
+        let cap = crate::window_choice::learned_cap(&chosen);
+        assert!(cap <= chosen.stride, "the cap {cap} is at most LPF's choice {}", chosen.stride);
+        let stride = crate::window_choice::learned_stride(cap, seq.fps);
+        assert_ne!(stride, 3, "LPF chose {}, the cap {cap}", chosen.stride);
         let auto = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
         let fixed = HandFlow::fit(&seq, &FitOptions { stride, ..FitOptions::default() }, Some(&Keep)).unwrap();
         assert_eq!(auto.stride, stride);
@@ -967,7 +982,7 @@ mod tests {
         assert_eq!(auto, fixed, "the auto fit is the fit at the stride it chose (translation from the same LPF fit)");
         // a full fit: at most the shape flow's stride 3
         let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&PushX(0.0))).unwrap();
-        assert_eq!(full.stride, crate::window_choice::full_stride(chosen.stride, seq.fps));
+        assert_eq!(full.stride, crate::window_choice::full_stride(cap, seq.fps));
         assert!(full.stride <= 3 && full.method == Method::Full, "full at stride {}", full.stride);
     });
 
@@ -976,7 +991,10 @@ mod tests {
         let seq = synthesize(&SynthOptions { seconds: 6.0, fps: 60.0, seed: 3, two_hands: true, noise: true, ..SynthOptions::default() }).observed;
         let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
         let chosen = crate::window_choice::choose_stride(&seq, &opts, &crate::window_choice::AUTO_STRIDES).unwrap().stride;
-        assert_eq!(HandFlow::fit_with_lpf_stride(&seq, &opts, chosen, Some(&Keep), None).unwrap(), HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap());
+        // the learned stride follows the given LPF stride (a stream has no C_p scores for learned_cap)
+        let given = HandFlow::fit_with_lpf_stride(&seq, &opts, chosen, Some(&Keep), None).unwrap();
+        let at = crate::window_choice::learned_stride(chosen, seq.fps);
+        assert_eq!(given, HandFlow::fit(&seq, &FitOptions { stride: at, ..FitOptions::default() }, Some(&Keep)).unwrap());
         assert_eq!(HandFlow::fit_with_lpf_stride(&seq, &opts, chosen, None, None).unwrap(), HandFlow::fit_lpf(&seq, &opts).unwrap());
         // another LPF stride: the LPF fit at it, and the learned fit's translation and stride follow it
         let other = if chosen == 2 { 5 } else { 2 };

@@ -56,6 +56,35 @@ pub struct StrideChoice {
     pub rho: f64,
     /// `(stride, estimated mean squared error per frame, summed over the 63 coordinates)`, per candidate.
     pub risks: Vec<(usize, f64)>,
+    /// The part of each risk (same order, same units) that is noise passed through the fit,
+    /// `σ²·tr(H R Hᵀ)` per frame (the rest is the estimated bias); empty unless asked for
+    /// ([`choose_stride_passing`]).
+    pub passed: Vec<f64>,
+}
+
+impl StrideChoice {
+    /// The candidate whose risk is lowest when only `kept` of its passed noise remains (its
+    /// bias, the rest of its risk, unchanged): the window for a smoother that removes more of the
+    /// noise than LPF and no more of the bias ([`learned_cap`]). `kept` = 1 is [`Self::stride`];
+    /// without [`Self::passed`] it is [`Self::stride`] too.
+    #[must_use]
+    pub fn stride_keeping(&self, kept: f64) -> usize {
+        if self.passed.len() != self.risks.len() {
+            return self.stride;
+        }
+        self.risks
+            .iter()
+            .zip(&self.passed)
+            .fold((self.stride, f64::INFINITY), |best, (&(s, r), &v)| {
+                let r = r - (1.0 - kept) * v;
+                if r < best.1 {
+                    (s, r)
+                } else {
+                    best
+                }
+            })
+            .0
+    }
 }
 
 /// One window of a candidate tiling: its frames (indices into the clip), the smoother, the data.
@@ -85,6 +114,24 @@ impl Win {
                 out[self.frames[f].abs_diff(self.frames[g])] += mat[f * n + g];
             }
         }
+    }
+
+    /// `HᵀH` (`n × n`): `tr(H R Hᵀ) = Σ_fg R_fg (HᵀH)_fg`, the noise the smoother passes.
+    fn hat_t_hat(&self) -> Vec<f64> {
+        let n = self.len();
+        let mut out = vec![0.0f64; n * n];
+        for p in 0..n {
+            let row = &self.hat[p * n..(p + 1) * n];
+            for f in 0..n {
+                let hpf = row[f];
+                if hpf != 0.0 {
+                    for (o, &hpg) in out[f * n..(f + 1) * n].iter_mut().zip(row) {
+                        *o += hpf * hpg;
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Lag profiles of the residuals' expected variance and lag-1 autocovariance under
@@ -217,6 +264,23 @@ pub fn learned_stride(lpf_stride: usize, fps: f64) -> usize {
     lpf_stride.min(matched)
 }
 
+/// The share of LPF's passed noise the joint flow network leaves, for [`learned_cap`]: the
+/// squared ratio of its root-relative MPJPE to LPF's on the in-distribution row of the
+/// out-of-distribution suite (narrow, 30 fps, the fitted white noise, stride 3: 13.19 against
+/// 19.90 mm; the basis floor there is 0.91 mm, so nearly all of LPF's error is passed noise).
+/// Taken from that row, not from the held-out ones.
+pub const NETWORK_NOISE_KEPT: f64 = 0.44;
+
+/// The LPF-side bound of a learned fit's stride ([`learned_stride`]'s `lpf_stride`) from
+/// [`choose_stride_passing`]'s scores: the window LPF's score would choose if the fit left only
+/// [`NETWORK_NOISE_KEPT`] of the noise it passes. The network removes noise, not the basis's
+/// bias, so its best window is at most LPF's and shorter where the bias weighs more (nearly clean
+/// joints, fast motion): README, "Window length per input".
+#[must_use]
+pub fn learned_cap(choice: &StrideChoice) -> usize {
+    choice.stride_keeping(NETWORK_NOISE_KEPT)
+}
+
 /// The stride the shape flow network was trained on (its windows: 17 samples 3 frames apart).
 pub const SHAPE_FLOW_STRIDE: usize = 3;
 
@@ -249,27 +313,47 @@ fn candidate_input<'a>(seq: &'a JointSequence, opts: &FitOptions, candidates: &[
 /// first is the pilot the noise is estimated from, so give them shortest first. Ties go to the
 /// earlier candidate.
 pub fn choose_stride(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<StrideChoice> {
+    score_strides(seq, opts, candidates, false)
+}
+
+/// [`choose_stride`] with [`StrideChoice::passed`] filled (one more `n³` product per window and
+/// candidate, `HᵀH`): what a learned fit's window is chosen by ([`learned_cap`]).
+pub fn choose_stride_passing(seq: &JointSequence, opts: &FitOptions, candidates: &[usize]) -> Result<StrideChoice> {
+    score_strides(seq, opts, candidates, true)
+}
+
+fn score_strides(seq: &JointSequence, opts: &FitOptions, candidates: &[usize], with_passed: bool) -> Result<StrideChoice> {
     let (hands, pilot) = candidate_input(seq, opts, candidates, "choose_stride")?;
     let pilot_wins = tiling(&hands, opts, pilot)?;
     let (sigma2, rho) = estimate_noise(&pilot_wins);
     let c = 3 * NUM_JOINTS;
     let mut risks = Vec::with_capacity(candidates.len());
+    let mut passed = Vec::with_capacity(if with_passed { candidates.len() } else { 0 });
     let mut profile = Vec::new();
     for &s in candidates {
         let wins = if s == pilot { None } else { Some(tiling(&hands, opts, s)?) };
         let wins = wins.as_deref().unwrap_or(&pilot_wins);
-        let (mut total, mut frames) = (0.0f64, 0usize);
+        let (mut total, mut through, mut frames) = (0.0f64, 0.0f64, 0usize);
         for w in wins {
             let rss: f64 = w.residuals.iter().map(|x| x * x).sum();
             profile.iter_mut().for_each(|c| *c = 0.0);
             w.lag_profile(&w.hat, &mut profile);
             total += rss + sigma2 * (2.0 * at(&profile, rho) - w.len() as f64);
+            if with_passed {
+                profile.iter_mut().for_each(|c| *c = 0.0);
+                w.lag_profile(&w.hat_t_hat(), &mut profile);
+                through += sigma2 * at(&profile, rho);
+            }
             frames += w.len();
         }
-        risks.push((s, if frames > 0 { total / frames as f64 } else { 0.0 }));
+        let per_frame = |x: f64| if frames > 0 { x / frames as f64 } else { 0.0 };
+        risks.push((s, per_frame(total)));
+        if with_passed {
+            passed.push(per_frame(through));
+        }
     }
     let stride = risks.iter().fold((pilot, f64::INFINITY), |best, &(s, r)| if r < best.1 { (s, r) } else { best }).0;
-    Ok(StrideChoice { stride, sigma: (sigma2 / c as f64).sqrt(), rho, risks })
+    Ok(StrideChoice { stride, sigma: (sigma2 / c as f64).sqrt(), rho, risks, passed })
 }
 
 /// Seconds past its origin that a forward score predicts ([`forward_scores`]): the leads a stream
@@ -449,6 +533,30 @@ mod tests {
         // the estimated errors order the strides as the true errors do, at the two ends
         let risk = |s: usize| chosen.risks.iter().find(|r| r.0 == s).unwrap().1;
         assert!(risk(6) < risk(2), "{:?}", chosen.risks);
+    });
+
+    crate::core_test!(the_noise_a_window_passes_falls_with_its_length_and_discounting_it_shortens_the_choice, {
+        let opts = FitOptions::default();
+        let seq = clip(300, 0.3, 0.01, 0.0, 6);
+        let plain = choose_stride(&seq, &opts, &AUTO_STRIDES).unwrap();
+        let c = choose_stride_passing(&seq, &opts, &AUTO_STRIDES).unwrap();
+        assert!(plain.passed.is_empty());
+        assert_eq!((c.stride, &c.risks), (plain.stride, &plain.risks), "the same scores, with the passed noise");
+        assert_eq!(c.passed.len(), AUTO_STRIDES.len());
+        // white noise through a 13-parameter fit of n frames: about 13/n of σ² per coordinate
+        let total = 63.0 * c.sigma * c.sigma;
+        for (k, &s) in AUTO_STRIDES.iter().enumerate() {
+            let expected = total * 13.0 / (16 * s + 1) as f64;
+            assert!((c.passed[k] / expected - 1.0).abs() < 0.35, "stride {s}: passed {} against ~{expected}", c.passed[k]);
+            if k > 0 {
+                assert!(c.passed[k] < c.passed[k - 1], "{:?}", c.passed);
+            }
+        }
+        assert_eq!(c.stride_keeping(1.0), c.stride);
+        let kept: Vec<usize> = [1.0, 0.5, 0.2, 0.0].iter().map(|&k| c.stride_keeping(k)).collect();
+        assert!(kept.windows(2).all(|w| w[1] <= w[0]), "less noise left, no longer a window: {kept:?}");
+        assert!(learned_cap(&c) <= c.stride);
+        assert_eq!(learned_cap(&plain), plain.stride, "without the passed noise: LPF's choice");
     });
 
     crate::core_test!(a_learned_stride_keeps_the_trained_sample_spacing_within_the_lpf_choice, {
