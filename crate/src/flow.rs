@@ -98,7 +98,8 @@ pub struct FitOptions {
     /// The fit chooses its stride itself among [`crate::window_choice::AUTO_STRIDES`] and
     /// `stride` is not used (false): an LPF fit from the input's residuals
     /// ([`crate::window_choice::choose_stride`]), a learned fit the stride nearest its network's
-    /// trained sample spacing up to that choice ([`crate::window_choice::learned_stride`]), a
+    /// trained sample spacing up to the choice for the noise the network leaves
+    /// ([`crate::window_choice::learned_stride`] of [`crate::window_choice::learned_cap`]), a
     /// full fit at most the shape flow's stride ([`crate::window_choice::full_stride`]).
     pub auto_stride: bool,
 }

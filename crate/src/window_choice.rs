@@ -1,7 +1,8 @@
 //! Window length per input: the stride of an LPF fit chosen from the input's own residuals, and
 //! from it a learned fit's ([`learned_stride`], [`full_stride`]: the networks are not linear
 //! smoothers, so no C_p of theirs; they keep the sample spacing they were trained around, never
-//! longer than the window LPF's score allows).
+//! longer than the window LPF's score allows with the noise it passes discounted to what the
+//! network leaves, [`learned_cap`]).
 //!
 //! The LPF window (17 samples, `stride` frames apart) trades noise against the basis floor: on
 //! Ψ-level noise a 96-frame window (stride 6) is 20–45 % better than the default 48 frames, on

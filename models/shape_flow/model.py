@@ -18,9 +18,9 @@ the pixel-aligned feature replaced by a pose code (no image encoder here, as in 
 network "without image features"): an MLP of the window's root-relative joints at t. Descriptor:
 [10 p, w(p), 10 (Phi_pose - c), 10 (Phi_pose - wrist_t), normal, side one-hot, pose code(64)] with
 c = mean wrist position over the window (so positions are in decimetres, window-centred).
-Query encoder: 2 fully-connected layers of 128 + ReLU (the paper). Temporal encoder (the paper's
-table): Conv1d 128->128 (k 3, stride 2) -> 128 (k 3, stride 2) -> 39 (k 3), 17 -> 8 -> 3 -> 1 steps,
-ReLU between. The last layer starts at zero: an untrained network adds no displacement.
+Query encoder: 2 fully-connected layers of H = 128 + ReLU (the paper). Temporal encoder (the paper's
+table): Conv1d H->H (k 3, stride 2) -> H (k 3, stride 2) -> 39 (k 3), 17 -> 8 -> 3 -> 1 steps,
+ReLU between. H (`hidden`) is 128 by default; a narrower one is issue #14's lever for speed. The last layer starts at zero: an untrained network adds no displacement.
 """
 
 from __future__ import annotations
@@ -64,10 +64,11 @@ class ShapeFlowNet(nn.Module):
         self.enc_side = nn.Linear(2, hidden, bias=False)
         self.enc_code = nn.Linear(pose_code, hidden, bias=False)
         self.encoder = nn.Sequential(nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        # the temporal encoder is as wide as the query encoder (128 in the paper; `--hidden` in train.py)
         self.temporal = nn.Sequential(
-            nn.Conv1d(hidden, 128, 3, stride=2), nn.ReLU(),
-            nn.Conv1d(128, 128, 3, stride=2), nn.ReLU(),
-            nn.Conv1d(128, self.per_point, 3),
+            nn.Conv1d(hidden, hidden, 3, stride=2), nn.ReLU(),
+            nn.Conv1d(hidden, hidden, 3, stride=2), nn.ReLU(),
+            nn.Conv1d(hidden, self.per_point, 3),
         )
         nn.init.zeros_(self.temporal[-1].weight)
         nn.init.zeros_(self.temporal[-1].bias)

@@ -165,6 +165,7 @@ def main(argv=None) -> int:
     ap.add_argument("--lambda-corr", type=float, default=10.0, help="weight of the correspondence loss (the paper's lambda)")
     ap.add_argument("--patience", type=int, default=8)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--hidden", type=int, default=128, help="width of the query and temporal encoders (the paper: 128)")
     ap.add_argument("--no-pose-flow", action="store_true", help="ablation: predict whole trajectories, no pose flow")
     ap.add_argument("--amp", choices=("auto", "bf16", "off"), default="auto",
                     help="bfloat16 autocast for training steps (auto: on where the CPU has AVX512-BF16/AMX, "
@@ -189,7 +190,7 @@ def main(argv=None) -> int:
         a.epochs, a.batch, a.max_minutes = 1, 4, 0.5
     n_train, n_val = count(train), count(val)
     print(f"[shape_flow] train {n_train} windows, val {n_val} windows", flush=True)
-    model = ShapeFlowNet(pose_flow=not a.no_pose_flow)
+    model = ShapeFlowNet(hidden=a.hidden, pose_flow=not a.no_pose_flow)
     params = parameter_count(model)
     print(f"[shape_flow] {params} parameters", flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr)
