@@ -43,8 +43,20 @@ fn main() {
         "fit/lpf_auto_choice_ms".into(),
         median_ms(runs, || drop(fourier_hand_flow::window_choice::choose_stride(&seq, &opts, &fourier_hand_flow::window_choice::AUTO_STRIDES).unwrap())).into(),
     );
+    // with the noise each candidate passes (what a learned auto fit chooses by: learned_cap)
+    out.insert(
+        "fit/lpf_auto_choice_passing_ms".into(),
+        median_ms(runs, || {
+            drop(fourier_hand_flow::window_choice::choose_stride_passing(&seq, &opts, &fourier_hand_flow::window_choice::AUTO_STRIDES).unwrap())
+        })
+        .into(),
+    );
     out.insert("fit/lpf_auto_ms".into(), median_ms(runs, || drop(HandFlow::fit_lpf(&seq, &FitOptions { auto_stride: true, ..opts.clone() }).unwrap())).into());
     out.insert("fit/learned_ms".into(), median_ms(runs, || drop(HandFlow::fit(&seq, &opts, Some(&jf)).unwrap())).into());
+    out.insert(
+        "fit/learned_auto_ms".into(),
+        median_ms(runs, || drop(HandFlow::fit(&seq, &FitOptions { auto_stride: true, ..opts.clone() }, Some(&jf)).unwrap())).into(),
+    );
     out.insert("fit/full_ms".into(), median_ms(runs.clamp(1, 5), || drop(HandFlow::fit_full(&seq, &opts, Some(&jf), Some(&sf)).unwrap())).into());
     // CPU sampling: one skinned mesh with shape flow at a time between frames
     let v = template.vertex_count();

@@ -304,7 +304,12 @@ impl HandFlow {
         }
         // a learned fit's global translation is the default LPF fit's (the stride chosen per
         // input); with auto_stride its own stride follows that choice (learned_stride, full_stride)
-        let chosen = crate::window_choice::choose_stride_passing(seq, opts, &crate::window_choice::AUTO_STRIDES)?;
+        // (the passed noise only where the learned stride is chosen: learned_cap)
+        let chosen = if opts.auto_stride {
+            crate::window_choice::choose_stride_passing(seq, opts, &crate::window_choice::AUTO_STRIDES)?
+        } else {
+            crate::window_choice::choose_stride(seq, opts, &crate::window_choice::AUTO_STRIDES)?
+        };
         Self::fit_with_strides(seq, opts, chosen.stride, crate::window_choice::learned_cap(&chosen), refiner, shaper)
     }
 
