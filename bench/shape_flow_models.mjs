@@ -7,7 +7,7 @@
 //   shape_flow=LABEL tract_wasm_ms_per_window=… ort_web_ms=… ratio=…
 // Issue #14's target is ≤ 100 ms a window in wasm.
 import fs from 'node:fs';
-import { median, ort } from './timing.mjs';
+import { median, ort, shapeFlowFeed, shapeFlowWindows } from './timing.mjs';
 import { initSync, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
@@ -18,23 +18,15 @@ initSync({ module: fs.readFileSync(root + 'www/pkg/wasm/simd/fourier_hand_flow_b
 const clip = fs.readFileSync(root + 'www/sample/joints.json', 'utf8');
 const jf = new JointFlow(fs.readFileSync(root + 'models/joint_flow/joint_flow.onnx'));
 const V = templateVertexCount();
-const rnd = (n, s = 1) => Float32Array.from({ length: n }, (_, i) => s * Math.sin(i * 12.9898) * 0.5);
 const engines = [];
 for (const [label, path] of files) {
   const bytes = fs.readFileSync(path);
   const sf = new ShapeFlow(bytes);
   const full = HandFlow.fitFull(clip, jf, sf);
-  let windows = 0;
-  for (const tr of JSON.parse(full.toJson()).tracks) for (const sg of tr.segments) windows += sg.windows.filter((w) => w.vertices).length;
+  const windows = shapeFlowWindows(JSON.parse(full.toJson()));
   full.free();
   const s = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'] });
-  const feed = {
-    query: new ort.Tensor('float32', rnd(V * 23), [V, 23]),
-    posed: new ort.Tensor('float32', rnd(17 * V * 3, 0.1), [1, 17, V, 3]),
-    normals: new ort.Tensor('float32', rnd(17 * V * 3), [1, 17, V, 3]),
-    joints: new ort.Tensor('float32', rnd(17 * 21 * 3, 0.1), [1, 17, 21, 3]),
-    side: new ort.Tensor('float32', new Float32Array(1), [1]),
-  };
+  const feed = shapeFlowFeed(V);
   await s.run(feed);
   engines.push({ label, sf, windows, s, feed, tract: [], ortMs: [] });
 }

@@ -1,4 +1,4 @@
-// What the Node benchmarks share (wasm_bench.mjs, profile_psi.mjs, live.mjs): onnxruntime-web set up
+// What the Node benchmarks share (wasm_bench.mjs, profile_psi.mjs, live.mjs, shape_flow_models.mjs): onnxruntime-web set up
 // as every one of them runs it (wasm backend, 1 thread, SIMD), and the median of timed runs.
 import * as ort from 'onnxruntime-web';
 
@@ -20,3 +20,18 @@ export async function timeMedian(runs, fn) {
   }
   return median(t);
 }
+
+/** Deterministic stand-in values (a sine of the index): `o + s·sin(12.9898 i)/2`. */
+export const rnd = (n, s = 1, o = 0) => Float32Array.from({ length: n }, (_, i) => o + s * Math.sin(i * 12.9898) * 0.5);
+
+/** One window's inputs of the shape flow network for onnxruntime-web, `v` template vertices. */
+export const shapeFlowFeed = (v) => ({
+  query: new ort.Tensor('float32', rnd(v * 23), [v, 23]),
+  posed: new ort.Tensor('float32', rnd(17 * v * 3, 0.1), [1, 17, v, 3]),
+  normals: new ort.Tensor('float32', rnd(17 * v * 3), [1, 17, v, 3]),
+  joints: new ort.Tensor('float32', rnd(17 * 21 * 3, 0.1), [1, 17, 21, 3]),
+  side: new ort.Tensor('float32', new Float32Array(1), [1]),
+});
+
+/** How many windows of a flow document (`HandFlow.toJson()`, parsed) the shape flow ran on. */
+export const shapeFlowWindows = (doc) => doc.tracks.flatMap((tr) => tr.segments).reduce((n, sg) => n + sg.windows.filter((w) => w.vertices).length, 0);

@@ -3,7 +3,7 @@
 // tracking frames on a real photo. Prints one JSON object. Run by bench/run.sh.
 import fs from 'node:fs';
 import { execFileSync } from 'node:child_process';
-import { median, ort, timeMedian } from './timing.mjs';
+import { median, ort, rnd, shapeFlowFeed, shapeFlowWindows, timeMedian } from './timing.mjs';
 import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
@@ -60,8 +60,7 @@ out['tract_wasm/fit/learned'] = await time(() => HandFlow.fitLearned(clip, jf).f
 }
 const full = HandFlow.fitFull(clip, jf, sf);
 const flowDoc = JSON.parse(full.toJson());
-let windows = 0;
-for (const tr of flowDoc.tracks) for (const sg of tr.segments) windows += sg.windows.filter((w) => w.vertices).length;
+const windows = shapeFlowWindows(flowDoc);
 out['clip/windows_with_shape_flow'] = windows;
 out['clip/seconds'] = full.duration;
 out['tract_wasm/window/shape_flow'] = (out['tract_wasm/fit/full'] - out['tract_wasm/fit/learned']) / Math.max(windows, 1);
@@ -99,7 +98,6 @@ out['tract_wasm/window/joint_flow'] = (out['tract_wasm/fit/learned'] - out['trac
 }
 // onnxruntime-web on the same two networks, one window each
 const V = templateVertexCount();
-const rnd = (n, s = 1, o = 0) => Float32Array.from({ length: n }, (_, i) => o + s * Math.sin(i * 12.9898) * 0.5);
 const joints = new ort.Tensor('float32', rnd(17 * 21 * 3, 0.1), [1, 17, 21, 3]);
 {
   const s = await ort.InferenceSession.create(fs.readFileSync(root + 'models/joint_flow/joint_flow.onnx'), { executionProviders: ['wasm'] });
@@ -109,10 +107,7 @@ const joints = new ort.Tensor('float32', rnd(17 * 21 * 3, 0.1), [1, 17, 21, 3]);
 }
 {
   const s = await ort.InferenceSession.create(fs.readFileSync(root + 'models/shape_flow/shape_flow.onnx'), { executionProviders: ['wasm'] });
-  const feed = {
-    query: new ort.Tensor('float32', rnd(V * 23), [V, 23]), posed: new ort.Tensor('float32', rnd(17 * V * 3, 0.1), [1, 17, V, 3]),
-    normals: new ort.Tensor('float32', rnd(17 * V * 3), [1, 17, V, 3]), joints, side: new ort.Tensor('float32', new Float32Array(1), [1]),
-  };
+  const feed = shapeFlowFeed(V);
   out['ort_web/model/shape_flow'] = await time(() => s.run(feed));
   await s.release();
 }
