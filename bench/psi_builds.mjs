@@ -2,11 +2,13 @@
 // them, e.g. crate/src/psi/layout.rs), with onnxruntime-web on the same files: each run times every
 // engine once, interleaved run by run, so a machine whose speed drifts biases none of them.
 //   node bench/psi_builds.mjs [RUNS] LABEL=PKG_DIR LABEL=PKG_DIR ...   (PKG_DIR: a www/pkg or pkg/ copy)
-// One line per model: model=NAME LABEL_ms=… ort_web_ms=… LABEL/ort=… (medians).
+// One line per model: model=NAME LABEL_ms=… ort_web_ms=… LABEL/ort=… (medians), then the shipped shape
+// flow network per window as bench/shape_flow_models.mjs measures it (a full fit of the demo clip less
+// its learned fit, over the windows the shape flow ran on): model=shape_flow_per_window ….
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { median, ort } from './timing.mjs';
+import { median, ort, shapeFlowFeed, shapeFlowWindowMs, shapeFlowWindows } from './timing.mjs';
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 20);
@@ -42,4 +44,41 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
   const cells = builds.map((b, k) => `${b.label}_ms=${median(times[k]).toFixed(2)}`);
   const ratios = builds.map((b, k) => `${b.label}/ort=${(median(times[k]) / o).toFixed(2)}`);
   console.log(`model=${name} ${cells.join(' ')} ort_web_ms=${o.toFixed(2)} ${ratios.join(' ')}`);
+}
+
+// the shape flow: each build fits the demo clip learned and full in turn, ort-web runs one window
+{
+  const clip = fs.readFileSync(`${root}www/sample/joints.json`, 'utf8');
+  const jfBytes = fs.readFileSync(`${root}models/joint_flow/joint_flow.onnx`);
+  const sfBytes = fs.readFileSync(`${root}models/shape_flow/shape_flow.onnx`);
+  const engines = builds.map((b) => {
+    const jf = new b.glue.JointFlow(jfBytes);
+    const sf = new b.glue.ShapeFlow(sfBytes);
+    const full = b.glue.HandFlow.fitFull(clip, jf, sf);
+    const windows = shapeFlowWindows(JSON.parse(full.toJson()));
+    full.free();
+    return { glue: b.glue, jf, sf, windows, times: [] };
+  });
+  const session = await ort.InferenceSession.create(sfBytes, { executionProviders: ['wasm'] });
+  const feed = shapeFlowFeed(engines.length ? engines[0].glue.templateVertexCount() : 0);
+  await session.run(feed);
+  const ortTimes = [];
+  const sfRuns = Math.max(3, Math.ceil(runs / 4));
+  for (let i = 0; i < sfRuns; i++) {
+    for (const e of engines) {
+      e.times.push(shapeFlowWindowMs(e.glue.HandFlow, clip, e.jf, e.sf, e.windows));
+    }
+    const t0 = performance.now();
+    await session.run(feed);
+    ortTimes.push(performance.now() - t0);
+  }
+  await session.release();
+  const o = median(ortTimes);
+  const cells = builds.map((b, k) => `${b.label}_ms=${median(engines[k].times).toFixed(2)}`);
+  const ratios = builds.map((b, k) => `${b.label}/ort=${(median(engines[k].times) / o).toFixed(2)}`);
+  console.log(`model=shape_flow_per_window ${cells.join(' ')} ort_web_ms=${o.toFixed(2)} ${ratios.join(' ')} windows=${engines.map((e) => e.windows).join('/')}`);
+  engines.forEach((e) => {
+    e.jf.free();
+    e.sf.free();
+  });
 }

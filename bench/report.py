@@ -141,9 +141,14 @@ if lead150 and lead150.get("draws_per_result") is not None:
           f"{'met' if lead150['draws_per_result'] >= 2 else 'not met'}).")
 if "tracker_fps" in lv:
     print(f"- 30 FPS live tracking: {lv['tracker_fps']:.1f} FPS from a 30 fps camera ({'met' if lv['tracker_fps'] >= 29 else 'not met'}).")
-print(f"- wasm ≤ 3 MB gzipped: {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}).")
-print("- The palm models are where tract's wasm kernels lag onnxruntime-web most (per operator: bench/PROFILE.md); "
-      "they run only on frames where fewer hands are tracked than asked for (max_hands), and then, while a hand is "
+print(f"- wasm ≤ 3 MB gzipped (issue 6's goal): {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}; the profile `wasm` "
+      "builds this crate, tract-linalg and tract-core at opt-level 3 for speed, `WASM_PROFILE=wasm-small` all size-optimised: "
+      "README, \"Sizes\").")
+ratios = {m: wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
+          for m in ["palm_detection_full", "palm_detection_lite", "hand_landmark_full", "hand_landmark_lite"]}
+worst = max(ratios, key=ratios.get)
+print(f"- Where tract-wasm is furthest from onnxruntime-web: {worst} ({ratios[worst]:.2f}×; per operator: bench/PROFILE.md). "
+      "The palm models run only on frames where fewer hands are tracked than asked for (max_hands), and then, while a hand is "
       "tracked, on every redetectEvery-th frame (4 in the npm package and the demo's webcam; 1, MediaPipe's, for uploads).")
 live_txt = d / "live.txt"
 if live_txt.exists():

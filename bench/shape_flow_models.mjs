@@ -7,7 +7,7 @@
 //   shape_flow=LABEL tract_wasm_ms_per_window=… ort_web_ms=… ratio=…
 // Issue #14's target is ≤ 100 ms a window in wasm.
 import fs from 'node:fs';
-import { median, ort, shapeFlowFeed, shapeFlowWindows } from './timing.mjs';
+import { median, ort, shapeFlowFeed, shapeFlowWindowMs, shapeFlowWindows } from './timing.mjs';
 import { initSync, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
@@ -30,16 +30,9 @@ for (const [label, path] of files) {
   await s.run(feed);
   engines.push({ label, sf, windows, s, feed, tract: [], ortMs: [] });
 }
-const ms = (fn) => {
-  const t0 = performance.now();
-  fn();
-  return performance.now() - t0;
-};
 for (let r = 0; r < runs; r++) {
   for (const e of engines) {
-    const learned = ms(() => HandFlow.fitLearned(clip, jf).free());
-    const full = ms(() => HandFlow.fitFull(clip, jf, e.sf).free());
-    e.tract.push((full - learned) / Math.max(e.windows, 1));
+    e.tract.push(shapeFlowWindowMs(HandFlow, clip, jf, e.sf, e.windows));
     const t0 = performance.now();
     await e.s.run(e.feed);
     e.ortMs.push(performance.now() - t0);

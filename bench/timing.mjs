@@ -35,3 +35,16 @@ export const shapeFlowFeed = (v) => ({
 
 /** How many windows of a flow document (`HandFlow.toJson()`, parsed) the shape flow ran on. */
 export const shapeFlowWindows = (doc) => doc.tracks.flatMap((tr) => tr.segments).reduce((n, sg) => n + sg.windows.filter((w) => w.vertices).length, 0);
+
+/**
+ * The shape flow's cost per window in one build's tract-wasm (`HandFlow` of its glue): a full fit of
+ * `clip` less its learned fit, over the `windows` the shape flow ran on (bench/shape_flow_models.mjs,
+ * bench/psi_builds.mjs).
+ */
+export function shapeFlowWindowMs(HandFlow, clip, jf, sf, windows) {
+  const t0 = performance.now();
+  HandFlow.fitLearned(clip, jf).free();
+  const t1 = performance.now();
+  HandFlow.fitFull(clip, jf, sf).free();
+  return (performance.now() - t1 - (t1 - t0)) / Math.max(windows, 1);
+}

@@ -16,7 +16,7 @@
 # --disable-simd, run below when wabt is installed, checks the core build).
 # The core build has a target directory of its own (target/nosimd: other RUSTFLAGS and features),
 # so neither build invalidates the other; the SIMD build is the same as scripts/build-wasm.sh's.
-#   WASM_PROFILE=<cargo profile>  default wasm (size-optimised, fat LTO); tests use wasm-dev
+#   WASM_PROFILE=<cargo profile>  default wasm (fat LTO; "s" but opt-level 3 for this crate, tract-linalg, tract-core); wasm-small: all "s"; tests use wasm-dev
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
@@ -44,7 +44,7 @@ mkdir -p "$out/wasm" "$out/models"
 # the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
 # debug information only: panics keep their messages) and the producers section
 strip=()
-[ "$profile" = wasm ] && strip=(--remove-name-section --remove-producers-section)
+case "$profile" in wasm | wasm-small) strip=(--remove-name-section --remove-producers-section) ;; esac
 wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/simd" "$simd_wasm"
 wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/core" "$core_wasm"
 if command -v wasm-validate >/dev/null 2>&1; then

@@ -33,7 +33,7 @@ trap 'rm -rf "$tmp"' EXIT
 # the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
 # debug information only: panics keep their messages) and the producers section
 strip=()
-[ "$profile" = wasm ] && strip=(--remove-name-section --remove-producers-section)
+case "$profile" in wasm | wasm-small) strip=(--remove-name-section --remove-producers-section) ;; esac
 wasm-bindgen --target web "${strip[@]}" --out-dir "$tmp/wasm/simd" "$wasm"
 mkdir -p "$tmp/models"
 for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
