@@ -19,6 +19,14 @@ for (const b of builds) {
   b.glue = await import(pathToFileURL(path.join(b.dir, 'wasm/simd/fourier_hand_flow.js')).href);
   b.glue.initSync({ module: fs.readFileSync(path.join(b.dir, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
 }
+/** One result line: every build's median and its ratio to onnxruntime-web's. */
+function printLine(name, times, ortTimes, extra = '') {
+  const o = median(ortTimes);
+  const cells = builds.map((b, k) => `${b.label}_ms=${median(times[k]).toFixed(2)}`);
+  const ratios = builds.map((b, k) => `${b.label}/ort=${(median(times[k]) / o).toFixed(2)}`);
+  console.log(`model=${name} ${cells.join(' ')} ort_web_ms=${o.toFixed(2)} ${ratios.join(' ')}${extra}`);
+}
+
 for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_detection_lite', 192, 2], ['hand_landmark_full', 224, 4], ['hand_landmark_lite', 224, 4]]) {
   const bytes = fs.readFileSync(`${root}models/psi/${name}.onnx`);
   const benches = builds.map((b) => new b.glue.ModelBench(bytes, side, outputs));
@@ -40,10 +48,7 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
   }
   benches.forEach((m) => m.free());
   await session.release();
-  const o = median(ortTimes);
-  const cells = builds.map((b, k) => `${b.label}_ms=${median(times[k]).toFixed(2)}`);
-  const ratios = builds.map((b, k) => `${b.label}/ort=${(median(times[k]) / o).toFixed(2)}`);
-  console.log(`model=${name} ${cells.join(' ')} ort_web_ms=${o.toFixed(2)} ${ratios.join(' ')}`);
+  printLine(name, times, ortTimes);
 }
 
 // the shape flow: each build fits the demo clip learned and full in turn, ort-web runs one window
@@ -73,10 +78,7 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
     ortTimes.push(performance.now() - t0);
   }
   await session.release();
-  const o = median(ortTimes);
-  const cells = builds.map((b, k) => `${b.label}_ms=${median(engines[k].times).toFixed(2)}`);
-  const ratios = builds.map((b, k) => `${b.label}/ort=${(median(engines[k].times) / o).toFixed(2)}`);
-  console.log(`model=shape_flow_per_window ${cells.join(' ')} ort_web_ms=${o.toFixed(2)} ${ratios.join(' ')} windows=${engines.map((e) => e.windows).join('/')}`);
+  printLine('shape_flow_per_window', engines.map((e) => e.times), ortTimes, ` windows=${engines.map((e) => e.windows).join('/')}`);
   engines.forEach((e) => {
     e.jf.free();
     e.sf.free();

@@ -132,8 +132,9 @@ print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'with
       + (f" (natively the lite tracking frame is {nat['frame/track_lite']:.2f} ms, its landmark model "
          f"{nat['model/hand_landmark_lite']:.2f} ms and its crop alone, `frame/crop_patch`, {nat['frame/crop_patch']:.2f} ms)"
          if "frame/crop_patch" in nat else "") + ".")
-for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]:
-    r = wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
+ratios = {m: wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
+          for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]}
+for m, r in ratios.items():
     print(f"- {m}: tract wasm / onnxruntime-web = {r:.2f}× ({'within' if r <= 1.2 else 'beyond'} issue #14's 1.2× target).")
 if "fps" in pb.get("full", {}):
     print(f"- Playback ≥ 120 FPS: {pb['full']['fps']:.0f} FPS with the shape flow, {pb['lpf_plot_off']['fps']:.0f} FPS LPF without the plot "
@@ -147,8 +148,6 @@ if "tracker_fps" in lv:
 print(f"- wasm ≤ 3 MB gzipped (issue 6's goal): {gz / 1e6:.2f} MB ({'met' if gz <= 3e6 else 'not met'}; the profile `wasm` "
       "builds this crate, tract-linalg and tract-core at opt-level 3 for speed, `WASM_PROFILE=wasm-small` all size-optimised: "
       "README, \"Sizes\").")
-ratios = {m: wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
-          for m in ["palm_detection_full", "palm_detection_lite", "hand_landmark_full", "hand_landmark_lite"]}
 worst = max(ratios, key=ratios.get)
 print(f"- Where tract-wasm is furthest from onnxruntime-web: {worst} ({ratios[worst]:.2f}×; per operator: bench/PROFILE.md). "
       "The palm models run only on frames where fewer hands are tracked than asked for (max_hands), and then, while a hand is "
