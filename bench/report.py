@@ -127,11 +127,11 @@ tl = wasm["tract_wasm/frame/track_lite"]
 tf = wasm["tract_wasm/frame/track_full"]
 print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'within' if tl <= 20 else 'over'} issue #14's 20 ms target), "
       f"{tf:.1f} ms with the full ones. Of a lite tracking frame, the landmark model is "
-      f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (the ROI's pixels to f32, "
-      "the rotated 224² warp) and the landmark decoding"
+      f"{wasm['tract_wasm/model/hand_landmark_lite']:.1f} ms; the rest is per-frame image work (the rotated 224² warp "
+      "of the 8-bit frame into the model's f32 input) and the landmark decoding"
       + (f" (natively the lite tracking frame is {nat['frame/track_lite']:.2f} ms, its landmark model "
-         f"{nat['model/hand_landmark_lite']:.2f} ms and its crop alone, `frame/crop_patch`, {nat['frame/crop_patch']:.2f} ms)"
-         if "frame/crop_patch" in nat else "") + ".")
+         f"{nat['model/hand_landmark_lite']:.2f} ms and its crop alone, `frame/crop`, {nat['frame/crop']:.2f} ms)"
+         if "frame/crop" in nat else "") + ".")
 ratios = {m: wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
           for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]}
 for m, r in ratios.items():

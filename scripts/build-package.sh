@@ -22,10 +22,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
 
 profile="${WASM_PROFILE:-wasm}"
-case "$profile" in
-  dev) profile_dir=debug ;;
-  *) profile_dir="$profile" ;;
-esac
+# shellcheck source=scripts/wasm-profile.sh
+source scripts/wasm-profile.sh
 simd_dir="${CARGO_TARGET_DIR:-target}"
 core_dir="$simd_dir/nosimd"
 simd_wasm="$simd_dir/wasm32-unknown-unknown/$profile_dir/fourier_hand_flow.wasm"
@@ -41,10 +39,6 @@ tmp="$(mktemp -d pkg.tmp.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 out="$tmp/pkg"
 mkdir -p "$out/wasm" "$out/models"
-# the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
-# debug information only: panics keep their messages) and the producers section
-strip=()
-case "$profile" in wasm | wasm-small) strip=(--remove-name-section --remove-producers-section) ;; esac
 wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/simd" "$simd_wasm"
 wasm-bindgen --target web "${strip[@]}" --out-dir "$out/wasm/core" "$core_wasm"
 if command -v wasm-validate >/dev/null 2>&1; then

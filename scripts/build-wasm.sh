@@ -16,10 +16,8 @@ profile="${WASM_PROFILE:-}"
 if [ -z "$profile" ]; then
   if grep -q '^\[profile\.wasm-dev\]' Cargo.toml; then profile=wasm-dev; else profile=release; fi
 fi
-case "$profile" in
-  dev) profile_dir=debug ;;
-  *) profile_dir="$profile" ;;
-esac
+# shellcheck source=scripts/wasm-profile.sh
+source scripts/wasm-profile.sh
 target_dir="${CARGO_TARGET_DIR:-target}"
 wasm="$target_dir/wasm32-unknown-unknown/$profile_dir/fourier_hand_flow.wasm"
 
@@ -30,10 +28,6 @@ RUSTFLAGS="-C target-feature=+simd128" flock /tmp/cargo.lock \
 echo "[build-wasm] wasm-bindgen --target web ${WASM_PROFILE:+(profile $profile) }--out-dir www/pkg/wasm/simd $wasm"
 tmp="$(mktemp -d www/.pkg.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
-# the release profile ships without the name section (2.3 MB of function names, 0.55 MB gzipped;
-# debug information only: panics keep their messages) and the producers section
-strip=()
-case "$profile" in wasm | wasm-small) strip=(--remove-name-section --remove-producers-section) ;; esac
 wasm-bindgen --target web "${strip[@]}" --out-dir "$tmp/wasm/simd" "$wasm"
 mkdir -p "$tmp/models"
 for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do

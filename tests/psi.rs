@@ -1,6 +1,6 @@
-//! Ψ against its references: model outputs against onnxruntime (1e-3), the full image path
-//! against mediapipe 0.10.21's legacy hands solution (2 px), and typed errors.
-//! References are made by tests/golden/make_goldens.sh.
+//! Ψ against its references: ROI crops against OpenCV's `warpPerspective`, model outputs against
+//! onnxruntime (1e-3), the full image path against mediapipe 0.10.21's legacy hands solution
+//! (2 px), and typed errors. References are made by tests/golden/make_crops.sh and make_goldens.sh.
 
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::{HandTracker, PsiError, TrackerOptions};
@@ -38,6 +38,28 @@ fn floats(v: &Value) -> Vec<f32> {
 fn worst(a: &[f32], b: &[f32]) -> f32 {
     assert_eq!(a.len(), b.len());
     a.iter().zip(b).map(|(x, y)| (x - y).abs() / 1f32.max(y.abs())).fold(0.0, f32::max)
+}
+
+#[test]
+fn crops_match_opencv() {
+    use fourier_hand_flow::psi::roi::{crop, Border, RotatedRect};
+    let cases: Value = serde_json::from_str(&std::fs::read_to_string(root().join("tests/data/crops/crops.json")).unwrap()).unwrap();
+    let cases = cases["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 6);
+    for case in cases {
+        let f = |k: &str| case[k].as_f64().unwrap() as f32;
+        let rect = RotatedRect { cx: f("cx"), cy: f("cy"), w: f("w"), h: f("h"), rotation: f("rotation") };
+        let border = if case["border"] == "zero" { Border::Zero } else { Border::Replicate };
+        let source = image::open(root().join("tests/data").join(case["source"].as_str().unwrap())).unwrap().to_rgb8();
+        let got = crop(&source, &rect, case["size"].as_u64().unwrap() as u32, border);
+        let want = png_tensor(case["crop"].as_str().unwrap());
+        assert_eq!(got.len(), want.len());
+        let levels = |a: f32, b: f32| ((a - b).abs() * 255.0).round() as u32;
+        let worst = got.iter().zip(&want).map(|(&a, &b)| levels(a, b)).max().unwrap();
+        let off = got.iter().zip(&want).filter(|(&a, &b)| levels(a, b) > 0).count() as f64 / got.len() as f64;
+        println!("{}: {:.4} % of values off OpenCV's, at most {worst} level(s)", case["crop"], 100.0 * off);
+        assert!(worst <= 1 && off <= 1e-4, "{}: {off} off, worst {worst}", case["crop"]);
+    }
 }
 
 #[test]

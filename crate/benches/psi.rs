@@ -1,6 +1,6 @@
 //! Ψ benchmark (tract, native): median per-model time and per-frame time of detection frames
 //! (palm + landmarks) and tracking frames (landmarks on a tracked ROI), on a real photo, and a
-//! tracking frame's crop alone (`frame/crop_patch`).
+//! tracking frame's crop alone (`frame/crop`).
 //! Prints one JSON object; `bash bench/run.sh` puts it beside the wasm, onnxruntime and
 //! onnxruntime-web numbers in BENCHMARKS.md. Run: `cargo bench --bench psi`.
 //! With `FHF_PROFILE=LABEL=DIR,…` it prints instead, per labelled model directory (default
@@ -9,7 +9,7 @@
 //! `bash bench/profile.sh` puts it beside the wasm profile in bench/PROFILE.md.
 
 use fourier_hand_flow::psi::models::OnnxModel;
-use fourier_hand_flow::psi::roi::{crop_patch, rect_from_landmarks};
+use fourier_hand_flow::psi::roi::{crop, rect_from_landmarks, Border};
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -86,10 +86,11 @@ fn main() {
         assert_eq!(tr.process(&img).unwrap().len(), 1);
         out.insert(format!("frame/track_{v}"), median_ms(runs, || assert_eq!(tr.process(&img).unwrap().len(), 1)).into());
         if v == "lite" {
-            // the tracking frame's crop alone (the ROI's pixels to f32 and the 224² warp), on the ROI
-            // the next frame would use: what a tracking frame spends besides the landmark model
+            // the tracking frame's crop alone (the rotated 224² warp of the 8-bit frame into the f32
+            // tensor), on the ROI the next frame would use: most of what a tracking frame spends
+            // besides the landmark model
             let rect = rect_from_landmarks(&tr.process(&img).unwrap()[0].image_landmarks);
-            out.insert("frame/crop_patch".into(), median_ms(runs, || drop(crop_patch(&img, &rect, 224))).into());
+            out.insert("frame/crop".into(), median_ms(runs, || drop(crop(&img, &rect, 224, Border::Replicate))).into());
         }
     }
     println!("{}", serde_json::Value::Object(out));

@@ -9,12 +9,12 @@
 //!   square on the long side, scale 2.0.
 //!
 //! A crop maps output pixel `(u, v)` of an `S × S` tensor to `c + R(θ)·((u/S − ½)·w, (v/S − ½)·h)`
-//! with bilinear sampling (imageproc); outside the image the border is replicated for landmark crops
-//! and black for the palm letterbox, as MediaPipe's `ImageToTensorCalculator` does.
+//! with bilinear sampling in OpenCV's fixed-point arithmetic, straight from the 8-bit frame; outside
+//! the image the border is replicated for landmark crops and black for the palm letterbox, as
+//! MediaPipe's `ImageToTensorCalculator` does.
 
 use super::PsiError;
-use image::{Rgb, Rgb32FImage};
-use imageproc::geometric_transformations::{warp_into_with, Border as ImBorder, Interpolation};
+use image::RgbImage;
 
 /// A rotated rectangle in pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,58 +140,71 @@ pub enum Border {
     Zero,
 }
 
-/// Crops `rect` out of `image` (RGB in [0, 1]) into an `size × size` RGB tensor in [0, 1]
-/// (NHWC, batch 1).
+/// Crops `rect` out of an 8-bit RGB frame into a `size × size` RGB tensor in [0, 1] (NHWC,
+/// batch 1), with the arithmetic of OpenCV's `warpPerspective` on 8-bit images (`INTER_LINEAR`),
+/// which MediaPipe's CPU `ImageToTensorCalculator` uses: source positions in f64 rounded (half to
+/// even) to 1/32 pixel, the four taps blended with integer weights `(32 − fx)(32 − fy)…` and the
+/// sum rounded half up to an 8-bit level. Only the taps are read, so a crop costs the same
+/// whatever the frame's size.
 ///
-/// Interpolation is done in f32 at source positions quantised to 1/32 pixel and the result
-/// rounded to 8-bit levels, as OpenCV's `warpAffine` on 8-bit images (MediaPipe's CPU path) does.
-/// The landmark model is that sensitive: on the test photos the largest landmark distance to
-/// mediapipe is 1.45 px this way, 3.6 px without the 1/32 quantisation, 2.6 px without rounding
-/// and 4.7 px with the truncating 8-bit blend of imageproc on u8 images.
+/// The landmark model is that sensitive: `tests/psi.rs` checks these crops against
+/// `cv2.warpPerspective` and the landmarks against MediaPipe's; an f32 blend at the same positions
+/// (the previous implementation, imageproc's) was within one level of this one.
 #[must_use]
-pub fn crop(image: &Rgb32FImage, rect: &RotatedRect, size: u32, border: Border) -> Vec<f32> {
-    let s = size as f32;
-    let (sin, cos) = rect.rotation.sin_cos();
-    let mut out = Rgb32FImage::new(size, size);
-    let extend = match border {
-        Border::Replicate => ImBorder::Replicate,
-        Border::Zero => ImBorder::Constant(Rgb([0.0, 0.0, 0.0])),
+pub fn crop(image: &RgbImage, rect: &RotatedRect, size: u32, border: Border) -> Vec<f32> {
+    let levels: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
+    let n = size as usize;
+    let mut out = vec![0.0; n * n * 3];
+    let (w, h) = (i64::from(image.width()), i64::from(image.height()));
+    if w == 0 || h == 0 {
+        return out;
+    }
+    let src = image.as_raw().as_slice();
+    // output pixel (u, v) reads c + R(θ)·((u/S − ½)·w, (v/S − ½)·h): in 1/32 pixels, affine in u, v
+    let (sin, cos) = f64::from(rect.rotation).sin_cos();
+    let (rw, rh, s) = (f64::from(rect.w), f64::from(rect.h), f64::from(size));
+    let (du, dv) = ([32.0 * cos * rw / s, 32.0 * sin * rw / s], [-32.0 * sin * rh / s, 32.0 * cos * rh / s]);
+    let origin = [32.0 * (f64::from(rect.cx) - cos * rw / 2.0 + sin * rh / 2.0), 32.0 * (f64::from(rect.cy) - sin * rw / 2.0 - cos * rh / 2.0)];
+    // rounds half to even (cvRound) without a libm call, exact for |p| < 2⁵¹: positions are first
+    // clamped to ±10¹² (far outside any frame) and NaN becomes 0
+    let round = |p: f64| {
+        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
+        ((p.clamp(-1e12, 1e12) + MAGIC) - MAGIC) as i64
     };
-    warp_into_with(
-        image,
-        |u, v| {
-            let (x, y) = ((u / s - 0.5) * rect.w, (v / s - 0.5) * rect.h);
-            // OpenCV quantises source positions to 1/32 pixel (INTER_TAB_SIZE); so do we
-            let q = |p: f32| (p * 32.0).round() / 32.0;
-            (q(rect.cx + cos * x - sin * y), q(rect.cy + sin * x + cos * y))
-        },
-        Interpolation::Bilinear,
-        extend,
-        &mut out,
-    );
-    out.into_raw().into_iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) / 255.0).collect()
-}
-
-/// [`crop`] with [`Border::Replicate`] straight from an 8-bit frame: only the pixels under the
-/// rect's bounding box (plus the bilinear taps) are converted to f32. The result equals cropping
-/// the whole converted frame: inside the image the patch holds every pixel the warp reads, and
-/// where the rect leaves the image the patch's edge is the image's edge, so replication agrees.
-#[must_use]
-pub fn crop_patch(image: &image::RgbImage, rect: &RotatedRect, size: u32) -> Vec<f32> {
-    let (w, h) = image.dimensions();
-    let pts = [rect.to_image(0.0, 0.0), rect.to_image(1.0, 0.0), rect.to_image(0.0, 1.0), rect.to_image(1.0, 1.0)];
-    let span = |k: usize, n: u32| {
-        let (lo, hi) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[k]), b.max(p[k])));
-        let last = n.saturating_sub(1) as f32;
-        let a = (lo.floor() - 2.0).clamp(0.0, last) as u32;
-        let b = ((hi.ceil() + 3.0).clamp(0.0, n as f32) as u32).max(a + 1);
-        (a, b)
+    // the three channels of pixel (x, y) with the border rule for positions outside the image
+    let tap = |x: i64, y: i64| -> [u32; 3] {
+        let inside = (0..w).contains(&x) && (0..h).contains(&y);
+        let (x, y) = match border {
+            _ if inside => (x, y),
+            Border::Replicate => (x.clamp(0, w - 1), y.clamp(0, h - 1)),
+            Border::Zero => return [0; 3],
+        };
+        let i = 3 * (y * w + x) as usize;
+        [u32::from(src[i]), u32::from(src[i + 1]), u32::from(src[i + 2])]
     };
-    let ((x0, x1), (y0, y1)) = (span(0, w), span(1, h));
-    let patch = image::imageops::crop_imm(image, x0, y0, x1 - x0, y1 - y0).to_image();
-    let patch: Rgb32FImage = image::buffer::ConvertBuffer::convert(&patch);
-    let shifted = RotatedRect { cx: rect.cx - x0 as f32, cy: rect.cy - y0 as f32, ..*rect };
-    crop(&patch, &shifted, size, Border::Replicate)
+    let row_bytes = 3 * w as usize;
+    for (v, row) in out.chunks_exact_mut(3 * n).enumerate() {
+        let start = [origin[0] + v as f64 * dv[0], origin[1] + v as f64 * dv[1]];
+        for (u, px) in row.chunks_exact_mut(3).enumerate() {
+            let (qx, qy) = (round(start[0] + u as f64 * du[0]), round(start[1] + u as f64 * du[1]));
+            let (x0, y0, fx, fy) = (qx >> 5, qy >> 5, (qx & 31) as u32, (qy & 31) as u32);
+            let taps = if x0 >= 0 && x0 + 1 < w && y0 >= 0 && y0 + 1 < h {
+                let i = 3 * (y0 * w + x0) as usize;
+                let (a, b) = (&src[i..i + 6], &src[i + row_bytes..i + row_bytes + 6]);
+                let p = |t: &[u8], k: usize| [u32::from(t[k]), u32::from(t[k + 1]), u32::from(t[k + 2])];
+                [p(a, 0), p(a, 3), p(b, 0), p(b, 3)]
+            } else {
+                [tap(x0, y0), tap(x0 + 1, y0), tap(x0, y0 + 1), tap(x0 + 1, y0 + 1)]
+            };
+            for (c, value) in px.iter_mut().enumerate() {
+                let top = (32 - fx) * taps[0][c] + fx * taps[1][c];
+                let bottom = (32 - fx) * taps[2][c] + fx * taps[3][c];
+                let sum = (32 - fy) * top + fy * bottom; // ≤ 255 · 1024
+                *value = levels[((sum + 512) >> 10) as usize];
+            }
+        }
+    }
+    out
 }
 
 /// The square that letterboxes the whole image (palm detection input).
@@ -234,35 +247,73 @@ mod tests {
     use super::*;
 
     crate::core_test!(unrotated_crop_of_the_whole_image_is_a_resize, {
-        let img = Rgb32FImage::from_fn(64, 64, |x, y| Rgb([(x * 4) as f32 / 255.0, (y * 4) as f32 / 255.0, 0.0]));
+        let img = RgbImage::from_fn(64, 64, |x, y| image::Rgb([(x * 4) as u8, (y * 4) as u8, 0]));
         let rect = RotatedRect { cx: 32.0, cy: 32.0, w: 64.0, h: 64.0, rotation: 0.0 };
         let t = crop(&img, &rect, 64, Border::Replicate);
         assert_eq!(t.len(), 64 * 64 * 3);
+        // output pixel (20, 10) samples source (20, 10) exactly (c + (u/S − ½)·w = u)
         assert!((t[(10 * 64 + 20) * 3] - 80.0 / 255.0).abs() < 1e-6);
         assert!((t[(10 * 64 + 20) * 3 + 1] - 40.0 / 255.0).abs() < 1e-6);
+        assert!(crop(&RgbImage::new(0, 0), &rect, 4, Border::Replicate).iter().all(|&v| v == 0.0));
     });
 
-    crate::core_test!(patch_crop_equals_the_crop_of_the_whole_frame, {
+    crate::core_test!(crop_blends_in_opencv_fixed_point, {
+        // a 2 × 2 image sampled between its pixels: OpenCV's weights are multiples of 1/32 and the
+        // sum is rounded half up (an f32 blend rounds 127.5 either way, depending on its errors)
+        let img = RgbImage::from_fn(2, 2, |x, y| image::Rgb([(255 * x) as u8, (100 * y + 1) as u8, [[0, 3], [7, 250]][y as usize][x as usize]]));
+        let at = |x: f32, y: f32, border| crop(&img, &RotatedRect { cx: x + 0.5, cy: y + 0.5, w: 1.0, h: 1.0, rotation: 0.0 }, 1, border);
+        let level = |v: &[f32]| v.iter().map(|c| (c * 255.0).round() as u32).collect::<Vec<_>>();
+        // x = 0.5: (16·0 + 16·255)/32 = 127.5 → 128; y = 0.25: 1·¾ + 101·¼ = 26; ((0 + 3)/2·¾ + (7 + 250)/2·¼ = 33.25 → 33
+        assert_eq!(level(&at(0.5, 0.25, Border::Replicate)), [128, 26, 33]);
+        // positions round to the nearest 1/32 px: just under 0.5 + 1/64 reads as 0.5, just over as 0.53125
+        assert_eq!(level(&at(0.5 + 1.0 / 64.0 - 1e-4, 0.0, Border::Replicate)), [128, 1, 2]);
+        assert_eq!(level(&at(0.5 + 1.0 / 64.0 + 1e-4, 0.0, Border::Replicate)), [135, 1, 2]);
+        // outside: replicated edge, or black taps blended in
+        assert_eq!(level(&at(-3.0, 1.0, Border::Replicate)), [0, 101, 7]);
+        assert_eq!(level(&at(1.5, 1.0, Border::Zero)), [128, 51, 125]);
+        assert_eq!(level(&at(f32::NAN, 0.0, Border::Zero)), [0, 1, 0]);
+    });
+
+    crate::core_test!(crop_is_within_a_level_of_an_f32_bilinear_warp, {
+        // imageproc's bilinear warp in f32 (the previous implementation) at the same 1/32-pixel
+        // positions: taps, weights and both borders agree, anywhere in or out of the frame (the
+        // positions themselves are held to OpenCV's by tests/psi.rs)
+        use imageproc::geometric_transformations::{warp_into_with, Border as ImBorder, Interpolation};
         let mut rng = crate::testing::SeededRng::new(11);
-        let img = image::RgbImage::from_fn(120, 90, |x, y| image::Rgb([(x * 2 + y) as u8, (y * 3) as u8, ((x * y) % 251) as u8]));
-        let full: Rgb32FImage = image::buffer::ConvertBuffer::convert(&img);
+        let img = RgbImage::from_fn(120, 90, |x, y| image::Rgb([(x * 2 + y) as u8, (y * 3) as u8, ((x * y) % 251) as u8]));
+        let full: image::Rgb32FImage = image::buffer::ConvertBuffer::convert(&img);
+        let reference = |r: &RotatedRect, size: u32, border: Border| {
+            let s = f64::from(size);
+            let (sin, cos) = f64::from(r.rotation).sin_cos();
+            let mut out = image::Rgb32FImage::new(size, size);
+            let extend = if border == Border::Zero { ImBorder::Constant(image::Rgb([0.0; 3])) } else { ImBorder::Replicate };
+            let q = |p: f64| ((p * 32.0).round_ties_even() / 32.0) as f32;
+            let map = |u: f32, v: f32| {
+                let (x, y) = ((f64::from(u) / s - 0.5) * f64::from(r.w), (f64::from(v) / s - 0.5) * f64::from(r.h));
+                (q(f64::from(r.cx) + cos * x - sin * y), q(f64::from(r.cy) + sin * x + cos * y))
+            };
+            warp_into_with(&full, map, Interpolation::Bilinear, extend, &mut out);
+            out.into_raw().into_iter().map(|v| (v * 255.0).round() / 255.0).collect::<Vec<f32>>()
+        };
         let mut rects = vec![
             RotatedRect { cx: 60.0, cy: 45.0, w: 40.0, h: 40.0, rotation: 0.0 },
             RotatedRect { cx: 5.0, cy: 80.0, w: 50.0, h: 50.0, rotation: 0.7 },
             RotatedRect { cx: -40.0, cy: 20.0, w: 30.0, h: 30.0, rotation: -1.2 },
             RotatedRect { cx: 118.3, cy: 2.7, w: 200.0, h: 200.0, rotation: 2.9 },
+            letterbox_rect(120, 90),
         ];
         for _ in 0..20 {
             let s = rng.range(10.0, 160.0);
             rects.push(RotatedRect { cx: rng.range(-10.0, 130.0), cy: rng.range(-10.0, 100.0), w: s, h: s, rotation: rng.range(-3.0, 3.0) });
         }
         for r in &rects {
-            let (a, b) = (crop(&full, r, 32, Border::Replicate), crop_patch(&img, r, 32));
-            let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-            // equal up to one 8-bit level where a 1/32-pixel position rounds the other way
-            assert!(worst <= 1.0 / 255.0 + 1e-6, "{r:?}: {worst}");
-            let same = a.iter().zip(&b).filter(|(x, y)| x == y).count();
-            assert!(same as f32 >= 0.999 * a.len() as f32, "{r:?}: {same} of {}", a.len());
+            for border in [Border::Replicate, Border::Zero] {
+                let (a, b) = (reference(r, 32, border), crop(&img, r, 32, border));
+                let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+                assert!(worst <= 1.0 / 255.0 + 1e-6, "{r:?} {border:?}: {worst}");
+                let same = a.iter().zip(&b).filter(|(x, y)| x == y).count();
+                assert!(same as f32 >= 0.99 * a.len() as f32, "{r:?} {border:?}: {same} of {}", a.len());
+            }
         }
     });
 

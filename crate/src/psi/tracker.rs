@@ -18,14 +18,12 @@
 
 use super::models::{onnx_io_counts, OnnxModel};
 use super::palm::{anchors, decode, weighted_nms, PALM_INPUT, PALM_OUTPUT_SIZES};
-use super::roi::{
-    crop, crop_patch, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES,
-};
+use super::roi::{crop, letterbox_rect, project_landmarks, rect_from_landmarks, rect_from_palm, rotate_world, Border, RotatedRect, LANDMARK_VALUES};
 use super::PsiError;
 use crate::camera::{place_or_fallback, CameraModel, DEFAULT_HFOV_DEG};
 use crate::template::Handedness;
 use glam::Vec3;
-use image::{Rgb32FImage, RgbImage};
+use image::RgbImage;
 
 /// Landmark model input side.
 pub const LANDMARK_INPUT: usize = 224;
@@ -182,7 +180,7 @@ impl HandTracker {
     }
 
     /// Runs the palm model on the whole image; ROIs for the landmark model, best first.
-    pub fn detect_palms(&self, image: &Rgb32FImage) -> Result<Vec<RotatedRect>, PsiError> {
+    pub fn detect_palms(&self, image: &RgbImage) -> Result<Vec<RotatedRect>, PsiError> {
         let (w, h) = image.dimensions();
         let lb = letterbox_rect(w, h);
         let input = crop(image, &lb, PALM_INPUT as u32, Border::Zero);
@@ -204,7 +202,7 @@ impl HandTracker {
     }
 
     /// Runs the landmark model in one ROI.
-    pub fn landmarks_in(&self, image: &Rgb32FImage, roi: &RotatedRect) -> Result<HandLandmarks, PsiError> {
+    pub fn landmarks_in(&self, image: &RgbImage, roi: &RotatedRect) -> Result<HandLandmarks, PsiError> {
         let input = crop(image, roi, LANDMARK_INPUT as u32, Border::Replicate);
         self.landmarks_from_crop(input, roi, image.dimensions())
     }
@@ -254,15 +252,12 @@ impl HandTracker {
                 .collect();
             apply_predictions(&mut rois, &predicted, self.opts.max_hands);
         }
-        // the whole frame in f32 only when the palm model needs it; tracking frames convert just the
-        // pixels under each ROI (crop_patch: the same crop, a fraction of the conversion work)
         let due = rois.is_empty() || self.since_detect + 1 >= self.opts.redetect_every.max(1);
         let detect = rois.len() < self.opts.max_hands && due;
         self.since_detect = if detect { 0 } else { self.since_detect.saturating_add(1) };
-        let full: Option<Rgb32FImage> = detect.then(|| image::buffer::ConvertBuffer::convert(image));
-        if let Some(f32_image) = &full {
+        if detect {
             timing.palm_runs += 1;
-            for r in self.detect_palms(f32_image)? {
+            for r in self.detect_palms(image)? {
                 if rois.len() >= self.opts.max_hands {
                     break;
                 }
@@ -274,11 +269,7 @@ impl HandTracker {
         let mut hands: Vec<HandLandmarks> = Vec::new();
         for roi in &rois {
             timing.landmark_runs += 1;
-            let input = match &full {
-                Some(f32_image) => crop(f32_image, roi, LANDMARK_INPUT as u32, Border::Replicate),
-                None => crop_patch(image, roi, LANDMARK_INPUT as u32),
-            };
-            let hand = self.landmarks_from_crop(input, roi, (w, h))?;
+            let hand = self.landmarks_in(image, roi)?;
             if hand.score < self.opts.min_presence {
                 continue;
             }
