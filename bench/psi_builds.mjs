@@ -4,7 +4,10 @@
 //   node bench/psi_builds.mjs [RUNS] LABEL=PKG_DIR LABEL=PKG_DIR ...   (PKG_DIR: a www/pkg or pkg/ copy)
 // One line per model: model=NAME LABEL_ms=… ort_web_ms=… LABEL/ort=… (medians), then the shipped shape
 // flow network per window as bench/shape_flow_models.mjs measures it (a full fit of the demo clip less
-// its learned fit, over the windows the shape flow ran on): model=shape_flow_per_window ….
+// its learned fit, over the windows the shape flow ran on): model=shape_flow_per_window …, then whole Ψ
+// frames on a real photo as bench/wasm_bench.mjs times them (a detection frame in static mode, a
+// tracking frame), each build against the first: frame=NAME LABEL_ms=… LABEL/FIRST=….
+import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
@@ -83,4 +86,36 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
     e.jf.free();
     e.sf.free();
   });
+}
+
+// whole frames: the image work around the models (crop, decoding) as well as the models
+{
+  const photo = `${root}tests/data/photos/halfcurl.jpg`;
+  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', photo, '-f', 'rawvideo', '-pix_fmt', 'rgba', 'pipe:1'], { maxBuffer: 1 << 26 });
+  const [w, h] = [480, 640];
+  for (const v of ['lite', 'full']) {
+    const palm = fs.readFileSync(`${root}models/psi/palm_detection_${v}.onnx`);
+    const lm = fs.readFileSync(`${root}models/psi/hand_landmark_${v}.onnx`);
+    const trackers = builds.map((b) => ({ detect: new b.glue.HandTracker(palm, lm, true, false, 2), track: new b.glue.HandTracker(palm, lm, false, false, 1) }));
+    for (const kind of ['detect', 'track']) {
+      const times = builds.map(() => []);
+      trackers.forEach((t) => t[kind].processRgba(w, h, rgba));
+      for (let i = 0; i < runs; i++) {
+        trackers.forEach((t, k) => {
+          const t0 = performance.now();
+          const r = JSON.parse(t[kind].processRgba(w, h, rgba));
+          times[k].push(performance.now() - t0);
+          if (r.hands.length !== 1) throw new Error(`${builds[k].label}: ${kind} frame found ${r.hands.length} hands`);
+        });
+      }
+      const first = median(times[0]);
+      const cells = builds.map((b, k) => `${b.label}_ms=${median(times[k]).toFixed(2)}`);
+      const ratios = builds.slice(1).map((b, k) => `${b.label}/${builds[0].label}=${(median(times[k + 1]) / first).toFixed(2)}`);
+      console.log(`frame=${kind}_${v} ${cells.join(' ')} ${ratios.join(' ')}`.trimEnd());
+    }
+    trackers.forEach((t) => {
+      t.detect.free();
+      t.track.free();
+    });
+  }
 }

@@ -147,9 +147,10 @@ pub enum Border {
 /// sum rounded half up to an 8-bit level. Only the taps are read, so a crop costs the same
 /// whatever the frame's size.
 ///
-/// The landmark model is that sensitive: `tests/psi.rs` checks these crops against
-/// `cv2.warpPerspective` and the landmarks against MediaPipe's; an f32 blend at the same positions
-/// (the previous implementation, imageproc's) was within one level of this one.
+/// The landmark model is that sensitive: on the test photos the largest landmark distance to
+/// mediapipe is 1.46 px this way; an f32 blend without the 1/32 quantisation gave 3.6 px, without
+/// the 8-bit rounding 2.6 px, and imageproc's truncating blend on u8 images 4.7 px. `tests/psi.rs`
+/// checks these crops against `cv2.warpPerspective` and the landmarks against mediapipe's.
 #[must_use]
 pub fn crop(image: &RgbImage, rect: &RotatedRect, size: u32, border: Border) -> Vec<f32> {
     let levels: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
