@@ -7,11 +7,10 @@
 // its learned fit, over the windows the shape flow ran on): model=shape_flow_per_window …, then whole Ψ
 // frames on a real photo as bench/wasm_bench.mjs times them (a detection frame in static mode, a
 // tracking frame), each build against the first: frame=NAME LABEL_ms=… LABEL/FIRST=….
-import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { median, ort, shapeFlowFeed, shapeFlowWindowMs, shapeFlowWindows } from './timing.mjs';
+import { benchPhoto, median, ort, shapeFlowFeed, shapeFlowWindowMs, shapeFlowWindows } from './timing.mjs';
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 20);
@@ -90,9 +89,7 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
 
 // whole frames: the image work around the models (crop, decoding) as well as the models
 {
-  const photo = `${root}tests/data/photos/halfcurl.jpg`;
-  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', photo, '-f', 'rawvideo', '-pix_fmt', 'rgba', 'pipe:1'], { maxBuffer: 1 << 26 });
-  const [w, h] = [480, 640];
+  const { rgba, w, h } = benchPhoto();
   for (const v of ['lite', 'full']) {
     const palm = fs.readFileSync(`${root}models/psi/palm_detection_${v}.onnx`);
     const lm = fs.readFileSync(`${root}models/psi/hand_landmark_${v}.onnx`);

@@ -1,5 +1,6 @@
 // What the Node benchmarks share (wasm_bench.mjs, profile_psi.mjs, live.mjs, shape_flow_models.mjs): onnxruntime-web set up
 // as every one of them runs it (wasm backend, 1 thread, SIMD), and the median of timed runs.
+import { execFileSync } from 'node:child_process';
 import * as ort from 'onnxruntime-web';
 
 ort.env.wasm.numThreads = 1;
@@ -47,4 +48,11 @@ export function shapeFlowWindowMs(HandFlow, clip, jf, sf, windows) {
   const t1 = performance.now();
   HandFlow.fitFull(clip, jf, sf).free();
   return (performance.now() - t1 - (t1 - t0)) / Math.max(windows, 1);
+}
+
+/** The photo the Ψ frame benchmarks run on (tests/data/photos/halfcurl.jpg, 480 × 640), decoded to RGBA by ffmpeg. */
+export function benchPhoto() {
+  const photo = new URL('../tests/data/photos/halfcurl.jpg', import.meta.url).pathname;
+  const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', photo, '-f', 'rawvideo', '-pix_fmt', 'rgba', 'pipe:1'], { maxBuffer: 1 << 26 });
+  return { rgba, w: 480, h: 640 };
 }

@@ -2,8 +2,7 @@
 // same ONNX files: median ms per model, and tract-wasm per-frame time of detection frames and
 // tracking frames on a real photo. Prints one JSON object. Run by bench/run.sh.
 import fs from 'node:fs';
-import { execFileSync } from 'node:child_process';
-import { median, ort, rnd, shapeFlowFeed, shapeFlowWindows, timeMedian } from './timing.mjs';
+import { benchPhoto, median, ort, rnd, shapeFlowFeed, shapeFlowWindows, timeMedian } from './timing.mjs';
 import { initSync, ModelBench, HandTracker, HandFlow, JointFlow, ShapeFlow, templateVertexCount } from '../www/pkg/wasm/simd/fourier_hand_flow.js';
 
 const root = new URL('..', import.meta.url).pathname;
@@ -24,9 +23,7 @@ for (const [name, side, outputs] of models) {
   out[`ort_web/model/${name}`] = await time(() => s.run({ [s.inputNames[0]]: x }));
   await s.release();
 }
-const photo = root + 'tests/data/photos/halfcurl.jpg';
-const rgba = execFileSync('ffmpeg', ['-v', 'error', '-i', photo, '-f', 'rawvideo', '-pix_fmt', 'rgba', 'pipe:1'], { maxBuffer: 1 << 26 });
-const [w, h] = [480, 640];
+const { rgba, w, h } = benchPhoto();
 for (const v of ['full', 'lite']) {
   const palm = fs.readFileSync(`${root}models/psi/palm_detection_${v}.onnx`);
   const lm = fs.readFileSync(`${root}models/psi/hand_landmark_${v}.onnx`);
