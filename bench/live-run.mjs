@@ -3,7 +3,9 @@
 // lite models, Ψ in the package's worker, in a browser as users run it (animation frames at the
 // display rate). Measures over `seconds`: tracker frames / s, Ψ ms per frame (in its worker),
 // capture → hands latency, live draws / s; then, per lead (0, 1 frame, 100, 150 ms), the end-to-end
-// latency, frame capture → the drawn mesh.
+// latency, frame capture → the drawn mesh. `method`: the demo's fitting method live (its switch; default
+// the demo's, LPF); a "full" stream also reports its shape worker's fits (shape_fits, shape_ms_median,
+// shape_age_s_median: how far its shape flow is behind the newest frame).
 import { chromium } from 'playwright-core';
 import { CHROMIUM, CHROMIUM_ARGS } from '../tests/browser/fixtures.mjs';
 
@@ -13,7 +15,7 @@ const round = (x, d = 2) => (x == null || !Number.isFinite(x) ? x : Math.round(x
  * Runs the live demo at `url` (the dev server's) on the fake camera playing `clip`; resolves to the
  * measurements (or {error}). `leads`: the leads (ms) of the per-lead latency runs.
  */
-export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = [0, 33.333, 100, 150], log = () => {} }) {
+export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = [0, 33.333, 100, 150], method, log = () => {} }) {
   let result;
   // animation frames at the display rate (no --disable-frame-rate-limit, under which an idle page
   // spins its main thread and, on 2 cores, starves Ψ's worker)
@@ -26,6 +28,11 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
     livePage.on('pageerror', (e) => log(`page error: ${e.message}`));
     await livePage.goto(url);
     await livePage.waitForFunction(() => document.body.dataset.state === 'ready', null, { timeout: 120_000, polling: 100 });
+    if (method) {
+      log(`method ${method}`);
+      if (!(await livePage.evaluate((m) => window.__fhf.setMethod(m), method))) throw new Error(`the demo refused method ${method}`);
+      await livePage.waitForFunction(() => document.getElementById('loading').hidden, null, { timeout: 120_000, polling: 100 });
+    }
     log('webcam (fake camera, lite models)');
     await livePage.evaluate(() => window.__fhf.selectSource('webcam'));
     await livePage.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000, polling: 100 });
@@ -39,6 +46,9 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
         const model = [];
         const latency = [];
         const fit = [];
+        const shapeMs = [];
+        const shapeAge = [];
+        const withShape = [];
         let seen = l().frames;
         let on = true;
         const watch = () => {
@@ -48,12 +58,18 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
             model.push(x.modelMs);
             latency.push(x.latencyMs);
             if (x.flowOk) fit.push(x.fitMs);
+            if (x.hands?.shapeInWorker && x.hands.shapeAge !== null) {
+              shapeMs.push(x.hands.shapeMs);
+              shapeAge.push(x.hands.shapeAge);
+            }
+            if (x.hands?.shapeInWorker && x.flowOk) withShape.push(x.hands.flow?.hasShapeFlow ? 1 : 0);
           }
           if (on) requestAnimationFrame(watch);
         };
         const frames0 = l().frames;
         const hands0 = l().framesWithHands;
         const draws0 = l().draws;
+        const fits0 = l().hands?.shapeFits ?? 0;
         const t0 = performance.now();
         requestAnimationFrame(watch);
         await new Promise((res) => setTimeout(res, seconds * 1000));
@@ -76,6 +92,12 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           psi_ms_min: model.length ? Math.min(...model) : null,
           psi_ms_max: model.length ? Math.max(...model) : null,
           fit_ms_median: med(fit),
+          method: l().hands?.method ?? null,
+          shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
+          shape_ms_median: med(shapeMs),
+          shape_age_s_median: med(shapeAge),
+          shaped_share: withShape.length ? withShape.reduce((a, b) => a + b, 0) / withShape.length : null,
+          shape_error: l().hands?.shapeError ?? null,
           hud: { model_ms: document.getElementById('hud-model-ms').textContent, psi_fps: document.getElementById('hud-model-fps').textContent },
           frame: l().last ? `${l().last.width}×${l().last.height}` : null,
         };

@@ -15,6 +15,10 @@
 //      `workers`), alternating, ROUNDS times (--rounds, default 1), one line each
 //        workers=N round=R tracked_fps=… psi_ms=… latency_ms=… draws_per_s=…
 //      then the median per pool size; the last line is the first pool size's median.
+//   --methods lpf,full: the live run once per fitting method (the demo's switch; "full" runs its
+//      shape flow network in the stream's own worker), one line each as --workers', with
+//      shape_fits_per_s=… shape_ms=… (the worker's fit of the stream's window) shape_age_s=… for "full";
+//      with --workers, every pool size × method.
 // bash bench/run.sh runs it as its live part. Numbers depend on the machine (they differ 3–5×
 // between machines of this kind): compare lines of one run, not runs of two machines.
 import fs from 'node:fs';
@@ -34,8 +38,11 @@ const flag = (name, dflt) => {
 const asked = flag('--workers', null);
 // null: the demo's default (no ?psiworkers), else each pool size given
 const workers = asked === null ? [null] : asked.split(',').map(Number);
+const askedMethods = flag('--methods', null);
+const methods = askedMethods === null ? [null] : askedMethods.split(',');
 const rounds = Number(flag('--rounds', '1'));
 if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
+if (!methods.every((m) => m === null || ['raw', 'lpf', 'learned', 'full'].includes(m))) throw new Error('--methods M[,M…] (raw, lpf, learned, full)');
 const runs = Number(process.argv[2] ?? 20);
 const seconds = Number(process.argv[3] ?? 5);
 const log = (msg) => console.error(`[live] ${msg}`);
@@ -67,26 +74,34 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
 
 const server = await serve(0).ready;
 try {
-  const byPool = new Map(workers.map((n) => [n, []]));
+  // one configuration per pool size × method (null: the demo's default)
+  const configs = workers.flatMap((n) => methods.map((m) => ({ n, m, key: `${n}/${m}` })));
+  const byConfig = new Map(configs.map((c) => [c.key, []]));
+  const several = configs.length > 1 || rounds > 1 || askedMethods !== null;
+  const label = (c, live) => `${c.m === null ? '' : `method=${c.m} `}workers=${live?.workers ?? c.workers ?? c.n}`;
   for (let round = 1; round <= rounds; round++) {
-    for (const n of workers) {
-      const url = `http://127.0.0.1:${server.address().port}/${n === null ? '' : `?psiworkers=${n}`}`;
-      const live = await liveRun(url, { seconds, cameraFps: 30, clip: webcamClip(30), leads: [33.333], log });
-      if (live.error) throw new Error(`live run (${n} workers): ${live.error}`);
+    for (const c of configs) {
+      const url = `http://127.0.0.1:${server.address().port}/${c.n === null ? '' : `?psiworkers=${c.n}`}`;
+      const live = await liveRun(url, { seconds, cameraFps: 30, clip: webcamClip(30), leads: [33.333], method: c.m ?? undefined, log });
+      if (live.error) throw new Error(`live run (${c.n} workers, method ${c.m}): ${live.error}`);
       const oneFrame = live.latency_by_lead.find((r) => Math.abs(r.lead_ms - 33.3) < 1);
       const row = { tracked_fps: live.tracker_fps, psi_ms: live.psi_ms_median, latency_ms: oneFrame.behind_ms_median, draws_per_s: live.draws_per_s };
-      byPool.get(n).push(row);
-      if (n !== null && live.workers !== n) throw new Error(`?psiworkers=${n}: the demo ran ${live.workers} workers`);
-      if (workers.length > 1 || rounds > 1) console.log(`workers=${live.workers} round=${round} ${Object.entries(row).map(([k, v]) => `${k}=${v.toFixed(1)}`).join(' ')}`);
+      if (live.method === 'full' && live.shape_ms_median !== null) Object.assign(row, { shape_fits_per_s: live.shape_fits / live.seconds, shape_ms: live.shape_ms_median, shape_age_s: live.shape_age_s_median, shaped_share: live.shaped_share });
+      if (live.shape_error) log(`method ${c.m}: the shape worker said: ${live.shape_error}`);
+      byConfig.get(c.key).push(row);
+      if (c.n !== null && live.workers !== c.n) throw new Error(`?psiworkers=${c.n}: the demo ran ${live.workers} workers`);
+      if (c.m !== null && live.method !== c.m) throw new Error(`method ${c.m}: the live stream ran ${live.method}`);
+      c.workers = live.workers;
+      if (several) console.log(`${label(c, live)} round=${round} ${Object.entries(row).map(([k, v]) => `${k}=${v.toFixed(k === 'shape_age_s' || k === 'shape_fits_per_s' || k === 'shaped_share' ? 2 : 1)}`).join(' ')}`);
     }
   }
   const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-  const summary = (n) => {
-    const rows = byPool.get(n);
+  const summary = (c) => {
+    const rows = byConfig.get(c.key);
     return `tracked_fps=${med(rows.map((r) => r.tracked_fps)).toFixed(1)} psi_ms=${med(rows.map((r) => r.psi_ms)).toFixed(1)} latency_ms=${med(rows.map((r) => r.latency_ms)).toFixed(1)}`;
   };
-  if (workers.length > 1) for (const n of workers.slice(1)) console.log(`workers=${n} median ${summary(n)}`);
-  console.log(`${workers.length > 1 ? `workers=${workers[0]} median ` : ''}${summary(workers[0])}`);
+  if (configs.length > 1) for (const c of configs.slice(1)) console.log(`${label(c)} median ${summary(c)}`);
+  console.log(`${configs.length > 1 ? `${label(configs[0])} median ` : ''}${summary(configs[0])}`);
 } finally {
   await new Promise((r) => server.close(r));
 }

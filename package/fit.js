@@ -75,8 +75,8 @@ function needNetworks(method, what) {
   if (method === 'full' && !nets.shapeFlow) throw new Error(`${what}: method "full" needs the shape flow network: await loadFlowModels() first (fit() does it)`);
 }
 
-/** The joints document the core fits, as JSON text, with the frames' time offset and merged count. */
-function documentText(frames, fps, what) {
+/** The joints document the core fits, as JSON text, with the frames' time offset and merged count (@internal: stream.js too). */
+export function documentText(frames, fps, what) {
   if (typeof frames === 'string') {
     // a per-frame joints JSON text ({fps, frames: [{hands}]}): the core parses and bounds it as it is
     if (fps !== undefined) throw new TypeError(`${what}: a joints JSON text carries its own fps`);

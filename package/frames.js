@@ -68,7 +68,7 @@ export function checkHands(hands, at) {
   return out;
 }
 
-function medianStep(times) {
+export function medianStep(times) {
   const d = [];
   for (let i = 1; i < times.length; i++) if (times[i] > times[i - 1]) d.push(times[i] - times[i - 1]);
   if (!d.length) return NaN;

@@ -542,7 +542,8 @@ export function template(side?: Handedness): Template;
 
 /** createStream()'s options. */
 export interface StreamOptions {
-  /** Seconds of recent frames kept and refitted (2). */
+  /** Seconds of recent frames kept and refitted (2); a "learned" or "full" stream keeps at least one full-length network
+   * window and a frame and a half more (16 strides of the stride nearest 0.1 s: 1.6 s at 30 fps, 2.3 s at 14 fps, 3.2 s at 10 fps). */
   window?: number;
   /** Seconds sampled past the newest frame to hide latency, 0..0.25 (1/30: one frame; see the README for measurements). */
   lead?: number;
@@ -557,6 +558,15 @@ export interface StreamOptions {
    * "lpf", 3 for "learned" and "full" (translation then from fit()'s choice). Not for "raw". */
   stride?: number | 'auto';
   models?: FlowModels;
+  /** Method "full" only. "worker" (the default where there are module workers, i.e. browsers): the joint flow is
+   * refitted on every push and the shape flow network runs in a worker of its own on the newest window whenever
+   * that worker is idle; each refit takes the shape flow of the newest window it fitted, at the same absolute times
+   * (so it is `shapeAge` s behind the pose; "learned" until the first answer; `shapeInterval`). "inline" (the default in Node): both
+   * networks on every push, on the calling thread. */
+  shape?: 'worker' | 'inline';
+  /** A worker-shaped full stream: the least seconds of frames between the newest frames of two windows sent to its worker
+   * (0.5; 0: whenever the worker is idle). The shape flow is a slow correction; a worker fitting back to back takes a core. */
+  shapeInterval?: number;
 }
 
 /**
@@ -582,6 +592,18 @@ export class HandStream {
   fitMs: number;
   /** Why the last refit made no flow, else null. */
   fitError: string | null;
+  /** Whether a "full" stream's shape flow runs in a worker (createStream's `shape`). */
+  readonly shapeInWorker: boolean;
+  /** A worker-shaped stream: seconds from the newest frame of the window its shape flow was fitted to, to the newest frame; null before the first answer and for other streams. */
+  readonly shapeAge: number | null;
+  /** A worker-shaped stream: milliseconds of the worker's last fit (0 before one, and for other streams). */
+  readonly shapeMs: number;
+  /** A worker-shaped stream: windows the worker has fitted. */
+  readonly shapeFits: number;
+  /** A worker-shaped stream: why the last shape fit (or taking its shape flow) failed, else null; the flow then keeps the older shape flow or none. */
+  readonly shapeError: string | null;
+  /** Resolves once the shape worker has no fit under way (at once for other streams); the next refit takes its answer. */
+  shapeIdle(): Promise<void>;
   /** Adds a frame (times must increase) and refits. */
   push(frame: Frame & { time: number }): HandFlow | null;
   /**

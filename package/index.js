@@ -11,8 +11,9 @@
 // Everything the package needs ships in it: two wasm builds (wasm/simd: everything, built with
 // SIMD; wasm/core: without SIMD and therefore without Ψ and the learned networks, see below), the
 // hand models and the learned flow networks (models/). They load from URLs relative to this file
-// (fetch in browsers, the file system in Node), or from bytes the caller passes. Browsers run Ψ in
-// a module worker (worker.js); Node runs it on the calling thread. See index.d.ts for the types.
+// (fetch in browsers, the file system in Node), or from bytes the caller passes. Browsers run Ψ,
+// and a "full" stream's shape flow network, in module workers (worker.js); Node runs them on the
+// calling thread. See index.d.ts for the types.
 //
 // Why the non-SIMD build has no Ψ: tract (the ONNX runtime) turns on rustfft's wasm SIMD kernels,
 // and zlib-rs / simd-adler32 (PNG) carry simd128 functions too; LLVM's wasm backend applies a
@@ -29,6 +30,7 @@
 //   mediapipe.js   fromMediaPipe()
 //   tracker.js     createTracker(): Ψ, in a worker (worker.js) or inline
 //   stream.js      createStream(), HandStream
+//   shaper.js      a "full" stream's shape flow in a worker (worker.js as a shaper; internal)
 //   clock.js       DisplayClock: the capture time to draw on each animation frame while live
 //   renderer.js    createRenderer(), HandRenderer: the WebGL2 renderer of a HandFlow, at absolute times
 //   shared.js      helpers the worker shares (no bare imports: a module worker has no import map)

@@ -1,8 +1,9 @@
 // fourier-hand-flow: createStream() — a live HandStream that keeps the last seconds of frames,
 // refits them on every push and samples a lead past the newest frame.
-import { MAX_LEAD, ready } from './core.js';
-import { checkHands } from './frames.js';
-import { fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
+import { MAX_LEAD, ready, wasm } from './core.js';
+import { checkHands, medianStep } from './frames.js';
+import { documentText, fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
+import { ShapeWorker, canShapeInWorker } from './shaper.js';
 
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
@@ -10,7 +11,8 @@ import { fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
  * hide the pipeline's latency. `method`: "raw" (each frame's joints as they are: no temporal
  * model, so nothing to predict with — the stream shows the newest frame, the lead is not used),
  * "lpf" or "learned" (the joint flow network refines
- * every full-length window; windows are 48 frames, so at least 1.6 s of window at 30 fps) or "full".
+ * every full-length window: 16 strides of the stride nearest 0.1 s, 1.6 s at 30 fps, 2.3 s at 14 fps;
+ * a learned or full stream keeps at least that much whatever its `window`) or "full".
  * `stride`: "auto" (the default): the LPF window length chosen on every refit by how well each candidate
  * (2–6) predicts the frames just after its newest window over the last third of a second, the
  * extrapolation the leads sample (the core's window_choice::ForwardMemory; README, "Window length per
@@ -18,17 +20,39 @@ import { fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
  * stride from it as fit()'s "auto" does. fit()'s own "auto" scores the fit inside the window and is not
  * used here. Or a number of frames: any for "lpf", 3 for "learned" and "full" (the networks' training
  * stride; their translation then from fit()'s choice, the stream's rule before 2026-12-18).
+ * `shape` (method "full"): "worker" (the default where there are module workers, i.e. browsers):
+ * the stream refits the joint flow on every push and the shape flow network (~0.1 s a window in
+ * wasm) runs in a worker of its own on the newest window when that worker is idle and the window's
+ * newest frame is `shapeInterval` (s of frames, 0.5) past the last one it was sent; every refit
+ * takes its shape flow from the newest window the worker fitted, at the same absolute times
+ * (HandFlow.takeShapeFlow), so the shape flow is `shapeAge` seconds behind the pose and push()
+ * costs what a "learned" push does. Until the first answer the flow is "learned". "inline" (the
+ * default in Node): both networks on every push, on the calling thread.
  */
-export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models } = {}) {
+export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models, shape, shapeInterval } = {}) {
   ready('createStream');
   if (!['raw', 'lpf', 'learned', 'full'].includes(method)) throw new TypeError(`createStream: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
   if (stride !== undefined && method === 'raw') throw new TypeError('createStream: stride is for the methods "lpf", "learned" and "full"');
   if (stride !== undefined && stride !== 'auto' && !(Number.isInteger(stride) && stride >= 1)) throw new TypeError(`createStream: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
   if ((method === 'learned' || method === 'full') && stride !== undefined && stride !== 'auto' && stride !== 3) throw new TypeError(`createStream: method "${method}" takes stride "auto" or 3 (the networks are trained for stride 3), got ${JSON.stringify(stride)}`);
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
-  if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
-  return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto') });
+  if (shape !== undefined && method !== 'full') throw new TypeError('createStream: shape is for the method "full"');
+  if (shape !== undefined && shape !== 'worker' && shape !== 'inline') throw new TypeError(`createStream: shape must be "worker" or "inline", got ${JSON.stringify(shape)}`);
+  if (shape === 'worker' && !canShapeInWorker()) throw new TypeError('createStream: shape "worker" needs module workers (a browser); Node runs "inline"');
+  const inWorker = method === 'full' && (shape ?? (canShapeInWorker() ? 'worker' : 'inline')) === 'worker';
+  if (shapeInterval !== undefined && !inWorker) throw new TypeError('createStream: shapeInterval is for a full stream that shapes in a worker');
+  if (shapeInterval !== undefined && !(Number.isFinite(shapeInterval) && shapeInterval >= 0)) throw new RangeError(`createStream: shapeInterval must be a number of seconds ≥ 0, got ${shapeInterval}`);
+  if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' && !inWorker });
+  const shaper = inWorker ? await ShapeWorker.start(models) : null;
+  return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto'), shaper, shapeInterval: shapeInterval ?? SHAPE_INTERVAL });
 }
+
+/**
+ * Seconds of frames between the windows a worker-shaped stream sends its worker (createStream's
+ * `shapeInterval`): the shape flow is a slow correction, and on a 2-core machine a worker fitting
+ * back to back takes a core from Ψ (README, "Streams": tracked fps with each).
+ */
+const SHAPE_INTERVAL = 0.5;
 
 function checkLead(lead) {
   if (!(Number.isFinite(lead) && lead >= 0 && lead <= MAX_LEAD)) throw new RangeError(`lead must be in [0, ${MAX_LEAD}] s (the flow extrapolates at most ${MAX_LEAD} s), got ${lead}`);
@@ -54,17 +78,43 @@ export class HandStream {
   fitMs = 0;
   /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
   fitError = null;
+  /** A "full" stream's shape worker (shaper.js), else null; and the newest flow it fitted {flow, offset, newest}. */
+  #shaper = null;
+  #shaped = null;
+  #takeError = null;
+  #generation = 0; // reset() counts up: a worker answer for frames reset() forgot is dropped
+  #offered = -Infinity; // the newest frame time of the last window sent to the worker
 
   /** @internal use createStream(). */
-  constructor({ span, lead, method, fps, stride }) {
-    this.#opts = { span, method, fps, stride };
+  constructor({ span, lead, method, fps, stride, shaper = null, shapeInterval = SHAPE_INTERVAL }) {
+    this.#opts = { span, method, fps, stride, shapeInterval };
     this.#lead = checkLead(lead);
+    this.#shaper = shaper;
   }
 
   get lead() { return this.#lead; }
   set lead(v) { this.#lead = checkLead(v); }
   get window() { return this.#opts.span; }
   get method() { return this.#opts.method; }
+  /** Whether a "full" stream's shape flow runs in a worker (createStream's `shape`). */
+  get shapeInWorker() { return this.#shaper !== null; }
+  /**
+   * A worker-shaped stream: how far (s) the shape flow of the current flow is behind its newest
+   * frame (the newest frame of the window the worker last fitted, to this refit's newest); null
+   * before the worker's first answer, and for other streams.
+   */
+  get shapeAge() {
+    const last = this.lastFrameTime;
+    return this.#shaped && last !== null ? last - this.#shaped.newest : null;
+  }
+  /** A worker-shaped stream: milliseconds the worker's last fit took (0 before the first); else 0. */
+  get shapeMs() { return this.#shaper?.ms ?? 0; }
+  /** A worker-shaped stream: windows the worker has fitted so far. */
+  get shapeFits() { return this.#shaper?.fits ?? 0; }
+  /** A worker-shaped stream: why its last fit in the worker failed (the flow then keeps the older shape flow), else null. */
+  get shapeError() { return this.#takeError ?? this.#shaper?.error ?? null; }
+  /** Resolves once the shape worker has no fit under way (at once for other streams); the next refit takes what it answered. */
+  shapeIdle() { return this.#shaper ? this.#shaper.idle() : Promise.resolve(); }
   /** The current flow (null until two frames with a hand), replaced by every push. */
   get flow() { return this.#flow; }
   /** The frames in the window. */
@@ -126,9 +176,26 @@ export class HandStream {
 
   #trim() {
     const newest = this.#frames[this.#frames.length - 1].time;
+    const span = this.#span();
     let drop = 0;
-    while (this.#frames.length - drop > 2 && newest - this.#frames[drop].time > this.#opts.span) drop++;
+    while (this.#frames.length - drop > 2 && newest - this.#frames[drop].time > span) drop++;
     if (drop) this.#frames.splice(0, drop);
+  }
+
+  /**
+   * Seconds of frames kept: `window`, and for "learned" and "full" at least one full-length network
+   * window and a frame and a half more (wasm.learnedWindowSeconds: 1.6 s at 30 fps, 2.3 s at 14 fps,
+   * 3.2 s at 10 fps); the networks refine full-length windows only, so a shorter window would be the
+   * LPF fit under the learned method's name. The fit's rate is the median frame step of the window it
+   * is given (frames.js); a live rate wanders, so the longest window for a rate 10 % either side.
+   */
+  #span() {
+    const { span, method, fps } = this.#opts;
+    if (method !== 'learned' && method !== 'full') return span;
+    const rate = fps ?? 1 / medianStep(this.#frames.map((f) => f.time));
+    if (!(rate > 0 && rate < Infinity)) return span;
+    const need = Math.max(...[0.9, 1, 1.1].map((k) => wasm.learnedWindowSeconds(k * rate)));
+    return Math.max(span, need + 1.5 / rate);
   }
 
   /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose, the newest scored first). */
@@ -136,13 +203,16 @@ export class HandStream {
     const t0 = performance.now();
     const old = this.#flow;
     try {
-      const { method, fps, stride } = this.#opts;
+      const { fps, stride } = this.#opts;
+      // a worker-shaped "full" stream refits the joint flow here and takes the worker's shape flow
+      const method = this.#shaper ? 'learned' : this.#opts.method;
       const score = this.#unscored;
       this.#unscored = false;
       if (!this.#fits()) this.#flow = null;
       else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps }, this.#memory, score, 'stream');
       else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
       this.fitError = null;
+      if (this.#shaper && this.#flow) this.#shape(this.#flow);
     } catch (e) {
       this.#flow = null;
       this.fitError = e.message;
@@ -150,6 +220,33 @@ export class HandStream {
     old?.free();
     this.fitMs = performance.now() - t0;
     return this.#flow;
+  }
+
+  /** The newest worker-shaped flow's shape flow into `flow`, and the window to the worker if it is idle. */
+  #shape(flow) {
+    // only from a window that overlaps this one (a hand back after a long gap waits for its own)
+    if (this.#shaped && this.#shaped.newest >= this.#frames[0].time) {
+      try {
+        flow.raw.takeShapeFlow(this.#shaped.flow, flow.timeOffset - this.#shaped.offset);
+        this.#takeError = null;
+      } catch (e) {
+        this.#takeError = e.message; // the flow stays the joint fit's
+      }
+    }
+    const newest = this.lastFrameTime;
+    if (this.#shaper.busy || newest - this.#offered < this.#opts.shapeInterval) return;
+    this.#offered = newest;
+    const { fps, stride } = this.#opts;
+    const { text, timeOffset } = documentText(this.#frames, fps, 'stream');
+    const generation = this.#generation;
+    this.#shaper.offer(text, timeOffset, stride === 'auto' ? this.#memory : null, (shaped, offset) => {
+      if (this.#shaper === null || generation !== this.#generation) {
+        shaped.free(); // freed or reset while the worker fitted
+        return;
+      }
+      this.#shaped?.flow.free();
+      this.#shaped = { flow: shaped, offset, newest };
+    });
   }
 
   /**
@@ -213,6 +310,10 @@ export class HandStream {
 
   /** Forgets every frame. */
   reset() {
+    this.#generation++;
+    this.#offered = -Infinity;
+    this.#shaped?.flow.free();
+    this.#shaped = null;
     this.#frames = [];
     this.#memory.fill(NaN);
     this.#unscored = false;
@@ -220,8 +321,11 @@ export class HandStream {
     this.#flow = null;
   }
 
+  /** Forgets every frame and stops a shape worker (the stream is not used after). */
   free() {
     this.reset();
+    this.#shaper?.close();
+    this.#shaper = null;
   }
 
   /** `using x = …` frees it at the end of the block (explicit resource management). */

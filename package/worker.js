@@ -1,24 +1,32 @@
-// The inference worker of fourier-hand-flow: runs Ψ (HandTracker, MediaPipe's hand models in
-// tract/wasm) off the main thread. Started by createTracker() in index.js as a module worker;
+// The inference worker of fourier-hand-flow, in one of two roles. As a tracker (createTracker() in
+// tracker.js) it runs Ψ (HandTracker, MediaPipe's hand models in tract/wasm) off the main thread:
 // the main thread only sends frames (ImageBitmaps, or RGBA pixels) and gets per-frame hands back.
+// As a shaper (shaper.js, for a "full" stream) it fits a stream's window with the joint and shape
+// flow networks and answers the flow in its binary form (HandFlow.toBytes), so that the shape flow network's ~0.1 s
+// per window runs beside the page, not in its frames.
 //
 // Messages in:  {id, type: 'init', module | wasm, palm, landmark, options}
 //               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, width, height, data, predict?}
 //               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
 //               {id, type: 'reset'}
+//               {id, type: 'init-shape', module | wasm, jointFlow, shapeFlow} (the networks' ONNX bytes or URLs)
+//               {id, type: 'fit-full', text, memory?} (a joints document's JSON text; memory: the stream's
+//               Float64Array(5) of stride scores for HandFlow.fitStreamFull, absent for stride 3)
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
 //               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
 //               {ok: false, error, messageError: true}: a request could not be deserialized
 //
-// One worker holds one tracker: a second init is refused (it would leak the first). A trap
+// One worker holds one tracker or one pair of networks: a second init is refused (it would leak
+// the first). A trap
 // (WebAssembly.RuntimeError: a Rust panic, an out-of-bounds access) leaves the instance stopped
 // mid-call, its tracker possibly borrowed or half-updated: the worker answers that request and
 // every later one with the crash (the client, WorkerClient in shared.js, then refuses to send
-// more), and a fresh worker (createTracker) is the way on.
-import initWasm, { HandTracker } from './wasm/simd/fourier_hand_flow.js'; // Ψ is in the SIMD build only
+// more), and a fresh worker (createTracker, createStream) is the way on.
+import initWasm, { HandFlow, HandTracker, JointFlow, ShapeFlow } from './wasm/simd/fourier_hand_flow.js'; // Ψ and the networks are in the SIMD build only
 import { crashedMessage, handsFromTracker, isTrap, pixelsOf } from './shared.js';
 
 let tracker = null;
+let nets = null; // {joint, shape}: the shaper's networks
 let starting = false; // an init is under way (it awaits the wasm and the models)
 let crashed = null; // the crash message once the wasm trapped, else null
 const canvas = {};
@@ -30,21 +38,27 @@ async function bytes(src) {
   return new Uint8Array(await res.arrayBuffer());
 }
 
+/** An init: the wasm from `msg`, then `make()` (what the worker will hold); one per worker. */
+async function initOnce(msg, make) {
+  if (tracker || nets || starting) throw new Error('the worker already has a tracker or networks: a second init would leak the first (create another worker instead)');
+  starting = true;
+  try {
+    await initWasm({ module_or_path: msg.module ?? msg.wasm });
+    await make();
+  } finally {
+    starting = false; // a failed init may be retried
+  }
+  return { ready: true };
+}
+
 async function handle(msg) {
   switch (msg.type) {
-    case 'init': {
-      if (tracker || starting) throw new Error('the worker already has a tracker: a second init would leak the first (create another worker instead)');
-      starting = true;
-      try {
-        await initWasm({ module_or_path: msg.module ?? msg.wasm });
+    case 'init':
+      return initOnce(msg, async () => {
         const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
         const o = msg.options;
         tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics);
-      } finally {
-        starting = false; // a failed init may be retried
-      }
-      return { ready: true };
-    }
+      });
     case 'frame': {
       if (!tracker) throw new Error('the worker has no tracker yet');
       let { width, height, data } = msg;
@@ -60,12 +74,37 @@ async function handle(msg) {
       const runs = tracker.lastRuns();
       return { time: msg.time, width, height, hands, ms, runs: [runs[0], runs[1]] };
     }
+    case 'init-shape':
+      return initOnce(msg, async () => {
+        const [joint, shape] = await Promise.all([bytes(msg.jointFlow), bytes(msg.shapeFlow)]);
+        const j = new JointFlow(joint);
+        try {
+          nets = { joint: j, shape: new ShapeFlow(shape) };
+        } catch (e) {
+          j.free();
+          throw e;
+        }
+      });
+    case 'fit-full': {
+      if (!nets) throw new Error('the worker has no networks yet');
+      const t0 = performance.now();
+      const flow = msg.memory ? HandFlow.fitStreamFull(msg.text, msg.memory, false, nets.joint, nets.shape) : HandFlow.fitFull(msg.text, nets.joint, nets.shape, false);
+      try {
+        const ms = performance.now() - t0;
+        return { bytes: flow.toBytes(), ms }; // the binary form, transferred (its JSON took the page 22 ms a hand to read)
+      } finally {
+        flow.free();
+      }
+    }
     case 'reset':
       tracker?.reset();
       return {};
     case 'close':
       tracker?.free();
       tracker = null;
+      nets?.joint.free();
+      nets?.shape.free();
+      nets = null;
       return {};
     default:
       throw new Error(`unknown message ${msg.type}`);
@@ -81,7 +120,9 @@ self.onmessage = async (e) => {
     return;
   }
   try {
-    self.postMessage({ id: msg.id, ok: true, result: await handle(msg) });
+    const result = await handle(msg);
+    // a fitted flow's bytes go over without a copy
+    self.postMessage({ id: msg.id, ok: true, result }, result.bytes ? [result.bytes.buffer] : []);
   } catch (err) {
     msg.bitmap?.close?.();
     if (isTrap(err)) {
@@ -89,6 +130,7 @@ self.onmessage = async (e) => {
       // worker's memory goes when the client terminates it
       crashed = crashedMessage(err);
       tracker = null;
+      nets = null;
       self.postMessage({ id: msg.id, ok: false, error: crashed, crashed: true });
       return;
     }

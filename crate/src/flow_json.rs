@@ -14,7 +14,8 @@
 //! `[a₀, a₁..a_N, b₁..b_N]`) valid for clip time τ = (t − t0) / span, see [`crate::fourier`].
 //! `vertices` is null or the same layout for every template vertex (shape-flow displacement in
 //! metres, camera frame, added after skinning). Unknown fields are ignored, so later minor
-//! additions stay readable; a different `version` is refused.
+//! additions stay readable; a different `version` is refused. The same document with its
+//! coefficients as raw floats is the binary form ([`crate::flow_binary`]).
 //!
 //! Limits ([`HandFlow::from_json`] refuses anything outside them with an
 //! [`Error::InvalidInput`] naming the place):
@@ -72,48 +73,55 @@ pub const MAX_COEFFICIENT: f32 = 1e7;
 pub const MAX_SCALE: f32 = 1e7;
 
 #[derive(Serialize, Deserialize)]
-struct Doc {
-    format: String,
-    version: u32,
-    method: String,
-    fps: f64,
-    frame_count: usize,
-    harmonics: usize,
-    window: usize,
-    stride: usize,
-    extrapolation: f64,
-    tracks: Vec<TrackDoc>,
+pub(crate) struct Doc {
+    pub(crate) format: String,
+    pub(crate) version: u32,
+    pub(crate) method: String,
+    pub(crate) fps: f64,
+    pub(crate) frame_count: usize,
+    pub(crate) harmonics: usize,
+    pub(crate) window: usize,
+    pub(crate) stride: usize,
+    pub(crate) extrapolation: f64,
+    pub(crate) tracks: Vec<TrackDoc>,
 }
 
 #[derive(Serialize, Deserialize)]
-struct TrackDoc {
-    handedness: Handedness,
-    scale: f32,
-    segments: Vec<SegmentDoc>,
+pub(crate) struct TrackDoc {
+    pub(crate) handedness: Handedness,
+    pub(crate) scale: f32,
+    pub(crate) segments: Vec<SegmentDoc>,
 }
 
 #[derive(Serialize, Deserialize)]
-struct SegmentDoc {
-    t_start: f64,
-    t_end: f64,
-    windows: Vec<WindowDoc>,
+pub(crate) struct SegmentDoc {
+    pub(crate) t_start: f64,
+    pub(crate) t_end: f64,
+    pub(crate) windows: Vec<WindowDoc>,
 }
 
 #[derive(Serialize, Deserialize)]
-struct WindowDoc {
-    t0: f64,
-    span: f64,
-    score: f32,
-    joints: Vec<f32>,
+pub(crate) struct WindowDoc {
+    pub(crate) t0: f64,
+    pub(crate) span: f64,
+    pub(crate) score: f32,
+    pub(crate) joints: Vec<f32>,
     #[serde(default)]
-    vertices: Option<Vec<f32>>,
+    pub(crate) vertices: Option<Vec<f32>>,
 }
 
 impl HandFlow {
     /// Serialises to the documented JSON.
     #[must_use]
     pub fn to_json(&self) -> String {
-        let doc = Doc {
+        serde_json::to_string(&self.doc(true)).expect("plain data serialises")
+    }
+
+    /// The document of this flow; without `coefficients`, every `joints` and `vertices` left empty
+    /// (the binary form's header, [`crate::flow_binary`]).
+    pub(crate) fn doc(&self, coefficients: bool) -> Doc {
+        let some = |c: &[f32]| if coefficients { c.to_vec() } else { Vec::new() };
+        Doc {
             format: FORMAT.into(),
             version: FORMAT_VERSION,
             method: self.method.as_str().to_string(),
@@ -142,21 +150,25 @@ impl HandFlow {
                                     t0: w.t0,
                                     span: w.span,
                                     score: w.score,
-                                    joints: w.joints.coeffs().to_vec(),
-                                    vertices: w.vertices.as_ref().map(|v| v.coeffs().to_vec()),
+                                    joints: some(w.joints.coeffs()),
+                                    vertices: w.vertices.as_ref().map(|v| some(v.coeffs())),
                                 })
                                 .collect(),
                         })
                         .collect(),
                 })
                 .collect(),
-        };
-        serde_json::to_string(&doc).expect("plain data serialises")
+        }
     }
 
     /// Parses and validates a HandFlow document (limits in the module documentation).
     pub fn from_json(text: &str) -> Result<Self> {
         let doc: Doc = serde_json::from_str(text).map_err(|source| Error::Json { what: "HandFlow", source })?;
+        Self::from_doc(doc)
+    }
+
+    /// Validates a parsed document (JSON, or the binary form's header with its coefficients).
+    pub(crate) fn from_doc(doc: Doc) -> Result<Self> {
         if doc.format != FORMAT {
             return Err(Error::input("format", format!("expected \"{FORMAT}\", got {:?}", doc.format)));
         }

@@ -321,6 +321,26 @@ fn ridged_normal_factor(basis: Basis, taus: &[f32], used: &[f64], ridge: f64) ->
 /// What a choice of the smoother (its window length) is scored with ([`crate::window_choice`]).
 pub fn wls_hat(basis: Basis, taus: &[f32], weights: &[f32], ridge: f64) -> Result<Vec<f64>> {
     let n = taus.len();
+    let m = basis.per_coord();
+    let projection = wls_projection(basis, taus, weights, ridge)?;
+    let mut phi = vec![0.0f64; m];
+    let mut hat = vec![0.0f64; n * n];
+    for f in 0..n {
+        basis.eval(taus[f] as f64, &mut phi);
+        for g in 0..n {
+            hat[f * n + g] = (0..m).map(|i| phi[i] * projection[i * n + g]).sum();
+        }
+    }
+    Ok(hat)
+}
+
+/// The linear map of [`fit_wls`] from samples at `taus` with `weights` (every sample finite) to
+/// coefficients: `P[i·n + g]` is how much sample g adds to coefficient i of each coordinate, so a
+/// coordinate's coefficients are `P·x`. Row-major `m × n` (m = [`Basis::per_coord`], n =
+/// `taus.len()`); a weight-0 sample's column is 0. For many coordinates sampled at the same times
+/// (a shape flow's every vertex, [`crate::shape_transfer`]) one `P` serves them all.
+pub fn wls_projection(basis: Basis, taus: &[f32], weights: &[f32], ridge: f64) -> Result<Vec<f64>> {
+    let n = taus.len();
     if weights.len() != n {
         return Err(Error::Argument("one weight per sample is needed".into()));
     }
@@ -331,24 +351,16 @@ pub fn wls_hat(basis: Basis, taus: &[f32], weights: &[f32], ridge: f64) -> Resul
     let chol = ridged_normal_factor(basis, taus, &used, ridge)?;
     let m = basis.per_coord();
     let mut phi = vec![0.0f64; m];
-    // A⁻¹φ_g for every sample g, and φ_f
-    let mut phis = vec![0.0f64; n * m];
-    let mut solved = vec![0.0f64; n * m];
-    for k in 0..n {
-        basis.eval(taus[k] as f64, &mut phi);
-        phis[k * m..(k + 1) * m].copy_from_slice(&phi);
-        solved[k * m..(k + 1) * m].copy_from_slice(&cholesky_solve(&chol, m, &phi));
-    }
-    let mut hat = vec![0.0f64; n * n];
-    for f in 0..n {
-        for g in 0..n {
-            if used[g] > 0.0 {
-                let dot: f64 = phis[f * m..(f + 1) * m].iter().zip(&solved[g * m..(g + 1) * m]).map(|(a, b)| a * b).sum();
-                hat[f * n + g] = used[g] * dot;
+    let mut projection = vec![0.0f64; m * n];
+    for (g, &w) in used.iter().enumerate() {
+        if w > 0.0 {
+            basis.eval(taus[g] as f64, &mut phi);
+            for (i, x) in cholesky_solve(&chol, m, &phi).into_iter().enumerate() {
+                projection[i * n + g] = w * x;
             }
         }
     }
-    Ok(hat)
+    Ok(projection)
 }
 
 fn cholesky(a: &[f64], m: usize) -> Option<Vec<f64>> {

@@ -29,6 +29,7 @@ pub mod camera;
 pub mod dataset;
 pub mod error;
 pub mod flow;
+pub mod flow_binary;
 pub mod flow_json;
 pub mod fourier;
 #[cfg(not(target_arch = "wasm32"))]
@@ -38,6 +39,7 @@ pub mod joints_json;
 #[cfg(feature = "tract")]
 pub mod psi;
 pub mod shape_flow;
+pub mod shape_transfer;
 pub mod skeleton;
 pub mod skinning;
 pub mod synth;

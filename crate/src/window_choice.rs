@@ -265,6 +265,17 @@ pub fn learned_stride(lpf_stride: usize, fps: f64) -> usize {
     lpf_stride.min(matched)
 }
 
+/// Seconds a full-length learned window (`window` samples at the longest stride [`learned_stride`]
+/// gives at `fps`) spans: what a stream must keep for its networks to refine anything, since
+/// they refine full-length windows only (1.6 s at 30 fps; 2.29 s at 14 fps, where the stride
+/// nearest 0.1 s is 2, and 3.2 s at 10 fps). A live stream's window is at least this
+/// (package/stream.js); a shorter one would be the LPF fit under the learned method's name.
+#[must_use]
+pub fn learned_window_seconds(fps: f64, window: usize) -> f64 {
+    let longest = AUTO_STRIDES[AUTO_STRIDES.len() - 1];
+    (window.saturating_sub(1) * learned_stride(longest, fps)) as f64 / fps
+}
+
 /// The share of LPF's passed noise the joint flow network leaves, for [`learned_cap`]: the
 /// squared ratio of its root-relative MPJPE to LPF's on the in-distribution row of the
 /// out-of-distribution suite (narrow, 30 fps, the fitted white noise, stride 3: 13.19 against
@@ -611,5 +622,11 @@ mod tests {
         let mut memory = ForwardMemory::default();
         assert_eq!(memory.choose(&seq, &opts).unwrap(), 3);
         assert!(memory.scores.iter().all(|s| s.is_nan()), "nothing scored, nothing kept: {memory:?}");
+    });
+
+    crate::core_test!(a_learned_window_spans_sixteen_strides_of_the_stride_nearest_a_tenth_of_a_second, {
+        for (fps, want) in [(30.0, 48.0 / 30.0), (14.0, 32.0 / 14.0), (10.0, 3.2), (60.0, 1.6), (20.0, 1.6)] {
+            assert!((learned_window_seconds(fps, 17) - want).abs() < 1e-9, "{fps} fps: {} s", learned_window_seconds(fps, 17));
+        }
     });
 }

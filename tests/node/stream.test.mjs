@@ -118,10 +118,41 @@ test('stream: frames, window, lead and evalTime', async () => {
   assert.throws(() => (s.lead = 1), new RegExp(`\\[0, ${MAX_LEAD}\\]`));
   await assert.rejects(createStream({ lead: -1 }), /lead must be in/);
   await assert.rejects(createStream({ method: 'fourier' }), /method must be "raw", "lpf", "learned" or "full"/);
+  // `shape` is method "full"'s, and Node has no module workers: its full streams shape inline
+  await assert.rejects(createStream({ method: 'lpf', shape: 'inline' }), /shape is for the method "full"/);
+  await assert.rejects(createStream({ method: 'full', shape: 'gpu' }), /shape must be "worker" or "inline"/);
+  await assert.rejects(createStream({ method: 'full', shape: 'worker' }), /shape "worker" needs module workers/);
+  await assert.rejects(createStream({ method: 'full', shapeInterval: 1 }), /shapeInterval is for a full stream that shapes in a worker/);
+  const full = await createStream({ method: 'full' });
+  assert.equal(full.shapeInWorker, false);
+  assert.equal(full.shapeAge, null);
+  await full.shapeIdle();
+  full.free();
   // frames without hands: the flow ends, sampling goes null after the extrapolation
   for (let i = 1; i <= 40; i++) s.push({ time: last + i / 30, hands: [] });
   assert.equal(s.joints(last + 40 / 30, 'right'), null);
   s.reset();
   assert.equal(s.flow, null);
   assert.equal(s.lastFrameTime, null);
+});
+
+test('stream: a learned or full stream keeps a whole network window at a low frame rate', async () => {
+  // 12 fps: the stride nearest 0.1 s is 2, so a network window is 32 frames, 2.67 s, longer than the 2 s asked
+  const { wasm } = await import(pathToFileURL(path.join(repo, 'pkg/index.js')).href);
+  const need = wasm.learnedWindowSeconds(12);
+  assert.ok(Math.abs(need - 32 / 12) < 1e-9, `${need} s`);
+  const sample = JSON.parse((await import('node:fs')).readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+  const frames = sample.frames.slice(0, 48).map((f, i) => ({ time: 100 + i / 12, hands: f.hands }));
+  const [lpf, full] = await Promise.all([createStream({ window: 2 }), createStream({ window: 2, method: 'full' })]);
+  lpf.pushAll(frames);
+  full.pushAll(frames);
+  const kept = (s) => s.frames[s.frames.length - 1].time - s.frames[0].time;
+  assert.ok(Math.abs(kept(lpf) - 2) < 1 / 12, `LPF keeps its 2 s (${kept(lpf)})`);
+  // at most the window for a rate 10 % either side (the fit's rate is the median step) and a frame and a half
+  const most = Math.max(...[0.9, 1, 1.1].map((k) => wasm.learnedWindowSeconds(12 * k))) + 1.5 / 12;
+  assert.ok(kept(full) >= need && kept(full) <= most, `full keeps one network window (${kept(full)} s, ${need} needed, ${most} at most)`);
+  assert.equal(full.flow.method, 'full');
+  assert.ok(full.flow.hasShapeFlow, 'the shape flow network refined a window');
+  lpf.free();
+  full.free();
 });

@@ -6,6 +6,7 @@
 // (frames, reset) is refused with the same message, whatever the wasm would do now; bitmaps of
 // refused frames are closed. The inline tracker (createTracker in Node) does the same.
 // A request the worker cannot deserialize (messageerror) is reported instead of left unanswered.
+// As a shaper (a full stream's shape worker) it fits windows with both networks, as fit() does here.
 // Needs pkg/ (scripts/build-package.sh) with the lite models.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -107,7 +108,7 @@ test('a second init is refused with a clear Error, and the first tracker keeps w
   started.push(w);
   await init(w.client);
   // before, the second init replaced the tracker and leaked the first one's models in the wasm heap
-  await assert.rejects(init(w.client), { message: 'the worker already has a tracker: a second init would leak the first (create another worker instead)' });
+  await assert.rejects(init(w.client), { message: 'the worker already has a tracker or networks: a second init would leak the first (create another worker instead)' });
   assert.deepEqual((await frame(w.client)).hands, [], 'the first tracker still answers');
   // two inits at once: the second is refused while the first is still loading
   const w2 = await startWorker();
@@ -119,6 +120,35 @@ test('a second init is refused with a clear Error, and the first tracker keeps w
   // after close the worker may be given a tracker again
   await w2.client.call({ type: 'close' });
   assert.deepEqual(await init(w2.client), { ready: true });
+});
+
+test('as a shaper the worker fits a window with both networks and answers it in the binary form', async () => {
+  // what a full stream's shape worker does (package/shaper.js): the networks once, then windows
+  const w = await startWorker();
+  started.push(w);
+  const nets = { type: 'init-shape', module, jointFlow: model('joint_flow'), shapeFlow: model('shape_flow') };
+  assert.deepEqual(await w.client.call(nets), { ready: true });
+  await assert.rejects(init(w.client), /already has a tracker or networks/);
+  await assert.rejects(frame(w.client), /has no tracker yet/);
+  const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
+  const text = JSON.stringify({ fps: sample.fps, frames: sample.frames.slice(0, 60) });
+  const { bytes, ms } = await w.client.call({ type: 'fit-full', text });
+  assert.ok(bytes instanceof Uint8Array && ms > 0);
+  const flow = fhf.wasm.HandFlow.fromBytes(bytes);
+  assert.equal(flow.method, 'full');
+  assert.ok(flow.hasShapeFlow());
+  // the same flow as fitFull on this thread (in Node the worker script shares its wasm instance)
+  await fhf.loadFlowModels();
+  const here = await fhf.fit(text, { method: 'full', stride: 3 });
+  assert.equal(flow.toJson(), here.raw.toJson());
+  flow.free();
+  here.free();
+  // a stream's window with its stride scores (stride "auto")
+  const memory = new Float64Array(5).fill(NaN);
+  const scored = fhf.wasm.HandFlow.fromBytes((await w.client.call({ type: 'fit-full', text, memory })).bytes);
+  assert.ok(scored.hasShapeFlow());
+  scored.free();
+  await assert.rejects(w.client.call({ type: 'fit-full', text: '{"fps": 30}' }), (e) => e instanceof Error && !/crashed/.test(e.message));
 });
 
 test('a trap in the wasm is a crash: that frame and every later request reject, bitmaps of refused frames are closed', async () => {

@@ -93,6 +93,11 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   const stream = await createStream({ window: 2, lead: 1 / 30, method: 'lpf', stride: 'auto' });
   const learnedStream = await createStream({ method: 'learned', stride: 3 });
   learnedStream.free();
+  // a full stream's shape flow in its worker (a browser's default), and how far it is behind
+  const fullStream = await createStream({ method: 'full', shape: 'worker', shapeInterval: 0.25 });
+  await fullStream.shapeIdle();
+  const behind: number = (fullStream.shapeAge ?? 0) + fullStream.shapeMs + fullStream.shapeFits + (fullStream.shapeInWorker ? 1 : 0) + (fullStream.shapeError?.length ?? 0);
+  fullStream.free();
   stream.push({ ...frame, time: 0 });
   // with a time, fromMediaPipe's frame goes to push() as it is
   stream.push(fromMediaPipe(result, { width: 640, height: 480, time: 1 / 30 }));
@@ -104,7 +109,7 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   const clock = new DisplayClock({ ease: 0.05, maxDelay: 1.5 });
   clock.reset();
   stream.free();
-  return right.vertexCount + bytes.length + url.href.length + (wasm ? 1 : 0) + clock.delay;
+  return right.vertexCount + bytes.length + url.href.length + (wasm ? 1 : 0) + clock.delay + behind;
 }
 
 export function draw(canvas: HTMLCanvasElement, flow: HandFlow, rgba: Uint8ClampedArray, now: number): number {

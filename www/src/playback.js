@@ -54,7 +54,8 @@ function updateHud(now) {
     ui.hudModelMs.textContent = l.frames ? l.modelMs.toFixed(0) : '–';
     ui.hudModelFps.textContent = l.fps ? l.fps.toFixed(1) : '–';
     ui.hudModelHands.textContent = l.last ? String(l.last.hands.length) : '–';
-    ui.hudFitMs.textContent = l.flowOk ? l.fitMs.toFixed(1) : '–';
+    // a full stream: the refit here + the shape flow's fit in its worker (beside the page)
+    ui.hudFitMs.textContent = l.flowOk ? `${l.fitMs.toFixed(1)}${l.shapeMs ? ` + ${l.shapeMs.toFixed(0)} shape (worker)` : ''}` : '–';
     ui.hudLatency.textContent = l.frames ? `${l.latencyMs.toFixed(0)}${l.inWorker ? '' : ' (main)'}` : '–';
   } else if (state.source === 'upload') {
     const u = state.upload;

@@ -178,6 +178,8 @@ export function newLive() {
     modelMs: 0,
     fps: 0,
     fitMs: 0,
+    /** A full stream's last shape flow fit in its worker (ms), 0 before one or for other methods. */
+    shapeMs: 0,
     fitError: null,
     flowOk: false,
     t: 0,

@@ -75,6 +75,14 @@ fn js(e: impl std::fmt::Display) -> JsError {
 }
 
 /// Number of vertices of the canonical template.
+/// Seconds a full-length learned window spans at `fps` (`window_choice::learned_window_seconds`,
+/// 17 samples): what a learned or full stream keeps at least, so that its networks refine.
+#[wasm_bindgen(js_name = learnedWindowSeconds)]
+#[must_use]
+pub fn learned_window_seconds(fps: f64) -> f64 {
+    crate::window_choice::learned_window_seconds(fps, FitOptions::default().window)
+}
+
 #[wasm_bindgen(js_name = templateVertexCount)]
 #[must_use]
 pub fn template_vertex_count() -> usize {
@@ -349,6 +357,29 @@ impl JsHandFlow {
     #[wasm_bindgen(js_name = hasShapeFlow)]
     pub fn has_shape_flow(&self) -> bool {
         self.inner.tracks.iter().flat_map(|t| &t.segments).flat_map(|s| &s.windows).any(|w| w.vertices.is_some())
+    }
+
+    /// Gives this learned fit's full-length windows the shape flow `from` (a fit with shape flow of
+    /// the same hands, whose clock is `offset` seconds ahead) has at their sample times; returns
+    /// how many windows were given one (a live `full` stream: the newest joint fit, the shape flow
+    /// of the newest fit its worker shaped; crate::shape_transfer).
+    #[wasm_bindgen(js_name = takeShapeFlow)]
+    pub fn take_shape_flow(&mut self, from: &JsHandFlow, offset: f64) -> Result<usize, JsError> {
+        self.inner.take_shape_flow(&from.inner, offset).map_err(js)
+    }
+
+    /// Reads the binary form (`toBytes`; crate::flow_binary), validated as `fromJson` validates.
+    #[wasm_bindgen(js_name = fromBytes)]
+    pub fn from_bytes(bytes: &[u8]) -> Result<JsHandFlow, JsError> {
+        Ok(JsHandFlow { inner: HandFlow::from_bytes(bytes).map_err(js)? })
+    }
+
+    /// The binary form: the JSON document's header and its coefficients as raw f32 (about half
+    /// the bytes of `toJson`, read with a copy: what a worker posts to the page).
+    #[wasm_bindgen(js_name = toBytes)]
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        self.inner.to_bytes()
     }
 
     /// Reads a HandFlow JSON document.

@@ -223,8 +223,12 @@ function liveResult(live, r, captured) {
   live.dirty = true;
 }
 
-/** The fitting method live: as the switch, except that the shape flow is left to the sample and uploads. */
-const liveMethod = () => (state.method === 'full' ? 'learned' : state.method);
+/**
+ * The fitting method live: the switch's. A "full" stream runs its shape flow network in a worker of
+ * its own (the package's createStream, `shape: "worker"`): the joint flow is refitted here on every
+ * frame, the shape flow follows as fast as the worker fits windows.
+ */
+const liveMethod = () => state.method;
 
 /**
  * The newest Ψ result into the stream, which keeps the last ~2 s and refits them (at their capture
@@ -248,6 +252,7 @@ function refitLive() {
   const span = n >= 2 ? buf[n - 1].time - buf[0].time : 0;
   live.fps = span > 0 ? (n - 1) / span : 0;
   live.fitMs = stream.fitMs;
+  live.shapeMs = stream.shapeMs;
   live.fitError = stream.fitError;
   live.t = frame.time;
   const flow = stream.flow;
