@@ -12,11 +12,9 @@ export PATH="$HOME/.cargo/bin:$PATH"
 runs="${1:-30}"
 out="$(mktemp -d)"
 venv="${FHF_BENCH_VENV:-models/.venv-bench}"
-if [ ! -x "$venv/bin/python" ]; then
-  echo "[bench] creating venv $venv (onnxruntime, numpy)"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q onnxruntime numpy
-fi
+# shellcheck source=scripts/python-venv.sh
+source scripts/python-venv.sh
+ensure_venv "$venv" bench onnxruntime numpy
 [ -d node_modules/onnxruntime-web ] || npm install --no-audit --no-fund
 echo "[bench] building the release wasm (profile wasm)"
 WASM_PROFILE=wasm bash scripts/build-wasm.sh

@@ -15,11 +15,9 @@ version=0.4.1675469240
 venv="${FHF_CONVERT_VENV:-$here/../.venv-convert}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-if [ ! -x "$venv/bin/python" ]; then
-  echo "[psi] creating venv $venv (tf2onnx, tensorflow-cpu, onnx, onnxruntime)"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q tf2onnx tensorflow-cpu onnx onnxruntime
-fi
+# shellcheck source=scripts/python-venv.sh
+source "$here/../../scripts/python-venv.sh"
+ensure_venv "$venv" psi tf2onnx tensorflow-cpu onnx onnxruntime
 echo "[psi] fetching @mediapipe/hands@$version from the npm registry"
 (cd "$work" && npm pack --silent "@mediapipe/hands@$version" >/dev/null && tar xzf ./*.tgz)
 pkg="$work/package"

@@ -4,9 +4,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 venv="${FHF_CROPS_VENV:-$here/../../models/.venv-crops}"
-if [ ! -x "$venv/bin/python" ]; then
-  echo "[crops] creating venv $venv (opencv-python-headless, numpy)"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q "opencv-python-headless==${FHF_OPENCV_VERSION:-4.11.0.86}" numpy
-fi
+# shellcheck source=scripts/python-venv.sh
+source "$here/../../scripts/python-venv.sh"
+ensure_venv "$venv" crops "opencv-python-headless==${FHF_OPENCV_VERSION:-4.11.0.86}" numpy
 "$venv/bin/python" "$here/make_crops.py"

@@ -5,11 +5,9 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 venv="${FHF_GOLDEN_VENV:-$here/../../models/.venv-golden}"
-if [ ! -x "$venv/bin/python" ]; then
-  echo "[golden] creating venv $venv (mediapipe==0.10.21, onnxruntime, numpy, opencv)"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q "mediapipe==0.10.21" onnxruntime numpy
-fi
+# shellcheck source=scripts/python-venv.sh
+source "$here/../../scripts/python-venv.sh"
+ensure_venv "$venv" golden "mediapipe==0.10.21" onnxruntime numpy
 # mediapipe 0.10.21 bundles other versions of the hand landmark and full palm models than npm
 # @mediapipe/hands 0.4.1675469240 (whose models we ship); the goldens run mediapipe's own graph
 # with our models put in place of its bundled ones, in this venv only.

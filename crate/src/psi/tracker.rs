@@ -203,13 +203,8 @@ impl HandTracker {
 
     /// Runs the landmark model in one ROI.
     pub fn landmarks_in(&self, image: &RgbImage, roi: &RotatedRect) -> Result<HandLandmarks, PsiError> {
-        let input = crop(image, roi, LANDMARK_INPUT as u32, Border::Replicate);
-        self.landmarks_from_crop(input, roi, image.dimensions())
-    }
-
-    /// The landmark model on an already cropped ROI of a `w × h` frame.
-    fn landmarks_from_crop(&self, input: Vec<f32>, roi: &RotatedRect, (w, h): (u32, u32)) -> Result<HandLandmarks, PsiError> {
-        let out = self.landmark.run(input)?;
+        let (w, h) = image.dimensions();
+        let out = self.landmark.run(crop(image, roi, LANDMARK_INPUT as u32, Border::Replicate))?;
         // OnnxModel checks the sizes on every run; these are checked too, so that no output of
         // another model is indexed unchecked (a panic, in wasm a trap)
         let [image, presence, label, world] = &out[..] else { return Err(output_count("hand landmark", out.len(), 4)) };
