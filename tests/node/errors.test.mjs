@@ -2,7 +2,7 @@
 // clear message, never a wasm panic (`RuntimeError: unreachable`), and the objects made before the
 // error (and the module) keep working afterwards. Covers corrupt/truncated model bytes (HandTracker,
 // JointFlow, ShapeFlow), wrong RGBA buffers and frame sizes, NaN/null joints, malformed joints and
-// HandFlow JSON, bad fit options and sample arguments, truncated/corrupt template bytes.
+// HandFlow JSON and binary flows, bad fit options and sample arguments, truncated/corrupt template bytes.
 // Needs www/pkg (scripts/build-wasm.sh), models/ and ffmpeg (decodes a test photo).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -271,6 +271,28 @@ test('HandFlow.fromJson: malformed, truncated and out-of-range documents are Err
   for (const [what, text, re] of cases) note(`fromJson ${what}`, throwsClean(`fromJson ${what}`, () => HandFlow.fromJson(text), re));
   const back = keep(HandFlow.fromJson(good));
   assert.equal(back.trackCount, flow.trackCount, 'a good document still reads');
+});
+
+test('HandFlow.fromBytes and takeShapeFlow: damaged binary flows and wrong flows are Errors', () => {
+  const good = flow.toBytes();
+  const withByte = (i, v) => {
+    const b = good.slice();
+    b[i] = v;
+    return b;
+  };
+  const cases = [
+    ['empty', new Uint8Array(0), /magic "FHFB"/],
+    ['JSON bytes', new TextEncoder().encode(flow.toJson()), /magic "FHFB"/],
+    ['version 2', withByte(4, 2), /unsupported HandFlow version 2/],
+    ['header length past the end', withByte(11, 0x7f), /the header needs/],
+    ['a header byte changed', withByte(14, 0x7b), /malformed binary HandFlow header/],
+    ['truncated', good.slice(0, good.length - 3), /coefficients after the header/],
+    ['a NaN coefficient', (() => { const b = good.slice(); new DataView(b.buffer).setFloat32(b.length - 4, NaN, true); return b; })(), /coefficient/],
+  ];
+  for (const [what, bytes, re] of cases) note(`fromBytes ${what}`, throwsClean(`fromBytes ${what}`, () => HandFlow.fromBytes(bytes), re));
+  assert.equal(keep(HandFlow.fromBytes(good)).toJson(), flow.toJson(), 'a good binary flow reads back as it was');
+  // flow is an LPF fit: it has no network windows to give a shape flow
+  note('takeShapeFlow on LPF', throwsClean('takeShapeFlow on LPF', () => keep(HandFlow.fromJson(flow.toJson())).takeShapeFlow(flow, 0), /taken by a learned fit, not a lpf one/));
 });
 
 test('HandTemplate: truncated and corrupt template bytes are Errors', () => {
