@@ -931,13 +931,9 @@ mod tests {
         assert!(flow.sample_track(0, 75.0 / 30.0).is_none());
     });
 
-    /// Identity refiner (keeps the LPF fit) and a constant +x displacement in the right-hand frame.
-    struct Keep;
-    impl WindowRefiner for Keep {
-        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
-            Ok(init.clone())
-        }
-    }
+    use crate::testing::KeepLpf as Keep;
+
+    /// A constant +x displacement in the right-hand frame (with `Keep`, the identity refiner).
     struct PushX(f32);
     impl WindowShaper for PushX {
         fn shape(&self, inputs: &ShapeInputs) -> Result<FourierFlow> {

@@ -106,16 +106,10 @@ mod tests {
     use super::*;
     use crate::flow::{FitOptions, HandFlow};
     use crate::fourier::FourierFlow;
-    use crate::joint_flow::WindowRefiner;
     use crate::shape_flow::{ShapeInputs, WindowShaper};
     use crate::synth::{synthesize, SynthOptions};
+    use crate::testing::KeepLpf;
 
-    struct Keep;
-    impl WindowRefiner for Keep {
-        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
-            Ok(init.clone())
-        }
-    }
     /// A displacement of its own for every vertex and coefficient (any bit pattern round-trips).
     struct Ramp;
     impl WindowShaper for Ramp {
@@ -128,7 +122,7 @@ mod tests {
 
     fn full() -> HandFlow {
         let seq = synthesize(&SynthOptions { seconds: 3.0, fps: 30.0, seed: 2, two_hands: true, noise: true, ..SynthOptions::default() }).observed;
-        HandFlow::fit_full(&seq, &FitOptions::default(), Some(&Keep), Some(&Ramp)).unwrap()
+        HandFlow::fit_full(&seq, &FitOptions::default(), Some(&KeepLpf), Some(&Ramp)).unwrap()
     }
 
     crate::core_test!(a_flow_reads_back_from_its_bytes_bit_for_bit, {

@@ -153,19 +153,11 @@ mod tests {
     use crate::error::Result;
     use crate::flow::{FitOptions, HandFlow, Method};
     use crate::fourier::FourierFlow;
-    use crate::joint_flow::WindowRefiner;
     use crate::joints_json::JointSequence;
     use crate::shape_flow::{ShapeInputs, WindowShaper};
     use crate::synth::{synthesize, SynthOptions};
     use crate::template::HandTemplate;
-
-    /// Keeps the LPF fit (a learned fit without a network).
-    struct Keep;
-    impl WindowRefiner for Keep {
-        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
-            Ok(init.clone())
-        }
-    }
+    use crate::testing::KeepLpf;
 
     /// A displacement that moves with the hand: every vertex by 5 % of the wrist's trajectory (in
     /// the right-hand frame), so it varies in time as a network's does.
@@ -212,8 +204,8 @@ mod tests {
     crate::core_test!(a_learned_fit_takes_the_shape_flow_of_a_full_fit_of_the_same_frames, {
         let seq = clip(5.0);
         let opts = FitOptions::default();
-        let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&FollowWrist)).unwrap();
-        let mut pose = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let full = HandFlow::fit_full(&seq, &opts, Some(&KeepLpf), Some(&FollowWrist)).unwrap();
+        let mut pose = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
         let before = worst(&pose, &full, (0..140).map(|k| 0.2 + k as f64 / 30.0), 0.0);
         let shaped = full.tracks.iter().flat_map(|t| &t.segments).flat_map(|s| &s.windows).filter(|w| w.vertices.is_some()).count();
         assert_eq!(pose.take_shape_flow(&full, 0.0).unwrap(), shaped);
@@ -232,8 +224,8 @@ mod tests {
         // old fit's end its displacement is held at the end of its extrapolation
         let seq = clip(5.0);
         let opts = FitOptions::default();
-        let from = HandFlow::fit_full(&frames(&seq, 0, 126), &opts, Some(&Keep), Some(&FollowWrist)).unwrap();
-        let mut pose = HandFlow::fit(&frames(&seq, 9, 150), &opts, Some(&Keep)).unwrap();
+        let from = HandFlow::fit_full(&frames(&seq, 0, 126), &opts, Some(&KeepLpf), Some(&FollowWrist)).unwrap();
+        let mut pose = HandFlow::fit(&frames(&seq, 9, 150), &opts, Some(&KeepLpf)).unwrap();
         let offset = 9.0 / 30.0;
         let plain = pose.clone();
         assert!(pose.take_shape_flow(&from, offset).unwrap() > 0);
@@ -257,13 +249,13 @@ mod tests {
     crate::core_test!(only_a_learned_fit_takes_a_shape_flow, {
         let seq = clip(3.0);
         let opts = FitOptions::default();
-        let full = HandFlow::fit_full(&seq, &opts, Some(&Keep), Some(&FollowWrist)).unwrap();
+        let full = HandFlow::fit_full(&seq, &opts, Some(&KeepLpf), Some(&FollowWrist)).unwrap();
         let mut lpf = HandFlow::fit_lpf(&seq, &opts).unwrap();
         assert!(lpf.take_shape_flow(&full, 0.0).unwrap_err().to_string().contains("not a lpf one"));
-        let mut pose = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let mut pose = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
         assert!(pose.take_shape_flow(&full, f64::NAN).is_err());
         // a fit without shape flow has nothing to give
-        let other = HandFlow::fit(&seq, &opts, Some(&Keep)).unwrap();
+        let other = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
         assert_eq!(pose.take_shape_flow(&other, 0.0).unwrap(), 0);
         assert_eq!(pose.method, Method::Learned);
     });

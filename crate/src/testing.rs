@@ -34,3 +34,13 @@ impl SeededRng {
         lo + (hi - lo) * self.0.f32()
     }
 }
+
+/// A joint flow "network" that keeps the LPF fit: a learned fit without a network, for tests of
+/// what a learned or full fit does around its refiner (translation, shape flow, serialisation).
+pub struct KeepLpf;
+
+impl crate::joint_flow::WindowRefiner for KeepLpf {
+    fn refine(&self, _: &[f32], _: &[f32], init: &crate::fourier::FourierFlow) -> crate::error::Result<crate::fourier::FourierFlow> {
+        Ok(init.clone())
+    }
+}

@@ -291,12 +291,8 @@ mod tests {
     use crate::dataset::{make_sequence, observe, TEST_SEED_BASE};
     use crate::fourier::{Basis, FourierFlow};
 
-    struct Keep;
-    impl WindowRefiner for Keep {
-        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> crate::Result<FourierFlow> {
-            Ok(init.clone())
-        }
-    }
+    use crate::testing::KeepLpf as Keep;
+
     struct Zero;
     impl WindowShaper for Zero {
         fn shape(&self, inputs: &ShapeInputs) -> crate::Result<FourierFlow> {
