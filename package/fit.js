@@ -3,8 +3,11 @@
 import { modelUrl, needsFull, progressParts, ready, wasm, loadModelBytes } from './core.js';
 import { jointsDocument } from './frames.js';
 import { HandFlow } from './handflow.js';
+import { FlowWorker, canFitInWorker } from './flow_worker.js';
 
-const nets = { jointFlow: null, shapeFlow: null };
+// the loaded networks, and their ONNX bytes (for the workers that fit with them: flow_worker.js);
+// `generation` counts loads, so a fit worker started with older bytes is replaced
+const nets = { jointFlow: null, shapeFlow: null, jointBytes: null, shapeBytes: null, generation: 0 };
 
 /**
  * Loads the learned flow networks once (the package's models unless `jointFlow` / `shapeFlow`
@@ -35,12 +38,16 @@ export async function loadFlowModels({ jointFlow, shapeFlow, shape = true, onPro
     const net = new wasm.JointFlow(joint.value);
     nets.jointFlow?.free();
     nets.jointFlow = net;
+    nets.jointBytes = joint.value;
+    nets.generation++;
   }
   if (shapes.status === 'rejected') throw shapes.reason;
   if (shapes.value) {
     const net = new wasm.ShapeFlow(shapes.value);
     nets.shapeFlow?.free();
     nets.shapeFlow = net;
+    nets.shapeBytes = shapes.value;
+    nets.generation++;
   }
   return { jointFlow: !!nets.jointFlow, shapeFlow: !!nets.shapeFlow };
 }
@@ -48,6 +55,18 @@ export async function loadFlowModels({ jointFlow, shapeFlow, shape = true, onPro
 const METHODS = new Set(['raw', 'lpf', 'learned', 'full']);
 
 export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, what = 'fit') {
+  checkFit(method, stride, harmonics, what);
+  const { text, timeOffset, merged } = documentText(frames, fps, what);
+  let inner;
+  if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
+  else if (method === 'lpf') inner = stride === 'auto' ? wasm.HandFlow.fitJoints(text, undefined, harmonics, true) : wasm.HandFlow.fitJoints(text, stride, harmonics);
+  else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow, stride === 'auto');
+  else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow, stride === 'auto');
+  return new HandFlow(inner, timeOffset, merged);
+}
+
+/** fitNow()'s checks of a method and its options (and that its networks are loaded). */
+function checkFit(method, stride, harmonics, what) {
   ready(what);
   if (!METHODS.has(method)) throw new TypeError(`${what}: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
   if (method === 'raw' && (stride !== undefined || harmonics !== undefined)) {
@@ -60,13 +79,36 @@ export function fitNow(frames, { method = 'lpf', fps, stride, harmonics } = {}, 
     throw new TypeError(`${what}: stride must be a whole number of frames ≥ 1 or "auto", got ${JSON.stringify(stride)}`);
   }
   needNetworks(method, what);
-  const { text, timeOffset, merged } = documentText(frames, fps, what);
-  let inner;
-  if (method === 'raw') inner = wasm.HandFlow.fitRaw(text);
-  else if (method === 'lpf') inner = stride === 'auto' ? wasm.HandFlow.fitJoints(text, undefined, harmonics, true) : wasm.HandFlow.fitJoints(text, stride, harmonics);
-  else if (method === 'learned') inner = wasm.HandFlow.fitLearned(text, nets.jointFlow, stride === 'auto');
-  else inner = wasm.HandFlow.fitFull(text, nets.jointFlow, nets.shapeFlow, stride === 'auto');
-  return new HandFlow(inner, timeOffset, merged);
+}
+
+/**
+ * The loaded networks' ONNX bytes ({jointFlow, shapeFlow: null when not loaded}), for a worker that
+ * fits with them (@internal: stream.js's shape worker).
+ */
+export function flowModelBytes() {
+  return { jointFlow: nets.jointBytes, shapeFlow: nets.shapeBytes };
+}
+
+// fit()'s worker for "learned" and "full" in browsers: started on first use with the networks
+// loaded then, and replaced when loadFlowModels() has loaded others (the old one retires once the
+// fits it has are answered); {generation, ready: Promise<FlowWorker>}
+let fitter = null;
+
+async function fitWorker() {
+  if (fitter && fitter.generation === nets.generation) {
+    const w = await fitter.ready.catch(() => null);
+    if (w && !w.failed) return w;
+  }
+  const old = fitter;
+  const ready = FlowWorker.start(flowModelBytes(), 'fit');
+  fitter = { generation: nets.generation, ready };
+  old?.ready.then((w) => w.retire(), () => {});
+  try {
+    return await ready;
+  } catch (e) {
+    if (fitter?.ready === ready) fitter = null; // the next fit tries again
+    throw e;
+  }
 }
 
 /** Throws unless the networks `method` needs are loaded. */
@@ -127,12 +169,26 @@ export function fitStream(frames, { method = 'lpf', fps } = {}, memory, score, w
  * `stride`: source frames between a window's 17 samples, or "auto" (the default): chosen per input among
  * 2–6, for "lpf" from the fit's own residuals, for "learned" and "full" the stride nearest the networks'
  * trained 0.1 s sample spacing up to LPF's choice (the core's window_choice); those two take "auto" or 3.
+ * In browsers "learned" and "full" run in a worker (flow_worker.js; the same flow, bit for bit, and the
+ * calling thread stays free: a full fit of the 8 s sample is seconds of wasm); `worker: false` runs
+ * them here, as Node always does, and so does a page where the worker cannot be started.
  */
 export async function fit(frames, options = {}) {
   ready('fit');
   const method = options.method ?? 'lpf';
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...options.models, shape: method === 'full' });
-  return fitNow(frames, withDefaultStride(options));
+  const opts = withDefaultStride(options);
+  if ((method !== 'learned' && method !== 'full') || options.worker === false || !canFitInWorker()) return fitNow(frames, opts);
+  // the networks' fit in a worker: the same flow, and this thread is free meanwhile
+  checkFit(method, opts.stride, opts.harmonics, 'fit');
+  const { text, timeOffset, merged } = documentText(frames, opts.fps, 'fit');
+  let worker;
+  try {
+    worker = await fitWorker();
+  } catch {
+    return fitNow(frames, opts); // no worker here (e.g. a content security policy without worker-src): on this thread
+  }
+  return new HandFlow(await worker.fit(text, { method, autoStride: opts.stride === 'auto' }), timeOffset, merged);
 }
 
 /** fit()'s stride is "auto" unless given, for every method but "raw" (at or below stride 3 on every measured

@@ -405,6 +405,9 @@ export interface FitOptions {
   /** LPF only: harmonics N (6). */
   harmonics?: number;
   models?: FlowModels;
+  /** fit() in browsers: "learned" and "full" run in a worker (true, the default; the same flow, and the calling thread
+   * stays free); false runs them on the calling thread (as Node always does, and a page that cannot start the worker). */
+  worker?: boolean;
 }
 
 /** What fit() takes: tracker/fromMediaPipe frames, a joints document {fps, frames}, or its JSON text. */
@@ -430,7 +433,7 @@ export function fit(frames: FitInput, options?: FitOptions): Promise<HandFlow>;
  * @throws as fit() rejects; and an Error when "learned" or "full" is asked before loadFlowModels() loaded its network
  * @example await loadFlowModels(); const flow = fitSync(frames, { method: 'learned' });
  */
-export function fitSync(frames: FitInput, options?: Omit<FitOptions, 'models'>): HandFlow;
+export function fitSync(frames: FitInput, options?: Omit<FitOptions, 'models' | 'worker'>): HandFlow;
 
 /**
  * Loads the learned networks now (fit() does it when first needed), e.g. before fitSync.

@@ -30,7 +30,7 @@
 //   mediapipe.js   fromMediaPipe()
 //   tracker.js     createTracker(): Ψ, in a worker (worker.js) or inline
 //   stream.js      createStream(), HandStream
-//   shaper.js      a "full" stream's shape flow in a worker (worker.js as a shaper; internal)
+//   flow_worker.js the learned fits in a worker (worker.js as a fitter): fit()'s learned/full in browsers, a full stream's shape flow (internal)
 //   clock.js       DisplayClock: the capture time to draw on each animation frame while live
 //   renderer.js    createRenderer(), HandRenderer: the WebGL2 renderer of a HandFlow, at absolute times
 //   shared.js      helpers the worker shares (no bare imports: a module worker has no import map)

@@ -2,8 +2,8 @@
 // refits them on every push and samples a lead past the newest frame.
 import { MAX_LEAD, ready, wasm } from './core.js';
 import { checkHands, medianStep } from './frames.js';
-import { documentText, fitNow, fitStream, loadFlowModels, streamStride } from './fit.js';
-import { ShapeWorker, canShapeInWorker } from './shaper.js';
+import { documentText, fitNow, fitStream, flowModelBytes, loadFlowModels, streamStride } from './fit.js';
+import { FlowWorker, canFitInWorker } from './flow_worker.js';
 
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
@@ -38,12 +38,12 @@ export async function createStream({ window: span = 2, lead = 1 / 30, method = '
   if (!(Number.isFinite(span) && span > 0)) throw new RangeError(`createStream: window must be a positive number of seconds, got ${span}`);
   if (shape !== undefined && method !== 'full') throw new TypeError('createStream: shape is for the method "full"');
   if (shape !== undefined && shape !== 'worker' && shape !== 'inline') throw new TypeError(`createStream: shape must be "worker" or "inline", got ${JSON.stringify(shape)}`);
-  if (shape === 'worker' && !canShapeInWorker()) throw new TypeError('createStream: shape "worker" needs module workers (a browser); Node runs "inline"');
-  const inWorker = method === 'full' && (shape ?? (canShapeInWorker() ? 'worker' : 'inline')) === 'worker';
+  if (shape === 'worker' && !canFitInWorker()) throw new TypeError('createStream: shape "worker" needs module workers (a browser); Node runs "inline"');
+  const inWorker = method === 'full' && (shape ?? (canFitInWorker() ? 'worker' : 'inline')) === 'worker';
   if (shapeInterval !== undefined && !inWorker) throw new TypeError('createStream: shapeInterval is for a full stream that shapes in a worker');
   if (shapeInterval !== undefined && !(Number.isFinite(shapeInterval) && shapeInterval >= 0)) throw new RangeError(`createStream: shapeInterval must be a number of seconds ≥ 0, got ${shapeInterval}`);
-  if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' && !inWorker });
-  const shaper = inWorker ? await ShapeWorker.start(models) : null;
+  if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
+  const shaper = inWorker ? await FlowWorker.start(flowModelBytes(), 'shape flow') : null;
   return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto'), shaper, shapeInterval: shapeInterval ?? SHAPE_INTERVAL });
 }
 
@@ -78,7 +78,7 @@ export class HandStream {
   fitMs = 0;
   /** Why the last refit made no flow (e.g. a hand seen in one frame only), else null. */
   fitError = null;
-  /** A "full" stream's shape worker (shaper.js), else null; and the newest flow it fitted {flow, offset, newest}. */
+  /** A "full" stream's shape worker (flow_worker.js), else null; and the newest flow it fitted {flow, offset, newest}. */
   #shaper = null;
   #shaped = null;
   #takeError = null;
@@ -239,13 +239,14 @@ export class HandStream {
     const { fps, stride } = this.#opts;
     const { text, timeOffset } = documentText(this.#frames, fps, 'stream');
     const generation = this.#generation;
-    this.#shaper.offer(text, timeOffset, stride === 'auto' ? this.#memory : null, (shaped, offset) => {
+    // stride "auto": the worker's fit at the stride the stream's scores choose (a copy; not scored again)
+    this.#shaper.offer(text, { method: 'full', memory: stride === 'auto' ? this.#memory : null }, (shaped) => {
       if (this.#shaper === null || generation !== this.#generation) {
         shaped.free(); // freed or reset while the worker fitted
         return;
       }
       this.#shaped?.flow.free();
-      this.#shaped = { flow: shaped, offset, newest };
+      this.#shaped = { flow: shaped, offset: timeOffset, newest };
     });
   }
 

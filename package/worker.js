@@ -1,17 +1,19 @@
 // The inference worker of fourier-hand-flow, in one of two roles. As a tracker (createTracker() in
 // tracker.js) it runs Ψ (HandTracker, MediaPipe's hand models in tract/wasm) off the main thread:
 // the main thread only sends frames (ImageBitmaps, or RGBA pixels) and gets per-frame hands back.
-// As a shaper (shaper.js, for a "full" stream) it fits a stream's window with the joint and shape
-// flow networks and answers the flow in its binary form (HandFlow.toBytes), so that the shape flow network's ~0.1 s
-// per window runs beside the page, not in its frames.
+// As a fitter (flow_worker.js: fit()'s learned and full fits in browsers, a full stream's shape
+// flow) it fits joints documents with the joint and shape flow networks and answers each flow in
+// its binary form (HandFlow.toBytes), so that the networks' 10–100 ms a window run beside the page,
+// not in its frames.
 //
 // Messages in:  {id, type: 'init', module | wasm, palm, landmark, options}
 //               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, width, height, data, predict?}
 //               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
 //               {id, type: 'reset'}
-//               {id, type: 'init-shape', module | wasm, jointFlow, shapeFlow} (the networks' ONNX bytes or URLs)
-//               {id, type: 'fit-full', text, memory?} (a joints document's JSON text; memory: the stream's
-//               Float64Array(5) of stride scores for HandFlow.fitStreamFull, absent for stride 3)
+//               {id, type: 'init-flows', module | wasm, jointFlow, shapeFlow?} (the networks' ONNX bytes or URLs)
+//               {id, type: 'fit', text, method, autoStride, memory?} (a joints document's JSON text; method
+//               "learned" or "full"; memory: a stream's Float64Array(5) of stride scores, for
+//               HandFlow.fitStreamLearned / fitStreamFull; else fitLearned / fitFull with autoStride)
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
 //               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
 //               {ok: false, error, messageError: true}: a request could not be deserialized
@@ -26,7 +28,7 @@ import initWasm, { HandFlow, HandTracker, JointFlow, ShapeFlow } from './wasm/si
 import { crashedMessage, handsFromTracker, isTrap, pixelsOf } from './shared.js';
 
 let tracker = null;
-let nets = null; // {joint, shape}: the shaper's networks
+let nets = null; // {joint, shape}: the fitter's networks (shape null when none was given)
 let starting = false; // an init is under way (it awaits the wasm and the models)
 let crashed = null; // the crash message once the wasm trapped, else null
 const canvas = {};
@@ -49,6 +51,12 @@ async function initOnce(msg, make) {
     starting = false; // a failed init may be retried
   }
   return { ready: true };
+}
+
+/** A 'fit' message's flow: a stream's refit (with its stride scores) or fit()'s. */
+function fitIn({ text, method, autoStride, memory }) {
+  if (memory) return method === 'full' ? HandFlow.fitStreamFull(text, memory, false, nets.joint, nets.shape) : HandFlow.fitStreamLearned(text, memory, false, nets.joint);
+  return method === 'full' ? HandFlow.fitFull(text, nets.joint, nets.shape, !!autoStride) : HandFlow.fitLearned(text, nets.joint, !!autoStride);
 }
 
 async function handle(msg) {
@@ -74,21 +82,23 @@ async function handle(msg) {
       const runs = tracker.lastRuns();
       return { time: msg.time, width, height, hands, ms, runs: [runs[0], runs[1]] };
     }
-    case 'init-shape':
+    case 'init-flows':
       return initOnce(msg, async () => {
-        const [joint, shape] = await Promise.all([bytes(msg.jointFlow), bytes(msg.shapeFlow)]);
+        const [joint, shape] = await Promise.all([bytes(msg.jointFlow), msg.shapeFlow ? bytes(msg.shapeFlow) : null]);
         const j = new JointFlow(joint);
         try {
-          nets = { joint: j, shape: new ShapeFlow(shape) };
+          nets = { joint: j, shape: shape ? new ShapeFlow(shape) : null };
         } catch (e) {
           j.free();
           throw e;
         }
       });
-    case 'fit-full': {
+    case 'fit': {
       if (!nets) throw new Error('the worker has no networks yet');
+      if (msg.method !== 'learned' && msg.method !== 'full') throw new Error(`the worker fits the methods "learned" and "full", not ${JSON.stringify(msg.method)}`);
+      if (msg.method === 'full' && !nets.shape) throw new Error('the worker has no shape flow network (method "full")');
       const t0 = performance.now();
-      const flow = msg.memory ? HandFlow.fitStreamFull(msg.text, msg.memory, false, nets.joint, nets.shape) : HandFlow.fitFull(msg.text, nets.joint, nets.shape, false);
+      const flow = fitIn(msg);
       try {
         const ms = performance.now() - t0;
         return { bytes: flow.toBytes(), ms }; // the binary form, transferred (its JSON took the page 22 ms a hand to read)
@@ -103,7 +113,7 @@ async function handle(msg) {
       tracker?.free();
       tracker = null;
       nets?.joint.free();
-      nets?.shape.free();
+      nets?.shape?.free();
       nets = null;
       return {};
     default:

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the npm package `fourier-hand-flow` into pkg/ (gitignored), ready for `cd pkg && npm publish`:
 #   index.js (re-exports), core.js, template.js, frames.js, handflow.js, fit.js, mediapipe.js,
-#   tracker.js, pool.js, stream.js, shaper.js, clock.js, shared.js, worker.js, index.d.ts   the high-level API (package/)
+#   tracker.js, pool.js, stream.js, flow_worker.js, clock.js, shared.js, worker.js, index.d.ts   the high-level API (package/)
 #   wasm/simd/fourier_hand_flow{.js,.d.ts,_bg.wasm}   everything (Ψ, learned networks, fit, sampling),
 #                                                     built with -C target-feature=+simd128
 #   wasm/core/fourier_hand_flow{.js,.d.ts,_bg.wasm}   without SIMD: the core (LPF fit, sampling, meshes,

@@ -6,7 +6,8 @@
 // (frames, reset) is refused with the same message, whatever the wasm would do now; bitmaps of
 // refused frames are closed. The inline tracker (createTracker in Node) does the same.
 // A request the worker cannot deserialize (messageerror) is reported instead of left unanswered.
-// As a shaper (a full stream's shape worker) it fits windows with both networks, as fit() does here.
+// As a fitter (fit()'s learned and full fits in browsers, a full stream's shape worker) it fits joints
+// documents with the networks, as fit() does here.
 // Needs pkg/ (scripts/build-package.sh) with the lite models.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -122,33 +123,43 @@ test('a second init is refused with a clear Error, and the first tracker keeps w
   assert.deepEqual(await init(w2.client), { ready: true });
 });
 
-test('as a shaper the worker fits a window with both networks and answers it in the binary form', async () => {
-  // what a full stream's shape worker does (package/shaper.js): the networks once, then windows
+test('as a fitter the worker fits joints documents with the networks and answers in the binary form', async () => {
+  // what fit()'s worker and a full stream's shape worker do (package/flow_worker.js): the networks once, then documents
   const w = await startWorker();
   started.push(w);
-  const nets = { type: 'init-shape', module, jointFlow: model('joint_flow'), shapeFlow: model('shape_flow') };
+  const nets = { type: 'init-flows', module, jointFlow: model('joint_flow'), shapeFlow: model('shape_flow') };
   assert.deepEqual(await w.client.call(nets), { ready: true });
   await assert.rejects(init(w.client), /already has a tracker or networks/);
   await assert.rejects(frame(w.client), /has no tracker yet/);
   const sample = JSON.parse(fs.readFileSync(path.join(repo, 'www/sample/joints.json'), 'utf8'));
   const text = JSON.stringify({ fps: sample.fps, frames: sample.frames.slice(0, 60) });
-  const { bytes, ms } = await w.client.call({ type: 'fit-full', text });
-  assert.ok(bytes instanceof Uint8Array && ms > 0);
-  const flow = fhf.wasm.HandFlow.fromBytes(bytes);
-  assert.equal(flow.method, 'full');
-  assert.ok(flow.hasShapeFlow());
-  // the same flow as fitFull on this thread (in Node the worker script shares its wasm instance)
   await fhf.loadFlowModels();
-  const here = await fhf.fit(text, { method: 'full', stride: 3 });
-  assert.equal(flow.toJson(), here.raw.toJson());
-  flow.free();
-  here.free();
-  // a stream's window with its stride scores (stride "auto")
+  // fit()'s fits (stride 3 and "auto") and a stream's refit with its stride scores: the flows of this thread
+  // (in Node the worker script shares its wasm instance)
+  for (const [method, autoStride] of [['full', false], ['learned', true], ['full', true]]) {
+    const { bytes, ms } = await w.client.call({ type: 'fit', text, method, autoStride });
+    assert.ok(bytes instanceof Uint8Array && ms > 0);
+    const flow = fhf.wasm.HandFlow.fromBytes(bytes);
+    assert.equal(flow.method, method);
+    assert.equal(flow.hasShapeFlow(), method === 'full');
+    const here = await fhf.fit(text, { method, stride: autoStride ? 'auto' : 3 });
+    assert.equal(flow.toJson(), here.raw.toJson(), `${method}, autoStride ${autoStride}`);
+    flow.free();
+    here.free();
+  }
   const memory = new Float64Array(5).fill(NaN);
-  const scored = fhf.wasm.HandFlow.fromBytes((await w.client.call({ type: 'fit-full', text, memory })).bytes);
+  const scored = fhf.wasm.HandFlow.fromBytes((await w.client.call({ type: 'fit', text, method: 'full', memory })).bytes);
   assert.ok(scored.hasShapeFlow());
   scored.free();
-  await assert.rejects(w.client.call({ type: 'fit-full', text: '{"fps": 30}' }), (e) => e instanceof Error && !/crashed/.test(e.message));
+  // bad documents and methods are plain Errors, not crashes
+  await assert.rejects(w.client.call({ type: 'fit', text: '{"fps": 30}', method: 'full' }), (e) => e instanceof Error && !/crashed/.test(e.message));
+  await assert.rejects(w.client.call({ type: 'fit', text, method: 'lpf' }), /fits the methods "learned" and "full"/);
+  // a fitter given only the joint flow network fits "learned" and refuses "full"
+  const j = await startWorker();
+  started.push(j);
+  await j.client.call({ type: 'init-flows', module, jointFlow: model('joint_flow') });
+  assert.ok((await j.client.call({ type: 'fit', text, method: 'learned', autoStride: true })).bytes.length > 0);
+  await assert.rejects(j.client.call({ type: 'fit', text, method: 'full' }), /no shape flow network/);
 });
 
 test('a trap in the wasm is a crash: that frame and every later request reject, bitmaps of refused frames are closed', async () => {

@@ -1,7 +1,7 @@
 // Fitting methods: raw (per-frame joints), LPF, learned (joint flow network), full (+ shape flow),
 // all the package's fit: netsFor loads a method's networks (loadFlowModels, with the loading
 // overlay's progress bar), fitJointsDoc / fitNow fit a joints document, setMethod is the switch.
-import { fitSync, loadFlowModels } from './core.js';
+import { fit, fitSync, loadFlowModels } from './core.js';
 import { state, ui } from './state.js';
 import { messageOf, nextFrame, progress, showError } from './status.js';
 import { showJointsDoc } from './sources/sample.js';
@@ -34,11 +34,14 @@ export async function netsFor(method) {
 
 /**
  * Fits a joints document ({fps, frames}, its JSON text, or timed frames [{time, hands}]) with a
- * method (default: the switch's), its networks loaded first; a HandFlow of the package.
+ * method (default: the switch's), its networks loaded first; a HandFlow of the package. The
+ * package's fit(): "learned" and "full" in its worker, so the page keeps drawing meanwhile (a
+ * full fit of the sample is seconds of wasm); the callers check that their source and method
+ * are still the chosen ones when it resolves.
  */
 export async function fitJointsDoc(doc, method = state.method) {
   await netsFor(method);
-  return fitNow(doc, method);
+  return fit(doc, { method });
 }
 
 /** fitJointsDoc once the method's networks are loaded (setMethod loads them before switching). */

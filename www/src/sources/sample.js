@@ -62,9 +62,11 @@ export async function selectSource(source, { files = null } = {}) {
 /** "Sample": the bundled clip, or the joints file opened last, fitted with the chosen method. */
 export async function showJointsDoc() {
   const session = state.session;
+  const method = state.method;
   const { text, name } = state.joints;
-  const flow = await fitJointsDoc(text);
-  if (session !== state.session || state.source !== 'sample') {
+  const flow = await fitJointsDoc(text, method);
+  // the learned fits run in a worker: a source or method chosen meanwhile wins over this fit
+  if (session !== state.session || state.source !== 'sample' || state.method !== method) {
     flow.free();
     return;
   }

@@ -357,9 +357,11 @@ export async function showUploadResult(session) {
   up.fitDoc = { fps: fitFps, frames }; // what the plot shows as raw
   const t0 = performance.now();
   let flow;
+  const method = state.method;
   try {
-    flow = await fitJointsDoc({ fps: fitFps, frames });
-    if (session !== state.session) {
+    flow = await fitJointsDoc({ fps: fitFps, frames }, method);
+    // the learned fits run in a worker: a source or method chosen meanwhile wins over this fit
+    if (session !== state.session || state.method !== method) {
       flow.free();
       return;
     }

@@ -1,10 +1,12 @@
 // A "full" stream in headless Chromium (the package from pkg/, through the import map of
 // tests/browser/pages/renderer.html), where its shape flow runs in a worker (createStream's
-// `shape: "worker"`, the browser default; package/shaper.js): after the worker has fitted the
+// `shape: "worker"`, the browser default; package/flow_worker.js): after the worker has fitted the
 // window, a refit takes its shape flow and draws the mesh an inline "full" stream draws for the same
 // frames (the displacement resampled in the same windows); later pushes keep the shape flow, `shapeAge`
 // behind (a window goes to the worker every `shapeInterval`, 0.5 s of frames); push() costs what a "learned" push does (printed, not asserted: the time is the machine's);
-// free() stops the worker; a bad `shape` is a TypeError. Needs pkg/, www/sample/joints.json, /usr/bin/chromium.
+// free() stops the worker; a bad `shape` is a TypeError. And fit()'s learned and full fits, which run in a worker
+// of their own in browsers: the flow fitSync gives, bit for bit, with the page's thread free meanwhile (the
+// longest gap between 5 ms timer ticks, against the inline fit's). Needs pkg/, www/sample/joints.json, /usr/bin/chromium.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { watchPage, servedBrowser } from './fixtures.mjs';
@@ -113,6 +115,77 @@ test('a full stream shapes in its worker and draws the inline full stream\'s mes
     assert.equal(r.afterFree, null);
     assert.match(r.badShape, /TypeError: createStream: shape is for the method "full"/);
     assert.match(r.badInterval, /RangeError: createStream: shapeInterval must be a number of seconds ≥ 0/);
+    assert.deepEqual(problems, []);
+  } finally {
+    await page.close();
+  }
+});
+
+test('fit() runs the learned and full fits in a worker: the flow fitSync gives, and the page\'s thread stays free', { timeout: 300_000 }, async () => {
+  const page = await browser.newPage();
+  const problems = [];
+  watchPage(page, problems);
+  try {
+    await page.goto(`${base}/tests/browser/pages/renderer.html`);
+    const r = await page.evaluate(async () => {
+      const { init, fit, fitSync, loadFlowModels } = await import('fourier-hand-flow');
+      await init();
+      await loadFlowModels();
+      const text = await (await fetch('/www/sample/joints.json')).text();
+      /** The longest gap between 5 ms timer ticks while `run` is under way (how long this thread was held). */
+      const longestGap = async (run) => {
+        let last = performance.now();
+        let gap = 0;
+        const tick = setInterval(() => {
+          const now = performance.now();
+          gap = Math.max(gap, now - last);
+          last = now;
+        }, 5);
+        await new Promise((res) => setTimeout(res, 20));
+        const t0 = performance.now();
+        const flow = await run();
+        const ms = performance.now() - t0;
+        await new Promise((res) => setTimeout(res, 20));
+        clearInterval(tick);
+        return { flow, ms, gap };
+      };
+      const out = {};
+      for (const method of ['learned', 'full']) {
+        const inline = await longestGap(async () => fitSync(text, { method }));
+        const worker = await longestGap(() => fit(text, { method }));
+        const here = await fit(text, { method, worker: false });
+        out[method] = {
+          same: worker.flow.raw.toJson() === inline.flow.raw.toJson() && here.raw.toJson() === inline.flow.raw.toJson(),
+          method: worker.flow.method,
+          inlineMs: inline.ms,
+          inlineGap: inline.gap,
+          workerMs: worker.ms,
+          workerGap: worker.gap,
+        };
+        for (const f of [inline.flow, worker.flow, here]) f.free();
+      }
+      // a bad document is the Error it is on this thread
+      const errors = [];
+      for (const worker of [true, false]) {
+        try {
+          await fit('{"fps": 30, "frames": [{"hands": [{"handedness": "up", "joints": []}]}]}', { method: 'full', worker });
+        } catch (e) {
+          errors.push(`${e.name}: ${e.message}`);
+        }
+      }
+      out.errors = errors;
+      return out;
+    });
+    for (const m of ['learned', 'full']) {
+      const x = r[m];
+      console.log(`# fit(sample, ${m}): on the page's thread ${x.inlineMs.toFixed(0)} ms (held it ${x.inlineGap.toFixed(0)} ms), in the worker ${x.workerMs.toFixed(0)} ms (longest gap ${x.workerGap.toFixed(0)} ms)`);
+      assert.ok(x.same, `${m}: the worker's flow is the calling thread's, bit for bit`);
+      assert.equal(x.method, m);
+      assert.ok(x.inlineGap > 100, `${m}: the inline fit held the thread ${x.inlineGap} ms (the test tells them apart)`);
+      assert.ok(x.workerGap < 0.25 * x.inlineGap, `${m}: with the worker the thread was held ${x.workerGap} ms at most (inline ${x.inlineGap} ms)`);
+    }
+    assert.equal(r.errors.length, 2);
+    assert.equal(r.errors[0], r.errors[1], 'the same Error either way');
     assert.deepEqual(problems, []);
   } finally {
     await page.close();
