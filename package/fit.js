@@ -145,16 +145,19 @@ export function streamStride(frames, { fps } = {}, memory, what = 'stream') {
  * frame's forward scores folded into `memory` first (streamStride), else the stride `memory` already
  * chooses; then the fit at that stride: "lpf" at it, "learned" and "full" with their translation from the
  * LPF fit at it and their own stride following it as fit()'s "auto" does (the core's
- * HandFlow::fit_with_lpf_stride). Returns the flow.
+ * HandFlow::fit_with_lpf_stride). `refineFrom` (absolute seconds): the networks refine only the windows
+ * ending at or after it (a stream's newest ones). Returns the flow.
  */
-export function fitStream(frames, { method = 'lpf', fps } = {}, memory, score, what = 'stream') {
+export function fitStream(frames, { method = 'lpf', fps, refineFrom } = {}, memory, score, what = 'stream') {
   ready(what);
   needNetworks(method, what);
   const { text, timeOffset, merged } = documentText(frames, fps, what);
+  // refineFrom (absolute s): the networks refine the windows ending at or after it only (on the document's clock)
+  const from = refineFrom === undefined ? undefined : refineFrom - timeOffset;
   let inner;
   if (method === 'lpf') inner = wasm.HandFlow.fitStream(text, memory, score);
-  else if (method === 'learned') inner = wasm.HandFlow.fitStreamLearned(text, memory, score, nets.jointFlow);
-  else if (method === 'full') inner = wasm.HandFlow.fitStreamFull(text, memory, score, nets.jointFlow, nets.shapeFlow);
+  else if (method === 'learned') inner = wasm.HandFlow.fitStreamLearned(text, memory, score, nets.jointFlow, from);
+  else if (method === 'full') inner = wasm.HandFlow.fitStreamFull(text, memory, score, nets.jointFlow, nets.shapeFlow, from);
   else throw new TypeError(`${what}: method must be "lpf", "learned" or "full" for a stream's own stride, got ${JSON.stringify(method)}`);
   return new HandFlow(inner, timeOffset, merged);
 }

@@ -61,11 +61,13 @@ export class FlowWorker {
   /**
    * Fits a joints document's JSON `text` in the worker: `method` "learned" or "full", `autoStride`
    * (fit()'s stride "auto"), or with a stream's stride scores `memory` (Float64Array(5), copied)
-   * as the stream's refit does. Resolves to the wasm HandFlow (the caller frees it).
+   * as the stream's refit does (`refineFrom`: the document's time from which windows are refined,
+   * HandFlow.fitStreamFull's). Resolves to the wasm HandFlow (the caller frees it).
    */
-  async fit(text, { method, autoStride = false, memory = null }) {
+  async fit(text, { method, autoStride = false, memory = null, refineFrom }) {
     const msg = { type: 'fit', text, method, autoStride };
     if (memory) msg.memory = Float64Array.from(memory);
+    if (refineFrom !== undefined) msg.refineFrom = refineFrom;
     this.#inFlight++;
     try {
       const { bytes, ms } = await this.#rpc.call(msg);

@@ -198,6 +198,17 @@ export class HandStream {
     return Math.max(span, need + 1.5 / rate);
   }
 
+  /**
+   * From when the networks refine a learned or full stream's windows (stride "auto"): the windows that
+   * end within MAX_LEAD of the newest frame. Where a stream is drawn, from MAX_LEAD before its newest
+   * frame to MAX_LEAD past it, the older windows have no weight (a window's weight is 0 after its end),
+   * so the flow there is the fully refined one, at about half the network runs of a two-window
+   * refit; before it the flow is the LPF fit (fit() the frames for a flow refined all through).
+   */
+  #refineFrom() {
+    return this.lastFrameTime - MAX_LEAD;
+  }
+
   /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose, the newest scored first). */
   refit() {
     const t0 = performance.now();
@@ -209,7 +220,7 @@ export class HandStream {
       const score = this.#unscored;
       this.#unscored = false;
       if (!this.#fits()) this.#flow = null;
-      else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps }, this.#memory, score, 'stream');
+      else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps, refineFrom: this.#refineFrom() }, this.#memory, score, 'stream');
       else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
       this.fitError = null;
       if (this.#shaper && this.#flow) this.#shape(this.#flow);
@@ -227,7 +238,8 @@ export class HandStream {
     // only from a window that overlaps this one (a hand back after a long gap waits for its own)
     if (this.#shaped && this.#shaped.newest >= this.#frames[0].time) {
       try {
-        flow.raw.takeShapeFlow(this.#shaped.flow, flow.timeOffset - this.#shaped.offset);
+        const refineFrom = this.#opts.stride === 'auto' ? this.#refineFrom() - flow.timeOffset : undefined; // the flow's clock
+        flow.raw.takeShapeFlow(this.#shaped.flow, flow.timeOffset - this.#shaped.offset, refineFrom);
         this.#takeError = null;
       } catch (e) {
         this.#takeError = e.message; // the flow stays the joint fit's
@@ -240,7 +252,8 @@ export class HandStream {
     const { text, timeOffset } = documentText(this.#frames, fps, 'stream');
     const generation = this.#generation;
     // stride "auto": the worker's fit at the stride the stream's scores choose (a copy; not scored again)
-    this.#shaper.offer(text, { method: 'full', memory: stride === 'auto' ? this.#memory : null }, (shaped) => {
+    const refineFrom = stride === 'auto' ? this.#refineFrom() - timeOffset : undefined; // the document's clock
+    this.#shaper.offer(text, { method: 'full', memory: stride === 'auto' ? this.#memory : null, refineFrom }, (shaped) => {
       if (this.#shaper === null || generation !== this.#generation) {
         shaped.free(); // freed or reset while the worker fitted
         return;

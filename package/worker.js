@@ -11,9 +11,9 @@
 //               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
 //               {id, type: 'reset'}
 //               {id, type: 'init-flows', module | wasm, jointFlow, shapeFlow?} (the networks' ONNX bytes or URLs)
-//               {id, type: 'fit', text, method, autoStride, memory?} (a joints document's JSON text; method
-//               "learned" or "full"; memory: a stream's Float64Array(5) of stride scores, for
-//               HandFlow.fitStreamLearned / fitStreamFull; else fitLearned / fitFull with autoStride)
+//               {id, type: 'fit', text, method, autoStride, memory?, refineFrom?} (a joints document's JSON
+//               text; method "learned" or "full"; memory: a stream's Float64Array(5) of stride scores, for
+//               HandFlow.fitStreamLearned / fitStreamFull with refineFrom; else fitLearned / fitFull with autoStride)
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
 //               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
 //               {ok: false, error, messageError: true}: a request could not be deserialized
@@ -54,8 +54,8 @@ async function initOnce(msg, make) {
 }
 
 /** A 'fit' message's flow: a stream's refit (with its stride scores) or fit()'s. */
-function fitIn({ text, method, autoStride, memory }) {
-  if (memory) return method === 'full' ? HandFlow.fitStreamFull(text, memory, false, nets.joint, nets.shape) : HandFlow.fitStreamLearned(text, memory, false, nets.joint);
+function fitIn({ text, method, autoStride, memory, refineFrom }) {
+  if (memory) return method === 'full' ? HandFlow.fitStreamFull(text, memory, false, nets.joint, nets.shape, refineFrom) : HandFlow.fitStreamLearned(text, memory, false, nets.joint, refineFrom);
   return method === 'full' ? HandFlow.fitFull(text, nets.joint, nets.shape, !!autoStride) : HandFlow.fitLearned(text, nets.joint, !!autoStride);
 }
 

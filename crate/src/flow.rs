@@ -102,11 +102,28 @@ pub struct FitOptions {
     /// ([`crate::window_choice::learned_stride`] of [`crate::window_choice::learned_cap`]), a
     /// full fit at most the shape flow's stride ([`crate::window_choice::full_stride`]).
     pub auto_stride: bool,
+    /// The networks refine only the windows that end at or after this time (seconds, the
+    /// sequence's clock); earlier ones keep the LPF fit (−∞: every window). A live stream draws
+    /// its newest frames and a lead past them, where only its last window has weight (the one
+    /// before ends a hop earlier, 0.14–0.37 s at 14–30 fps, and its weight is 0 after its end), so
+    /// it refines that one: half the network runs of a two-window refit, the same flow where it
+    /// is drawn.
+    pub refine_from: f64,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { harmonics: DEFAULT_HARMONICS, window: 17, stride: 3, ridge: 1e-5, max_gap: 0.5, extrapolation: 0.25, min_score: 0.0, auto_stride: false }
+        FitOptions {
+            harmonics: DEFAULT_HARMONICS,
+            window: 17,
+            stride: 3,
+            ridge: 1e-5,
+            max_gap: 0.5,
+            extrapolation: 0.25,
+            min_score: 0.0,
+            auto_stride: false,
+            refine_from: f64::NEG_INFINITY,
+        }
     }
 }
 
@@ -122,6 +139,9 @@ impl FitOptions {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::Argument(format!("{name} must be finite and ≥ 0, got {v}")));
             }
+        }
+        if self.refine_from.is_nan() {
+            return Err(Error::Argument("refine_from must be a time or −∞, got NaN".into()));
         }
         // what the flow JSON reads back (flow_json::MAX_TIME)
         if self.extrapolation > crate::flow_json::MAX_TIME {
@@ -448,9 +468,10 @@ impl HandFlow {
         for start in window_starts(len, l) {
             let span_frames = l.min(len).max(1.0);
             let data = window_data(run, fa as f64 + start, span_frames, basis, opts)?;
-            // the network is trained on full-length windows; shorter segments keep the LPF fit
+            // the network is trained on full-length windows; shorter segments keep the LPF fit, and
+            // so do windows ending before `refine_from` (a stream's older windows)
             let (joints, vertices) = match learned.refiner {
-                Some(r) if span_frames >= l => {
+                Some(r) if span_frames >= l && (data.start + span_frames) / fps >= opts.refine_from => {
                     let mut joints = r.refine(&data.samples, &data.weights, &data.init)?;
                     if let Some((lpf, track)) = learned.translation {
                         Self::take_translation(&mut joints, lpf, track, run, data.start, span_frames, fps, opts)?;
@@ -943,6 +964,41 @@ mod tests {
             Ok(f)
         }
     }
+
+    /// A "network" that moves joint 8 by 1 cm in x (its a₀), so refined windows are told apart.
+    struct Nudge;
+    impl WindowRefiner for Nudge {
+        fn refine(&self, _: &[f32], _: &[f32], init: &FourierFlow) -> Result<FourierFlow> {
+            let mut out = init.clone();
+            let per = out.basis().per_coord();
+            out.coeffs_mut()[8 * 3 * per] += 0.01;
+            Ok(out)
+        }
+    }
+
+    crate::core_test!(refine_from_leaves_the_windows_ending_before_it_to_the_lpf_fit, {
+        let seq = clip(4.0, false);
+        let opts = FitOptions::default();
+        let all = HandFlow::fit(&seq, &opts, Some(&Nudge)).unwrap();
+        let windows = &all.tracks[0].segments[0].windows;
+        assert!(windows.len() >= 2, "{} windows", windows.len());
+        let last = windows.last().unwrap();
+        // from just before the last window's end: only it is refined
+        let newest = FitOptions { refine_from: last.t0 + last.span - 1e-3, ..opts.clone() };
+        let some = HandFlow::fit(&seq, &newest, Some(&Nudge)).unwrap();
+        let lpf = HandFlow::fit_lpf(&seq, &opts).unwrap();
+        let (w_all, w_some, w_lpf) = (&all.tracks[0].segments[0].windows, &some.tracks[0].segments[0].windows, &lpf.tracks[0].segments[0].windows);
+        for i in 0..w_all.len() - 1 {
+            assert_eq!(w_some[i].joints, w_lpf[i].joints, "window {i} keeps the LPF fit");
+        }
+        assert_eq!(w_some.last().unwrap().joints, w_all.last().unwrap().joints, "the last window is refined");
+        // where a stream draws (its newest frame and a lead past it) the flow is the all-refined one
+        let t_end = (seq.frames.len() - 1) as f64 / seq.fps;
+        for t in [t_end - 0.05, t_end, t_end + 0.1] {
+            assert_eq!(some.sample_track(0, t).unwrap().observation.joints, all.sample_track(0, t).unwrap().observation.joints, "at {t}");
+        }
+        assert!(HandFlow::fit(&seq, &FitOptions { refine_from: f64::NAN, ..opts }, Some(&Nudge)).is_err());
+    });
 
     crate::core_test!(a_learned_fit_takes_its_translation_from_the_auto_stride_lpf_fit, {
         // with an identity refiner the refined windows are the stride-3 LPF fit's, except for the

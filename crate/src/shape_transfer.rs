@@ -13,7 +13,7 @@
 //! fit 0.3 s old that turns a displacement of a few millimetres by 9°, a fraction of a millimetre.
 
 use crate::error::{Error, Result};
-use crate::flow::{Blend, HandFlow, Method};
+use crate::flow::{Blend, HandFlow, Method, Segment};
 use crate::fourier::{wls_projection, Basis, FourierFlow};
 
 /// Ridge of the refit: the sample times are the window's 17 evenly spread ones, which determine
@@ -25,18 +25,20 @@ impl HandFlow {
     /// `from` (a fit with shape flow of the same hands, on a clock `offset` seconds ahead of this
     /// one's: `from`'s time of this fit's `t` is `t + offset`) has at the window's sample times,
     /// from `from`'s track of the same side. Short windows (a segment shorter than a window) stay
-    /// without, as in a full fit (the networks refine full-length windows only). Returns how many
-    /// windows were given one; the method becomes [`Method::Full`] when any was.
+    /// without, as in a full fit (the networks refine full-length windows only), and so do windows
+    /// ending before `refine_from` (the fit's [`crate::flow::FitOptions::refine_from`]: those kept
+    /// the LPF fit). Returns how many windows were given one; the method becomes [`Method::Full`]
+    /// when any was.
     ///
     /// # Errors
     /// [`Error::Argument`] when this fit is not a learned one (raw and LPF fits have no shape
-    /// flow to carry), or `offset` is not finite.
-    pub fn take_shape_flow(&mut self, from: &HandFlow, offset: f64) -> Result<usize> {
+    /// flow to carry), or `offset` is not finite or `refine_from` NaN.
+    pub fn take_shape_flow(&mut self, from: &HandFlow, offset: f64, refine_from: f64) -> Result<usize> {
         if !matches!(self.method, Method::Learned | Method::Full) {
             return Err(Error::Argument(format!("a shape flow is taken by a learned fit, not a {} one", self.method.as_str())));
         }
-        if !offset.is_finite() {
-            return Err(Error::Argument(format!("the clock offset must be finite, got {offset}")));
+        if !offset.is_finite() || refine_from.is_nan() {
+            return Err(Error::Argument(format!("the clock offset must be finite and refine_from a time or −∞, got {offset} and {refine_from}")));
         }
         let full_frames = ((self.window - 1) * self.stride) as f64;
         let (fps, samples) = (self.fps, self.window);
@@ -48,13 +50,18 @@ impl HandFlow {
             let lo = src.segments.first().map_or(0.0, |s| s.t_start) - from.extrapolation;
             let hi = src.segments.last().map_or(0.0, |s| s.t_end) + from.extrapolation;
             for w in track.segments.iter_mut().flat_map(|s| &mut s.windows) {
-                if w.vertices.is_some() || w.span * fps + 1e-6 < full_frames {
+                if w.vertices.is_some() || w.span * fps + 1e-6 < full_frames || w.t0 + w.span < refine_from {
                     continue;
                 }
-                // which of `from`'s windows each sample time blends, and with what weight (a time
-                // between two of its segments has no hand there: that sample is left out)
-                let picks: Vec<Option<(usize, Blend)>> =
-                    taus.iter().map(|&tau| from.blend_at(fi, (w.t0 + tau as f64 * w.span + offset).clamp(lo, hi))).collect();
+                // which of `from`'s shaped windows each sample time blends, and with what weight (a
+                // time between two of its segments, or where only unshaped windows are, is left out)
+                let picks: Vec<Option<(usize, Blend)>> = taus
+                    .iter()
+                    .map(|&tau| {
+                        let (seg, blend) = from.blend_at(fi, (w.t0 + tau as f64 * w.span + offset).clamp(lo, hi))?;
+                        shaped_blend(&from.tracks[fi].segments[seg], blend).map(|b| (seg, b))
+                    })
+                    .collect();
                 let weights: Vec<f32> = picks.iter().map(|p| if p.is_some() { 1.0 } else { 0.0 }).collect();
                 if weights.iter().filter(|&&x| x > 0.0).count() < 2 {
                     continue;
@@ -77,8 +84,23 @@ impl HandFlow {
     }
 }
 
+/// `blend` (of `seg`'s windows) restricted to the windows with shape flow, renormalised; `None`
+/// when none has. A window's shape flow is its own displacement, blended with its neighbour's when
+/// drawn: a neighbour without one (a window its fit left LPF, `FitOptions::refine_from`) must not
+/// fade it, or the window that takes it and is blended again would show it faded twice.
+fn shaped_blend(seg: &Segment, blend: Blend) -> Option<Blend> {
+    let shaped = |j: usize| blend.weights[j] > 0.0 && seg.windows[blend.windows[j]].vertices.is_some();
+    let alone = |j: usize| Blend { windows: [blend.windows[j]; 2], weights: [1.0, 0.0] };
+    match (shaped(0), shaped(1)) {
+        (true, true) => Some(blend),
+        (true, false) => Some(alone(0)),
+        (false, true) => Some(alone(1)),
+        (false, false) => None,
+    }
+}
+
 /// The coefficients, in `basis` over a window's sample times `taus` (its start `t0`, `span`), of
-/// the displacement `from`'s track `fi` has there (`picks`: the blend at each sample, `projection`:
+/// the displacement `from`'s track `fi` has there (`picks`: the blend of its shaped windows at each sample, `projection`:
 /// [`wls_projection`] for those samples), or `None` when no picked window has shape flow. The
 /// sampled displacement is linear in each source window's coefficients, and so is the fit: each
 /// source window s contributes `A_s · c` to every coordinate's coefficients c, with the small
@@ -208,14 +230,22 @@ mod tests {
         let mut pose = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
         let before = worst(&pose, &full, (0..140).map(|k| 0.2 + k as f64 / 30.0), 0.0);
         let shaped = full.tracks.iter().flat_map(|t| &t.segments).flat_map(|s| &s.windows).filter(|w| w.vertices.is_some()).count();
-        assert_eq!(pose.take_shape_flow(&full, 0.0).unwrap(), shaped);
+        assert_eq!(pose.take_shape_flow(&full, 0.0, f64::NEG_INFINITY).unwrap(), shaped);
         assert_eq!(pose.method, Method::Full);
         // the same displacement: refitted in the same windows, off only where two windows blend
         let after = worst(&pose, &full, (0..140).map(|k| 0.2 + k as f64 / 30.0), 0.0);
         assert!(before > 5e-3, "the shape flow moves the mesh ({before} m)");
         assert!(after < 0.02 * before, "{after} m off the full fit's mesh (without shape flow {before} m)");
+        // a fit refined from its last window on takes it there only
+        let mut newest = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
+        let last = newest.tracks[0].segments[0].windows.last().unwrap().clone();
+        let from = last.t0 + last.span - 1e-3;
+        let per_track = |f: &HandFlow| f.tracks.iter().map(|t| t.segments[0].windows.iter().filter(|w| w.vertices.is_some()).count()).collect::<Vec<_>>();
+        assert!(newest.take_shape_flow(&full, 0.0, from).unwrap() >= 1);
+        assert_eq!(per_track(&newest)[0], 1, "track 0: its last window only");
+        assert!(newest.take_shape_flow(&full, 0.0, f64::NAN).is_err());
         // a second take gives nothing more (every full-length window has its shape flow)
-        assert_eq!(pose.take_shape_flow(&full, 0.0).unwrap(), 0);
+        assert_eq!(pose.take_shape_flow(&full, 0.0, f64::NEG_INFINITY).unwrap(), 0);
     });
 
     crate::core_test!(a_newer_fit_takes_the_older_fits_shape_flow_at_the_same_absolute_times, {
@@ -228,7 +258,7 @@ mod tests {
         let mut pose = HandFlow::fit(&frames(&seq, 9, 150), &opts, Some(&KeepLpf)).unwrap();
         let offset = 9.0 / 30.0;
         let plain = pose.clone();
-        assert!(pose.take_shape_flow(&from, offset).unwrap() > 0);
+        assert!(pose.take_shape_flow(&from, offset, f64::NEG_INFINITY).unwrap() > 0);
         // the poses differ a little (different windows), the displacement follows the absolute time
         let pose_only = worst(&plain, &from, (0..60).map(|k| 0.5 + k as f64 / 30.0), offset);
         let with_shape = worst(&pose, &from, (0..60).map(|k| 0.5 + k as f64 / 30.0), offset);
@@ -246,17 +276,33 @@ mod tests {
         }
     });
 
+    crate::core_test!(a_fit_refined_from_its_last_window_takes_that_windows_shape_flow_unfaded, {
+        // a stream's fits (FitOptions::refine_from): only the last window refined and shaped; where it
+        // blends with the LPF window before it, the taken shape flow is the window's own, not faded
+        let seq = clip(5.0);
+        let probe = HandFlow::fit(&seq, &FitOptions::default(), Some(&KeepLpf)).unwrap();
+        let last = probe.tracks[0].segments[0].windows.last().unwrap().clone();
+        let opts = FitOptions { refine_from: last.t0 + last.span - 1e-3, ..FitOptions::default() };
+        let full = HandFlow::fit_full(&seq, &opts, Some(&KeepLpf), Some(&FollowWrist)).unwrap();
+        let mut pose = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
+        let plain = pose.clone();
+        assert!(pose.take_shape_flow(&full, 0.0, opts.refine_from).unwrap() >= 1);
+        let times = || (0..40).map(|k| last.t0 + 0.05 + k as f64 * (last.span - 0.05) / 39.0);
+        let (moved, off) = (worst(&plain, &full, times(), 0.0), worst(&pose, &full, times(), 0.0));
+        assert!(moved > 5e-3 && off < 0.02 * moved, "{off} m off the full fit's mesh (the shape flow moves it {moved} m)");
+    });
+
     crate::core_test!(only_a_learned_fit_takes_a_shape_flow, {
         let seq = clip(3.0);
         let opts = FitOptions::default();
         let full = HandFlow::fit_full(&seq, &opts, Some(&KeepLpf), Some(&FollowWrist)).unwrap();
         let mut lpf = HandFlow::fit_lpf(&seq, &opts).unwrap();
-        assert!(lpf.take_shape_flow(&full, 0.0).unwrap_err().to_string().contains("not a lpf one"));
+        assert!(lpf.take_shape_flow(&full, 0.0, f64::NEG_INFINITY).unwrap_err().to_string().contains("not a lpf one"));
         let mut pose = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
-        assert!(pose.take_shape_flow(&full, f64::NAN).is_err());
+        assert!(pose.take_shape_flow(&full, f64::NAN, f64::NEG_INFINITY).is_err());
         // a fit without shape flow has nothing to give
         let other = HandFlow::fit(&seq, &opts, Some(&KeepLpf)).unwrap();
-        assert_eq!(pose.take_shape_flow(&other, 0.0).unwrap(), 0);
+        assert_eq!(pose.take_shape_flow(&other, 0.0, f64::NEG_INFINITY).unwrap(), 0);
         assert_eq!(pose.method, Method::Learned);
     });
 }

@@ -63,10 +63,11 @@ fn stream_fit(
     score: bool,
     refiner: Option<&dyn crate::joint_flow::WindowRefiner>,
     shaper: Option<&dyn crate::shape_flow::WindowShaper>,
+    refine_from: Option<f64>,
 ) -> Result<JsHandFlow, JsError> {
     let seq = JointSequence::from_json(joints_json).map_err(js)?;
     let stride = stream_choice(&seq, memory, score)?;
-    let opts = FitOptions { auto_stride: true, ..FitOptions::default() };
+    let opts = FitOptions { auto_stride: true, refine_from: refine_from.unwrap_or(f64::NEG_INFINITY), ..FitOptions::default() };
     Ok(JsHandFlow { inner: HandFlow::fit_with_lpf_stride(&seq, &opts, stride, refiner, shaper).map_err(js)? })
 }
 
@@ -74,7 +75,6 @@ fn js(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }
 
-/// Number of vertices of the canonical template.
 /// Seconds a full-length learned window spans at `fps` (`window_choice::learned_window_seconds`,
 /// 17 samples): what a learned or full stream keeps at least, so that its networks refine.
 #[wasm_bindgen(js_name = learnedWindowSeconds)]
@@ -83,6 +83,7 @@ pub fn learned_window_seconds(fps: f64) -> f64 {
     crate::window_choice::learned_window_seconds(fps, FitOptions::default().window)
 }
 
+/// Number of vertices of the canonical template.
 #[wasm_bindgen(js_name = templateVertexCount)]
 #[must_use]
 pub fn template_vertex_count() -> usize {
@@ -284,11 +285,13 @@ impl JsHandFlow {
     /// Errors as `streamStride`.
     #[wasm_bindgen(js_name = fitStream)]
     pub fn fit_stream(#[wasm_bindgen(js_name = jointsJson)] joints_json: &str, memory: &mut [f64], score: bool) -> Result<JsHandFlow, JsError> {
-        stream_fit(joints_json, memory, score, None, None)
+        stream_fit(joints_json, memory, score, None, None, None)
     }
 
     /// `fitStream` for a learned stream: the learned fit whose translation is the LPF fit at the
     /// stream's chosen stride and whose own stride follows it (`window_choice::learned_stride`).
+    /// `refineFrom` (seconds, the document's clock; absent: −∞): the network refines only the
+    /// windows ending at or after it (`FitOptions::refine_from`: a stream's newest window).
     #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitStreamLearned)]
     pub fn fit_stream_learned(
@@ -296,11 +299,13 @@ impl JsHandFlow {
         memory: &mut [f64],
         score: bool,
         net: &JsJointFlow,
+        #[wasm_bindgen(js_name = refineFrom)] refine_from: Option<f64>,
     ) -> Result<JsHandFlow, JsError> {
-        stream_fit(joints_json, memory, score, Some(&net.inner), None)
+        stream_fit(joints_json, memory, score, Some(&net.inner), None, refine_from)
     }
 
-    /// `fitStream` for a full stream (`fitStreamLearned` plus the shape flow, at most its stride 3).
+    /// `fitStream` for a full stream (`fitStreamLearned` plus the shape flow, at most its stride 3;
+    /// `refineFrom` as there).
     #[cfg(feature = "tract")]
     #[wasm_bindgen(js_name = fitStreamFull)]
     pub fn fit_stream_full(
@@ -309,8 +314,9 @@ impl JsHandFlow {
         score: bool,
         net: &JsJointFlow,
         shape: &JsShapeFlow,
+        #[wasm_bindgen(js_name = refineFrom)] refine_from: Option<f64>,
     ) -> Result<JsHandFlow, JsError> {
-        stream_fit(joints_json, memory, score, Some(&net.inner), Some(&shape.inner))
+        stream_fit(joints_json, memory, score, Some(&net.inner), Some(&shape.inner), refine_from)
     }
 
     /// "raw": the per-frame joints themselves as a flow (no temporal model; one constant window per
@@ -362,10 +368,16 @@ impl JsHandFlow {
     /// Gives this learned fit's full-length windows the shape flow `from` (a fit with shape flow of
     /// the same hands, whose clock is `offset` seconds ahead) has at their sample times; returns
     /// how many windows were given one (a live `full` stream: the newest joint fit, the shape flow
-    /// of the newest fit its worker shaped; crate::shape_transfer).
+    /// of the newest fit its worker shaped; crate::shape_transfer). Windows ending before
+    /// `refineFrom` (this flow's clock; absent: −∞) stay without, as its fit left them LPF.
     #[wasm_bindgen(js_name = takeShapeFlow)]
-    pub fn take_shape_flow(&mut self, from: &JsHandFlow, offset: f64) -> Result<usize, JsError> {
-        self.inner.take_shape_flow(&from.inner, offset).map_err(js)
+    pub fn take_shape_flow(
+        &mut self,
+        from: &JsHandFlow,
+        offset: f64,
+        #[wasm_bindgen(js_name = refineFrom)] refine_from: Option<f64>,
+    ) -> Result<usize, JsError> {
+        self.inner.take_shape_flow(&from.inner, offset, refine_from.unwrap_or(f64::NEG_INFINITY)).map_err(js)
     }
 
     /// Reads the binary form (`toBytes`; crate::flow_binary), validated as `fromJson` validates.
