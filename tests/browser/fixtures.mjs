@@ -74,6 +74,22 @@ export function watchPage(page, problems) {
   });
 }
 
+/**
+ * Opens `url` in a new page of `browser`, runs `fn(arg)` there (page.evaluate) and closes the page:
+ * resolves to {result: what fn returned, problems: what watchPage recorded meanwhile}.
+ */
+export async function inPage(browser, url, fn, arg) {
+  const page = await browser.newPage();
+  const problems = [];
+  watchPage(page, problems);
+  try {
+    await page.goto(url);
+    return { result: await page.evaluate(fn, arg), problems };
+  } finally {
+    await page.close();
+  }
+}
+
 /** Opens the demo from `server` in `page` and waits until it leaves its loading state; unless it
  * became ready, saves `test-results/<screenshot>.png` (when named) and throws with the page's error
  * text and its recorded `problems`. */
