@@ -55,10 +55,11 @@ impl HandFlow {
                 }
                 // which of `from`'s shaped windows each sample time blends, and with what weight (a
                 // time between two of its segments, or where only unshaped windows are, is left out)
-                let picks: Vec<Option<(usize, Blend)>> = taus
+                let times: Vec<f64> = taus.iter().map(|&tau| (w.t0 + tau as f64 * w.span + offset).clamp(lo, hi)).collect();
+                let picks: Vec<Option<(usize, Blend)>> = times
                     .iter()
-                    .map(|&tau| {
-                        let (seg, blend) = from.blend_at(fi, (w.t0 + tau as f64 * w.span + offset).clamp(lo, hi))?;
+                    .map(|&t| {
+                        let (seg, blend) = from.blend_at(fi, t)?;
                         shaped_blend(&from.tracks[fi].segments[seg], blend).map(|b| (seg, b))
                     })
                     .collect();
@@ -68,7 +69,7 @@ impl HandFlow {
                 }
                 let basis = w.joints.basis();
                 let projection = wls_projection(basis, &taus, &weights, RIDGE)?;
-                w.vertices = compose(from, fi, basis, &picks, &projection, &taus, w.t0, w.span, offset, (lo, hi))?;
+                w.vertices = compose(from, fi, basis, &picks, &projection, &times)?;
                 given += usize::from(w.vertices.is_some());
             }
         }
@@ -99,7 +100,7 @@ fn shaped_blend(seg: &Segment, blend: Blend) -> Option<Blend> {
     }
 }
 
-/// The coefficients, in `basis` over a window's sample times `taus` (its start `t0`, `span`), of
+/// The coefficients, in `basis` over a window's samples (at `times` on `from`'s clock), of
 /// the displacement `from`'s track `fi` has there (`picks`: the blend of its shaped windows at each sample, `projection`:
 /// [`wls_projection`] for those samples), or `None` when no picked window has shape flow. The
 /// sampled displacement is linear in each source window's coefficients, and so is the fit: each
@@ -107,25 +108,13 @@ fn shaped_blend(seg: &Segment, blend: Blend) -> Option<Blend> {
 /// matrix `A_s = P · diag(β_s) · Φ_s` (β_s its blend weight at each sample, Φ_s its basis there).
 /// So the cost is one m × m' product per vertex coordinate and source window, not a sampling
 /// and a least-squares solve per vertex.
-#[allow(clippy::too_many_arguments)]
-fn compose(
-    from: &HandFlow,
-    fi: usize,
-    basis: Basis,
-    picks: &[Option<(usize, Blend)>],
-    projection: &[f64],
-    taus: &[f32],
-    t0: f64,
-    span: f64,
-    offset: f64,
-    (lo, hi): (f64, f64),
-) -> Result<Option<FourierFlow>> {
-    let (m, n) = (basis.per_coord(), taus.len());
+fn compose(from: &HandFlow, fi: usize, basis: Basis, picks: &[Option<(usize, Blend)>], projection: &[f64], times: &[f64]) -> Result<Option<FourierFlow>> {
+    let (m, n) = (basis.per_coord(), times.len());
     // A_s for every (segment, window) of `from` a sample picks, in the order first picked
     let mut sources: Vec<((usize, usize), Vec<f32>)> = Vec::new();
     for (k, pick) in picks.iter().enumerate() {
         let Some((seg, blend)) = pick else { continue };
-        let t = (t0 + taus[k] as f64 * span + offset).clamp(lo, hi);
+        let t = times[k];
         for j in 0..2 {
             let (wi, beta) = (blend.windows[j], blend.weights[j] as f64);
             let win = &from.tracks[fi].segments[*seg].windows[wi];
