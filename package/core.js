@@ -200,7 +200,8 @@ async function readFileChunked(url, onProgress) {
  * `onProgress({loaded, total, fraction, what})` counts the bytes of every part together: total is
  * the sum of the parts' sizes, or 0 when any is not known (fraction is then null); calls start once
  * every part has said its size (or that it has none), so total does not grow as parts start;
- * `what` names the part whose bytes just came. The last call (every part done) has loaded ===
+ * `what` names the part whose bytes just came (the first calls name, once each, the parts that
+ * reported before the last part said its size). The last call (every part done) has loaded ===
  * total when the sizes are known.
  */
 export function progressParts(onProgress, whats, caller) {
@@ -208,13 +209,19 @@ export function progressParts(onProgress, whats, caller) {
   if (typeof onProgress !== 'function') throw new TypeError(`${caller}: onProgress must be a function, got ${onProgress === null ? 'null' : typeof onProgress}`);
   const loaded = whats.map(() => 0);
   const totals = whats.map(() => null); // null: not started
+  let open = false;
   return whats.map((what, i) => (l, t) => {
     loaded[i] = l;
     totals[i] = t;
     if (totals.includes(null)) return;
     const total = totals.every((x) => x > 0) ? totals.reduce((a, b) => a + b, 0) : 0;
     const sum = loaded.reduce((a, b) => a + b, 0);
-    onProgress({ loaded: sum, total, fraction: total > 0 ? Math.min(1, sum / total) : null, what });
+    const call = (w) => onProgress({ loaded: sum, total, fraction: total > 0 ? Math.min(1, sum / total) : null, what: w });
+    // The parts that reported before the last one said its size (a small file read whole, bytes
+    // given) are named once as the calls start, so that every part is named at least once.
+    if (!open) for (const [j, w] of whats.entries()) if (j !== i) call(w);
+    open = true;
+    call(what);
   });
 }
 

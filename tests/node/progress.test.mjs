@@ -77,6 +77,21 @@ test('init({ onProgress }) reports the wasm file (read from the package, in chun
   assert.ok(initCalls.length > 3, `${initCalls.length} calls over ${wasm} bytes`);
 });
 
+test('progressParts: a part read whole before the other said its size is still named (the order a busy machine gives)', async () => {
+  const { progressParts } = await import(pathToFileURL(path.join(pkgDir, 'core.js')).href);
+  const calls = [];
+  const [palm, landmark] = progressParts((p) => calls.push(p), ['palm model', 'landmark model'], 'test');
+  // the landmark file is read whole (its first, middle and last calls) before the palm file's stat
+  landmark(0, 300);
+  landmark(200, 300);
+  landmark(300, 300);
+  palm(0, 100);
+  palm(100, 100);
+  const end = checkCalls(calls, 400, ['palm model', 'landmark model'], 'race');
+  assert.equal(end.loaded, 400);
+  assert.deepEqual(calls.map((c) => [c.what, c.loaded]), [['landmark model', 300], ['palm model', 300], ['palm model', 400]]);
+});
+
 test('onProgress that is not a function is a TypeError naming the call', async () => {
   await assert.rejects(init({ onProgress: 5 }), { name: 'TypeError', message: /^init: onProgress must be a function, got number/ });
   await assert.rejects(loadFlowModels({ onProgress: 'x' }), { name: 'TypeError', message: /^loadFlowModels: onProgress must be a function/ });
@@ -133,8 +148,9 @@ test('createTracker({ onProgress }) over http and from the package (file URLs): 
   const given = [];
   const palm = fs.readFileSync(path.join(models, 'palm_detection_lite.onnx'));
   trackers.push(await createTracker({ model: 'lite', models: { palm, landmark: path.join(models, 'hand_landmark_lite.onnx') }, onProgress: (p) => given.push(p) }));
-  // (the palm's one call came before the landmark model's size was known: only the landmark's are reported)
-  assert.equal(checkCalls(given, total, ['palm model', 'landmark model'], 'createTracker, bytes given', ['landmark model']).loaded, total);
+  // (the palm's one call came before the landmark model's size was known: it is named once as the calls start)
+  assert.equal(checkCalls(given, total, ['palm model', 'landmark model'], 'createTracker, bytes given').loaded, total);
+  assert.equal(given.filter((c) => c.what === 'palm model').length, 1, 'the given palm bytes are named once');
   assert.ok(given[0].loaded >= palm.length, 'the given bytes are counted from the first call');
 });
 
