@@ -93,6 +93,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           psi_ms_max: model.length ? Math.max(...model) : null,
           fit_ms_median: med(fit),
           method: l().hands?.method ?? null,
+          refit: l().hands?.refitInWorker ? 'worker' : 'inline',
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),
           shape_age_s_median: med(shapeAge),

@@ -1,5 +1,6 @@
-// fourier-hand-flow: the learned fits in a module worker (worker.js as a fitter): fit()'s "learned"
-// and "full" fits in browsers, and a "full" stream's shape flow. The networks cost 10–100 ms a
+// fourier-hand-flow: the fits in a module worker (worker.js as a fitter): fit()'s "learned"
+// and "full" fits in browsers, a "full" stream's shape flow, and a stream's refits (createStream's
+// `refit: "worker"`). The networks cost 10–100 ms a
 // window in wasm (a full fit of the 8 s two-hand sample ~2–3 s); run on the page's thread they held
 // it that long (an upload's full fit, for seconds). The worker gets the networks' bytes once (those
 // loadFlowModels() loaded), fits joints documents with them as the calling thread would
@@ -33,7 +34,8 @@ export class FlowWorker {
 
   /**
    * A worker with the networks loaded: `jointFlow` and (for "full" fits) `shapeFlow`, ONNX bytes
-   * (copied to it: the caller keeps its own). `name` says what it is for, in errors.
+   * (copied to it: the caller keeps its own); neither for an LPF stream's refits. `name` says what
+   * it is for, in errors.
    */
   static async start({ jointFlow, shapeFlow }, name = 'fit') {
     // the literal new Worker(new URL('./worker.js', import.meta.url), {type: 'module'}) is what bundlers
@@ -73,6 +75,27 @@ export class FlowWorker {
       const { bytes, ms } = await this.#rpc.call(msg);
       this.ms = ms;
       return wasm.HandFlow.fromBytes(bytes);
+    } finally {
+      this.#inFlight--;
+      if (this.#retiring && !this.#inFlight) this.close();
+    }
+  }
+
+  /**
+   * A stream's refit (stride "auto") in the worker: `method` "lpf" or "learned", the stream's
+   * stride scores `memory` (Float64Array(5), copied; with `score` the newest frame's scores are
+   * folded in first) and `refineFrom` (the document's clock) as HandFlow.fitStream /
+   * fitStreamLearned take them. Resolves to {flow: the wasm HandFlow (the caller frees it), ms,
+   * memory: the scores after}.
+   */
+  async refit(text, { method, memory, score, refineFrom }) {
+    const msg = { type: 'refit', text, method, memory: Float64Array.from(memory), score: !!score };
+    if (refineFrom !== undefined) msg.refineFrom = refineFrom;
+    this.#inFlight++;
+    try {
+      const { bytes, ms, memory: after } = await this.#rpc.call(msg);
+      this.ms = ms;
+      return { flow: wasm.HandFlow.fromBytes(bytes), ms, memory: after };
     } finally {
       this.#inFlight--;
       if (this.#retiring && !this.#inFlight) this.close();

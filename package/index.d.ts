@@ -570,6 +570,13 @@ export interface StreamOptions {
   /** A worker-shaped full stream: the least seconds of frames between the newest frames of two windows sent to its worker
    * (0.5; 0: whenever the worker is idle). The shape flow is a slow correction; a worker fitting back to back takes a core. */
   shapeInterval?: number;
+  /** Stride "auto" only. "worker": the refits run in a worker of their own and the calling thread only adds frames,
+   * samples and draws; push() returns at once and the flow is replaced when the worker answers (`onRefit`), fitted
+   * to `fittedTo`, which is a refit behind the newest frame while the worker is busy (the newest window waits for
+   * it). A "full" stream needs `shape: "worker"` with it. Browsers only. "inline" (the default): push() refits. */
+  refit?: 'worker' | 'inline';
+  /** Called after every refit that replaced the flow (with a flow or null): inside push() inline, on the worker's answer otherwise. */
+  onRefit?: (stream: HandStream) => void;
 }
 
 /**
@@ -607,6 +614,16 @@ export class HandStream {
   readonly shapeError: string | null;
   /** Resolves once the shape worker has no fit under way (at once for other streams); the next refit takes its answer. */
   shapeIdle(): Promise<void>;
+  /** Whether the refits run in a worker (createStream's `refit`; false again once that worker failed). */
+  readonly refitInWorker: boolean;
+  /** refit "worker": milliseconds of the worker's last refit (0 before the first). */
+  refitMs: number;
+  /** refit "worker": why the refit worker stopped (the stream then refits on the calling thread), else null. */
+  refitError: string | null;
+  /** The newest frame time the current flow fitted (null without a flow); a refit behind the newest frame while a refit worker is busy. */
+  readonly fittedTo: number | null;
+  /** Resolves once no refit is under way or waiting in the refit worker (at once for inline refits). */
+  refitIdle(): Promise<void>;
   /** Adds a frame (times must increase) and refits. */
   push(frame: Frame & { time: number }): HandFlow | null;
   /**
@@ -619,7 +636,7 @@ export class HandStream {
    */
   pushAll(frames: ReadonlyArray<Frame & { time: number }>): HandFlow | null;
   refit(): HandFlow | null;
-  /** min(now, newest frame time + lead); newest + lead when now is omitted (a "raw" stream: lead 0). */
+  /** min(now, newest frame time + lead); newest + lead when now is omitted (a "raw" stream: lead 0; refit "worker": from fittedTo). */
   evalTime(now?: number): number | null;
   sample(now?: number): { time: number | null; hands: Array<{ track: number; handedness: Handedness; joints: Float32Array }> };
   /**

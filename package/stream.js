@@ -4,6 +4,7 @@ import { MAX_LEAD, ready, wasm } from './core.js';
 import { checkHands, medianStep } from './frames.js';
 import { documentText, fitNow, fitStream, flowModelBytes, loadFlowModels, streamStride } from './fit.js';
 import { FlowWorker, canFitInWorker } from './flow_worker.js';
+import { HandFlow } from './handflow.js';
 
 /**
  * A live stream: push() each frame as it arrives; it keeps the last `window` seconds, refits
@@ -28,8 +29,16 @@ import { FlowWorker, canFitInWorker } from './flow_worker.js';
  * (HandFlow.takeShapeFlow), so the shape flow is `shapeAge` seconds behind the pose and push()
  * costs what a "learned" push does. Until the first answer the flow is "learned". "inline" (the
  * default in Node): both networks on every push, on the calling thread.
+ * `refit` (methods "lpf", "learned", "full"; stride "auto"): "worker" runs the stream's refits in a
+ * worker of their own, so that the calling thread only adds frames, samples and draws: push() sends
+ * the window when the worker is idle (else the newest window once it is) and returns at once; the
+ * flow is replaced when the worker answers (`onRefit(stream)` is called then), so it fits the
+ * frames up to `fittedTo`, a refit behind the newest while the worker is busy; the stride scores are
+ * folded in for each window sent (every push while the worker keeps up). "inline" (the default):
+ * push() refits before it returns. `onRefit(stream)`: called after every refit that replaced the
+ * flow (with the flow or null), inline within push(), else as the worker's answer arrives.
  */
-export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models, shape, shapeInterval } = {}) {
+export async function createStream({ window: span = 2, lead = 1 / 30, method = 'lpf', fps, stride, models, shape, shapeInterval, refit, onRefit } = {}) {
   ready('createStream');
   if (!['raw', 'lpf', 'learned', 'full'].includes(method)) throw new TypeError(`createStream: method must be "raw", "lpf", "learned" or "full", got ${JSON.stringify(method)}`);
   if (stride !== undefined && method === 'raw') throw new TypeError('createStream: stride is for the methods "lpf", "learned" and "full"');
@@ -42,9 +51,25 @@ export async function createStream({ window: span = 2, lead = 1 / 30, method = '
   const inWorker = method === 'full' && (shape ?? (canFitInWorker() ? 'worker' : 'inline')) === 'worker';
   if (shapeInterval !== undefined && !inWorker) throw new TypeError('createStream: shapeInterval is for a full stream that shapes in a worker');
   if (shapeInterval !== undefined && !(Number.isFinite(shapeInterval) && shapeInterval >= 0)) throw new RangeError(`createStream: shapeInterval must be a number of seconds ≥ 0, got ${shapeInterval}`);
+  if (refit !== undefined && refit !== 'worker' && refit !== 'inline') throw new TypeError(`createStream: refit must be "worker" or "inline", got ${JSON.stringify(refit)}`);
+  if (refit === 'worker' && method === 'raw') throw new TypeError('createStream: refit "worker" is for the methods "lpf", "learned" and "full" ("raw" fits nothing)');
+  if (refit === 'worker' && stride !== undefined && stride !== 'auto') throw new TypeError(`createStream: refit "worker" takes stride "auto", got ${JSON.stringify(stride)}`);
+  if (refit === 'worker' && method === 'full' && !inWorker) throw new TypeError('createStream: a "full" stream refits in a worker with its shape flow in a worker too (shape "worker")');
+  if (refit === 'worker' && !canFitInWorker()) throw new TypeError('createStream: refit "worker" needs module workers (a browser); Node refits "inline"');
+  if (onRefit !== undefined && typeof onRefit !== 'function') throw new TypeError(`createStream: onRefit must be a function, got ${onRefit === null ? 'null' : typeof onRefit}`);
   if (method === 'learned' || method === 'full') await loadFlowModels({ ...models, shape: method === 'full' });
-  const shaper = inWorker ? await FlowWorker.start(flowModelBytes(), 'shape flow') : null;
-  return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto'), shaper, shapeInterval: shapeInterval ?? SHAPE_INTERVAL });
+  const bytes = flowModelBytes();
+  const started = await Promise.allSettled([
+    inWorker ? FlowWorker.start(bytes, 'shape flow') : null,
+    refit === 'worker' ? FlowWorker.start({ jointFlow: method === 'lpf' ? null : bytes.jointFlow }, 'refit') : null,
+  ]);
+  const failed = started.find((r) => r.status === 'rejected');
+  if (failed) {
+    for (const r of started) if (r.status === 'fulfilled') r.value?.close(); // the one that started is not left running
+    throw failed.reason;
+  }
+  const [shaper, refitter] = started.map((r) => r.value);
+  return new HandStream({ span, lead, method, fps, stride: method === 'raw' ? undefined : (stride ?? 'auto'), shaper, shapeInterval: shapeInterval ?? SHAPE_INTERVAL, refitter, onRefit });
 }
 
 /**
@@ -84,12 +109,26 @@ export class HandStream {
   #takeError = null;
   #generation = 0; // reset() counts up: a worker answer for frames reset() forgot is dropped
   #offered = -Infinity; // the newest frame time of the last window sent to the worker
+  /** refit "worker": the refit worker (flow_worker.js), a refit under way, a newer window waiting for it. */
+  #refitter = null;
+  #refitting = false;
+  #refitWaiting = false;
+  #sent = 0; // windows sent to the refit worker; an answer older than a refit that let the flow go is dropped
+  #cleared = 0;
+  #fittedTo = null; // the newest frame time the current flow fitted
+  #onRefit;
+  /** refit "worker": milliseconds the worker's last refit took (0 before the first; inline refits: fitMs). */
+  refitMs = 0;
+  /** refit "worker": why the refit worker stopped (the stream then refits inline), else null. */
+  refitError = null;
 
   /** @internal use createStream(). */
-  constructor({ span, lead, method, fps, stride, shaper = null, shapeInterval = SHAPE_INTERVAL }) {
+  constructor({ span, lead, method, fps, stride, shaper = null, shapeInterval = SHAPE_INTERVAL, refitter = null, onRefit = null }) {
     this.#opts = { span, method, fps, stride, shapeInterval };
     this.#lead = checkLead(lead);
     this.#shaper = shaper;
+    this.#refitter = refitter;
+    this.#onRefit = onRefit;
   }
 
   get lead() { return this.#lead; }
@@ -115,13 +154,27 @@ export class HandStream {
   get shapeError() { return this.#takeError ?? this.#shaper?.error ?? null; }
   /** Resolves once the shape worker has no fit under way (at once for other streams); the next refit takes what it answered. */
   shapeIdle() { return this.#shaper ? this.#shaper.idle() : Promise.resolve(); }
-  /** The current flow (null until two frames with a hand), replaced by every push. */
+  /** Whether the stream refits in a worker (createStream's `refit: "worker"`; false once that worker failed). */
+  get refitInWorker() { return this.#refitter !== null; }
+  /** Resolves once no refit is under way or waiting in the worker (at once for inline refits). */
+  async refitIdle() {
+    while (this.#refitter && (this.#refitting || this.#refitWaiting)) await new Promise((r) => setTimeout(r, 1));
+  }
+  /**
+   * The newest frame time the current flow fitted (null without a flow): the newest frame's with
+   * inline refits, a refit behind it while the refit worker is busy.
+   */
+  get fittedTo() { return this.#flow ? this.#fittedTo : null; }
+  /** The current flow (null until two frames with a hand), replaced by every refit. */
   get flow() { return this.#flow; }
   /** The frames in the window. */
   get frames() { return this.#frames.slice(); }
   get lastFrameTime() { return this.#frames.length ? this.#frames[this.#frames.length - 1].time : null; }
 
-  /** Adds a frame {time, hands} (times must increase) and refits the window. Returns the flow or null. */
+  /**
+   * Adds a frame {time, hands} (times must increase) and refits the window (refit "worker": sends
+   * it to the worker, or has it wait for the worker's answer). Returns the flow or null.
+   */
   push(frame) {
     const t0 = performance.now();
     this.#add(frame, this.lastFrameTime, 'push');
@@ -157,8 +210,9 @@ export class HandStream {
   }
 
   #append(frame) {
-    // a frame of a pushAll burst before its last: scored against the window it ended (the refit scores the last)
-    if (this.#unscored) {
+    // a frame of a pushAll burst before its last: scored against the window it ended (the refit scores the
+    // last); refit "worker": not here (on the calling thread), the worker scores the newest of each window it is sent
+    if (this.#unscored && !this.#refitter) {
       try {
         streamStride(this.#frames, { fps: this.#opts.fps }, this.#memory);
       } catch {
@@ -205,12 +259,16 @@ export class HandStream {
    * so the flow there is the fully refined one, at about half the network runs of a two-window
    * refit; before it the flow is the LPF fit (fit() the frames for a flow refined all through).
    */
-  #refineFrom() {
-    return this.lastFrameTime - MAX_LEAD;
+  #refineFrom(newest = this.lastFrameTime) {
+    return newest - MAX_LEAD;
   }
 
-  /** Refits the window now (push() does it; stride "auto": at the stride the frames so far chose, the newest scored first). */
+  /**
+   * Refits the window now (push() does it; stride "auto": at the stride the frames so far chose, the
+   * newest scored first). refit "worker": sends the window (or has it wait) and returns the current flow.
+   */
   refit() {
+    if (this.#refitter) return this.#request();
     const t0 = performance.now();
     const old = this.#flow;
     try {
@@ -222,23 +280,106 @@ export class HandStream {
       if (!this.#fits()) this.#flow = null;
       else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps, refineFrom: this.#refineFrom() }, this.#memory, score, 'stream');
       else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
+      this.#fittedTo = this.lastFrameTime;
       this.fitError = null;
-      if (this.#shaper && this.#flow) this.#shape(this.#flow);
+      if (this.#shaper && this.#flow) this.#shape(this.#flow, this.#fittedTo);
     } catch (e) {
       this.#flow = null;
       this.fitError = e.message;
     }
     old?.free();
     this.fitMs = performance.now() - t0;
+    this.#onRefit?.(this);
     return this.#flow;
   }
 
-  /** The newest worker-shaped flow's shape flow into `flow`, and the window to the worker if it is idle. */
-  #shape(flow) {
+  /** refit "worker": the window to the worker now if it is idle, else once it answers. Returns the current flow. */
+  #request() {
+    if (!this.#fits()) {
+      // nothing to fit (as an inline refit): the flow goes now, and answers sent before are dropped
+      this.#cleared = this.#sent;
+      this.#refitWaiting = false;
+      const had = this.#flow;
+      this.#flow?.free();
+      this.#flow = null;
+      this.fitError = null;
+      if (had) this.#onRefit?.(this);
+      return null;
+    }
+    if (this.#refitting) {
+      this.#refitWaiting = true;
+      return this.#flow;
+    }
+    this.#refitWaiting = false;
+    this.#refitting = true;
+    const seq = ++this.#sent;
+    const generation = this.#generation;
+    const refitter = this.#refitter;
+    const newest = this.lastFrameTime;
+    const method = this.#opts.method === 'lpf' ? 'lpf' : 'learned'; // a full stream's shape flow comes from its shape worker
+    const score = this.#unscored;
+    this.#unscored = false;
+    let sent;
+    try {
+      const { text, timeOffset, merged } = documentText(this.#frames, this.#opts.fps, 'stream');
+      const refineFrom = method === 'learned' ? this.#refineFrom(newest) - timeOffset : undefined; // the document's clock
+      sent = refitter.refit(text, { method, memory: this.#memory, score, refineFrom }).then(({ flow: inner, memory }) => {
+        const flow = new HandFlow(inner, timeOffset, merged);
+        if (generation !== this.#generation || this.#refitter !== refitter || seq <= this.#cleared) {
+          flow.free(); // reset, freed, or a refit since let the flow go
+          return;
+        }
+        this.#memory.set(memory);
+        this.refitMs = refitter.ms;
+        this.fitError = null;
+        this.#install(flow, newest);
+      });
+    } catch (e) {
+      sent = Promise.reject(e); // a window the document cannot hold (documentText's errors)
+    }
+    sent
+      .catch((e) => {
+        if (generation !== this.#generation || this.#refitter !== refitter) return;
+        if (refitter.failed) {
+          // the worker is gone (its script, a trap): the stream refits on this thread from now on
+          this.refitError = e instanceof Error ? e.message : String(e);
+          refitter.close();
+          this.#refitter = null;
+          this.#refitting = false;
+          this.#refitWaiting = false;
+          this.refit();
+          return;
+        }
+        this.fitError = e instanceof Error ? e.message : String(e);
+        this.#cleared = seq;
+        this.#flow?.free();
+        this.#flow = null;
+        this.#onRefit?.(this);
+      })
+      .finally(() => {
+        if (this.#refitter !== refitter) return;
+        this.#refitting = false;
+        if (this.#refitWaiting) this.#request();
+      });
+    return this.#flow;
+  }
+
+  /** A refit worker's flow in place of the current one (its shape flow taken, onRefit called). */
+  #install(flow, newest) {
+    const old = this.#flow;
+    this.#flow = flow;
+    this.#fittedTo = newest;
+    if (this.#shaper) this.#shape(flow, newest);
+    old?.free();
+    this.#onRefit?.(this);
+  }
+
+  /** The newest worker-shaped flow's shape flow into `flow` (fitted to `fitted`), and the window to the worker if it is idle. */
+  #shape(flow, fitted) {
     // only from a window that overlaps this one (a hand back after a long gap waits for its own)
     if (this.#shaped && this.#shaped.newest >= this.#frames[0].time) {
       try {
-        const refineFrom = this.#opts.stride === 'auto' ? this.#refineFrom() - flow.timeOffset : undefined; // the flow's clock
+        const refineFrom = this.#opts.stride === 'auto' ? this.#refineFrom(fitted) - flow.timeOffset : undefined; // the flow's clock
         flow.raw.takeShapeFlow(this.#shaped.flow, flow.timeOffset - this.#shaped.offset, refineFrom);
         this.#takeError = null;
       } catch (e) {
@@ -268,7 +409,8 @@ export class HandStream {
    * A "raw" stream has no model to predict with: its lead is taken as 0 (the newest frame at most).
    */
   evalTime(now) {
-    const last = this.lastFrameTime;
+    // refit "worker": from the newest frame the flow fitted (its extrapolation starts there)
+    const last = this.#refitter && this.#flow ? this.#fittedTo : this.lastFrameTime;
     if (last === null) return null;
     const ahead = last + (this.#opts.method === 'raw' ? 0 : this.#lead);
     return now === undefined ? ahead : Math.min(now, ahead);
@@ -325,6 +467,7 @@ export class HandStream {
   /** Forgets every frame. */
   reset() {
     this.#generation++;
+    this.#refitWaiting = false;
     this.#offered = -Infinity;
     this.#shaped?.flow.free();
     this.#shaped = null;
@@ -340,6 +483,8 @@ export class HandStream {
     this.reset();
     this.#shaper?.close();
     this.#shaper = null;
+    this.#refitter?.close();
+    this.#refitter = null;
   }
 
   /** `using x = …` frees it at the end of the block (explicit resource management). */

@@ -2,7 +2,7 @@
 // tracker.js) it runs Ψ (HandTracker, MediaPipe's hand models in tract/wasm) off the main thread:
 // the main thread only sends frames (ImageBitmaps, or RGBA pixels) and gets per-frame hands back.
 // As a fitter (flow_worker.js: fit()'s learned and full fits in browsers, a full stream's shape
-// flow) it fits joints documents with the joint and shape flow networks and answers each flow in
+// flow, a stream's refits) it fits joints documents with the joint and shape flow networks and answers each flow in
 // its binary form (HandFlow.toBytes), so that the networks' 10–100 ms a window run beside the page,
 // not in its frames.
 //
@@ -14,6 +14,9 @@
 //               {id, type: 'fit', text, method, autoStride, memory?, refineFrom?} (a joints document's JSON
 //               text; method "learned" or "full"; memory: a stream's Float64Array(5) of stride scores, for
 //               HandFlow.fitStreamLearned / fitStreamFull with refineFrom; else fitLearned / fitFull with autoStride)
+//               {id, type: 'refit', text, method, memory, score, refineFrom?} (a stream's refit, stride "auto":
+//               method "lpf" or "learned"; with score the newest frame's forward scores are folded into
+//               memory first; answered with the memory as it is after)
 // Messages out: {id, ok: true, result} | {id, ok: false, error}
 //               {id, ok: false, error, crashed: true}: the wasm trapped; so is every later answer
 //               {ok: false, error, messageError: true}: a request could not be deserialized
@@ -84,17 +87,33 @@ async function handle(msg) {
     }
     case 'init-flows':
       return initOnce(msg, async () => {
-        const [joint, shape] = await Promise.all([bytes(msg.jointFlow), msg.shapeFlow ? bytes(msg.shapeFlow) : null]);
-        const j = new JointFlow(joint);
+        // no networks at all: an LPF stream's refitter
+        const [joint, shape] = await Promise.all([msg.jointFlow ? bytes(msg.jointFlow) : null, msg.shapeFlow ? bytes(msg.shapeFlow) : null]);
+        const j = joint ? new JointFlow(joint) : null;
         try {
           nets = { joint: j, shape: shape ? new ShapeFlow(shape) : null };
         } catch (e) {
-          j.free();
+          j?.free();
           throw e;
         }
       });
+    case 'refit': {
+      if (!nets) throw new Error('the worker has no networks yet');
+      if (msg.method !== 'lpf' && msg.method !== 'learned') throw new Error(`the worker refits streams of the methods "lpf" and "learned", not ${JSON.stringify(msg.method)}`);
+      if (msg.method === 'learned' && !nets.joint) throw new Error('the worker has no joint flow network (method "learned")');
+      if (!(msg.memory instanceof Float64Array && msg.memory.length === 5)) throw new Error('a refit needs memory: the stream\'s Float64Array(5) of stride scores');
+      const t0 = performance.now();
+      const flow = msg.method === 'lpf' ? HandFlow.fitStream(msg.text, msg.memory, !!msg.score) : HandFlow.fitStreamLearned(msg.text, msg.memory, !!msg.score, nets.joint, msg.refineFrom);
+      try {
+        const ms = performance.now() - t0;
+        return { bytes: flow.toBytes(), ms, memory: msg.memory };
+      } finally {
+        flow.free();
+      }
+    }
     case 'fit': {
       if (!nets) throw new Error('the worker has no networks yet');
+      if (!nets.joint) throw new Error('the worker has no joint flow network');
       if (msg.method !== 'learned' && msg.method !== 'full') throw new Error(`the worker fits the methods "learned" and "full", not ${JSON.stringify(msg.method)}`);
       if (msg.method === 'full' && !nets.shape) throw new Error('the worker has no shape flow network (method "full")');
       const t0 = performance.now();
@@ -112,7 +131,7 @@ async function handle(msg) {
     case 'close':
       tracker?.free();
       tracker = null;
-      nets?.joint.free();
+      nets?.joint?.free();
       nets?.shape?.free();
       nets = null;
       return {};

@@ -2,7 +2,8 @@
 // its live part): a smoke of it with one timed run per model and 2 s live, checking its output
 // lines — one per Ψ model, tract-wasm beside onnxruntime-web, then the live line — and that the
 // live demo tracked frames from the fake camera. No rate is asserted (machines differ 3–5×): the
-// numbers are the benchmark's, this only keeps the command working.
+// numbers are the benchmark's, this only keeps the command working. And the same live run with the
+// stream refitting in its worker (the demo's ?refit=worker, createStream's `refit: "worker"`).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFile } from 'node:child_process';
@@ -33,4 +34,18 @@ test('node bench/live.mjs prints a line per Ψ model and the live line', { timeo
   const [fps, psi] = live.slice(1).map(Number);
   assert.ok(fps > 0, `the live demo tracked frames: ${lines.at(-1)}`);
   assert.ok(psi > 0, lines.at(-1));
+});
+
+test('node bench/live.mjs --methods learned --refit worker: the demo live with the stream refitting in its worker (?refit=worker)', { timeout: 300_000 }, async () => {
+  const stdout = await new Promise((resolve, reject) => {
+    execFile('node', [path.join(repo, 'bench/live.mjs'), '1', '2', '--methods', 'learned', '--refit', 'worker'], { cwd: repo, maxBuffer: 1 << 20 }, (err, out, errOut) =>
+      err ? reject(new Error(`${err.message}\n${errOut}`)) : resolve(out),
+    );
+  });
+  // (live.mjs throws when the demo's stream did not refit in a worker or ran another method)
+  const row = stdout.split('\n').find((l) => l.includes(' round=1 '));
+  const m = row?.match(new RegExp(`^method=learned refit=worker workers=\\d+ round=1 tracked_fps=${num} .* fit_ms=${num}$`));
+  assert.ok(m, stdout);
+  assert.ok(Number(m[1]) > 0, `the live demo tracked frames: ${row}`);
+  assert.ok(Number(m[2]) > 0, `the worker's refits were timed: ${row}`);
 });

@@ -123,6 +123,19 @@ test('stream: frames, window, lead and evalTime', async () => {
   await assert.rejects(createStream({ method: 'full', shape: 'gpu' }), /shape must be "worker" or "inline"/);
   await assert.rejects(createStream({ method: 'full', shape: 'worker' }), /shape "worker" needs module workers/);
   await assert.rejects(createStream({ method: 'full', shapeInterval: 1 }), /shapeInterval is for a full stream that shapes in a worker/);
+  // `refit: "worker"` needs module workers too; inline, onRefit is called inside push() after each refit
+  await assert.rejects(createStream({ refit: 'worker' }), /refit "worker" needs module workers/);
+  await assert.rejects(createStream({ refit: 'gpu' }), /refit must be "worker" or "inline"/);
+  await assert.rejects(createStream({ onRefit: 1 }), /onRefit must be a function, got number/);
+  const seen = [];
+  const told = await createStream({ refit: 'inline', onRefit: (x) => seen.push([x.flow !== null, x.fittedTo]) });
+  assert.equal(told.refitInWorker, false);
+  const t0 = last + 5;
+  told.push({ time: t0, hands: s.frames.at(-1).hands });
+  told.push({ time: t0 + 1 / 30, hands: s.frames.at(-1).hands });
+  assert.deepEqual(seen, [[false, null], [true, t0 + 1 / 30]], 'one call per refit, the second with its flow, fitted to the newest frame');
+  await told.refitIdle();
+  told.free();
   const full = await createStream({ method: 'full' });
   assert.equal(full.shapeInWorker, false);
   assert.equal(full.shapeAge, null);

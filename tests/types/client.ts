@@ -98,6 +98,13 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   await fullStream.shapeIdle();
   const behind: number = (fullStream.shapeAge ?? 0) + fullStream.shapeMs + fullStream.shapeFits + (fullStream.shapeInWorker ? 1 : 0) + (fullStream.shapeError?.length ?? 0);
   fullStream.free();
+  // the refits in a worker of the stream's own; onRefit as each flow arrives
+  const refitted = await createStream({ method: 'learned', refit: 'worker', onRefit: (s: HandStream) => s.fittedTo });
+  await refitted.refitIdle();
+  const refitState: number = refitted.refitMs + (refitted.fittedTo ?? 0) + (refitted.refitInWorker ? 1 : 0) + (refitted.refitError?.length ?? 0);
+  refitted.free();
+  // @ts-expect-error refit is "worker" or "inline"
+  await createStream({ refit: 'thread' });
   stream.push({ ...frame, time: 0 });
   // with a time, fromMediaPipe's frame goes to push() as it is
   stream.push(fromMediaPipe(result, { width: 640, height: 480, time: 1 / 30 }));
@@ -109,7 +116,7 @@ export async function fromOtherTracker(result: { landmarks: { x: number; y: numb
   const clock = new DisplayClock({ ease: 0.05, maxDelay: 1.5 });
   clock.reset();
   stream.free();
-  return right.vertexCount + bytes.length + url.href.length + (wasm ? 1 : 0) + clock.delay + behind;
+  return right.vertexCount + bytes.length + url.href.length + (wasm ? 1 : 0) + clock.delay + behind + refitState;
 }
 
 export function draw(canvas: HTMLCanvasElement, flow: HandFlow, rgba: Uint8ClampedArray, now: number): number {

@@ -86,6 +86,12 @@ export const PSI_WORKERS = (() => {
   if (Number.isInteger(asked)) return Math.min(8, Math.max(1, asked));
   return (navigator.hardwareConcurrency ?? 1) >= 2 ? 2 : 1;
 })();
+/**
+ * Where the live stream refits (`?refit=worker|inline`; createStream's `refit`): "inline" (the
+ * default) refits on this thread as each Ψ result arrives; "worker" in a worker of the stream's own,
+ * this thread then only samples and draws (README "Streams": tracked fps and latency with each).
+ */
+export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
 /**

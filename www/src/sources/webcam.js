@@ -2,7 +2,7 @@
 // tracker), the last ~2 s refitted live (the package's HandStream, at the frames' capture times),
 // and the live flow drawn at the display clock's time.
 import { createStream, MAX_LEAD } from '../core.js';
-import { LIVE_SECONDS, newLive, state, ui } from '../state.js';
+import { LIVE_REFIT, LIVE_SECONDS, newLive, state, ui } from '../state.js';
 import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
 import { netsFor } from '../methods.js';
 import { clearCanvases, resizeCanvas } from '../view.js';
@@ -67,7 +67,7 @@ export async function startWebcam(session) {
     const tracker = await trackerP;
     if (session !== state.session) return;
     await netsFor(liveMethod());
-    const hands = await createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method: liveMethod() });
+    const hands = await liveStream(liveMethod());
     if (session !== state.session) {
       hands.free();
       return;
@@ -216,8 +216,6 @@ function liveResult(live, r, captured) {
   }
   setMediaSize(r.width, r.height);
   live.newest = { time: captured / 1000, hands: r.hands };
-  live.clock.arrived(captured / 1000, arrived / 1000);
-  live.capturedAt = captured;
   traced('live:refit', refitLive);
   traced('live:landmarks', () => drawLandmarks(live.last.hands, live.last.width, live.last.height));
   live.dirty = true;
@@ -231,8 +229,16 @@ function liveResult(live, r, captured) {
 const liveMethod = () => state.method;
 
 /**
+ * The live stream of `method` (createStream; `?refit=worker` refits in a worker): each refit's flow
+ * is drawn from liveRefitted, inside push() inline, as the worker answers otherwise.
+ */
+function liveStream(method) {
+  return createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method, refit: method === 'raw' ? undefined : LIVE_REFIT, onRefit: liveRefitted });
+}
+
+/**
  * The newest Ψ result into the stream, which keeps the last ~2 s and refits them (at their capture
- * times: the flow's clock is performance.now() / 1000); the newest frame is at `live.t`.
+ * times: the flow's clock is performance.now() / 1000).
  */
 function refitLive() {
   const live = state.live;
@@ -251,11 +257,24 @@ function refitLive() {
   const n = buf.length;
   const span = n >= 2 ? buf[n - 1].time - buf[0].time : 0;
   live.fps = span > 0 ? (n - 1) / span : 0;
-  live.fitMs = stream.fitMs;
+}
+
+/**
+ * A refit's flow (or none) to draw: the display clock learns that the frames up to the flow's newest
+ * (`fittedTo`, at `live.t`) are in, now.
+ */
+function liveRefitted(stream) {
+  const live = state.live;
+  if (stream !== live.hands) return; // a stream being replaced (setLiveMethod's pushAll)
+  live.fitMs = stream.refitInWorker ? stream.refitMs : stream.fitMs;
   live.shapeMs = stream.shapeMs;
   live.fitError = stream.fitError;
-  live.t = frame.time;
   const flow = stream.flow;
+  if (flow) {
+    live.t = stream.fittedTo;
+    live.capturedAt = 1000 * live.t;
+    live.clock.arrived(live.t, performance.now() / 1000);
+  }
   live.flowOk = !!flow;
   if (!flow) {
     // the stream let its flow go: nothing to draw until a hand is seen in two frames
@@ -280,7 +299,7 @@ export async function setLiveMethod() {
   const session = state.session;
   const method = liveMethod();
   if (live.hands.method === method) return;
-  const next = await createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method });
+  const next = await liveStream(method);
   if (session !== state.session || !live.hands) {
     next.free();
     return;
@@ -293,7 +312,9 @@ export async function setLiveMethod() {
   old.free();
   if (!frames.length) return;
   // one refit for the window (pushAll), then the newest through the usual path
+  live.hands = null; // (its flow not drawn before the newest is in)
   next.pushAll(frames.slice(0, -1));
+  live.hands = next;
   live.newest = frames[frames.length - 1];
   refitLive();
 }
