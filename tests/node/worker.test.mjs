@@ -7,7 +7,8 @@
 // refused frames are closed. The inline tracker (createTracker in Node) does the same.
 // A request the worker cannot deserialize (messageerror) is reported instead of left unanswered.
 // As a fitter (fit()'s learned and full fits in browsers, a full stream's shape worker) it fits joints
-// documents with the networks, as fit() does here.
+// documents with the networks, as fit() does here; and a stream's refits (refit "worker"), its stride
+// scores round-tripped.
 // Needs pkg/ (scripts/build-package.sh) with the lite models.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -160,6 +161,33 @@ test('as a fitter the worker fits joints documents with the networks and answers
   await j.client.call({ type: 'init-flows', module, jointFlow: model('joint_flow') });
   assert.ok((await j.client.call({ type: 'fit', text, method: 'learned', autoStride: true })).bytes.length > 0);
   await assert.rejects(j.client.call({ type: 'fit', text, method: 'full' }), /no shape flow network/);
+  // a stream's refit (refit "worker"): the stride scores go in and come back updated, the flow is this
+  // thread's HandFlow.fitStreamLearned with the same scores; a fitter without networks refits LPF only
+  const jn = new fhf.wasm.JointFlow(model('joint_flow'));
+  for (const [client, method] of [[j.client, 'learned'], [null, 'lpf']]) {
+    let c = client;
+    if (!c) {
+      const none = await startWorker();
+      started.push(none);
+      assert.deepEqual(await none.client.call({ type: 'init-flows', module }), { ready: true });
+      await assert.rejects(none.client.call({ type: 'refit', text, method: 'learned', memory: new Float64Array(5).fill(NaN), score: true }), /no joint flow network/);
+      await assert.rejects(none.client.call({ type: 'fit', text, method: 'learned' }), /no joint flow network/);
+      c = none.client;
+    }
+    const sent = new Float64Array(5).fill(NaN);
+    const answer = await c.call({ type: 'refit', text, method, memory: sent, score: true, refineFrom: 1 });
+    const mine = new Float64Array(5).fill(NaN);
+    const here = method === 'lpf' ? fhf.wasm.HandFlow.fitStream(text, mine, true) : fhf.wasm.HandFlow.fitStreamLearned(text, mine, true, jn, 1);
+    assert.ok(answer.memory.some((x) => !Number.isNaN(x)), `${method}: the scores came back updated`);
+    assert.deepEqual([...answer.memory], [...mine], `${method}: the scores this thread's refit folds in`);
+    const flow = fhf.wasm.HandFlow.fromBytes(answer.bytes);
+    assert.equal(flow.toJson(), here.toJson(), `${method}: the flow this thread's refit gives`);
+    flow.free();
+    here.free();
+    await assert.rejects(c.call({ type: 'refit', text, method: 'full', memory: sent, score: true }), /refits streams of the methods "lpf" and "learned"/);
+    await assert.rejects(c.call({ type: 'refit', text, method, score: true }), /a refit needs memory/);
+  }
+  jn.free();
 });
 
 test('a trap in the wasm is a crash: that frame and every later request reject, bitmaps of refused frames are closed', async () => {
