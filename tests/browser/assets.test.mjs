@@ -4,27 +4,18 @@
 // worker, from assetsBase) finds the hand in the real photo; with cache: true the models are kept in the
 // Cache API, and a reload loads them from there without a request; process(frame, { latest: true }) keeps the
 // newest frame (the ones it replaced resolve to null). Needs pkg/ and www/pkg/ built, Chromium.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { watchPage, servedBrowser } from './fixtures.mjs';
+import { watchPage, servedSuite } from './fixtures.mjs';
 
-let browser;
-let base;
-let served;
-
-before(async () => {
-  served = await servedBrowser({ needs: ['pkg/worker.js', 'www/pkg/worker.js'] });
-  ({ base, browser } = served);
-});
-
-after(() => served?.close());
+const served = servedSuite({ needs: ['pkg/worker.js', 'www/pkg/worker.js'] });
 
 /** Loads the page, inits with assetsBase /pkg/ and cache, loads the tracker and the flow networks, tracks the photo. */
 async function visit(page) {
   const requests = [];
   const onRequest = (r) => requests.push(new URL(r.url()).pathname);
   page.context().on('request', onRequest); // the page's and its worker's
-  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  await page.goto(`${served.base}/tests/browser/pages/assets.html`);
   const r = await page.evaluate(async () => {
     const { init, createTracker, loadFlowModels, modelUrl, DEFAULT_CACHE } = await import('fourier-hand-flow');
     const info = await init({ assetsBase: '/pkg/', cache: true });
@@ -44,15 +35,15 @@ async function visit(page) {
 
 /** A fresh page on tests/browser/pages/assets.html (the package under its import map), watched for errors. */
 async function assetsPage() {
-  const page = await browser.newPage();
+  const page = await served.browser.newPage();
   const problems = [];
   watchPage(page, problems);
-  await page.goto(`${base}/tests/browser/pages/assets.html`);
+  await page.goto(`${served.base}/tests/browser/pages/assets.html`);
   return { page, problems };
 }
 
 test('assetsBase: every file from there; cache: the models from the Cache API on the next visit', { timeout: 180_000 }, async () => {
-  const context = await browser.newContext();
+  const context = await served.browser.newContext();
   const page = await context.newPage();
   const problems = [];
   watchPage(page, problems);

@@ -1,5 +1,6 @@
 // Test media made at test time with ffmpeg from the real hand photo tests/data/photos/halfcurl.jpg
 // (480×640): nothing binary is committed. Files go to test-results/fixtures/.
+import { after, before } from 'node:test';
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -132,4 +133,20 @@ export async function servedBrowser({ args = [], needs = ['pkg/index.js'] } = {}
       await new Promise((r) => server.close(r));
     },
   };
+}
+
+/**
+ * servedBrowser() for a whole test file: started in the file's before() hook and closed in its
+ * after() hook (node:test); the returned object's `base` and `browser` are set once it has started.
+ */
+export function servedSuite(options) {
+  const suite = { base: null, browser: null };
+  let served = null;
+  before(async () => {
+    served = await servedBrowser(options);
+    suite.base = served.base;
+    suite.browser = served.browser;
+  });
+  after(() => served?.close());
+  return suite;
 }

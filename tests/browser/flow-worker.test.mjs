@@ -7,25 +7,16 @@
 // free() stops the worker; a bad `shape` is a TypeError. And fit()'s learned and full fits, which run in a worker
 // of their own in browsers: the flow fitSync gives, bit for bit, with the page's thread free meanwhile (the
 // longest gap between 5 ms timer ticks, against the inline fit's). Needs pkg/, www/sample/joints.json, /usr/bin/chromium.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { inPage, servedBrowser } from './fixtures.mjs';
+import { inPage, servedSuite } from './fixtures.mjs';
 
-let browser;
-let base;
-let served;
+const served = servedSuite({ needs: ['pkg/index.js', 'www/sample/joints.json'] });
 
-before(async () => {
-  served = await servedBrowser({ needs: ['pkg/index.js', 'www/sample/joints.json'] });
-  ({ base, browser } = served);
-});
-
-after(() => served?.close());
-
-const PAGE = () => `${base}/tests/browser/pages/renderer.html`;
+const PAGE = () => `${served.base}/tests/browser/pages/renderer.html`;
 
 test('a full stream shapes in its worker and draws the inline full stream\'s mesh', { timeout: 300_000 }, async () => {
-  const { result: r, problems } = await inPage(browser, PAGE(), async () => {
+  const { result: r, problems } = await inPage(served.browser, PAGE(), async () => {
     const { init, createStream } = await import('fourier-hand-flow');
     await init();
     const sample = await (await fetch('/www/sample/joints.json')).json();
@@ -116,7 +107,7 @@ test('a full stream shapes in its worker and draws the inline full stream\'s mes
 });
 
 test('fit() runs the learned and full fits in a worker: the flow fitSync gives, and the page\'s thread stays free', { timeout: 300_000 }, async () => {
-  const { result: r, problems } = await inPage(browser, PAGE(), async () => {
+  const { result: r, problems } = await inPage(served.browser, PAGE(), async () => {
     const { init, fit, fitSync, loadFlowModels } = await import('fourier-hand-flow');
     await init();
     await loadFlowModels();

@@ -7,25 +7,16 @@
 // arrive in order through onRefit, `fittedTo` a refit behind at most, and after refitIdle() the flow
 // fits the newest frame; a "full" stream with both workers keeps its shape flow; reset() drops an
 // answer under way; the options' errors. Needs pkg/, www/sample/joints.json, /usr/bin/chromium.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { inPage, servedBrowser } from './fixtures.mjs';
+import { inPage, servedSuite } from './fixtures.mjs';
 
-let browser;
-let base;
-let served;
+const served = servedSuite({ needs: ['pkg/index.js', 'www/sample/joints.json'] });
 
-before(async () => {
-  served = await servedBrowser({ needs: ['pkg/index.js', 'www/sample/joints.json'] });
-  ({ base, browser } = served);
-});
-
-after(() => served?.close());
-
-const PAGE = () => `${base}/tests/browser/pages/renderer.html`;
+const PAGE = () => `${served.base}/tests/browser/pages/renderer.html`;
 
 test('refit "worker": the inline stream\'s flows, bit for bit; push() only sends; answers in order; full keeps its shape flow', { timeout: 300_000 }, async () => {
-  const { result: r, problems } = await inPage(browser, PAGE(), async () => {
+  const { result: r, problems } = await inPage(served.browser, PAGE(), async () => {
     const { init, createStream } = await import('fourier-hand-flow');
     await init();
     const sample = await (await fetch('/www/sample/joints.json')).json();

@@ -5,30 +5,21 @@
 // ≠ 0 (frames at 1000 s on) draw the same picture; the HandFlow may be freed after setFlow (the
 // renderer keeps a copy); setFlow(null) shows nothing; errors name the call; the core build renders too.
 // Needs pkg/ (scripts/build-package.sh), www/sample/joints.json, /usr/bin/chromium.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { repo, watchPage, servedBrowser } from './fixtures.mjs';
+import { repo, watchPage, servedSuite } from './fixtures.mjs';
 
-let browser;
-let base;
-let served;
-
-before(async () => {
-  served = await servedBrowser({ needs: ['pkg/index.js'] });
-  ({ base, browser } = served);
-});
-
-after(() => served?.close());
+const served = servedSuite({ needs: ['pkg/index.js'] });
 
 /** Opens the test page and runs the checks in it with the build `simd` picks; returns what they saw. */
 async function run(simd) {
-  const page = await browser.newPage();
+  const page = await served.browser.newPage();
   const problems = [];
   watchPage(page, problems);
   try {
-    await page.goto(`${base}/tests/browser/pages/renderer.html`);
+    await page.goto(`${served.base}/tests/browser/pages/renderer.html`);
     const r = await page.evaluate(async (useSimd) => {
       const { init, fit, createRenderer, HandRenderer, HandFlow } = await import('fourier-hand-flow');
       const info = await init({ simd: useSimd });
@@ -170,11 +161,11 @@ test('createRenderer works on the non-SIMD core build', { timeout: 180_000 }, as
 // (on the same page: the worker path of createTracker's download progress exists in browsers only)
 test('createTracker({ onProgress }) with a worker: the models download here with progress, then go to the worker', { timeout: 180_000 }, async () => {
   const sizes = ['palm_detection_lite.onnx', 'hand_landmark_lite.onnx'].map((f) => fs.statSync(path.join(repo, 'pkg/models', f)).size);
-  const page = await browser.newPage();
+  const page = await served.browser.newPage();
   const problems = [];
   watchPage(page, problems);
   try {
-    await page.goto(`${base}/tests/browser/pages/renderer.html`);
+    await page.goto(`${served.base}/tests/browser/pages/renderer.html`);
     const r = await page.evaluate(async () => {
       const { init, createTracker } = await import('fourier-hand-flow');
       await init();

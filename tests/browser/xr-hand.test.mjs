@@ -5,26 +5,17 @@
 // the same t (flow.positions: the template from the same glb, skinned by the flow's 20 bones).
 // (A 180° twist of every joint about its bone, i.e. +Y flipped, gives mean 4.1–4.7 mm and p95 11–12 mm here: the
 // bounds below fail it.) Needs pkg/ (scripts/build-package.sh), www/sample/joints.json, node_modules/three, Chromium.
-import { test, before, after } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { watchPage, servedBrowser } from './fixtures.mjs';
+import { watchPage, servedSuite } from './fixtures.mjs';
 
-let browser;
-let base;
-let served;
-
-before(async () => {
-  served = await servedBrowser({ needs: ['pkg/index.js'] });
-  ({ base, browser } = served);
-});
-
-after(() => served?.close());
+const served = servedSuite({ needs: ['pkg/index.js'] });
 
 test("XRHandMeshModel driven by fillJointPoses lands on the package's mesh (both hands)", { timeout: 180_000 }, async () => {
-  const page = await browser.newPage();
+  const page = await served.browser.newPage();
   const problems = [];
   watchPage(page, problems);
-  await page.goto(`${base}/tests/browser/pages/xr-hand.html`);
+  await page.goto(`${served.base}/tests/browser/pages/xr-hand.html`);
   const rows = await page.evaluate(async () => {
     const THREE = await import('three');
     const { XRHandMeshModel } = await import('three/addons/webxr/XRHandMeshModel.js');
