@@ -141,17 +141,18 @@ export function streamStride(frames, { fps } = {}, memory, what = 'stream') {
 }
 
 /**
- * A stream's refit with stride "auto" (stream.js), from one parse of the window: with `score`, the newest
- * frame's forward scores folded into `memory` first (streamStride), else the stride `memory` already
- * chooses; then the fit at that stride: "lpf" at it, "learned" and "full" with their translation from the
- * LPF fit at it and their own stride following it as fit()'s "auto" does (the core's
+ * A stream's refit with stride "auto" (stream.js), from one parse of the window's document `doc`
+ * (documentText's {text, timeOffset, merged}, which the stream may also send its shape worker): with
+ * `score`, the newest frame's forward scores folded into `memory` first (streamStride), else the stride
+ * `memory` already chooses; then the fit at that stride: "lpf" at it, "learned" and "full" with their
+ * translation from the LPF fit at it and their own stride following it as fit()'s "auto" does (the core's
  * HandFlow::fit_with_lpf_stride). `refineFrom` (absolute seconds): the networks refine only the windows
  * ending at or after it (a stream's newest ones). Returns the flow.
  */
-export function fitStream(frames, { method = 'lpf', fps, refineFrom } = {}, memory, score, what = 'stream') {
+export function fitStream(doc, { method = 'lpf', refineFrom } = {}, memory, score, what = 'stream') {
   ready(what);
   needNetworks(method, what);
-  const { text, timeOffset, merged } = documentText(frames, fps, what);
+  const { text, timeOffset, merged } = doc;
   // refineFrom (absolute s): the networks refine the windows ending at or after it only (on the document's clock)
   const from = refineFrom === undefined ? undefined : refineFrom - timeOffset;
   let inner;

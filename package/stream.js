@@ -277,12 +277,15 @@ export class HandStream {
       const method = this.#shaper ? 'learned' : this.#opts.method;
       const score = this.#unscored;
       this.#unscored = false;
+      let doc = null; // the window's joints document, parsed once (and offered to a shape worker as it is)
       if (!this.#fits()) this.#flow = null;
-      else if (stride === 'auto') this.#flow = fitStream(this.#frames, { method, fps, refineFrom: this.#refineFrom() }, this.#memory, score, 'stream');
-      else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
+      else if (stride === 'auto') {
+        doc = documentText(this.#frames, fps, 'stream');
+        this.#flow = fitStream(doc, { method, refineFrom: this.#refineFrom() }, this.#memory, score, 'stream');
+      } else this.#flow = fitNow(this.#frames, { method, fps, stride }, 'stream');
       this.#fittedTo = this.lastFrameTime;
       this.fitError = null;
-      if (this.#shaper && this.#flow) this.#shape(this.#flow, this.#fittedTo);
+      if (this.#shaper && this.#flow) this.#shape(this.#flow, this.#fittedTo, doc);
     } catch (e) {
       this.#flow = null;
       this.fitError = e.message;
@@ -321,7 +324,8 @@ export class HandStream {
     this.#unscored = false;
     let sent;
     try {
-      const { text, timeOffset, merged } = documentText(this.#frames, this.#opts.fps, 'stream');
+      const doc = documentText(this.#frames, this.#opts.fps, 'stream');
+      const { text, timeOffset, merged } = doc;
       const refineFrom = method === 'learned' ? this.#refineFrom(newest) - timeOffset : undefined; // the document's clock
       sent = refitter.refit(text, { method, memory: this.#memory, score, refineFrom }).then(({ flow: inner, memory }) => {
         const flow = new HandFlow(inner, timeOffset, merged);
@@ -332,7 +336,7 @@ export class HandStream {
         this.#memory.set(memory);
         this.refitMs = refitter.ms;
         this.fitError = null;
-        this.#install(flow, newest);
+        this.#install(flow, newest, doc);
       });
     } catch (e) {
       sent = Promise.reject(e); // a window the document cannot hold (documentText's errors)
@@ -364,18 +368,21 @@ export class HandStream {
     return this.#flow;
   }
 
-  /** A refit worker's flow in place of the current one (its shape flow taken, onRefit called). */
-  #install(flow, newest) {
+  /** A refit worker's flow (of the window `doc`, to `newest`) in place of the current one (its shape flow taken, onRefit called). */
+  #install(flow, newest, doc) {
     const old = this.#flow;
     this.#flow = flow;
     this.#fittedTo = newest;
-    if (this.#shaper) this.#shape(flow, newest);
+    if (this.#shaper) this.#shape(flow, newest, doc);
     old?.free();
     this.#onRefit?.(this);
   }
 
-  /** The newest worker-shaped flow's shape flow into `flow` (fitted to `fitted`), and the window to the worker if it is idle. */
-  #shape(flow, fitted) {
+  /**
+   * The newest worker-shaped flow's shape flow into `flow` (fitted to `fitted`), and the window `flow` was
+   * fitted to (its joints document `doc`, made here when not given) to the worker if it is idle.
+   */
+  #shape(flow, fitted, doc = null) {
     // only from a window that overlaps this one (a hand back after a long gap waits for its own)
     if (this.#shaped && this.#shaped.newest >= this.#frames[0].time) {
       try {
@@ -386,14 +393,14 @@ export class HandStream {
         this.#takeError = e.message; // the flow stays the joint fit's
       }
     }
-    const newest = this.lastFrameTime;
+    const newest = fitted;
     if (this.#shaper.busy || newest - this.#offered < this.#opts.shapeInterval) return;
     this.#offered = newest;
     const { fps, stride } = this.#opts;
-    const { text, timeOffset } = documentText(this.#frames, fps, 'stream');
+    const { text, timeOffset } = doc ?? documentText(this.#frames, fps, 'stream');
     const generation = this.#generation;
     // stride "auto": the worker's fit at the stride the stream's scores choose (a copy; not scored again)
-    const refineFrom = stride === 'auto' ? this.#refineFrom() - timeOffset : undefined; // the document's clock
+    const refineFrom = stride === 'auto' ? this.#refineFrom(newest) - timeOffset : undefined; // the document's clock
     this.#shaper.offer(text, { method: 'full', memory: stride === 'auto' ? this.#memory : null, refineFrom }, (shaped) => {
       if (this.#shaper === null || generation !== this.#generation) {
         shaped.free(); // freed or reset while the worker fitted
