@@ -49,6 +49,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
         const shapeMs = [];
         const shapeAge = [];
         const withShape = [];
+        let palmRuns = 0;
         let seen = l().frames;
         let on = true;
         const watch = () => {
@@ -56,6 +57,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           if (x.frames !== seen) {
             seen = x.frames;
             model.push(x.modelMs);
+            palmRuns += x.last?.runs?.[0] ?? 0;
             latency.push(x.latencyMs);
             if (x.flowOk) fit.push(x.fitMs);
             if (x.hands?.shapeInWorker && x.hands.shapeAge !== null) {
@@ -94,6 +96,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           fit_ms_median: med(fit),
           method: l().hands?.method ?? null,
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
+          palm_runs_per_100: model.length ? (100 * palmRuns) / model.length : null,
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),
           shape_age_s_median: med(shapeAge),

@@ -22,6 +22,8 @@
 //   --refit inline,worker: the live run once per place the stream refits (the demo's ?refit=…:
 //      createStream's `refit`; "worker": in a worker of the stream's own), one line each as --workers';
 //      with --workers and --methods, every combination.
+//   --variants Q1,Q2: the live run once per query string added to the demo's URL (e.g.
+//      redetectmax=4,redetectmax=16), one line each with variant=Q; combined with the above.
 // bash bench/run.sh runs it as its live part. Numbers depend on the machine (they differ 3–5×
 // between machines of this kind): compare lines of one run, not runs of two machines.
 import fs from 'node:fs';
@@ -46,6 +48,8 @@ const methods = askedMethods === null ? [null] : askedMethods.split(',');
 const askedRefits = flag('--refit', null);
 const refits = askedRefits === null ? [null] : askedRefits.split(',');
 if (!refits.every((r) => r === null || r === 'inline' || r === 'worker')) throw new Error('--refit R[,R…] (inline, worker)');
+const askedVariants = flag('--variants', null);
+const variants = askedVariants === null ? [null] : askedVariants.split(',');
 const rounds = Number(flag('--rounds', '1'));
 if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
 if (!methods.every((m) => m === null || ['raw', 'lpf', 'learned', 'full'].includes(m))) throw new Error('--methods M[,M…] (raw, lpf, learned, full)');
@@ -81,20 +85,21 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
 const server = await serve(0).ready;
 try {
   // one configuration per pool size × method (null: the demo's default)
-  const configs = workers.flatMap((n) => methods.flatMap((m) => refits.map((r) => ({ n, m, r, key: `${n}/${m}/${r}` }))));
+  const configs = workers.flatMap((n) => methods.flatMap((m) => refits.flatMap((r) => variants.map((v) => ({ n, m, r, v, key: `${n}/${m}/${r}/${v}` })))));
   const byConfig = new Map(configs.map((c) => [c.key, []]));
-  const several = configs.length > 1 || rounds > 1 || askedMethods !== null || askedRefits !== null;
-  const label = (c, live) => `${c.m === null ? '' : `method=${c.m} `}${c.r === null ? '' : `refit=${c.r} `}workers=${live?.workers ?? c.workers ?? c.n}`;
+  const several = configs.length > 1 || rounds > 1 || askedMethods !== null || askedRefits !== null || askedVariants !== null;
+  const label = (c, live) => `${c.v === null ? '' : `variant=${c.v} `}${c.m === null ? '' : `method=${c.m} `}${c.r === null ? '' : `refit=${c.r} `}workers=${live?.workers ?? c.workers ?? c.n}`;
   for (let round = 1; round <= rounds; round++) {
     for (const c of configs) {
       const query = new URLSearchParams();
       if (c.n !== null) query.set('psiworkers', c.n);
       if (c.r !== null) query.set('refit', c.r);
+      if (c.v !== null) for (const [k, val] of new URLSearchParams(c.v)) query.set(k, val);
       const url = `http://127.0.0.1:${server.address().port}/${query.size ? `?${query}` : ''}`;
       const live = await liveRun(url, { seconds, cameraFps: 30, clip: webcamClip(30), leads: [33.333], method: c.m ?? undefined, log });
       if (live.error) throw new Error(`live run (${c.n} workers, method ${c.m}): ${live.error}`);
       const oneFrame = live.latency_by_lead.find((r) => Math.abs(r.lead_ms - 33.3) < 1);
-      const row = { tracked_fps: live.tracker_fps, psi_ms: live.psi_ms_median, latency_ms: oneFrame.behind_ms_median, draws_per_s: live.draws_per_s, fit_ms: live.fit_ms_median ?? NaN };
+      const row = { tracked_fps: live.tracker_fps, psi_ms: live.psi_ms_median, latency_ms: oneFrame.behind_ms_median, draws_per_s: live.draws_per_s, fit_ms: live.fit_ms_median ?? NaN, palm_runs_per_100: live.palm_runs_per_100 ?? NaN };
       if (live.method === 'full' && live.shape_ms_median !== null) Object.assign(row, { shape_fits_per_s: live.shape_fits / live.seconds, shape_ms: live.shape_ms_median, shape_age_s: live.shape_age_s_median, shaped_share: live.shaped_share });
       if (live.shape_error) log(`method ${c.m}: the shape worker said: ${live.shape_error}`);
       byConfig.get(c.key).push(row);

@@ -214,6 +214,12 @@ export interface TrackerOptions {
    * in view and maxHands 2 this roughly halves a tracking frame; a second hand appears ≤ n − 1 frames later.
    */
   redetectEvery?: number;
+  /**
+   * Back-off of that search: after each look that found no new hand the interval doubles, from redetectEvery up
+   * to this many frames (1..120; default redetectEvery: no back-off); a look that adds a hand, or a tracked hand
+   * lost, starts it at redetectEvery again. A second hand then appears at most redetectMax − 1 frames later.
+   */
+  redetectMax?: number;
   /** Frames are scaled down to this longest side first (1280). */
   maxSide?: number;
   /**

@@ -264,7 +264,8 @@ class WorkerTracker {
  * The per-frame hand estimator Ψ (MediaPipe's palm + landmark models in wasm). `model`: "full"
  * (default) or "lite"; `mirrored`: the frames are a selfie view; `maxHands` (2); `staticMode`:
  * detect palms on every frame (photos); `redetectEvery`: while tracking, look for more palms on
- * every n-th frame only (1..30, 4); `maxSide`: frames are scaled down to this longest side
+ * every n-th frame only (1..30, 4); `redetectMax`: and after each look that found no new hand twice
+ * as long, up to this many frames (1..120; default redetectEvery: no back-off); `maxSide`: frames are scaled down to this longest side
  * (1280); `worker`: run in a module worker (default in browsers; Node has none); `models`:
  * {palm, landmark} sources instead of the package's; `onProgress({loaded, total, fraction,
  * what})`: called as the two models download, the bytes of both together (total 0 when a size
@@ -287,7 +288,7 @@ export async function createTracker(options = {}) {
     const [palm, landmark] = await Promise.all([loadModelBytes(palmSrc, 'palm model', progress[0]), loadModelBytes(landmarkSrc, 'landmark model', progress[1])]);
     const members = [];
     try {
-      for (let i = 0; i < n; i++) members.push(new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics), opts));
+      for (let i = 0; i < n; i++) members.push(new Tracker(new wasm.HandTracker(palm, landmark, opts.staticMode, opts.mirrored, opts.maxHands, opts.redetectEvery, opts.hfov, opts.intrinsics, opts.redetectMax), opts));
     } catch (e) {
       for (const m of members) m.close();
       throw e;

@@ -68,7 +68,7 @@ async function handle(msg) {
       return initOnce(msg, async () => {
         const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
         const o = msg.options;
-        tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics);
+        tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics, o.redetectMax);
       });
     case 'frame': {
       if (!tracker) throw new Error('the worker has no tracker yet');

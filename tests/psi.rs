@@ -168,6 +168,34 @@ fn redetect_every_spaces_out_the_palm_model_while_a_hand_is_tracked() {
     assert_eq!(runs(3), vec![1, 0, 0, 1, 0, 0, 1]);
 }
 
+#[test]
+fn redetect_max_backs_the_palm_search_off_while_it_finds_no_new_hand() {
+    let photo = image::open(root().join("tests/data/photos/halfcurl.jpg")).unwrap().to_rgb8();
+    let blank = image::RgbImage::from_pixel(photo.width(), photo.height(), image::Rgb([40, 40, 40]));
+    let opts = TrackerOptions { redetect_every: 2, redetect_max: 8, ..TrackerOptions::default() }; // max_hands 2, one hand in view
+    let mut t = HandTracker::from_bytes(&model("palm_detection_lite"), &model("hand_landmark_lite"), opts).unwrap();
+    // the frames (indices) on which the palm model ran
+    let palm_runs = |t: &mut HandTracker, frames: &[&image::RgbImage]| {
+        frames
+            .iter()
+            .enumerate()
+            .filter_map(|(i, f)| {
+                t.process(f).unwrap();
+                (t.last_timing().palm_runs > 0).then_some(i)
+            })
+            .collect::<Vec<_>>()
+    };
+    // found on frame 0; then the search for a second hand after 2, 4, 8, 8, … frames
+    assert_eq!(palm_runs(&mut t, &[&photo; 32]), vec![0, 2, 6, 14, 22, 30]);
+    // the hand lost (blank frames: it goes without a palm run, then the search runs on every frame
+    // while none is tracked), found again: the interval starts at redetect_every again
+    assert_eq!(palm_runs(&mut t, &[&blank, &blank, &photo, &photo, &photo, &photo, &photo, &photo, &photo]), vec![1, 2, 4, 8]);
+    // without back-off (redetect_max at or below redetect_every) it is every 2nd frame, as before
+    t.set_options(TrackerOptions { redetect_every: 2, redetect_max: 2, ..TrackerOptions::default() });
+    t.reset();
+    assert_eq!(palm_runs(&mut t, &[&photo; 7]), vec![0, 2, 4, 6]);
+}
+
 /// Tiny ONNX models written by hand (protobuf wire format; no Python `onnx` here): one
 /// `[1, side, side, 3]` f32 input `x`, and per requested output `n` an output of shape
 /// `[1, 1, 1, n]` (the input's mean tiled n times), cast to int64 where `ints` says so.

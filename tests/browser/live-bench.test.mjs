@@ -44,7 +44,7 @@ test('node bench/live.mjs --methods learned --refit worker: the demo live with t
   });
   // (live.mjs throws when the demo's stream did not refit in a worker or ran another method)
   const row = stdout.split('\n').find((l) => l.includes(' round=1 '));
-  const m = row?.match(new RegExp(`^method=learned refit=worker workers=\\d+ round=1 tracked_fps=${num} .* fit_ms=${num}$`));
+  const m = row?.match(new RegExp(`^method=learned refit=worker workers=\\d+ round=1 tracked_fps=${num} .* fit_ms=${num} palm_runs_per_100=${num}$`));
   assert.ok(m, stdout);
   assert.ok(Number(m[1]) > 0, `the live demo tracked frames: ${row}`);
   assert.ok(Number(m[2]) > 0, `the worker's refits were timed: ${row}`);

@@ -30,8 +30,8 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   };
   const info: InitInfo = await init({ simd: true, onProgress: bar });
   if (!info.tracker) throw new Error(`no tracker in the ${info.build} build`);
-  const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4, onProgress: bar });
-  const every: number = tracker.options.redetectEvery;
+  const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4, redetectMax: 16, onProgress: bar });
+  const every: number = tracker.options.redetectEvery + tracker.options.redetectMax;
   const pool: Tracker = await createTracker({ model: 'lite', workers: 2 });
   const inFlight: number = pool.workers + pool.options.workers;
   pool.close();

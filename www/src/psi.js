@@ -3,10 +3,10 @@
 // browser cannot run it there, the download progress shown by the caller; and which model pair a
 // source uses.
 import { createTracker } from './core.js';
-import { MAX_SIDE, PSI_IN_WORKER, PSI_WORKERS, state, ui } from './state.js';
+import { LIVE_REDETECT_MAX, MAX_SIDE, PSI_IN_WORKER, PSI_WORKERS, state, ui } from './state.js';
 import { mb, messageOf, nextFrame } from './status.js';
 
-/** `${variant}:${staticMode}:${redetectEvery}:${workers}` → the package's tracker. */
+/** `${variant}:${staticMode}:${redetectEvery}:${redetectMax}:${workers}` → the package's tracker. */
 export const trackers = new Map();
 
 /** The session changed while a tracker was being made: the caller stops quietly. */
@@ -20,9 +20,11 @@ export async function getTracker(variant, staticMode, session, report, { live = 
   // live: look for a second hand every 4th frame while one is tracked (the palm model is 2–3
   // landmark runs); uploads are offline and keep MediaPipe's every frame
   const redetectEvery = live ? 4 : 1;
+  // live: and back off to every LIVE_REDETECT_MAX-th while those looks find none
+  const redetectMax = live ? LIVE_REDETECT_MAX : 1;
   // live: PSI_WORKERS frames in flight (a pool when > 1); uploads run one frame at a time
   const workers = live ? PSI_WORKERS : 1;
-  const key = `${variant}:${staticMode}:${redetectEvery}:${workers}`;
+  const key = `${variant}:${staticMode}:${redetectEvery}:${redetectMax}:${workers}`;
   const cached = trackers.get(key);
   if (cached && !cached.crashed) return cached;
   if (cached) {
@@ -42,7 +44,7 @@ export async function getTracker(variant, staticMode, session, report, { live = 
     const of = total ? ` / ${mb(total)}` : '';
     report(`Downloading the ${variant} hand models… ${mb(loaded)}${of} MB`, total ? loaded / total : 0);
   };
-  const options = { model: variant, staticMode, maxHands: 2, redetectEvery, workers, maxSide: MAX_SIDE, onProgress };
+  const options = { model: variant, staticMode, maxHands: 2, redetectEvery, redetectMax, workers, maxSide: MAX_SIDE, onProgress };
   const t0 = performance.now();
   let tracker = null;
   if (PSI_IN_WORKER) {

@@ -92,6 +92,15 @@ export const PSI_WORKERS = (() => {
  * this thread then only samples and draws (README "Streams": tracked fps and latency with each).
  */
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
+/**
+ * Live, the palm model's search for a second hand backs off from every 4th frame to every
+ * LIVE_REDETECT_MAX-th while it finds none (createTracker's `redetectMax`; `?redetectmax=N`, 1..120,
+ * to choose: 4 is no back-off). README "Benchmarks": tracked fps and palm runs with each.
+ */
+export const LIVE_REDETECT_MAX = (() => {
+  const asked = Number.parseInt(new URLSearchParams(location.search).get('redetectmax') ?? '', 10);
+  return Number.isInteger(asked) ? Math.min(120, Math.max(1, asked)) : 4;
+})();
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
 /**

@@ -4,7 +4,9 @@
 //! Palm detection runs only while fewer than `max_hands` hands are tracked (or on every frame in
 //! static mode); while at least one hand is tracked it may run only on every `redetect_every`-th
 //! frame (1, the default, is MediaPipe's: every frame; the palm model costs 2–3 landmark runs, so a
-//! one-hand video with `max_hands` 2 pays for it on every frame otherwise). New palms overlapping a
+//! one-hand video with `max_hands` 2 pays for it on every frame otherwise), and with `redetect_max`
+//! the interval doubles after each search that finds no new hand, up to that many frames, back to
+//! `redetect_every` when a search adds a hand or a tracked hand is lost. New palms overlapping a
 //! tracked ROI (bounding-box IoU > 0.5) are dropped. A hand
 //! whose presence falls below `min_presence` is lost and its ROI forgotten.
 //!
@@ -62,6 +64,13 @@ pub struct TrackerOptions {
     /// n-th frame (1: every frame, MediaPipe's behaviour; 0 counts as 1). With no hand tracked the
     /// palm model runs on every frame.
     pub redetect_every: u32,
+    /// Back-off of that search: each palm run that adds no hand doubles the interval, from
+    /// `redetect_every` up to `redetect_max` frames; a run that adds a hand, a tracked hand lost, or
+    /// [`HandTracker::reset`] starts it at `redetect_every` again. So a second hand that comes into
+    /// view is found within `redetect_max` frames, and a one-hand video runs the palm model about
+    /// once per `redetect_max` frames instead of once per `redetect_every`. At or below
+    /// `redetect_every` (0, the default): no back-off.
+    pub redetect_max: u32,
 }
 
 impl Default for TrackerOptions {
@@ -74,6 +83,7 @@ impl Default for TrackerOptions {
             mirrored: false,
             camera: CameraModel::Fov(DEFAULT_HFOV_DEG),
             redetect_every: 1,
+            redetect_max: 0,
         }
     }
 }
@@ -118,6 +128,9 @@ pub struct HandTracker {
     last: FrameTiming,
     /// Frames since the palm model last ran (for `redetect_every`).
     since_detect: u32,
+    /// Frames between palm searches while a hand is tracked now: `redetect_every`, doubled after
+    /// each search that found no new hand up to `redetect_max`.
+    interval: u32,
 }
 
 impl HandTracker {
@@ -127,7 +140,17 @@ impl HandTracker {
     pub fn from_bytes(palm: &[u8], landmark: &[u8], opts: TrackerOptions) -> Result<Self, PsiError> {
         let palm = Self::load("palm detection", palm, PALM_INPUT, &PALM_OUTPUT_SIZES, ("hand landmark", LANDMARK_OUTPUT_SIZES.len()))?;
         let landmark = Self::load("hand landmark", landmark, LANDMARK_INPUT, &LANDMARK_OUTPUT_SIZES, ("palm detection", PALM_OUTPUT_SIZES.len()))?;
-        Ok(HandTracker { palm, landmark, anchors: anchors(), opts, tracked: Vec::new(), predicted: Vec::new(), last: FrameTiming::default(), since_detect: 0 })
+        Ok(HandTracker {
+            palm,
+            landmark,
+            anchors: anchors(),
+            opts,
+            tracked: Vec::new(),
+            predicted: Vec::new(),
+            last: FrameTiming::default(),
+            since_detect: 0,
+            interval: 1,
+        })
     }
 
     /// One model with its output sizes; a refused file that has the other model's output count
@@ -158,6 +181,7 @@ impl HandTracker {
         self.tracked.clear();
         self.predicted.clear();
         self.since_detect = 0;
+        self.interval = self.opts.redetect_every.max(1);
     }
 
     /// Where the hands will be in the next frame: per hand its 21 joints (metres, camera frame, as
@@ -247,9 +271,13 @@ impl HandTracker {
                 .collect();
             apply_predictions(&mut rois, &predicted, self.opts.max_hands);
         }
-        let due = rois.is_empty() || self.since_detect + 1 >= self.opts.redetect_every.max(1);
+        let every = self.opts.redetect_every.max(1);
+        // (options changed since: the interval within the new bounds)
+        self.interval = self.interval.clamp(every, self.opts.redetect_max.max(every));
+        let due = rois.is_empty() || self.since_detect + 1 >= self.interval;
         let detect = rois.len() < self.opts.max_hands && due;
         self.since_detect = if detect { 0 } else { self.since_detect.saturating_add(1) };
+        let tracked_before = rois.len();
         if detect {
             timing.palm_runs += 1;
             for r in self.detect_palms(image)? {
@@ -260,6 +288,8 @@ impl HandTracker {
                     rois.push(r);
                 }
             }
+            // a search that found no new hand waits twice as long for the next (up to redetect_max)
+            self.interval = if rois.len() > tracked_before { every } else { self.interval.saturating_mul(2).min(self.opts.redetect_max.max(every)) };
         }
         let mut hands: Vec<HandLandmarks> = Vec::new();
         for roi in &rois {
@@ -280,6 +310,9 @@ impl HandTracker {
                 continue;
             }
             hands.push(hand);
+        }
+        if hands.len() < tracked_before {
+            self.interval = every; // a tracked hand lost: look for it again soon
         }
         self.tracked = hands.iter().map(|h| rect_from_landmarks(&h.image_landmarks)).collect();
         self.last = timing;

@@ -542,7 +542,9 @@ impl JsHandTracker {
     /// A tracker from the ONNX bytes of the palm and landmark models. `staticMode` detects palms
     /// on every frame (photos); `mirrored` says the frames are a selfie view; `maxHands` (2) is
     /// clamped to 1..=4; `redetectEvery` (1, MediaPipe's) spaces out the search for more hands
-    /// while one is tracked (clamped to 1..=30). The camera: `hfovDeg` (60, in (1, 179)) or
+    /// while one is tracked (clamped to 1..=30) and `redetectMax` (none: no back-off) lets that
+    /// interval double after each search that found no new hand, up to that many frames (clamped
+    /// to 1..=120; `TrackerOptions::redetect_max`). The camera: `hfovDeg` (60, in (1, 179)) or
     /// `intrinsics` `[fx, fy, cx, cy, width, height]` (pixels of frames of that size; any frame
     /// size then scales them), which the metric joints are placed through. Throws on corrupt,
     /// truncated or swapped model bytes and on a bad camera.
@@ -557,6 +559,7 @@ impl JsHandTracker {
         #[wasm_bindgen(js_name = redetectEvery)] redetect_every: Option<u32>,
         #[wasm_bindgen(js_name = hfovDeg)] hfov_deg: Option<f32>,
         intrinsics: Option<Vec<f32>>,
+        #[wasm_bindgen(js_name = redetectMax)] redetect_max: Option<u32>,
     ) -> Result<JsHandTracker, JsError> {
         let camera = camera_model(hfov_deg, intrinsics.as_deref()).map_err(|e| JsError::new(&format!("HandTracker: {e}")))?;
         let d = crate::psi::TrackerOptions::default();
@@ -565,6 +568,7 @@ impl JsHandTracker {
             mirrored: mirrored.unwrap_or(false),
             max_hands: max_hands.unwrap_or(d.max_hands).clamp(1, 4),
             redetect_every: redetect_every.unwrap_or(d.redetect_every).clamp(1, 30),
+            redetect_max: redetect_max.map_or(d.redetect_max, |m| m.clamp(1, 120)),
             camera,
             ..d
         };
