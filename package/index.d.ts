@@ -216,8 +216,10 @@ export interface TrackerOptions {
   redetectEvery?: number;
   /**
    * Back-off of that search: after each look that found no new hand the interval doubles, from redetectEvery up
-   * to this many frames (1..120; default redetectEvery: no back-off); a look that adds a hand, or a tracked hand
-   * lost, starts it at redetectEvery again. A second hand then appears at most redetectMax − 1 frames later.
+   * to this many frames (1..120; default 4 × redetectEvery: 16, and 1, no back-off, with redetectEvery 1); a look
+   * that adds a hand, or a tracked hand lost, starts it at redetectEvery again. A second hand then appears at most
+   * redetectMax − 1 frames later (each tracker of a pool counts its own frames). Live, 16 against none: 0.27× the
+   * palm runs and 1.12–1.13× the tracked frames (README, "Benchmarks").
    */
   redetectMax?: number;
   /** Frames are scaled down to this longest side first (1280). */

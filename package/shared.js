@@ -13,6 +13,13 @@ export function handsFromTracker(json) {
   }));
 }
 
+/**
+ * createTracker's `redetectMax` when not given: 4 × redetectEvery (16 for the default 4: README
+ * "Benchmarks", the live demo tracked 1.12–1.13× the frames with it), but 1 for redetectEvery 1,
+ * MediaPipe's every frame, which a caller asks for to have exactly that.
+ */
+export const defaultRedetectMax = (every) => (every === 1 ? 1 : Math.min(120, 4 * every));
+
 /** The tracker's options with defaults and checks (shared so both paths refuse the same input). */
 export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280, redetectEvery = 4, redetectMax, workers = 1, hfov, intrinsics } = {}) {
   if (model !== 'full' && model !== 'lite') throw new TypeError(`createTracker: model must be "lite" or "full", got ${JSON.stringify(model)}`);
@@ -31,7 +38,7 @@ export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2,
     if (!intrinsics || typeof intrinsics !== 'object' || keys.some((key) => typeof intrinsics[key] !== 'number')) throw new TypeError(`createTracker: intrinsics must be {${keys.join(', ')}} (numbers, pixels)`);
     k = Float32Array.from(keys, (key) => intrinsics[key]); // as the core takes it (and a worker message carries it)
   }
-  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery, redetectMax: redetectMax ?? redetectEvery, workers, hfov, intrinsics: k };
+  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery, redetectMax: redetectMax ?? defaultRedetectMax(redetectEvery), workers, hfov, intrinsics: k };
 }
 
 /** Size of a frame scaled down (never up) so that its longest side is at most `maxSide`. */

@@ -265,7 +265,8 @@ class WorkerTracker {
  * (default) or "lite"; `mirrored`: the frames are a selfie view; `maxHands` (2); `staticMode`:
  * detect palms on every frame (photos); `redetectEvery`: while tracking, look for more palms on
  * every n-th frame only (1..30, 4); `redetectMax`: and after each look that found no new hand twice
- * as long, up to this many frames (1..120; default redetectEvery: no back-off); `maxSide`: frames are scaled down to this longest side
+ * as long, up to this many frames (1..120; default 4 × redetectEvery, 16, or 1 with redetectEvery 1:
+ * MediaPipe's every frame); `maxSide`: frames are scaled down to this longest side
  * (1280); `worker`: run in a module worker (default in browsers; Node has none); `models`:
  * {palm, landmark} sources instead of the package's; `onProgress({loaded, total, fraction,
  * what})`: called as the two models download, the bytes of both together (total 0 when a size

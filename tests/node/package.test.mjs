@@ -239,9 +239,10 @@ test('createTracker finds the hand in a real photo (Node: no worker), like media
     }
     return runs;
   };
-  assert.deepEqual(await palmRuns({}), [1, 0, 0, 0, 1, 0]);
+  assert.deepEqual(await palmRuns({}), [1, 0, 0, 0, 1, 0]); // (then every 8th, up to redetectMax 16)
   assert.deepEqual(await palmRuns({ redetectEvery: 1 }), [1, 1, 1, 1, 1, 1]);
-  // redetectMax: each look that found no second hand doubles the wait, up to redetectMax frames
+  // redetectMax: each look that found no second hand doubles the wait, up to redetectMax frames (1 by
+  // default with redetectEvery 1: MediaPipe's every frame)
   assert.deepEqual(await palmRuns({ redetectEvery: 1, redetectMax: 4 }), [1, 1, 0, 1, 0, 0]);
   await assert.rejects(createTracker({ redetectMax: 0 }), /redetectMax must be an integer in 1\.\.120, got 0/);
   await assert.rejects(createTracker({ models: { palm: new Uint8Array(100), landmark: new Uint8Array(100) } }), /model/i);

@@ -160,6 +160,7 @@ test('a fresh tracker is not crashed; process() gives {time, width, height, hand
   assert.equal(tracker.crashed, null);
   assert.equal(tracker.inWorker, false);
   assert.equal(tracker.options.redetectEvery, 7);
+  assert.equal(tracker.options.redetectMax, 28, 'redetectMax: 4 × redetectEvery unless given');
   const frame = await tracker.process({ width: 32, height: 24, data: new Uint8Array(32 * 24 * 4).fill(128) }, { time: 3 });
   assert.deepEqual(Object.keys(frame).sort(), ['hands', 'height', 'ms', 'runs', 'time', 'width']);
   assert.equal(frame.time, 3);

@@ -94,12 +94,14 @@ export const PSI_WORKERS = (() => {
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 /**
  * Live, the palm model's search for a second hand backs off from every 4th frame to every
- * LIVE_REDETECT_MAX-th while it finds none (createTracker's `redetectMax`; `?redetectmax=N`, 1..120,
- * to choose: 4 is no back-off). README "Benchmarks": tracked fps and palm runs with each.
+ * LIVE_REDETECT_MAX-th (16, the package's default) while it finds none (createTracker's
+ * `redetectMax`; `?redetectmax=N`, 1..120, to choose: 4 is no back-off). `node bench/live.mjs 3 8
+ * --variants redetectmax=4,redetectmax=16,redetectmax=32 --rounds 2`: palm runs per 100 frames
+ * 24.8 / 20.8, 7.0 / 6.2, 4.5 / 5.0; tracked fps 20.4 / 21.1, 22.9 / 23.9, 23.4 / 23.3 (README "Benchmarks").
  */
 export const LIVE_REDETECT_MAX = (() => {
   const asked = Number.parseInt(new URLSearchParams(location.search).get('redetectmax') ?? '', 10);
-  return Number.isInteger(asked) ? Math.min(120, Math.max(1, asked)) : 4;
+  return Number.isInteger(asked) ? Math.min(120, Math.max(1, asked)) : 16;
 })();
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
