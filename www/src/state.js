@@ -103,6 +103,19 @@ export const LIVE_REDETECT_MAX = (() => {
   const asked = Number.parseInt(new URLSearchParams(location.search).get('redetectmax') ?? '', 10);
   return Number.isInteger(asked) ? Math.min(120, Math.max(1, asked)) : 16;
 })();
+/**
+ * The live display clock's options (DisplayClock's; `?clockrank=N` (0..5) and `?clockease=S` (0..0.2 s)
+ * to try others): the package's defaults unless asked.
+ */
+export const CLOCK_OPTIONS = (() => {
+  const q = new URLSearchParams(location.search);
+  const rank = Number.parseInt(q.get('clockrank') ?? '', 10);
+  const ease = Number.parseFloat(q.get('clockease') ?? '');
+  const opts = {};
+  if (Number.isInteger(rank)) opts.rank = Math.min(5, Math.max(0, rank));
+  if (Number.isFinite(ease)) opts.ease = Math.min(0.2, Math.max(0, ease));
+  return opts;
+})();
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
 /**
@@ -219,7 +232,7 @@ export function newLive() {
      * moving between Ψ results, at most `lead` past the newest frame (`clock.delay`: how far, in s,
      * it ran behind real time at the last draw).
      */
-    clock: new DisplayClock(),
+    clock: new DisplayClock(CLOCK_OPTIONS),
     /**
      * Counted in the page (the browser tests read these, never a wall-clock rate): animation frames
      * with a live flow (`ticks`); of those, the frames whose shown time moved at ≥ ¼ real time
