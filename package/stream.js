@@ -113,6 +113,7 @@ export class HandStream {
   #refitter = null;
   #refitting = false;
   #refitWaiting = false;
+  #refitDone = null; // settles when the refit under way has been answered (and a waiting one sent)
   #sent = 0; // windows sent to the refit worker; an answer older than a refit that let the flow go is dropped
   #cleared = 0;
   #fittedTo = null; // the newest frame time the current flow fitted
@@ -158,7 +159,7 @@ export class HandStream {
   get refitInWorker() { return this.#refitter !== null; }
   /** Resolves once no refit is under way or waiting in the worker (at once for inline refits). */
   async refitIdle() {
-    while (this.#refitter && (this.#refitting || this.#refitWaiting)) await new Promise((r) => setTimeout(r, 1));
+    while (this.#refitter && (this.#refitting || this.#refitWaiting)) await this.#refitDone;
   }
   /**
    * The newest frame time the current flow fitted (null without a flow): the newest frame's with
@@ -341,7 +342,7 @@ export class HandStream {
     } catch (e) {
       sent = Promise.reject(e); // a window the document cannot hold (documentText's errors)
     }
-    sent
+    this.#refitDone = sent
       .catch((e) => {
         if (generation !== this.#generation || this.#refitter !== refitter) return;
         if (refitter.failed) {
