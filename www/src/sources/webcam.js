@@ -277,7 +277,10 @@ function liveRefitted(stream) {
   }
   live.flowOk = !!flow;
   if (!flow) {
-    // the stream let its flow go: nothing to draw until a hand is seen in two frames
+    // the stream let its flow go: nothing to draw until a hand is seen in two frames; the display
+    // clock starts afresh then (the frames without a flow do not reach it: a span over the gap
+    // would hold the hand back for its next results)
+    live.clock.reset();
     state.flow = null;
     if (window.__fhf) window.__fhf.flow = null;
     clearCanvases();
