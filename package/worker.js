@@ -62,6 +62,20 @@ function fitIn({ text, method, autoStride, memory, refineFrom }) {
   return method === 'full' ? HandFlow.fitFull(text, nets.joint, nets.shape, !!autoStride) : HandFlow.fitLearned(text, nets.joint, !!autoStride);
 }
 
+/**
+ * `fit()`'s flow, timed, as the answer `{ bytes, ms }`: its binary form (transferred; its JSON took
+ * the page 22 ms a hand to read), the flow freed here.
+ */
+function answerFlow(fit) {
+  const t0 = performance.now();
+  const flow = fit();
+  try {
+    return { bytes: flow.toBytes(), ms: performance.now() - t0 };
+  } finally {
+    flow.free();
+  }
+}
+
 async function handle(msg) {
   switch (msg.type) {
     case 'init':
@@ -102,28 +116,15 @@ async function handle(msg) {
       if (msg.method !== 'lpf' && msg.method !== 'learned') throw new Error(`the worker refits streams of the methods "lpf" and "learned", not ${JSON.stringify(msg.method)}`);
       if (msg.method === 'learned' && !nets.joint) throw new Error('the worker has no joint flow network (method "learned")');
       if (!(msg.memory instanceof Float64Array && msg.memory.length === 5)) throw new Error('a refit needs memory: the stream\'s Float64Array(5) of stride scores');
-      const t0 = performance.now();
-      const flow = msg.method === 'lpf' ? HandFlow.fitStream(msg.text, msg.memory, !!msg.score) : HandFlow.fitStreamLearned(msg.text, msg.memory, !!msg.score, nets.joint, msg.refineFrom);
-      try {
-        const ms = performance.now() - t0;
-        return { bytes: flow.toBytes(), ms, memory: msg.memory };
-      } finally {
-        flow.free();
-      }
+      const answer = answerFlow(() => (msg.method === 'lpf' ? HandFlow.fitStream(msg.text, msg.memory, !!msg.score) : HandFlow.fitStreamLearned(msg.text, msg.memory, !!msg.score, nets.joint, msg.refineFrom)));
+      return { ...answer, memory: msg.memory }; // the scores, updated by the refit
     }
     case 'fit': {
       if (!nets) throw new Error('the worker has no networks yet');
       if (!nets.joint) throw new Error('the worker has no joint flow network');
       if (msg.method !== 'learned' && msg.method !== 'full') throw new Error(`the worker fits the methods "learned" and "full", not ${JSON.stringify(msg.method)}`);
       if (msg.method === 'full' && !nets.shape) throw new Error('the worker has no shape flow network (method "full")');
-      const t0 = performance.now();
-      const flow = fitIn(msg);
-      try {
-        const ms = performance.now() - t0;
-        return { bytes: flow.toBytes(), ms }; // the binary form, transferred (its JSON took the page 22 ms a hand to read)
-      } finally {
-        flow.free();
-      }
+      return answerFlow(() => fitIn(msg));
     }
     case 'reset':
       tracker?.reset();

@@ -20,11 +20,12 @@ export async function getTracker(variant, staticMode, session, report, { live = 
   // live: look for a second hand every 4th frame while one is tracked (the palm model is 2–3
   // landmark runs); uploads are offline and keep MediaPipe's every frame
   const redetectEvery = live ? 4 : 1;
-  // live: and back off to every LIVE_REDETECT_MAX-th while those looks find none
-  const redetectMax = live ? LIVE_REDETECT_MAX : 1;
+  // live: and back off while those looks find none (the package's default unless ?redetectmax);
+  // uploads: undefined is the package's 1 for redetectEvery 1
+  const redetectMax = live ? LIVE_REDETECT_MAX : undefined;
   // live: PSI_WORKERS frames in flight (a pool when > 1); uploads run one frame at a time
   const workers = live ? PSI_WORKERS : 1;
-  const key = `${variant}:${staticMode}:${redetectEvery}:${redetectMax}:${workers}`;
+  const key = `${variant}:${staticMode}:${redetectEvery}:${redetectMax ?? 'default'}:${workers}`;
   const cached = trackers.get(key);
   if (cached && !cached.crashed) return cached;
   if (cached) {

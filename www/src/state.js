@@ -74,6 +74,18 @@ export const LIVE_SECONDS = 2;
 export const MAX_SIDE = 1280;
 /** Ψ runs in a worker (`?psi=main` keeps it on the main thread, for comparison). */
 export const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !== 'main';
+
+/**
+ * The page URL's number `name`, clamped to lo..hi; undefined when it is absent or not a number.
+ * `integer`: parsed as an integer (a fraction is cut, as parseInt does).
+ */
+export function numParam(name, lo, hi, { integer = true } = {}) {
+  const text = new URLSearchParams(location.search).get(name);
+  if (text === null) return undefined;
+  const value = integer ? Number.parseInt(text, 10) : Number.parseFloat(text);
+  return Number.isFinite(value) ? Math.min(hi, Math.max(lo, value)) : undefined;
+}
+
 /**
  * Ψ's workers for the webcam (`?psiworkers=N`, 1..8; createTracker's `workers`): N frames in flight at
  * once. 2 where the browser reports 2+ cores: on this repository's 2-core VM, six live runs alternating
@@ -81,11 +93,7 @@ export const PSI_IN_WORKER = new URLSearchParams(location.search).get('psi') !==
  * 1.2–2.0× the frames per second with 2 (median 11.3 against 5.7 in one run, 8.9 against 6.6 in the
  * other) and drew 0.6–0.9× as many (the software WebGL draws compete for the cores); README "Benchmarks".
  */
-export const PSI_WORKERS = (() => {
-  const asked = Number.parseInt(new URLSearchParams(location.search).get('psiworkers') ?? '', 10);
-  if (Number.isInteger(asked)) return Math.min(8, Math.max(1, asked));
-  return (navigator.hardwareConcurrency ?? 1) >= 2 ? 2 : 1;
-})();
+export const PSI_WORKERS = numParam('psiworkers', 1, 8) ?? ((navigator.hardwareConcurrency ?? 1) >= 2 ? 2 : 1);
 /**
  * Where the live stream refits (`?refit=worker|inline`; createStream's `refit`): "inline" (the
  * default) refits on this thread as each Ψ result arrives; "worker" in a worker of the stream's own,
@@ -93,29 +101,20 @@ export const PSI_WORKERS = (() => {
  */
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 /**
- * Live, the palm model's search for a second hand backs off from every 4th frame to every
- * LIVE_REDETECT_MAX-th (16, the package's default) while it finds none (createTracker's
- * `redetectMax`; `?redetectmax=N`, 1..120, to choose: 4 is no back-off). `node bench/live.mjs 3 8
- * --variants redetectmax=4,redetectmax=16,redetectmax=32 --rounds 2`: palm runs per 100 frames
- * 24.8 / 20.8, 7.0 / 6.2, 4.5 / 5.0; tracked fps 20.4 / 21.1, 22.9 / 23.9, 23.4 / 23.3 (README "Benchmarks").
+ * Live, the palm model's search for a second hand backs off from every 4th frame to every 16th while
+ * it finds none: createTracker's `redetectMax`, left to the package's default (4 × redetectEvery)
+ * unless `?redetectmax=N` (1..120; 4 is no back-off) asks. `node bench/live.mjs 3 8 --variants
+ * redetectmax=4,redetectmax=16,redetectmax=32 --rounds 2`: palm runs per 100 frames 24.8 / 20.8,
+ * 7.0 / 6.2, 4.5 / 5.0; tracked fps 20.4 / 21.1, 22.9 / 23.9, 23.4 / 23.3 (README "Benchmarks").
  */
-export const LIVE_REDETECT_MAX = (() => {
-  const asked = Number.parseInt(new URLSearchParams(location.search).get('redetectmax') ?? '', 10);
-  return Number.isInteger(asked) ? Math.min(120, Math.max(1, asked)) : 16;
-})();
+export const LIVE_REDETECT_MAX = numParam('redetectmax', 1, 120);
 /**
  * The live display clock's options (DisplayClock's; `?clockrank=N` (0..5) and `?clockease=S` (0..0.2 s)
  * to try others): the package's defaults unless asked.
  */
-export const CLOCK_OPTIONS = (() => {
-  const q = new URLSearchParams(location.search);
-  const rank = Number.parseInt(q.get('clockrank') ?? '', 10);
-  const ease = Number.parseFloat(q.get('clockease') ?? '');
-  const opts = {};
-  if (Number.isInteger(rank)) opts.rank = Math.min(5, Math.max(0, rank));
-  if (Number.isFinite(ease)) opts.ease = Math.min(0.2, Math.max(0, ease));
-  return opts;
-})();
+export const CLOCK_OPTIONS = Object.fromEntries(
+  Object.entries({ rank: numParam('clockrank', 0, 5), ease: numParam('clockease', 0, 0.2, { integer: false }) }).filter(([, v]) => v !== undefined),
+);
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
 /**
