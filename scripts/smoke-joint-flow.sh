@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI smoke test of the learned networks' whole path, joint flow then shape flow: a tiny synthetic
 # data set from the Rust generator, a few training steps in PyTorch (--smoke), ONNX export, and
-# `fhf fit --method learned|full` loading those ONNX files in tract and fitting the demo clip.
+# `fhf fit --method learned|full` loading those ONNX files in tract and fitting the demo clip; then
+# the image-hint probe's path (`fhf hint-probe` → models/joint_flow/hint_probe.py --smoke).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
@@ -25,3 +26,8 @@ models/.venv-train/bin/python models/shape_flow/train.py --smoke --data "$tmp/st
 grep -q '"method":"full"' "$tmp/full.json"
 grep -q '"vertices":\[' "$tmp/full.json"
 echo "[smoke] shape flow: generate → train → export → tract: ok"
+# image hints, first question (models/joint_flow/hint_probe.py): Ψ on renders with the landmark
+# model's feature map read in the same run, then every linear probe on those records
+"$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 20
+models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke | grep -q '| + both |'
+echo "[smoke] hint probe: render → Ψ with its feature map → linear probes: ok"

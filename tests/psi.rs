@@ -92,6 +92,31 @@ fn model_outputs_match_onnxruntime() {
 }
 
 #[test]
+fn named_outputs_read_a_feature_map_in_the_same_run_and_leave_the_heads_as_they_were() {
+    // `fhf hint-probe` (issue #11's image hints): the model's four outputs by ONNX tensor name, then
+    // the last 14 × 14 residual sum and the pooled vector its heads read
+    let g = golden();
+    for (name, spatial, channels, pooled) in
+        [("hand_landmark_full", "model_1/model/add_5/add", 112, 1152), ("hand_landmark_lite", "model_1/model/add_6/add", 64, 672)]
+    {
+        let bytes = model(name);
+        let own = OnnxModel::from_bytes("test", &bytes, 224, 4).unwrap();
+        let names = ["Identity", "Identity_1", "Identity_2", "Identity_3", spatial, "model_1/model/global_average_pooling2d/Mean"];
+        let probe = OnnxModel::with_named_outputs("probe", &bytes, 224, &names).unwrap();
+        assert_eq!(probe.output_shapes()[4..], [vec![1, channels, 14, 14], vec![1, pooled, 1, 1]], "{name}");
+        let input = png_tensor(g["models"][name][0]["input"].as_str().unwrap());
+        let (a, b) = (own.run(input.clone()).unwrap(), probe.run(input).unwrap());
+        for i in 0..4 {
+            assert!(worst(&b[i], &a[i]) <= 1e-5, "{name} output {i}: {}", worst(&b[i], &a[i]));
+        }
+        // a Relu6'd feature map is not all zeros on a hand; the pooled vector is the mean of the last map (≥ 0)
+        assert!(b[4].iter().any(|&x| x.abs() > 1e-3) && b[5].iter().all(|&x| x >= 0.0), "{name}");
+        let e = OnnxModel::with_named_outputs("probe", &bytes, 224, &["Identity", "no_such_tensor"]).unwrap_err();
+        assert!(matches!(&e, PsiError::Model { name: "probe", reason } if reason.contains("no_such_tensor")), "{e}");
+    }
+}
+
+#[test]
 fn photos_match_mediapipe_within_2px() {
     let g = golden();
     let mut failures = Vec::new();

@@ -42,19 +42,37 @@ impl OnnxModel {
     /// `outputs` f32 outputs of any size. Corrupt or truncated bytes and other shapes are a
     /// [`PsiError::Model`]. Callers that index the outputs want [`OnnxModel::with_output_sizes`].
     pub fn from_bytes(name: &'static str, bytes: &[u8], side: usize, outputs: usize) -> Result<Self, PsiError> {
-        Self::load(name, bytes, side, outputs, None)
+        Self::load(name, bytes, side, outputs, None, None)
     }
 
     /// [`OnnxModel::from_bytes`] for a model whose output `i` holds exactly `sizes[i]` f32 values
     /// (any shape of that volume): another model (a wrong file, two files swapped) is a
     /// [`PsiError::Model`] at load, and every [`OnnxModel::run`] checks the sizes again.
     pub fn with_output_sizes(name: &'static str, bytes: &[u8], side: usize, sizes: &[usize]) -> Result<Self, PsiError> {
-        Self::load(name, bytes, side, sizes.len(), Some(sizes.to_vec()))
+        Self::load(name, bytes, side, sizes.len(), Some(sizes.to_vec()), None)
     }
 
-    fn load(name: &'static str, bytes: &[u8], side: usize, outputs: usize, sizes: Option<Vec<usize>>) -> Result<Self, PsiError> {
+    /// [`OnnxModel::from_bytes`] with the outputs chosen by ONNX node name, in that order, instead
+    /// of the model's own: an intermediate feature map read in the same run as the model's heads
+    /// (`fhf hint-probe`, issue #11's image hints). A name the graph lacks is a [`PsiError::Model`].
+    pub fn with_named_outputs(name: &'static str, bytes: &[u8], side: usize, names: &[&str]) -> Result<Self, PsiError> {
+        Self::load(name, bytes, side, names.len(), None, Some(names))
+    }
+
+    /// The concrete shape of each output (empty where tract knows it only at run time).
+    #[must_use]
+    pub fn output_shapes(&self) -> Vec<Vec<usize>> {
+        (0..self.outputs)
+            .map(|i| self.plan.model().output_fact(i).ok().and_then(|f| f.shape.as_concrete().map(<[usize]>::to_vec)).unwrap_or_default())
+            .collect()
+    }
+
+    fn load(name: &'static str, bytes: &[u8], side: usize, outputs: usize, sizes: Option<Vec<usize>>, named: Option<&[&str]>) -> Result<Self, PsiError> {
         let err = |e: TractError| PsiError::Model { name, reason: format!("{e:#}") };
-        let model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
+        let mut model = tract_onnx::onnx().model_for_read(&mut Cursor::new(bytes)).map_err(err)?;
+        if let Some(names) = named {
+            model.select_outputs_by_name(names).map_err(err)?;
+        }
         // tract indexes its inputs unchecked when a fact is set: a model without one would panic
         if model.inputs.len() != 1 {
             return Err(PsiError::Model { name, reason: format!("{} inputs, 1 expected", model.inputs.len()) });

@@ -276,6 +276,24 @@ pub enum Cmd {
         #[arg(long)]
         save_frames: Option<PathBuf>,
     },
+    /// Image hints, first question: render synthetic sequences, run Ψ, and write per detected frame
+    /// its error with the landmark model's own features (`models/joint_flow/hint_probe.py` probes them).
+    #[cfg(feature = "tract")]
+    HintProbe {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 48)]
+        sequences: u64,
+        #[arg(long, default_value_t = 90)]
+        frames: usize,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        /// The landmark model's feature map to sample (an ONNX tensor name; default: its last 14 × 14 residual sum).
+        #[arg(long)]
+        feature: Option<String>,
+    },
     /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
     #[cfg(feature = "tract")]
     Dataset {

@@ -19,6 +19,8 @@
 mod args;
 mod files;
 #[cfg(feature = "tract")]
+mod hints;
+#[cfg(feature = "tract")]
 mod learn;
 #[cfg(feature = "tract")]
 mod roi;
@@ -207,6 +209,8 @@ fn run(cli: Cli) -> AnyResult<()> {
             write(&out, (serde_json::to_string_pretty(&noise)? + "\n").as_bytes())?;
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
         }
+        #[cfg(feature = "tract")]
+        Cmd::HintProbe { out, sequences, frames, model, models, feature } => hints::hint_probe(&models, model, feature.as_deref(), sequences, frames, &out)?,
         #[cfg(feature = "tract")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;

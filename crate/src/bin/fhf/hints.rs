@@ -1,0 +1,144 @@
+//! `fhf hint-probe`: do the landmark model's own features say where Ψ is wrong? The first question
+//! of issue #11's image hints, asked before any network is given them.
+//!
+//! Synthetic sequences (the seeds of `fhf psi-noise`) are rendered and Ψ tracks them (palm and
+//! landmark models, as `psi-noise` runs them). For every frame where it found the hand, the landmark
+//! model runs once more on the same ROI crop, its plan built with two more outputs read in the same
+//! run ([`OnnxModel::with_named_outputs`], no second model and no change to the ONNX file): the last
+//! 14 × 14 residual feature map (sampled bilinearly at each landmark's position in the crop, one
+//! vector per joint: a pixel-aligned feature) and the globally pooled vector its heads read. One
+//! record per detected frame goes to `OUT/probe.f32` (little-endian f32, layout in
+//! `OUT/probe.json`): Ψ's root-relative joints (joint 9, as `fhf eval`), its error against the truth,
+//! its presence and handedness scores, the model's own landmark outputs in the crop's frame, the
+//! per-joint features and the pooled vector.
+//! `models/joint_flow/hint_probe.py` fits linear probes on them (held-out sequences) and says how
+//! much of Ψ's error each input predicts.
+use crate::args::Model;
+use crate::files::AnyResult;
+use fourier_hand_flow::dataset::make_sequence;
+use fourier_hand_flow::psi::models::OnnxModel;
+use fourier_hand_flow::psi::roi::{crop, Border};
+use fourier_hand_flow::psi::tracker::LANDMARK_INPUT;
+use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
+use std::io::Write as _;
+use std::path::Path;
+
+/// The landmark model's outputs the probe reads, by ONNX tensor name: its own four (landmarks,
+/// presence, handedness, world landmarks), then the feature map and the pooled vector.
+fn output_names(model: Model, feature: Option<&str>) -> [String; 6] {
+    // the last residual sum at 14 × 14 (16 crop pixels a cell) before the 7 × 7 stage
+    let spatial = feature.map_or_else(|| if model == Model::Full { "model_1/model/add_5/add" } else { "model_1/model/add_6/add" }.to_string(), str::to_string);
+    ["Identity", "Identity_1", "Identity_2", "Identity_3"]
+        .map(str::to_string)
+        .into_iter()
+        .chain([spatial, "model_1/model/global_average_pooling2d/Mean".to_string()])
+        .collect::<Vec<_>>()
+        .try_into()
+        .expect("six names")
+}
+
+/// Bilinear sample of an NCHW `[1, c, h, w]` map at crop pixel (`x`, `y`) of a `side`-pixel crop
+/// (cell centres at (i + 0.5) · side / w; outside the map the edge is held).
+fn sample(map: &[f32], (c, h, w): (usize, usize, usize), side: f32, x: f32, y: f32) -> Vec<f32> {
+    let u = (x * w as f32 / side - 0.5).clamp(0.0, (w - 1) as f32);
+    let v = (y * h as f32 / side - 0.5).clamp(0.0, (h - 1) as f32);
+    let (u0, v0) = (u.floor() as usize, v.floor() as usize);
+    let (u1, v1) = ((u0 + 1).min(w - 1), (v0 + 1).min(h - 1));
+    let (fu, fv) = (u - u0 as f32, v - v0 as f32);
+    (0..c)
+        .map(|k| {
+            let at = |yy: usize, xx: usize| map[(k * h + yy) * w + xx];
+            (1.0 - fv) * ((1.0 - fu) * at(v0, u0) + fu * at(v0, u1)) + fv * ((1.0 - fu) * at(v1, u0) + fu * at(v1, u1))
+        })
+        .collect()
+}
+
+/// Runs the probe: `sequences` of `frames` at 30 fps; writes `out/probe.f32` and `out/probe.json`.
+pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, sequences: u64, frames: usize, out: &Path) -> AnyResult<()> {
+    let v = if model == Model::Full { "full" } else { "lite" };
+    let read = |name: String| std::fs::read(models.join(&name)).map_err(|e| format!("cannot read {}: {e}", models.join(&name).display()));
+    let (palm, lm) = (read(format!("palm_detection_{v}.onnx"))?, read(format!("hand_landmark_{v}.onnx"))?);
+    let mut tracker = HandTracker::from_bytes(&palm, &lm, TrackerOptions::default())?;
+    let names = output_names(model, feature);
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let probe = OnnxModel::with_named_outputs("hand landmark (probe)", &lm, LANDMARK_INPUT, &refs)?;
+    let shapes = probe.output_shapes();
+    let (fc, fh, fw) = match shapes[4][..] {
+        [1, c, h, w] => (c, h, w),
+        ref s => return Err(format!("the feature output {} has shape {s:?}, [1, C, H, W] expected", names[4]).into()),
+    };
+    let pooled: usize = shapes[5].iter().product();
+    if pooled == 0 {
+        return Err(format!("the pooled output {} has no concrete shape", names[5]).into());
+    }
+    std::fs::create_dir_all(out)?;
+    let mut file = std::io::BufWriter::new(std::fs::File::create(out.join("probe.f32"))?);
+    let side = LANDMARK_INPUT as f32;
+    let (mut records, mut rendered, mut max_dev) = (0usize, 0usize, 0f32);
+    let t0 = std::time::Instant::now();
+    for s in 0..sequences {
+        let seq = make_sequence(2_000_000 + s, frames, 30.0, 0.0);
+        tracker.reset();
+        let truth = &seq.truth()[0].1;
+        for (f, t) in truth.iter().enumerate() {
+            let img = seq.render(f);
+            rendered += 1;
+            let hands = tracker.process(&img)?;
+            // as psi-noise: the detection nearest the hand, within 25 cm
+            let Some(h) = hands
+                .iter()
+                .filter(|h| (h.joints[9] - t[9]).length() < 0.25)
+                .min_by(|a, b| (a.joints[9] - t[9]).length().total_cmp(&(b.joints[9] - t[9]).length()))
+            else {
+                continue;
+            };
+            let outs = probe.run(crop(&img, &h.roi, LANDMARK_INPUT as u32, Border::Replicate))?;
+            // the probe's plan is the tracker's with two more outputs: its heads must agree
+            max_dev = max_dev.max((outs[1][0] - h.score).abs());
+            let mut rec: Vec<f32> = vec![s as f32, f as f32, h.score, h.handedness_score];
+            for j in 0..21 {
+                rec.extend((h.joints[j] - h.joints[9]).to_array());
+            }
+            for j in 0..21 {
+                rec.extend(((h.joints[j] - h.joints[9]) - (t[j] - t[9])).to_array());
+            }
+            // the model's own outputs in its crop's frame (the ROI's rotation and scale taken out):
+            // what a probe of the joints alone may also use
+            rec.extend(&outs[0]);
+            rec.extend(&outs[3]);
+            for j in 0..21 {
+                rec.extend(sample(&outs[4], (fc, fh, fw), side, outs[0][3 * j], outs[0][3 * j + 1]));
+            }
+            rec.extend(&outs[5]);
+            for x in rec {
+                file.write_all(&x.to_le_bytes())?;
+            }
+            records += 1;
+        }
+        eprint!("\rsequence {}/{sequences}: {records} records", s + 1);
+    }
+    eprintln!();
+    file.flush()?;
+    let meta = serde_json::json!({
+        "what": "fhf hint-probe: one record per frame where Ψ found the rendered hand",
+        "model": v,
+        "sequences": sequences,
+        "frames_per_sequence": frames,
+        "rendered_frames": rendered,
+        "records": records,
+        "feature_output": names[4],
+        "feature_shape": [fc, fh, fw],
+        "pooled_output": names[5],
+        "pooled": pooled,
+        "max_presence_deviation_from_tracker": max_dev,
+        "seconds": t0.elapsed().as_secs_f64(),
+        "layout": [
+            ["sequence", 1], ["frame", 1], ["presence", 1], ["handedness_score", 1],
+            ["joints_rel_m", 63], ["error_rel_m", 63], ["landmarks_crop_px", 63], ["world_crop_m", 63],
+            ["feature_at_joint", 21 * fc], ["pooled", pooled]
+        ],
+    });
+    std::fs::write(out.join("probe.json"), serde_json::to_string_pretty(&meta)? + "\n")?;
+    eprintln!("{records} records of {rendered} rendered frames → {}", out.display());
+    Ok(())
+}
