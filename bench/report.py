@@ -132,6 +132,11 @@ print(f"- Tracking frame in tract wasm: {tl:.1f} ms with the lite models ({'with
       + (f" (natively the lite tracking frame is {nat['frame/track_lite']:.2f} ms, its landmark model "
          f"{nat['model/hand_landmark_lite']:.2f} ms and its crop alone, `frame/crop`, {nat['frame/crop']:.2f} ms)"
          if "frame/crop" in nat else "") + ".")
+for v in ["full", "lite"]:
+    h = nat.get(f"hints/hand_landmark_{v}")
+    if h:
+        print(f"- Image hints (issue #11; natively): the {v} landmark model with its feature map and pooled vector read in the same run, "
+              f"{h['with_hints_ms']:.2f} ms against {h['plain_ms']:.2f} ms plain ({h['ratio']:.2f}×, interleaved run by run).")
 ratios = {m: wasm[f"tract_wasm/model/{m}"] / wasm[f"ort_web/model/{m}"]
           for m in ["hand_landmark_full", "hand_landmark_lite", "palm_detection_full", "palm_detection_lite"]}
 for m, r in ratios.items():

@@ -1,6 +1,7 @@
 //! Ψ benchmark (tract, native): median per-model time and per-frame time of detection frames
-//! (palm + landmarks) and tracking frames (landmarks on a tracked ROI), on a real photo, and a
-//! tracking frame's crop alone (`frame/crop`).
+//! (palm + landmarks) and tracking frames (landmarks on a tracked ROI), on a real photo, a
+//! tracking frame's crop alone (`frame/crop`), and each landmark model with its image-hint outputs
+//! read in the same run against its plain plan, interleaved run by run (`hints/…`).
 //! Prints one JSON object; `bash bench/run.sh` puts it beside the wasm, onnxruntime and
 //! onnxruntime-web numbers in BENCHMARKS.md. Run: `cargo bench --bench psi`.
 //! With `FHF_PROFILE=LABEL=DIR,…` it prints instead, per labelled model directory (default
@@ -10,7 +11,8 @@
 
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::roi::{crop, rect_from_landmarks, Border};
-use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
+use fourier_hand_flow::psi::tracker::landmark_hint_outputs;
+use fourier_hand_flow::psi::{HandTracker, ModelVariant, TrackerOptions};
 use std::path::Path;
 use std::time::Instant;
 
@@ -74,6 +76,30 @@ fn main() {
         let m = OnnxModel::from_bytes("bench", &read(&format!("{name}.onnx")), side, outputs).unwrap();
         let input = vec![0.5f32; side * side * 3];
         out.insert(format!("model/{name}"), median_ms(runs, || drop(m.run(input.clone()).unwrap())).into());
+    }
+    // issue #11's image hints: the landmark model with its feature map and pooled vector read in the
+    // same run (`landmark_hint_outputs`), interleaved run by run with the plain plan
+    for (v, variant) in [("full", ModelVariant::Full), ("lite", ModelVariant::Lite)] {
+        let bytes = read(&format!("hand_landmark_{v}.onnx"));
+        let plain = OnnxModel::from_bytes("bench", &bytes, 224, 4).unwrap();
+        let hints = OnnxModel::with_named_outputs("bench", &bytes, 224, &landmark_hint_outputs(variant)).unwrap();
+        let input = vec![0.5f32; 224 * 224 * 3];
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for k in 0..=runs {
+            for (m, t) in [(&plain, &mut a), (&hints, &mut b)] {
+                let t0 = Instant::now();
+                drop(m.run(input.clone()).unwrap());
+                if k > 0 {
+                    t.push(t0.elapsed().as_secs_f64() * 1e3); // the first run of each is a warm-up
+                }
+            }
+        }
+        let median = |t: &mut Vec<f64>| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        };
+        let (pa, pb) = (median(&mut a), median(&mut b));
+        out.insert(format!("hints/hand_landmark_{v}"), serde_json::json!({ "plain_ms": pa, "with_hints_ms": pb, "ratio": pb / pa }));
     }
     let img = image::open(root.join("tests/data/photos/halfcurl.jpg")).unwrap().to_rgb8();
     for v in ["full", "lite"] {

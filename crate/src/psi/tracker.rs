@@ -33,6 +33,20 @@ pub const LANDMARK_INPUT: usize = 224;
 /// handedness `[1, 1]`, world landmarks `[1, 63]`.
 pub const LANDMARK_OUTPUT_SIZES: [usize; 4] = [LANDMARK_VALUES, 1, 1, LANDMARK_VALUES];
 
+/// The landmark model's outputs read as image hints (issue #11; `fhf hint-probe`), by ONNX tensor
+/// name, for [`super::models::OnnxModel::with_named_outputs`]: its own four (landmarks, presence,
+/// handedness, world landmarks), then the last 14 × 14 residual sum before the 7 × 7 stage (16 crop
+/// pixels a cell; 112 channels in the full model, 64 in lite) and the pooled vector its heads read
+/// (1152, lite 672), all in one run.
+#[must_use]
+pub const fn landmark_hint_outputs(variant: ModelVariant) -> [&'static str; 6] {
+    let spatial = match variant {
+        ModelVariant::Full => "model_1/model/add_5/add",
+        ModelVariant::Lite => "model_1/model/add_6/add",
+    };
+    ["Identity", "Identity_1", "Identity_2", "Identity_3", spatial, "model_1/model/global_average_pooling2d/Mean"]
+}
+
 /// Which MediaPipe model pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelVariant {

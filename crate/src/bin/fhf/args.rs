@@ -276,6 +276,24 @@ pub enum Cmd {
         #[arg(long)]
         save_frames: Option<PathBuf>,
     },
+    /// Ψ itself (not its noise model) on held-out rendered sequences with exact 3D truth: raw Ψ, LPF
+    /// and the learned flow, at the defaults and at stride 3 (issue #11).
+    #[cfg(feature = "tract")]
+    PsiRendered {
+        #[arg(long, default_value_t = 40)]
+        sequences: u64,
+        #[arg(long, default_value_t = 180)]
+        frames: usize,
+        #[arg(long, value_enum, default_value = "full")]
+        model: Model,
+        #[arg(long, default_value = DEFAULT_MODELS)]
+        models: PathBuf,
+        #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
+        joint_flow: PathBuf,
+        /// Keep Ψ's observations here (a joints JSON per sequence) and read them back on later runs.
+        #[arg(long)]
+        cache: Option<PathBuf>,
+    },
     /// Image hints, first question: render synthetic sequences, run Ψ, and write per detected frame
     /// its error with the landmark model's own features (`models/joint_flow/hint_probe.py` probes them).
     #[cfg(feature = "tract")]

@@ -18,23 +18,19 @@ use crate::files::AnyResult;
 use fourier_hand_flow::dataset::make_sequence;
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::roi::{crop, Border};
-use fourier_hand_flow::psi::tracker::LANDMARK_INPUT;
-use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
+use fourier_hand_flow::psi::tracker::{landmark_hint_outputs, LANDMARK_INPUT};
+use fourier_hand_flow::psi::{HandTracker, ModelVariant, TrackerOptions};
 use std::io::Write as _;
 use std::path::Path;
 
-/// The landmark model's outputs the probe reads, by ONNX tensor name: its own four (landmarks,
-/// presence, handedness, world landmarks), then the feature map and the pooled vector.
-fn output_names(model: Model, feature: Option<&str>) -> [String; 6] {
-    // the last residual sum at 14 × 14 (16 crop pixels a cell) before the 7 × 7 stage
-    let spatial = feature.map_or_else(|| if model == Model::Full { "model_1/model/add_5/add" } else { "model_1/model/add_6/add" }.to_string(), str::to_string);
-    ["Identity", "Identity_1", "Identity_2", "Identity_3"]
-        .map(str::to_string)
-        .into_iter()
-        .chain([spatial, "model_1/model/global_average_pooling2d/Mean".to_string()])
-        .collect::<Vec<_>>()
-        .try_into()
-        .expect("six names")
+/// The outputs the probe reads (`landmark_hint_outputs`), the feature map replaced by `feature`.
+fn output_names(model: Model, feature: Option<&str>) -> Vec<String> {
+    let variant = if model == Model::Full { ModelVariant::Full } else { ModelVariant::Lite };
+    let mut names: Vec<String> = landmark_hint_outputs(variant).map(str::to_string).into();
+    if let Some(f) = feature {
+        names[4] = f.to_string();
+    }
+    names
 }
 
 /// Bilinear sample of an NCHW `[1, c, h, w]` map at crop pixel (`x`, `y`) of a `side`-pixel crop

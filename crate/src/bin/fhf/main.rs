@@ -23,6 +23,8 @@ mod hints;
 #[cfg(feature = "tract")]
 mod learn;
 #[cfg(feature = "tract")]
+mod rendered;
+#[cfg(feature = "tract")]
 mod roi;
 #[cfg(feature = "tract")]
 mod track;
@@ -208,6 +210,13 @@ fn run(cli: Cli) -> AnyResult<()> {
             let noise = learn::psi_noise(&mut tracker, sequences, frames, save_frames.as_deref())?;
             write(&out, (serde_json::to_string_pretty(&noise)? + "\n").as_bytes())?;
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
+        }
+        #[cfg(feature = "tract")]
+        Cmd::PsiRendered { sequences, frames, model, models, joint_flow, cache } => {
+            let mut tracker = track::tracker(&models, model, false, false)?;
+            tracker.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..tracker.options().clone() });
+            let net = learn::joint_flow_net(&joint_flow)?;
+            print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, cache.as_deref())?);
         }
         #[cfg(feature = "tract")]
         Cmd::HintProbe { out, sequences, frames, model, models, feature } => hints::hint_probe(&models, model, feature.as_deref(), sequences, frames, &out)?,
