@@ -2,7 +2,7 @@
 # CI smoke test of the learned networks' whole path, joint flow then shape flow: a tiny synthetic
 # data set from the Rust generator, a few training steps in PyTorch (--smoke), ONNX export, and
 # `fhf fit --method learned|full` loading those ONNX files in tract and fitting the demo clip; then
-# the image-hint probe's path (`fhf hint-probe` → models/joint_flow/hint_probe.py --smoke).
+# the image-hint probe's path (`fhf hint-probe` → models/joint_flow/hint_probe.py --smoke) and `fhf psi-rendered`.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
@@ -31,3 +31,6 @@ echo "[smoke] shape flow: generate → train → export → tract: ok"
 "$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 20
 models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke | grep -q '| + both |'
 echo "[smoke] hint probe: render → Ψ with its feature map → linear probes: ok"
+# Ψ itself on a rendered sequence with 3D truth, through LPF and the shipped network (fhf psi-rendered)
+"$fhf" psi-rendered --sequences 1 --frames 60 | grep -q '| stride 3 | learned (N = 6) |'
+echo "[smoke] psi-rendered: render → Ψ → LPF and learned against the 3D truth: ok"

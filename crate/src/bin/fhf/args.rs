@@ -76,6 +76,17 @@ pub enum Format {
     Obj,
 }
 
+/// The model pair of the commands that run Ψ on rendered frames (`psi-noise`, `psi-rendered`,
+/// `hint-probe`): the full models unless asked, those the noise model was fitted with.
+#[cfg(feature = "tract")]
+#[derive(clap::Args)]
+pub struct RenderedPsi {
+    #[arg(long, value_enum, default_value = "full")]
+    pub model: Model,
+    #[arg(long, default_value = DEFAULT_MODELS)]
+    pub models: PathBuf,
+}
+
 /// The synthetic sequences a training data set is made of (`fhf dataset`, `fhf shape-dataset`).
 #[cfg(feature = "tract")]
 #[derive(clap::Args)]
@@ -268,10 +279,8 @@ pub enum Cmd {
         sequences: u64,
         #[arg(long, default_value_t = 90)]
         frames: usize,
-        #[arg(long, value_enum, default_value = "full")]
-        model: Model,
-        #[arg(long, default_value = DEFAULT_MODELS)]
-        models: PathBuf,
+        #[command(flatten)]
+        psi: RenderedPsi,
         /// Also save every 15th rendered frame (PNG) with Ψ's landmarks here.
         #[arg(long)]
         save_frames: Option<PathBuf>,
@@ -284,10 +293,8 @@ pub enum Cmd {
         sequences: u64,
         #[arg(long, default_value_t = 180)]
         frames: usize,
-        #[arg(long, value_enum, default_value = "full")]
-        model: Model,
-        #[arg(long, default_value = DEFAULT_MODELS)]
-        models: PathBuf,
+        #[command(flatten)]
+        psi: RenderedPsi,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
         /// Keep Ψ's observations here (a joints JSON per sequence) and read them back on later runs.
@@ -304,10 +311,8 @@ pub enum Cmd {
         sequences: u64,
         #[arg(long, default_value_t = 90)]
         frames: usize,
-        #[arg(long, value_enum, default_value = "full")]
-        model: Model,
-        #[arg(long, default_value = DEFAULT_MODELS)]
-        models: PathBuf,
+        #[command(flatten)]
+        psi: RenderedPsi,
         /// The landmark model's feature map to sample (an ONNX tensor name; default: its last 14 × 14 residual sum).
         #[arg(long)]
         feature: Option<String>,

@@ -205,21 +205,21 @@ fn run(cli: Cli) -> AnyResult<()> {
             print!("{}", roi::roi_eval(&photos, &mut reference, &mut tracker, clips, frames, fps, &speeds)?);
         }
         #[cfg(feature = "tract")]
-        Cmd::PsiNoise { out, sequences, frames, model, models, save_frames } => {
-            let mut tracker = track::tracker(&models, model, false, false)?;
+        Cmd::PsiNoise { out, sequences, frames, psi, save_frames } => {
+            let mut tracker = track::tracker(&psi.models, psi.model, false, false)?;
             let noise = learn::psi_noise(&mut tracker, sequences, frames, save_frames.as_deref())?;
             write(&out, (serde_json::to_string_pretty(&noise)? + "\n").as_bytes())?;
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
         }
         #[cfg(feature = "tract")]
-        Cmd::PsiRendered { sequences, frames, model, models, joint_flow, cache } => {
-            let mut tracker = track::tracker(&models, model, false, false)?;
+        Cmd::PsiRendered { sequences, frames, psi, joint_flow, cache } => {
+            let mut tracker = track::tracker(&psi.models, psi.model, false, false)?;
             tracker.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..tracker.options().clone() });
             let net = learn::joint_flow_net(&joint_flow)?;
             print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, cache.as_deref())?);
         }
         #[cfg(feature = "tract")]
-        Cmd::HintProbe { out, sequences, frames, model, models, feature } => hints::hint_probe(&models, model, feature.as_deref(), sequences, frames, &out)?,
+        Cmd::HintProbe { out, sequences, frames, psi, feature } => hints::hint_probe(&psi.models, psi.model, feature.as_deref(), sequences, frames, &out)?,
         #[cfg(feature = "tract")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;

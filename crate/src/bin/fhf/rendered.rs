@@ -9,7 +9,9 @@
 //! time, its own dropouts); raw Ψ, LPF and the learned flow are scored against the 3D truth.
 //!
 //! Ψ's handedness label is not under test (on renders of the one template it is often wrong):
-//! each detection is taken as the sequence's hand, with Ψ's presence score as its weight. Ψ's
+//! each detection is taken as the sequence's hand, with Ψ's presence score as its weight. The fits
+//! bridge Ψ's gaps, so each method is scored on the frames Ψ found (the same frames for all) and
+//! on every frame it covers. Ψ's
 //! observations can be kept (`--cache DIR`, one joints JSON per sequence) so that a later run
 //! scores other networks on the same observations without running Ψ again.
 use crate::files::AnyResult;
@@ -17,6 +19,7 @@ use fourier_hand_flow::dataset::{flow_predictions, make_sequence, raw_prediction
 use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
 use fourier_hand_flow::psi::HandTracker;
+use fourier_hand_flow::skeleton::Joints;
 use fourier_hand_flow::{FitOptions, HandFlow};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -54,21 +57,28 @@ pub fn psi_rendered(tracker: &mut HandTracker, net: &dyn WindowRefiner, sequence
         std::fs::create_dir_all(d)?;
     }
     let settings = [("window chosen per input (the defaults)", FitOptions { auto_stride: true, ..FitOptions::default() }), ("stride 3", FitOptions::default())];
-    let mut errs: Vec<[Errors; 3]> = vec![Default::default(); settings.len()];
+    // per setting and method: on every frame a method covers (the fits bridge Ψ's gaps), and on
+    // the frames Ψ found only (the same frames for all three)
+    let mut errs: Vec<[(Errors, Errors); 3]> = vec![Default::default(); settings.len()];
     let (mut detected, mut total) = (0usize, 0usize);
     for s in 0..sequences {
         let (seq, obs) = observe(tracker, SEED_BASE + s, frames, cache)?;
         detected += obs.frames.iter().filter(|f| !f.is_empty()).count();
         total += frames;
         let (side, gt) = &seq.truth()[0];
+        let raw = raw_predictions(&obs, *side);
+        let on_raw = |p: &[Option<Joints>]| -> Vec<Option<Joints>> { p.iter().zip(&raw).map(|(p, r)| r.and(*p)).collect() };
         for ((_, opts), e) in settings.iter().zip(&mut errs) {
-            e[0].add(&raw_predictions(&obs, *side), gt);
+            e[0].0.add(&raw, gt);
+            e[0].1.add(&raw, gt);
             // a sequence Ψ never found has no flow: the fits then cover nothing of it, as raw Ψ
-            if let Ok(f) = HandFlow::fit_lpf(&obs, opts) {
-                e[1].add(&flow_predictions(&f, *side, frames), gt);
-            }
-            if let Ok(f) = HandFlow::fit(&obs, opts, Some(net)) {
-                e[2].add(&flow_predictions(&f, *side, frames), gt);
+            let fits = [HandFlow::fit_lpf(&obs, opts).ok(), HandFlow::fit(&obs, opts, Some(net)).ok()];
+            for (f, e) in fits.iter().zip(&mut e[1..]) {
+                if let Some(f) = f {
+                    let p = flow_predictions(f, *side, frames);
+                    e.0.add(&p, gt);
+                    e.1.add(&on_raw(&p), gt);
+                }
             }
         }
         eprint!("\r[psi-rendered] sequence {}/{sequences}", s + 1);
@@ -80,19 +90,24 @@ pub fn psi_rendered(tracker: &mut HandTracker, net: &dyn WindowRefiner, sequence
         "Ψ itself on {sequences} rendered sequences of {frames} frames at 30 fps (seeds from {SEED_BASE}; the narrow distribution: 0.35–0.6 m, scale 0.85–1.15), found in {:.1} % of frames:\n",
         100.0 * detected as f64 / total.max(1) as f64
     )?;
-    writeln!(out, "| fits | method | MPJPE rel. (mm) | MPJPE abs. (mm) | accel. error (mm/frame²) | coverage | rel. / LPF | abs. / LPF |")?;
-    writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|")?;
+    writeln!(
+        out,
+        "| fits | method | MPJPE rel. on Ψ's frames (mm) | MPJPE abs. on Ψ's frames (mm) | rel. / LPF | abs. / LPF | MPJPE rel. / abs. on every frame covered (mm) | coverage | accel. error (mm/frame²) |"
+    )?;
+    writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
     for ((name, _), e) in settings.iter().zip(&errs) {
-        for (method, x) in ["raw Ψ (real estimator, rendered frames)", "LPF (N = 6)", "learned (N = 6)"].iter().zip(e) {
+        for (method, (all, same)) in ["raw Ψ (real estimator, rendered frames)", "LPF (N = 6)", "learned (N = 6)"].iter().zip(e) {
             writeln!(
                 out,
-                "| {name} | {method} | {:.2} | {:.2} | {:.3} | {:.1} % | {:.2}× | {:.2}× |",
-                x.mpjpe_rel_mm(),
-                x.mpjpe_abs_mm(),
-                x.accel_mm(),
-                100.0 * x.coverage(),
-                x.mpjpe_rel_mm() / e[1].mpjpe_rel_mm(),
-                x.mpjpe_abs_mm() / e[1].mpjpe_abs_mm()
+                "| {name} | {method} | {:.2} | {:.2} | {:.2}× | {:.2}× | {:.2} / {:.2} | {:.1} % | {:.3} |",
+                same.mpjpe_rel_mm(),
+                same.mpjpe_abs_mm(),
+                same.mpjpe_rel_mm() / e[1].1.mpjpe_rel_mm(),
+                same.mpjpe_abs_mm() / e[1].1.mpjpe_abs_mm(),
+                all.mpjpe_rel_mm(),
+                all.mpjpe_abs_mm(),
+                100.0 * all.coverage(),
+                all.accel_mm()
             )?;
         }
     }
