@@ -52,7 +52,7 @@ impl OnnxModel {
         Self::load(name, bytes, side, sizes.len(), Some(sizes.to_vec()), None)
     }
 
-    /// [`OnnxModel::from_bytes`] with the outputs chosen by ONNX node name, in that order, instead
+    /// [`OnnxModel::from_bytes`] with the outputs chosen by ONNX tensor (or node) name, in that order, instead
     /// of the model's own: an intermediate feature map read in the same run as the model's heads
     /// (`fhf hint-probe`, issue #11's image hints). A name the graph lacks is a [`PsiError::Model`].
     pub fn with_named_outputs(name: &'static str, bytes: &[u8], side: usize, names: &[&str]) -> Result<Self, PsiError> {
