@@ -286,7 +286,7 @@ pub enum Cmd {
         save_frames: Option<PathBuf>,
     },
     /// Ψ itself (not its noise model) on held-out rendered sequences with exact 3D truth: raw Ψ, LPF
-    /// and the learned flow, at the defaults and at stride 3 (issue #11).
+    /// and the learned flow, per scene row (issue #11).
     #[cfg(feature = "tract")]
     PsiRendered {
         #[arg(long, default_value_t = 40)]
@@ -300,6 +300,13 @@ pub enum Cmd {
         /// Keep Ψ's observations here (a joints JSON per sequence) and read them back on later runs.
         #[arg(long)]
         cache: Option<PathBuf>,
+        /// Window stride of the LPF and learned fits, or `auto` (the defaults: chosen per input).
+        #[arg(long, default_value = "auto")]
+        stride: Stride,
+        /// The scene rows of `fhf eval --ood` whose name contains this (its rows that move the
+        /// sequences, not the noise model's draw; "" for all of them).
+        #[arg(long, default_value = "narrow: 30 fps")]
+        rows: String,
     },
     /// Image hints, first question: render synthetic sequences, run Ψ, and write per detected frame
     /// its error with the landmark model's own features (`models/joint_flow/hint_probe.py` probes them).

@@ -229,7 +229,7 @@ fn ood_rows(rows: &str) -> impl Iterator<Item = (&'static str, Scenario)> + '_ {
 }
 
 /// `count` frames at 30 fps as a frame count at `fps`: the same seconds at every frame rate.
-fn at_fps(count: usize, fps: f64) -> usize {
+pub fn at_fps(count: usize, fps: f64) -> usize {
     ((count as f64) * fps / 30.0).round() as usize
 }
 

@@ -212,11 +212,11 @@ fn run(cli: Cli) -> AnyResult<()> {
             eprintln!("Ψ detected the hand in {:.1} % of frames; noise model → {}", 100.0 * noise.detection_rate, out.display());
         }
         #[cfg(feature = "tract")]
-        Cmd::PsiRendered { sequences, frames, psi, joint_flow, cache } => {
+        Cmd::PsiRendered { sequences, frames, psi, joint_flow, cache, stride, rows } => {
             let mut tracker = track::tracker(&psi.models, psi.model, false, false)?;
             tracker.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..tracker.options().clone() });
             let net = learn::joint_flow_net(&joint_flow)?;
-            print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, cache.as_deref())?);
+            print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, &stride.options(), &rows, cache.as_deref())?);
         }
         #[cfg(feature = "tract")]
         Cmd::HintProbe { out, sequences, frames, psi, feature } => hints::hint_probe(&psi.models, psi.model, feature.as_deref(), sequences, frames, &out)?,

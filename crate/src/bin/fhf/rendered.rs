@@ -13,9 +13,12 @@
 //! bridge Ψ's gaps, so each method is scored on the frames Ψ found (the same frames for all) and
 //! on every frame it covers. Ψ's
 //! observations can be kept (`--cache DIR`, one joints JSON per sequence) so that a later run
-//! scores other networks on the same observations without running Ψ again.
+//! scores other networks or fits on the same observations without running Ψ again. `--rows TEXT`
+//! picks the scenes of `fhf eval --ood` that move the sequences (frame rate, depth, hand size,
+//! speed, camera) rather than the noise model's draw.
 use crate::files::AnyResult;
-use fourier_hand_flow::dataset::{flow_predictions, make_sequence, raw_predictions, Errors};
+use fourier_hand_flow::dataset::noise::NoiseVariant;
+use fourier_hand_flow::dataset::{flow_predictions, make_sequence_in, raw_predictions, Errors, Scene, Sequence};
 use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
 use fourier_hand_flow::psi::HandTracker;
@@ -27,9 +30,9 @@ use std::path::Path;
 /// First seed of the sequences (apart from every other use of the generator's seeds).
 pub const SEED_BASE: u64 = 3_000_000;
 
-/// Ψ's observations of sequence `seed` (from `cache` when it holds them, else tracked and kept there).
-fn observe(tracker: &mut HandTracker, seed: u64, frames: usize, cache: Option<&Path>) -> AnyResult<(fourier_hand_flow::dataset::Sequence, JointSequence)> {
-    let seq = make_sequence(seed, frames, 30.0, 0.0);
+/// Ψ's observations of sequence `seed` of `scene` (from `cache` when it holds them, else tracked and kept there).
+fn observe(tracker: &mut HandTracker, seed: u64, frames: usize, scene: &Scene, cache: Option<&Path>) -> AnyResult<(Sequence, JointSequence)> {
+    let seq = make_sequence_in(seed, frames, scene, 0.0);
     let file = cache.map(|d| d.join(format!("seq{seed}.json")));
     if let Some(text) = file.as_ref().and_then(|f| std::fs::read_to_string(f).ok()) {
         let obs = JointSequence::from_json(&text)?;
@@ -51,59 +54,79 @@ fn observe(tracker: &mut HandTracker, seed: u64, frames: usize, cache: Option<&P
     Ok((seq, obs))
 }
 
-/// The table: per fit setting, raw Ψ, LPF and the learned flow on `sequences` rendered sequences.
-pub fn psi_rendered(tracker: &mut HandTracker, net: &dyn WindowRefiner, sequences: u64, frames: usize, cache: Option<&Path>) -> AnyResult<String> {
-    if let Some(d) = cache {
-        std::fs::create_dir_all(d)?;
+/// The scenes of `fhf eval --ood` whose rows move the sequences, not the noise model's draw (with Ψ
+/// itself the noise is Ψ's): those whose name contains `rows`.
+pub fn scene_rows(rows: &str) -> Vec<(&'static str, Scene)> {
+    crate::learn::ood_scenarios()
+        .into_iter()
+        .filter(|(name, sc)| sc.variant == NoiseVariant::FITTED && sc.extra_dropout == 0.0 && name.contains(rows))
+        .map(|(n, sc)| (n, sc.scene))
+        .collect()
+}
+
+/// The table: per scene of [`scene_rows`], raw Ψ, LPF and the learned flow fitted with `opts` on
+/// `sequences` rendered sequences (`frames` at 30 fps, as many seconds at other rates).
+pub fn psi_rendered(
+    tracker: &mut HandTracker,
+    net: &dyn WindowRefiner,
+    sequences: u64,
+    frames: usize,
+    opts: &FitOptions,
+    rows: &str,
+    cache: Option<&Path>,
+) -> AnyResult<String> {
+    let scenes = scene_rows(rows);
+    if scenes.is_empty() {
+        return Err(format!("no scene row's name contains {rows:?}").into());
     }
-    let settings = [("window chosen per input (the defaults)", FitOptions { auto_stride: true, ..FitOptions::default() }), ("stride 3", FitOptions::default())];
-    // per setting and method: on every frame a method covers (the fits bridge Ψ's gaps), and on
-    // the frames Ψ found only (the same frames for all three)
-    let mut errs: Vec<[(Errors, Errors); 3]> = vec![Default::default(); settings.len()];
-    let (mut detected, mut total) = (0usize, 0usize);
-    for s in 0..sequences {
-        let (seq, obs) = observe(tracker, SEED_BASE + s, frames, cache)?;
-        detected += obs.frames.iter().filter(|f| !f.is_empty()).count();
-        total += frames;
-        let (side, gt) = &seq.truth()[0];
-        let raw = raw_predictions(&obs, *side);
-        let on_raw = |p: &[Option<Joints>]| -> Vec<Option<Joints>> { p.iter().zip(&raw).map(|(p, r)| r.and(*p)).collect() };
-        for ((_, opts), e) in settings.iter().zip(&mut errs) {
-            e[0].0.add(&raw, gt);
-            e[0].1.add(&raw, gt);
+    let mut out = String::new();
+    writeln!(
+        out,
+        "Ψ itself on {sequences} rendered sequences per row of {frames} frames at 30 fps (as many seconds at other rates; seeds from {SEED_BASE}), fits {}:\n",
+        if opts.auto_stride { "with the window chosen per input (the defaults)".to_string() } else { format!("at stride {}", opts.stride) }
+    )?;
+    writeln!(
+        out,
+        "| scene | method | MPJPE rel. on Ψ's frames (mm) | MPJPE abs. on Ψ's frames (mm) | rel. / LPF | abs. / LPF | MPJPE rel. / abs. on every frame covered (mm) | coverage | accel. error (mm/frame²) |"
+    )?;
+    writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
+    for (i, (name, scene)) in scenes.iter().enumerate() {
+        let n = crate::learn::at_fps(frames, scene.fps);
+        // each scene's observations in a folder of their own (its index in the suite, and its size)
+        let dir = cache.map(|d| d.join(format!("scene{}_{sequences}x{n}", crate::learn::ood_scenarios().iter().position(|(m, _)| m == name).unwrap_or(i))));
+        if let Some(d) = &dir {
+            std::fs::create_dir_all(d)?;
+        }
+        // per method: on every frame it covers (the fits bridge Ψ's gaps), and on the frames Ψ
+        // found only (the same frames for all three)
+        let mut errs: [(Errors, Errors); 3] = Default::default();
+        for s in 0..sequences {
+            let (seq, obs) = observe(tracker, SEED_BASE + s, n, scene, dir.as_deref())?;
+            let (side, gt) = &seq.truth()[0];
+            let raw = raw_predictions(&obs, *side);
+            let on_raw = |p: &[Option<Joints>]| -> Vec<Option<Joints>> { p.iter().zip(&raw).map(|(p, r)| r.and(*p)).collect() };
+            errs[0].0.add(&raw, gt);
+            errs[0].1.add(&raw, gt);
             // a sequence Ψ never found has no flow: the fits then cover nothing of it, as raw Ψ
             let fits = [HandFlow::fit_lpf(&obs, opts).ok(), HandFlow::fit(&obs, opts, Some(net)).ok()];
-            for (f, e) in fits.iter().zip(&mut e[1..]) {
+            for (f, e) in fits.iter().zip(&mut errs[1..]) {
                 if let Some(f) = f {
-                    let p = flow_predictions(f, *side, frames);
+                    let p = flow_predictions(f, *side, n);
                     e.0.add(&p, gt);
                     e.1.add(&on_raw(&p), gt);
                 }
             }
+            eprint!("\r[psi-rendered] {name}: sequence {}/{sequences}", s + 1);
         }
-        eprint!("\r[psi-rendered] sequence {}/{sequences}", s + 1);
-    }
-    eprintln!();
-    let mut out = String::new();
-    writeln!(
-        out,
-        "Ψ itself on {sequences} rendered sequences of {frames} frames at 30 fps (seeds from {SEED_BASE}; the narrow distribution: 0.35–0.6 m, scale 0.85–1.15), found in {:.1} % of frames:\n",
-        100.0 * detected as f64 / total.max(1) as f64
-    )?;
-    writeln!(
-        out,
-        "| fits | method | MPJPE rel. on Ψ's frames (mm) | MPJPE abs. on Ψ's frames (mm) | rel. / LPF | abs. / LPF | MPJPE rel. / abs. on every frame covered (mm) | coverage | accel. error (mm/frame²) |"
-    )?;
-    writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
-    for ((name, _), e) in settings.iter().zip(&errs) {
-        for (method, (all, same)) in ["raw Ψ (real estimator, rendered frames)", "LPF (N = 6)", "learned (N = 6)"].iter().zip(e) {
+        eprintln!();
+        for (method, (all, same)) in ["raw Ψ (real estimator, rendered frames)", "LPF (N = 6)", "learned (N = 6)"].iter().zip(&errs) {
             writeln!(
                 out,
                 "| {name} | {method} | {:.2} | {:.2} | {:.2}× | {:.2}× | {:.2} / {:.2} | {:.1} % | {:.3} |",
                 same.mpjpe_rel_mm(),
                 same.mpjpe_abs_mm(),
-                same.mpjpe_rel_mm() / e[1].1.mpjpe_rel_mm(),
-                same.mpjpe_abs_mm() / e[1].1.mpjpe_abs_mm(),
+                same.mpjpe_rel_mm() / errs[1].1.mpjpe_rel_mm(),
+                same.mpjpe_abs_mm() / errs[1].1.mpjpe_abs_mm(),
                 all.mpjpe_rel_mm(),
                 all.mpjpe_abs_mm(),
                 100.0 * all.coverage(),
