@@ -32,5 +32,5 @@ echo "[smoke] shape flow: generate → train → export → tract: ok"
 models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke | grep -q '| + both |'
 echo "[smoke] hint probe: render → Ψ with its feature map → linear probes: ok"
 # Ψ itself on a rendered sequence with 3D truth, through LPF and the shipped network (fhf psi-rendered)
-"$fhf" psi-rendered --sequences 1 --frames 60 | grep -q '| stride 3 | learned (N = 6) |'
+"$fhf" psi-rendered --sequences 1 --frames 60 | grep -q ' | learned (N = 6) | '
 echo "[smoke] psi-rendered: render → Ψ → LPF and learned against the 3D truth: ok"

@@ -289,7 +289,7 @@ pub enum Cmd {
     /// and the learned flow, per scene row (issue #11).
     #[cfg(feature = "tract")]
     PsiRendered {
-        #[arg(long, default_value_t = 40)]
+        #[arg(long, default_value_t = 60)]
         sequences: u64,
         #[arg(long, default_value_t = 180)]
         frames: usize,
