@@ -70,7 +70,8 @@ function answerFlow(fit) {
   const t0 = performance.now();
   const flow = fit();
   try {
-    return { bytes: flow.toBytes(), ms: performance.now() - t0 };
+    const ms = performance.now() - t0; // the fit's time, not the serialisation's
+    return { bytes: flow.toBytes(), ms };
   } finally {
     flow.free();
   }

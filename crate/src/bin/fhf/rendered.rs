@@ -55,12 +55,13 @@ fn observe(tracker: &mut HandTracker, seed: u64, frames: usize, scene: &Scene, c
 }
 
 /// The scenes of `fhf eval --ood` whose rows move the sequences, not the noise model's draw (with Ψ
-/// itself the noise is Ψ's): those whose name contains `rows`.
-pub fn scene_rows(rows: &str) -> Vec<(&'static str, Scene)> {
+/// itself the noise is Ψ's): those whose name contains `rows`, each with its index in the suite.
+pub fn scene_rows(rows: &str) -> Vec<(usize, &'static str, Scene)> {
     crate::learn::ood_scenarios()
         .into_iter()
-        .filter(|(name, sc)| sc.variant == NoiseVariant::FITTED && sc.extra_dropout == 0.0 && name.contains(rows))
-        .map(|(n, sc)| (n, sc.scene))
+        .enumerate()
+        .filter(|(_, (name, sc))| sc.variant == NoiseVariant::FITTED && sc.extra_dropout == 0.0 && name.contains(rows))
+        .map(|(i, (n, sc))| (i, n, sc.scene))
         .collect()
 }
 
@@ -90,10 +91,10 @@ pub fn psi_rendered(
         "| scene | method | MPJPE rel. on Ψ's frames (mm) | MPJPE abs. on Ψ's frames (mm) | rel. / LPF | abs. / LPF | MPJPE rel. / abs. on every frame covered (mm) | coverage | accel. error (mm/frame²) |"
     )?;
     writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
-    for (i, (name, scene)) in scenes.iter().enumerate() {
+    for (index, name, scene) in &scenes {
         let n = crate::learn::at_fps(frames, scene.fps);
         // each scene's observations in a folder of their own (its index in the suite, and its size)
-        let dir = cache.map(|d| d.join(format!("scene{}_{sequences}x{n}", crate::learn::ood_scenarios().iter().position(|(m, _)| m == name).unwrap_or(i))));
+        let dir = cache.map(|d| d.join(format!("scene{index}_{sequences}x{n}")));
         if let Some(d) = &dir {
             std::fs::create_dir_all(d)?;
         }
