@@ -2,7 +2,8 @@
 # CI smoke test of the learned networks' whole path, joint flow then shape flow: a tiny synthetic
 # data set from the Rust generator, a few training steps in PyTorch (--smoke), ONNX export, and
 # `fhf fit --method learned|full` loading those ONNX files in tract and fitting the demo clip; then
-# the image-hint probe's path (`fhf hint-probe` → models/joint_flow/hint_probe.py --smoke) and `fhf psi-rendered`.
+# the image-hint probe's path (`fhf hint-probe` → models/joint_flow/hint_probe.py and hint_train.py --smoke)
+# and `fhf psi-rendered`.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
@@ -28,9 +29,12 @@ grep -q '"vertices":\[' "$tmp/full.json"
 echo "[smoke] shape flow: generate → train → export → tract: ok"
 # image hints, first question (models/joint_flow/hint_probe.py): Ψ on renders with the landmark
 # model's feature map read in the same run, then every linear probe on those records
-"$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 20
+"$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 60 --windows 4
 models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke | grep -q '| + both |'
 echo "[smoke] hint probe: render → Ψ with its feature map → linear probes: ok"
+# the joint flow fine-tuned on those windows of Ψ's own errors, with and without the hints (hint_train.py)
+models/.venv-train/bin/python models/joint_flow/hint_train.py "$tmp/hints" --smoke --arms joints,hints,control | grep -q '^| hints | '
+echo "[smoke] hint training: shipped weights read back → fine-tuned with and without hints: ok"
 # Ψ itself on a rendered sequence with 3D truth, through LPF and the shipped network (fhf psi-rendered)
 "$fhf" psi-rendered --sequences 1 --frames 60 | grep -q ' | learned (N = 6) | '
 echo "[smoke] psi-rendered: render → Ψ → LPF and learned against the 3D truth: ok"

@@ -94,12 +94,13 @@ class GraphResBlock(nn.Module):
 
 class JointFlowNet(nn.Module):
     def __init__(self, harmonics: int = 6, frames: int = T_FRAMES, hidden: int = 128, blocks: int = 3,
-                 mlp: int = 256, convs_per_block: int = 1, global_context: bool = False, residual_input: bool = False):
+                 mlp: int = 256, convs_per_block: int = 1, global_context: bool = False, residual_input: bool = False,
+                 hints: int = 0):
         super().__init__()
         self.harmonics = harmonics
         self.config = {"harmonics": harmonics, "frames": frames, "hidden": hidden, "blocks": blocks, "mlp": mlp,
                        "convs_per_block": convs_per_block, "global_context": global_context,
-                       "residual_input": residual_input}
+                       "residual_input": residual_input, "hints": hints}
         self.global_context = global_context
         self.residual_input = residual_input
         self.frames = frames
@@ -119,6 +120,14 @@ class JointFlowNet(nn.Module):
         self.embed = nn.Linear(3 + extra, hidden)
         self.graph_in = ChebConv(hidden + 4 + extra, hidden, graph)
         self.blocks = nn.ModuleList([GraphResBlock(hidden, graph, convs_per_block) for _ in range(blocks)])
+        self.hints = hints
+        if hints:
+            # image hints (models/joint_flow/hint_train.py): per frame and joint, a vector of the landmark
+            # model's own features, added to the joint embedding; zero at the start, so a network given
+            # hints starts as the one it was fine-tuned from
+            self.hint_embed = nn.Linear(hints, hidden)
+            nn.init.zeros_(self.hint_embed.weight)
+            nn.init.zeros_(self.hint_embed.bias)
         self.temporal = nn.Sequential(
             nn.Conv1d(hidden, 96, 3, stride=2, padding=1), nn.ReLU(),
             nn.Conv1d(96, 64, 3, stride=2, padding=1), nn.ReLU(),
@@ -145,7 +154,8 @@ class JointFlowNet(nn.Module):
         return coeffs + sign * shift
 
     # ---- forward -------------------------------------------------------------------------------------
-    def forward(self, joints: torch.Tensor, weights: torch.Tensor, init: torch.Tensor) -> torch.Tensor:
+    def forward(self, joints: torch.Tensor, weights: torch.Tensor, init: torch.Tensor,
+                hints: torch.Tensor | None = None) -> torch.Tensor:
         weights = weights.clamp(0.0, 1.0)
         c = self.centre(joints, weights)  # [B, 3]
         valid = (weights > 0).reshape(-1, self.frames, 1, 1)  # [B, T, 1, 1]
@@ -160,7 +170,10 @@ class JointFlowNet(nn.Module):
             fit = self.frame_positions(init_n)  # [B, T, J, 3], normalised units
             r = torch.where(valid, (x - fit) * RESIDUAL_SCALE, 0.0)
             x = torch.cat([x, r], dim=-1)
-        h = torch.cat([self.embed(x), x, w], dim=-1)  # [B, T, J, 132] (138 with the misfit)
+        e = self.embed(x)
+        if self.hints:  # [B, T, J, H], zero where the frame is missing
+            e = e + self.hint_embed(torch.where(valid, hints, 0.0))
+        h = torch.cat([e, x, w], dim=-1)  # [B, T, J, 132] (138 with the misfit)
         h = torch.relu(self.graph_in(h))
         for blk in self.blocks:
             h = blk(h)  # [B, T, J, C]

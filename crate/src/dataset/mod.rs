@@ -273,8 +273,11 @@ impl WindowWriter {
         Ok(WindowWriter { files: F32Files::create(dir, &["joints.f32", "weights.f32", "init.f32", "truth.f32"])? })
     }
 
-    /// Adds every window (start every `hop` frames) of every hand of an observed sequence.
-    pub fn add(&mut self, obs: &JointSequence, truth: &[(Handedness, Vec<Joints>)], opts: &FitOptions, hop: usize) -> crate::Result<()> {
+    /// Adds every window (start every `hop` frames) of every hand of an observed sequence; returns
+    /// the hand and first frame of each window written, in order (a window needs a third of its
+    /// frames observed; its k-th sample is frame `start + k · opts.stride`).
+    pub fn add(&mut self, obs: &JointSequence, truth: &[(Handedness, Vec<Joints>)], opts: &FitOptions, hop: usize) -> crate::Result<Vec<(Handedness, usize)>> {
+        let mut written = Vec::new();
         let basis = Basis::new(opts.harmonics);
         let span = (opts.window - 1) * opts.stride;
         for (side, gt) in truth {
@@ -287,11 +290,12 @@ impl WindowWriter {
                     let d = window_data(&run, start as f64, span as f64, basis, opts)?;
                     let t: Vec<f32> = (0..opts.window).flat_map(|k| gt[start + k * opts.stride].iter().flat_map(|p| p.to_array())).collect();
                     self.files.push(&[&d.samples, &d.weights, d.init.coeffs(), &t])?;
+                    written.push((*side, start));
                 }
                 start += hop;
             }
         }
-        Ok(())
+        Ok(written)
     }
 
     /// Windows written so far.

@@ -323,6 +323,13 @@ pub enum Cmd {
         /// The landmark model's feature map to sample (an ONNX tensor name; default: its last 14 × 14 residual sum).
         #[arg(long)]
         feature: Option<String>,
+        /// Seed of the first sequence (2,000,000: `fhf psi-noise`'s sequences).
+        #[arg(long, default_value_t = 2_000_000)]
+        first_seed: u64,
+        /// Also write joint flow training windows of Ψ's observations to OUT/windows, one starting
+        /// every HOP frames (0: none).
+        #[arg(long, default_value_t = 0)]
+        windows: usize,
     },
     /// Write training windows of synthetic sequences (see models/joint_flow/README.md).
     #[cfg(feature = "tract")]

@@ -12,14 +12,19 @@
 //! its presence and handedness scores, the model's own landmark outputs in the crop's frame, the
 //! per-joint features and the pooled vector.
 //! `models/joint_flow/hint_probe.py` fits linear probes on them (held-out sequences) and says how
-//! much of Ψ's error each input predicts.
+//! much of Ψ's error each input predicts. With `--windows HOP` the same run also writes joint flow
+//! training windows of Ψ's observations (`OUT/windows`, the `fhf dataset` format and an index of
+//! each window's sequence and first frame), so that `models/joint_flow/hint_train.py` can train
+//! the network with and without the features on Ψ's own errors.
 use crate::args::Model;
 use crate::files::AnyResult;
-use fourier_hand_flow::dataset::make_sequence;
+use fourier_hand_flow::dataset::{make_sequence, WindowWriter};
+use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::roi::{crop, Border};
 use fourier_hand_flow::psi::tracker::{landmark_hint_outputs, LANDMARK_INPUT};
 use fourier_hand_flow::psi::{HandTracker, ModelVariant, TrackerOptions};
+use fourier_hand_flow::FitOptions;
 use std::io::Write as _;
 use std::path::Path;
 
@@ -49,11 +54,23 @@ fn sample(map: &[f32], (c, h, w): (usize, usize, usize), side: f32, x: f32, y: f
         .collect()
 }
 
-/// Runs the probe: `sequences` of `frames` at 30 fps; writes `out/probe.f32` and `out/probe.json`.
-pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, sequences: u64, frames: usize, out: &Path) -> AnyResult<()> {
-    let v = if model == Model::Full { "full" } else { "lite" };
-    let read = |name: String| std::fs::read(models.join(&name)).map_err(|e| format!("cannot read {}: {e}", models.join(&name).display()));
-    let (palm, lm) = (read(format!("palm_detection_{v}.onnx"))?, read(format!("hand_landmark_{v}.onnx"))?);
+/// What `fhf hint-probe` renders and writes besides the probe records.
+pub struct ProbeOptions {
+    /// Sequences rendered, seeds `first_seed..first_seed + sequences`.
+    pub sequences: u64,
+    /// Frames per sequence (30 fps).
+    pub frames: usize,
+    /// Seed of the first sequence.
+    pub first_seed: u64,
+    /// Also write joint flow training windows of Ψ's observations to `OUT/windows` (the
+    /// `fhf dataset` format, and `index.f32`: per window its sequence and first frame), starting
+    /// every `hop` frames; 0: none.
+    pub hop: usize,
+}
+
+/// Runs the probe (`o.sequences` of `o.frames` at 30 fps); writes `out/probe.f32` and `out/probe.json`.
+pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, o: &ProbeOptions, out: &Path) -> AnyResult<()> {
+    let (palm, lm) = crate::track::model_bytes(models, model)?;
     let mut tracker = HandTracker::from_bytes(&palm, &lm, TrackerOptions::default())?;
     let names = output_names(model, feature);
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
@@ -69,25 +86,26 @@ pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, sequences:
     }
     std::fs::create_dir_all(out)?;
     let mut file = std::io::BufWriter::new(std::fs::File::create(out.join("probe.f32"))?);
+    let fit = FitOptions::default();
+    let mut windows = (o.hop > 0).then(|| WindowWriter::create(&out.join("windows"))).transpose()?;
+    let mut index: Vec<f32> = Vec::new();
     let side = LANDMARK_INPUT as f32;
     let (mut records, mut rendered, mut max_dev) = (0usize, 0usize, 0f32);
     let t0 = std::time::Instant::now();
-    for s in 0..sequences {
-        let seq = make_sequence(2_000_000 + s, frames, 30.0, 0.0);
+    for s in 0..o.sequences {
+        let seq = make_sequence(o.first_seed + s, o.frames, 30.0, 0.0);
         tracker.reset();
-        let truth = &seq.truth()[0].1;
+        let (hand, truth) = &seq.truth()[0];
+        let mut observed = Vec::with_capacity(o.frames);
         for (f, t) in truth.iter().enumerate() {
             let img = seq.render(f);
             rendered += 1;
             let hands = tracker.process(&img)?;
-            // as psi-noise: the detection nearest the hand, within 25 cm
-            let Some(h) = hands
-                .iter()
-                .filter(|h| (h.joints[9] - t[9]).length() < 0.25)
-                .min_by(|a, b| (a.joints[9] - t[9]).length().total_cmp(&(b.joints[9] - t[9]).length()))
-            else {
+            let Some(h) = crate::learn::nearest_hand(&hands, t) else {
+                observed.push(Vec::new());
                 continue;
             };
+            observed.push(vec![HandObservation { handedness: *hand, score: h.score.clamp(0.0, 1.0), joints: h.joints }]);
             let outs = probe.run(crop(&img, &h.roi, LANDMARK_INPUT as u32, Border::Replicate))?;
             // the probe's plan is the tracker's with two more outputs: its heads must agree
             max_dev = max_dev.max((outs[1][0] - h.score).abs());
@@ -111,15 +129,36 @@ pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, sequences:
             }
             records += 1;
         }
-        eprint!("\rsequence {}/{sequences}: {records} records", s + 1);
+        if let Some(w) = windows.as_mut() {
+            let obs = JointSequence { fps: seq.fps, frames: observed };
+            for (_, start) in w.add(&obs, &seq.truth(), &fit, o.hop)? {
+                index.extend([s as f32, start as f32]);
+            }
+        }
+        eprint!("\rsequence {}/{}: {records} records", s + 1, o.sequences);
     }
     eprintln!();
     file.flush()?;
+    if let Some(w) = windows {
+        let dir = out.join("windows");
+        let n = w.finish()?;
+        crate::files::write(&dir.join("index.f32"), &index.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())?;
+        let meta = serde_json::json!({
+            "count": n, "T": fit.window, "J": 21, "harmonics": fit.harmonics, "stride": fit.stride, "hop": o.hop,
+            "seed_base": o.first_seed, "sequences": o.sequences, "frames": o.frames, "fps": 30,
+            "observations": "Ψ itself (palm and landmark models in tract) on the rendered frames, the detection nearest the hand, its presence score as weight",
+            "index": "index.f32: N × 2 (sequence index from seed_base, first frame); sample k is frame first + k · stride",
+            "made_by": "fhf hint-probe --windows",
+        });
+        crate::files::write(&dir.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+        eprintln!("{n} windows → {}", dir.display());
+    }
     let meta = serde_json::json!({
         "what": "fhf hint-probe: one record per frame where Ψ found the rendered hand",
-        "model": v,
-        "sequences": sequences,
-        "frames_per_sequence": frames,
+        "model": if model == Model::Full { "full" } else { "lite" },
+        "first_seed": o.first_seed,
+        "sequences": o.sequences,
+        "frames_per_sequence": o.frames,
         "rendered_frames": rendered,
         "records": records,
         "feature_output": names[4],

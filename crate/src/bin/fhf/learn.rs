@@ -7,11 +7,18 @@ use fourier_hand_flow::dataset::{
 };
 use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::JointSequence;
-use fourier_hand_flow::psi::HandTracker;
+use fourier_hand_flow::psi::{HandLandmarks, HandTracker};
 use fourier_hand_flow::skeleton::Joints;
 use fourier_hand_flow::FitOptions;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// The detection of a rendered hand: Ψ's handedness can be wrong on renders, so the detection
+/// whose joint 9 is nearest the truth's, if within 25 cm (`fhf psi-noise`, `fhf hint-probe`).
+pub fn nearest_hand<'a>(hands: &'a [HandLandmarks], truth: &Joints) -> Option<&'a HandLandmarks> {
+    let d = |h: &HandLandmarks| (h.joints[9] - truth[9]).length();
+    hands.iter().min_by(|a, b| d(a).total_cmp(&d(b))).filter(|h| d(h) < 0.25)
+}
 
 pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Option<&Path>) -> AnyResult<NoiseModel> {
     if let Some(dir) = save {
@@ -27,12 +34,7 @@ pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Optio
         for f in 0..frames {
             let img = seq.render(f);
             let hands = t.process(&img)?;
-            // Ψ's handedness can be wrong on renders: take the detection nearest the hand
-            let best = hands.iter().min_by(|a, b| {
-                let d = |h: &fourier_hand_flow::psi::HandLandmarks| (h.joints[9] - truth[f][9]).length();
-                d(a).total_cmp(&d(b))
-            });
-            run.push((truth[f], best.filter(|h| (h.joints[9] - truth[f][9]).length() < 0.25).map(|h| h.joints)));
+            run.push((truth[f], nearest_hand(&hands, &truth[f]).map(|h| h.joints)));
             if let (Some(dir), true) = (save, f % 15 == 0) {
                 let mut img = img.clone();
                 for h in &hands {

@@ -219,7 +219,10 @@ fn run(cli: Cli) -> AnyResult<()> {
             print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, &stride.options(), &rows, cache.as_deref())?);
         }
         #[cfg(feature = "tract")]
-        Cmd::HintProbe { out, sequences, frames, psi, feature } => hints::hint_probe(&psi.models, psi.model, feature.as_deref(), sequences, frames, &out)?,
+        Cmd::HintProbe { out, sequences, frames, psi, feature, first_seed, windows } => {
+            let o = hints::ProbeOptions { sequences, frames, first_seed, hop: windows };
+            hints::hint_probe(&psi.models, psi.model, feature.as_deref(), &o, &out)?
+        }
         #[cfg(feature = "tract")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;

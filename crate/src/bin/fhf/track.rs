@@ -7,11 +7,15 @@ use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-pub fn tracker(dir: &Path, model: Model, static_mode: bool, mirrored: bool) -> AnyResult<HandTracker> {
+/// The palm detection and hand landmark ONNX files of `model` in `dir`.
+pub fn model_bytes(dir: &Path, model: Model) -> AnyResult<(Vec<u8>, Vec<u8>)> {
     let v = if model == Model::Full { "full" } else { "lite" };
     let read = |name: String| std::fs::read(dir.join(&name)).map_err(|e| format!("cannot read {}: {e}", dir.join(&name).display()));
-    let palm = read(format!("palm_detection_{v}.onnx"))?;
-    let lm = read(format!("hand_landmark_{v}.onnx"))?;
+    Ok((read(format!("palm_detection_{v}.onnx"))?, read(format!("hand_landmark_{v}.onnx"))?))
+}
+
+pub fn tracker(dir: &Path, model: Model, static_mode: bool, mirrored: bool) -> AnyResult<HandTracker> {
+    let (palm, lm) = model_bytes(dir, model)?;
     Ok(HandTracker::from_bytes(&palm, &lm, TrackerOptions { static_mode, mirrored, ..TrackerOptions::default() })?)
 }
 
