@@ -41,9 +41,9 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from hint_probe import load as load_records  # noqa: E402
+from hint_probe import load as load_records, standardise  # noqa: E402
 from model import NUM_JOINTS, JointFlowNet  # noqa: E402
-from train import errors_mm, load_dataset, window_loss, with_fit_translation  # noqa: E402
+from train import errors_mm, load_dataset, subset, window_loss, with_fit_translation  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SEED_ORIGIN = 2_000_000  # fhf hint-probe's first seed: global sequence ids count from it
@@ -116,10 +116,11 @@ def load(dirs: list[str]):
 
 
 def pca_fit(x: np.ndarray, k: int):
-    mu = x.mean(0)
-    sd = x.std(0)
+    """The projection of rows onto the first `k` principal components of `x` (standardised as
+    hint_probe.py's `pca`), each component scaled to unit variance on `x`."""
+    mu, sd = x.mean(0), x.std(0)
+    z = standardise(x)[0]
     sd[sd < 1e-9] = 1.0
-    z = (x - mu) / sd
     _, s, vt = np.linalg.svd(z - z.mean(0), full_matrices=False)
     comp = vt[:k]
     scale = s[:k] / np.sqrt(len(z))  # each component's standard deviation on the fitting frames
@@ -188,11 +189,6 @@ def raw_seen(d: dict) -> float:
     return rel[seen].mean().item()
 
 
-def subset(d: dict, m: np.ndarray) -> dict:
-    idx = torch.from_numpy(np.flatnonzero(m))
-    return {k: d[k][idx] for k in ("joints", "weights", "init", "truth")}
-
-
 def finetune(arm: str, base: str, config: dict, tr: dict, va: dict, h_tr, h_va, a) -> tuple[JointFlowNet, dict]:
     torch.manual_seed(a.seed)
     model = load_shipped(base, **config)
@@ -207,7 +203,7 @@ def finetune(arm: str, base: str, config: dict, tr: dict, va: dict, h_tr, h_va, 
         t0 = time.time()
         for s in range(0, n, a.batch):
             i = perm[s:s + a.batch]
-            b = {k: tr[k][i] for k in tr}
+            b = {k: tr[k][i] for k in ("joints", "weights", "init", "truth")}
             out = model(b["joints"], b["weights"], b["init"], h_tr[i] if h_tr is not None else None)
             fit = model.positions(b["init"])
             rel, ab = errors_mm(with_fit_translation(model.positions(out), fit), b["truth"])
@@ -273,8 +269,8 @@ def main(argv=None) -> int:
         idx = np.flatnonzero(part)
         perm[idx] = rng.permutation(idx)
     hints = {"hints": window_hints(win, cols, vec), "control": window_hints(win, cols, vec[perm])}
-    tr, va, te = subset(win, train), subset(win, val), subset(win, test)
     idx = {name: torch.from_numpy(np.flatnonzero(m)) for name, m in (("train", train), ("val", val), ("test", test))}
+    tr, va, te = (subset(win, idx[name]) for name in ("train", "val", "test"))  # train.py's (numpy columns pass as they are)
     results = {"windows": {k: int(v.numel()) for k, v in idx.items()}, "sequences": int(len(seqs)),
                "onnx_readback_max_abs": dev, "config": vars(a), "arms": {}}
     results["arms"]["raw Ψ"] = {"rel_seen": raw_seen(te)}
