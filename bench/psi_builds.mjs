@@ -7,6 +7,9 @@
 // its learned fit, over the windows the shape flow ran on): model=shape_flow_per_window …, then whole Ψ
 // frames on a real photo as bench/wasm_bench.mjs times them (a detection frame in static mode, a
 // tracking frame), each build against the first: frame=NAME LABEL_ms=… LABEL/FIRST=….
+// A PKG_DIR ending in @8x8 loads that build's models with its own 4×8 matrix kernel switched off
+// (ModelBench.setMatmulKernel(false): tract's 8×8, crate/src/wasm_matmul.rs), so one build can be
+// compared with itself: `node bench/psi_builds.mjs 20 t8x8=www/pkg@8x8 f4x8=www/pkg`.
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
@@ -14,12 +17,24 @@ import { benchPhoto, median, ort, shapeFlowFeed, shapeFlowWindowMs, shapeFlowWin
 
 const root = new URL('..', import.meta.url).pathname;
 const runs = Number(process.argv[2] ?? 20);
-const builds = process.argv.slice(3).map((a) => ({ label: a.split('=')[0], dir: path.resolve(a.split('=').slice(1).join('=')) }));
+const builds = process.argv.slice(3).map((a) => {
+  const spec = a.split('=').slice(1).join('=');
+  const tract8x8 = spec.endsWith('@8x8');
+  return { label: a.split('=')[0], dir: path.resolve(tract8x8 ? spec.slice(0, -4) : spec), tract8x8 };
+});
 if (!builds.length) throw new Error('usage: node bench/psi_builds.mjs [RUNS] LABEL=PKG_DIR ...');
 for (const b of builds) {
   // each build's glue is its own module instance (its own wasm memory)
   b.glue = await import(pathToFileURL(path.join(b.dir, 'wasm/simd/fourier_hand_flow.js')).href);
   b.glue.initSync({ module: fs.readFileSync(path.join(b.dir, 'wasm/simd/fourier_hand_flow_bg.wasm')) });
+  if (b.tract8x8 && !b.glue.ModelBench.setMatmulKernel) throw new Error(`${b.dir}: this build has no matmul kernel switch (@8x8)`);
+}
+/** Builds `fn()`'s models with build b's kernel setting (a plan keeps the kernel it was optimised with). */
+function load(b, fn) {
+  b.glue.ModelBench.setMatmulKernel?.(!b.tract8x8);
+  const made = fn();
+  b.glue.ModelBench.setMatmulKernel?.(true);
+  return made;
 }
 /** One result line: every build's median and its ratio to onnxruntime-web's. */
 function printLine(name, times, ortTimes, extra = '') {
@@ -31,7 +46,7 @@ function printLine(name, times, ortTimes, extra = '') {
 
 for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_detection_lite', 192, 2], ['hand_landmark_full', 224, 4], ['hand_landmark_lite', 224, 4]]) {
   const bytes = fs.readFileSync(`${root}models/psi/${name}.onnx`);
-  const benches = builds.map((b) => new b.glue.ModelBench(bytes, side, outputs));
+  const benches = builds.map((b) => load(b, () => new b.glue.ModelBench(bytes, side, outputs)));
   const session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'] });
   const x = new ort.Tensor('float32', new Float32Array(side * side * 3).fill(0.5), [1, side, side, 3]);
   const times = builds.map(() => []);
@@ -59,8 +74,8 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
   const jfBytes = fs.readFileSync(`${root}models/joint_flow/joint_flow.onnx`);
   const sfBytes = fs.readFileSync(`${root}models/shape_flow/shape_flow.onnx`);
   const engines = builds.map((b) => {
-    const jf = new b.glue.JointFlow(jfBytes);
-    const sf = new b.glue.ShapeFlow(sfBytes);
+    const jf = load(b, () => new b.glue.JointFlow(jfBytes));
+    const sf = load(b, () => new b.glue.ShapeFlow(sfBytes));
     const full = b.glue.HandFlow.fitFull(clip, jf, sf);
     const windows = shapeFlowWindows(JSON.parse(full.toJson()));
     full.free();
@@ -93,7 +108,7 @@ for (const [name, side, outputs] of [['palm_detection_full', 192, 2], ['palm_det
   for (const v of ['lite', 'full']) {
     const palm = fs.readFileSync(`${root}models/psi/palm_detection_${v}.onnx`);
     const lm = fs.readFileSync(`${root}models/psi/hand_landmark_${v}.onnx`);
-    const trackers = builds.map((b) => ({ detect: new b.glue.HandTracker(palm, lm, true, false, 2), track: new b.glue.HandTracker(palm, lm, false, false, 1) }));
+    const trackers = builds.map((b) => load(b, () => ({ detect: new b.glue.HandTracker(palm, lm, true, false, 2), track: new b.glue.HandTracker(palm, lm, false, false, 1) })));
     for (const kind of ['detect', 'track']) {
       const times = builds.map(() => []);
       trackers.forEach((t) => t[kind].processRgba(w, h, rgba));

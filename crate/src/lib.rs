@@ -49,6 +49,8 @@ pub mod template_convert;
 #[doc(hidden)]
 pub mod testing;
 pub mod texture;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128", feature = "tract"))]
+pub mod wasm_matmul;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 pub mod window_choice;

@@ -42,8 +42,8 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from hint_probe import load as load_records, standardise  # noqa: E402
-from model import NUM_JOINTS, JointFlowNet  # noqa: E402
-from train import errors_mm, load_dataset, subset, window_loss, with_fit_translation  # noqa: E402
+from model import NUM_JOINTS, JointFlowNet, frame_positions  # noqa: E402
+from train import errors_mm, load_dataset, subset, window_errors, window_loss  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SEED_ORIGIN = 2_000_000  # fhf hint-probe's first seed: global sequence ids count from it
@@ -161,26 +161,16 @@ def window_hints(win: dict, cols: dict, vec: np.ndarray) -> torch.Tensor:
 def scores(model: JointFlowNet | None, d: dict, hints: torch.Tensor | None) -> dict:
     """MPJPE (mm) of a model (None: the WLS fit) on windows `d`: root-relative and absolute (the
     fit's translation kept), on the frames Ψ found and on all frames; and the window loss."""
-    fit = _positions(d["init"])
-    pos = fit
-    if model is not None:
+    if model is None:
+        rel, ab = errors_mm(frame_positions(d["init"]), d["truth"])
+        init_rel = rel
+    else:
         model.eval()
-        out = model(d["joints"], d["weights"], d["init"], hints)
-        pos = with_fit_translation(model.positions(out), fit)
-    rel, ab = errors_mm(pos, d["truth"])
+        rel, ab, init_rel = window_errors(model, model(d["joints"], d["weights"], d["init"], hints), d)
     seen = (d["weights"] > 0).unsqueeze(-1).expand_as(rel)
-    init_rel = errors_mm(fit, d["truth"])[0]
     num, den = window_loss(rel, ab, init_rel, 1.0, 1.0, "inverse")
     return {"rel_seen": rel[seen].mean().item(), "abs_seen": ab[seen].mean().item(), "rel_all": rel.mean().item(),
             "abs_all": ab.mean().item(), "loss": (num / den).item()}
-
-
-_BASIS_NET = JointFlowNet(residual_input=True, convs_per_block=1)
-
-
-def _positions(coeffs: torch.Tensor) -> torch.Tensor:
-    """Joint positions at the 17 frame times of coefficients [B, 21, 39] (the network's basis)."""
-    return _BASIS_NET.positions(coeffs)
 
 
 def raw_seen(d: dict) -> float:
@@ -205,9 +195,8 @@ def finetune(arm: str, base: str, config: dict, tr: dict, va: dict, h_tr, h_va, 
             i = perm[s:s + a.batch]
             b = {k: tr[k][i] for k in ("joints", "weights", "init", "truth")}
             out = model(b["joints"], b["weights"], b["init"], h_tr[i] if h_tr is not None else None)
-            fit = model.positions(b["init"])
-            rel, ab = errors_mm(with_fit_translation(model.positions(out), fit), b["truth"])
-            num, den = window_loss(rel, ab, errors_mm(fit, b["truth"])[0], 1.0, 1.0, "inverse")
+            rel, ab, init_rel = window_errors(model, out, b)
+            num, den = window_loss(rel, ab, init_rel, 1.0, 1.0, "inverse")
             opt.zero_grad()
             (num / den).backward()
             opt.step()

@@ -92,6 +92,23 @@ class GraphResBlock(nn.Module):
         return torch.relu(x + h)
 
 
+def frame_basis(harmonics: int = 6, frames: int = T_FRAMES) -> torch.Tensor:
+    """[frames, 2N+1] Fourier basis at a window's frame times τ = 0, 1/(T-1), …, 1."""
+    return fourier_basis(torch.arange(frames, dtype=torch.float64) / (frames - 1), harmonics)
+
+
+def positions_in_basis(coeffs: torch.Tensor, basis: torch.Tensor) -> torch.Tensor:
+    """Joint positions [B, T, J, 3] of coefficients [B, J, 3(2N+1)] in a [T, 2N+1] basis, with MatMul
+    only (the form exported inside the network's graph)."""
+    c = coeffs.reshape(-1, NUM_JOINTS, 3, basis.shape[1])
+    return torch.matmul(c, basis.to(c.dtype).transpose(0, 1)).permute(0, 3, 1, 2)  # [B, J, 3, T] -> [B, T, J, 3]
+
+
+def frame_positions(coeffs: torch.Tensor, harmonics: int = 6, frames: int = T_FRAMES) -> torch.Tensor:
+    """Joint positions at a window's frame times without a network (e.g. of the WLS fit's coefficients)."""
+    return positions_in_basis(coeffs, frame_basis(harmonics, frames))
+
+
 class JointFlowNet(nn.Module):
     def __init__(self, harmonics: int = 6, frames: int = T_FRAMES, hidden: int = 128, blocks: int = 3,
                  mlp: int = 256, convs_per_block: int = 1, global_context: bool = False, residual_input: bool = False,
@@ -107,9 +124,8 @@ class JointFlowNet(nn.Module):
         self.per_coord = 2 * harmonics + 1
         self.per_point = 3 * self.per_coord
         self.hidden = hidden
-        taus = torch.arange(frames, dtype=torch.float64) / (frames - 1)
         # [T, 2N+1] basis at the frame times: positions = coeffs @ basis^T
-        self.register_buffer("basis", fourier_basis(taus, harmonics), persistent=False)
+        self.register_buffer("basis", frame_basis(harmonics, frames), persistent=False)
         # mask selecting the a0 entries of a [39] coefficient vector, shaped [3, 2N+1]
         a0 = torch.zeros(3, self.per_coord)
         a0[:, 0] = 1.0
@@ -188,9 +204,7 @@ class JointFlowNet(nn.Module):
 
     def frame_positions(self, coeffs: torch.Tensor) -> torch.Tensor:
         """positions() at the frame times with MatMul only (exported inside the graph)."""
-        c = coeffs.reshape(-1, NUM_JOINTS, 3, self.per_coord)
-        p = torch.matmul(c, self.basis.to(c.dtype).transpose(0, 1))  # [B, J, 3, T]
-        return p.permute(0, 3, 1, 2)
+        return positions_in_basis(coeffs, self.basis)
 
     # ---- evaluation of coefficients ------------------------------------------------------------------
     def positions(self, coeffs: torch.Tensor, taus: torch.Tensor | None = None) -> torch.Tensor:

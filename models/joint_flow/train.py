@@ -84,6 +84,17 @@ def with_fit_translation(pred: torch.Tensor, fit: torch.Tensor) -> torch.Tensor:
     return pred - pred.mean(dim=2, keepdim=True) + fit.mean(dim=2, keepdim=True)
 
 
+def window_errors(model: JointFlowNet, coeffs: torch.Tensor, b: dict, translation: str = "fit"):
+    """Per-joint errors (mm) [B, T, J] of a batch's network output `coeffs`: root-relative and absolute
+    (the absolute with the WLS fit's translation, or with the network's own for `translation` "own"),
+    and the WLS fit's root-relative error (what `window_loss` weights each window by)."""
+    pred, fit = model.positions(coeffs.float()), model.positions(b["init"])
+    if translation == "fit":
+        pred = with_fit_translation(pred, fit)
+    rel, ab = errors_mm(pred, b["truth"])
+    return rel, ab, errors_mm(fit, b["truth"])[0]
+
+
 def window_loss(rel: torch.Tensor, ab: torch.Tensor, init_rel: torch.Tensor, w_rel: float, w_abs: float,
                 weighting: str) -> tuple[torch.Tensor, torch.Tensor]:
     """The loss of a batch from per-joint errors [B, T, J] (mm) and the WLS fit's root-relative errors
@@ -310,11 +321,7 @@ def main(argv=None) -> int:
                 g["lr"] = lr
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=a.amp == "bf16"):
                 coeffs = model(b["joints"], b["weights"], b["init"])
-            pred, fit = model.positions(coeffs.float()), model.positions(b["init"])
-            if a.translation == "fit":
-                pred = with_fit_translation(pred, fit)
-            rel, ab = errors_mm(pred, b["truth"])
-            init_rel = errors_mm(fit, b["truth"])[0]
+            rel, ab, init_rel = window_errors(model, coeffs, b, a.translation)
             num, den = window_loss(rel, ab, init_rel, a.w_rel, a.w_abs, a.window_weight)
             loss = num / den
             opt.zero_grad(set_to_none=True)

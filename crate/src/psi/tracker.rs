@@ -56,6 +56,17 @@ pub enum ModelVariant {
     Lite,
 }
 
+impl ModelVariant {
+    /// `"full"` or `"lite"`: the suffix of the variant's model files (`palm_detection_full.onnx`, …).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::Lite => "lite",
+        }
+    }
+}
+
 /// Options of the tracker.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackerOptions {

@@ -720,6 +720,20 @@ impl JsModelBench {
         Ok(out.first().and_then(|o| o.first()).copied().unwrap_or(0.0))
     }
 
+    /// Whether models loaded from now on use this build's 4×8 matrix-product kernel
+    /// (`crate::wasm_matmul`, on by default) rather than tract's own 8×8.
+    /// For benchmarks (`bench/matmul_kernel.mjs`): a model keeps the kernel it was loaded with.
+    #[wasm_bindgen(js_name = setMatmulKernel)]
+    pub fn set_matmul_kernel(on: bool) {
+        crate::wasm_matmul::set_enabled(on);
+    }
+
+    /// The matrix-product kernel tract would pick now for an f32 product `m × k` by `k × n`.
+    #[wasm_bindgen(js_name = matmulKernel)]
+    pub fn matmul_kernel(m: usize, k: usize, n: usize) -> Option<String> {
+        crate::wasm_matmul::kernel_for(m, k, n)
+    }
+
     /// Times every node of the optimised plan over `iterations` runs (after a warm-up) with
     /// `performance.now()`: a JSON array of `{id, op, name, input_shape, output_shape, ms}`, ms the
     /// mean per run (bench/profile_psi.mjs).

@@ -32,6 +32,16 @@ pub enum Model {
     Lite,
 }
 
+impl Model {
+    /// The estimator's name for the same pair of models.
+    pub const fn variant(self) -> fourier_hand_flow::psi::ModelVariant {
+        match self {
+            Self::Full => fourier_hand_flow::psi::ModelVariant::Full,
+            Self::Lite => fourier_hand_flow::psi::ModelVariant::Lite,
+        }
+    }
+}
+
 /// `--stride`: source frames between the 17 samples of a window, or `auto`: an LPF fit chooses
 /// it per input among 2–6 from its own residuals, a learned fit takes the stride nearest its
 /// trained 0.1 s sample spacing up to that choice (`fourier_hand_flow::window_choice`).

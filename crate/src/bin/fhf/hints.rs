@@ -23,15 +23,14 @@ use fourier_hand_flow::joints_json::{HandObservation, JointSequence};
 use fourier_hand_flow::psi::models::OnnxModel;
 use fourier_hand_flow::psi::roi::{crop, Border};
 use fourier_hand_flow::psi::tracker::{landmark_hint_outputs, LANDMARK_INPUT};
-use fourier_hand_flow::psi::{HandTracker, ModelVariant, TrackerOptions};
+use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
 use fourier_hand_flow::FitOptions;
 use std::io::Write as _;
 use std::path::Path;
 
 /// The outputs the probe reads (`landmark_hint_outputs`), the feature map replaced by `feature`.
 fn output_names(model: Model, feature: Option<&str>) -> Vec<String> {
-    let variant = if model == Model::Full { ModelVariant::Full } else { ModelVariant::Lite };
-    let mut names: Vec<String> = landmark_hint_outputs(variant).map(str::to_string).into();
+    let mut names: Vec<String> = landmark_hint_outputs(model.variant()).map(str::to_string).into();
     if let Some(f) = feature {
         names[4] = f.to_string();
     }
@@ -155,7 +154,7 @@ pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, o: &ProbeO
     }
     let meta = serde_json::json!({
         "what": "fhf hint-probe: one record per frame where Ψ found the rendered hand",
-        "model": if model == Model::Full { "full" } else { "lite" },
+        "model": model.variant().name(),
         "first_seed": o.first_seed,
         "sequences": o.sequences,
         "frames_per_sequence": o.frames,

@@ -9,7 +9,7 @@ use std::process::{Command, Stdio};
 
 /// The palm detection and hand landmark ONNX files of `model` in `dir`.
 pub fn model_bytes(dir: &Path, model: Model) -> AnyResult<(Vec<u8>, Vec<u8>)> {
-    let v = if model == Model::Full { "full" } else { "lite" };
+    let v = model.variant().name();
     let read = |name: String| std::fs::read(dir.join(&name)).map_err(|e| format!("cannot read {}: {e}", dir.join(&name).display()));
     Ok((read(format!("palm_detection_{v}.onnx"))?, read(format!("hand_landmark_{v}.onnx"))?))
 }
