@@ -85,8 +85,8 @@ unsafe fn kernel_f32_4x8(mut pnl: *const FusedKerSpec<f32>) -> isize {
                 FusedKerSpec::LoadTile(_cols, rows) => {
                     let p = rows as *const v128;
                     for (r, row) in acc.iter_mut().enumerate() {
-                        row[0] = *p.add(2 * r);
-                        row[1] = *p.add(2 * r + 1);
+                        row[0] = v128_load(p.add(2 * r));
+                        row[1] = v128_load(p.add(2 * r + 1));
                     }
                 }
                 FusedKerSpec::ScalarMin(a) => each(&mut acc, |x| f32x4_min(f32x4_splat(a), x)),

@@ -258,8 +258,9 @@ pub enum Cmd {
         #[arg(long, default_value = "3")]
         stride: Stride,
     },
-    /// The tracker's next-frame ROI from the last landmarks against the flow's extrapolation, on
-    /// real photos moved by fast warps: palm runs, lost tracks and 2D error (issue #14).
+    /// The tracker's next-frame ROI from the last landmarks against predictions (the flow's
+    /// extrapolation, constant velocity of the last two frames), on real photos moved by fast
+    /// warps: palm runs, lost tracks and 2D error (issue #14).
     #[cfg(feature = "tract")]
     RoiEval {
         /// Photos with one hand each.

@@ -1,8 +1,10 @@
 //! `fhf roi-eval`: where the tracker looks for a hand in the next frame, the last landmarks' ROI
-//! (MediaPipe's rule) against the fitted flow's Fourier extrapolation at the frame's capture time
-//! (`HandTracker::predict`), on real photos moved by fast similarity warps (the exact 2D track is
-//! known: `dataset::real_pixels`). Counts palm-model runs per 100 frames, lost-track events (a frame
-//! without the hand after one with it) and the 2D error of Ψ's landmarks against the track.
+//! (MediaPipe's rule) against two predictions given to the tracker (`HandTracker::predict`): the
+//! fitted flow's Fourier extrapolation at the frame's capture time, and a short-memory one, the last
+//! two frames' joints extrapolated at constant velocity; on real photos moved by fast similarity
+//! warps (the exact 2D track is known: `dataset::real_pixels`). Counts palm-model runs per 100
+//! frames, lost-track events (a frame without the hand after one with it) and the 2D error of Ψ's
+//! landmarks against the track.
 
 use crate::files::AnyResult;
 use fourier_hand_flow::dataset::real_pixels::{apply, warp_photo, Warp};
@@ -19,6 +21,29 @@ const MIN_HISTORY: usize = 4;
 /// The longest time since the flow last saw the hand that it still predicts it (s; within the
 /// flow's extrapolation bound, `FitOptions::extrapolation`, 0.25 s).
 const MAX_GAP_S: f64 = 0.2;
+
+/// Where the next frame's ROI comes from.
+#[derive(Clone, Copy, PartialEq)]
+enum Predictor {
+    /// MediaPipe's rule: the ROI of this frame's landmarks (no prediction).
+    LastLandmarks,
+    /// The LPF flow of the last second, extrapolated to the frame's time.
+    Flow,
+    /// The last two frames' joints at constant velocity: 2 · j(t−1) − j(t−2), when both had the hand.
+    Velocity,
+}
+
+impl Predictor {
+    const ALL: [Predictor; 3] = [Predictor::LastLandmarks, Predictor::Flow, Predictor::Velocity];
+
+    fn label(self) -> &'static str {
+        match self {
+            Predictor::LastLandmarks => "last landmarks",
+            Predictor::Flow => "flow extrapolation (LPF of the last 1 s)",
+            Predictor::Velocity => "constant velocity (last 2 frames)",
+        }
+    }
+}
 
 #[derive(Default, Clone, Copy)]
 struct Counts {
@@ -38,7 +63,7 @@ fn run_clip(
     warp: &Warp,
     frames: usize,
     fps: f64,
-    predict: bool,
+    predictor: Predictor,
     c: &mut Counts,
 ) -> AnyResult<()> {
     let (w, h) = photo.dimensions();
@@ -53,7 +78,15 @@ fn run_clip(
         let start = history.len().saturating_sub(HISTORY);
         let seen = history[start..].iter().filter(|o| !o.is_empty()).count();
         let since = history.iter().rev().position(|o| !o.is_empty()).map(|n| (n + 1) as f64 / fps);
-        if predict && seen >= MIN_HISTORY && since.is_some_and(|s| s <= MAX_GAP_S) {
+        if predictor == Predictor::Velocity {
+            if let [.., a, b] = history.as_slice() {
+                if let (Some(a), Some(b)) = (a.first(), b.first()) {
+                    let next: [glam::Vec3; 21] = std::array::from_fn(|j| 2.0 * b.joints[j] - a.joints[j]);
+                    tracker.predict(&[next]);
+                }
+            }
+        }
+        if predictor == Predictor::Flow && seen >= MIN_HISTORY && since.is_some_and(|s| s <= MAX_GAP_S) {
             let seq = JointSequence { fps, frames: history[start..].to_vec() };
             if let Ok(flow) = HandFlow::fit_lpf(&seq, &opts) {
                 let at = (history.len() - start) as f64 / fps; // this frame, one past the window
@@ -113,27 +146,27 @@ pub fn roi_eval(
     writeln!(s, "| speed | next frame's ROI | frames with the hand | palm runs / 100 frames | lost-track events / 100 frames | 2D error (px) |")?;
     writeln!(s, "|---:|---|---:|---:|---:|---:|")?;
     for &speed in speeds {
-        for predict in [false, true] {
+        for predictor in Predictor::ALL {
             let mut c = Counts::default();
             for (i, (photo, l0)) in loaded.iter().enumerate() {
                 for clip in 0..clips {
                     let mut rng = fastrand::Rng::with_seed(1000 * i as u64 + clip);
                     let mut warp = Warp::random(&mut rng);
                     warp.frequency = warp.frequency.map(|f| f * speed);
-                    run_clip(photo, l0, tracker, &warp, frames, fps, predict, &mut c)?;
+                    run_clip(photo, l0, tracker, &warp, frames, fps, predictor, &mut c)?;
                 }
             }
             let per100 = |n: usize| 100.0 * n as f64 / c.frames as f64;
             writeln!(
                 s,
                 "| ×{speed} | {} | {:.1} % | {:.1} | {:.2} | {:.2} |",
-                if predict { "flow extrapolation (LPF of the last 1 s)" } else { "last landmarks" },
+                predictor.label(),
                 per100(c.with_hand),
                 per100(c.palm_runs),
                 per100(c.lost),
                 c.err_px / c.err_n.max(1) as f64
             )?;
-            eprintln!("[roi-eval] speed ×{speed}, {}: done", if predict { "flow" } else { "last landmarks" });
+            eprintln!("[roi-eval] speed ×{speed}, {}: done", predictor.label());
         }
     }
     Ok(s)
