@@ -3,11 +3,11 @@
 //!
 //! tract-linalg 0.23.10 runs every f32 matrix product of wasm+SIMD (Ψ's 1×1 convolutions, most of
 //! each model's time: bench/PROFILE.md) in its 8×8 kernel: 16 `v128` accumulators, plus two loads of
-//! A, two of B and a splat per k-step. Tuned on Apple silicon, where V8 has 32 vector registers; on
-//! an x86-64 host V8 has 16 (xmm0–15), so the 8×8 tile spills accumulators inside the k-loop. A 4×8
-//! tile keeps its 8 accumulators, one A vector, two B vectors and a splat (12) in registers on both.
-//! Measured in Node on this repository's x86-64 VM (README, "Where Ψ's time goes": the kernels alone
-//! and Ψ's models with each).
+//! A, two of B and the broadcasts per k-step. V8 has 32 vector registers on arm64 but 16 on x86-64
+//! (xmm0–15), fewer than that tile needs, the likely reason it runs slower there than a 4×8 tile,
+//! whose 8 accumulators, one A vector, two B vectors and a broadcast fit in either. Measured in Node
+//! on this repository's x86-64 VM, one build against itself (README, "Where Ψ's time goes": Ψ's
+//! models 0.74–0.80× tract's 8×8); not measured on arm64.
 //!
 //! The kernel: A packed `[k][4]` (one `v128` per k-step, broadcast lane by lane), B packed `[k][8]`
 //! (two `v128`), accumulators `acc[row][half]` holding columns 0–3 and 4–7 of each row; every fused
@@ -200,7 +200,7 @@ static ENABLED: AtomicBool = AtomicBool::new(true);
 
 /// Whether models optimised from now on use this kernel (on by default). A plan keeps the kernel it
 /// was optimised with, so two models loaded either side of a switch compare the kernels in one
-/// process (`bench/matmul_kernel.mjs`).
+/// process (`bench/psi_builds.mjs` with `DIR@8x8`, tests/node/matmul-kernel.test.mjs).
 pub fn set_enabled(on: bool) {
     ENABLED.store(on, Ordering::Relaxed);
 }

@@ -722,7 +722,7 @@ impl JsModelBench {
 
     /// Whether models loaded from now on use this build's 4×8 matrix-product kernel
     /// (`crate::wasm_matmul`, on by default) rather than tract's own 8×8.
-    /// For benchmarks (`bench/matmul_kernel.mjs`): a model keeps the kernel it was loaded with.
+    /// For benchmarks (`bench/psi_builds.mjs` with `DIR@8x8`): a model keeps the kernel it was loaded with.
     #[wasm_bindgen(js_name = setMatmulKernel)]
     pub fn set_matmul_kernel(on: bool) {
         crate::wasm_matmul::set_enabled(on);
