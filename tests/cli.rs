@@ -285,16 +285,17 @@ fn track_frames_in_natural_order_keeping_unreadable_frames_as_empty() {
     }
 }
 
-// issue #14: `fhf roi-eval` runs both ROI rules on a real photo and reports one row each
+// issue #14: `fhf roi-eval` runs each ROI rule (MediaPipe's, the flow's, constant velocity) on a
+// real photo and reports one row each
 #[cfg(feature = "tract")]
 #[test]
-fn roi_eval_reports_the_last_landmarks_and_the_flow_rule() {
+fn roi_eval_reports_each_roi_rule() {
     let photo = root().join("tests/data/photos/halfcurl.jpg");
     let (code, out, err) = fhf(&["roi-eval", "--photos", photo.to_str().unwrap(), "--clips", "1", "--frames", "12", "--speeds", "2"]);
     assert_eq!(code, 0, "{err}");
     let rows: Vec<&str> = out.lines().filter(|l| l.starts_with("| ×2 |")).collect();
-    assert_eq!(rows.len(), 2, "{out}");
-    assert!(rows[0].contains("last landmarks") && rows[1].contains("flow extrapolation"), "{out}");
+    assert_eq!(rows.len(), 3, "{out}");
+    assert!(rows[0].contains("last landmarks") && rows[1].contains("flow extrapolation") && rows[2].contains("constant velocity"), "{out}");
     for row in rows {
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();
         let with_hand: f64 = cells[3].trim_end_matches(" %").parse().unwrap();
