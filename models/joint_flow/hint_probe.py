@@ -43,9 +43,15 @@ def load(dir_: Path):
     return meta, cols
 
 
-def standardise(train, *others):
+def moments(train):
+    """Per column of `train`: the mean and the standard deviation (1 for a constant column)."""
     mu, sd = train.mean(0), train.std(0)
     sd[sd < 1e-9] = 1.0
+    return mu, sd
+
+
+def standardise(train, *others):
+    mu, sd = moments(train)
     return [(x - mu) / sd for x in (train, *others)]
 
 

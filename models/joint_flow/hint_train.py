@@ -41,7 +41,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from hint_probe import load as load_records, standardise  # noqa: E402
+from hint_probe import load as load_records, moments  # noqa: E402
 from model import NUM_JOINTS, JointFlowNet, frame_positions  # noqa: E402
 from train import errors_mm, load_dataset, subset, window_errors, window_loss  # noqa: E402
 
@@ -118,9 +118,8 @@ def load(dirs: list[str]):
 def pca_fit(x: np.ndarray, k: int):
     """The projection of rows onto the first `k` principal components of `x` (standardised as
     hint_probe.py's `pca`), each component scaled to unit variance on `x`."""
-    mu, sd = x.mean(0), x.std(0)
-    z = standardise(x)[0]
-    sd[sd < 1e-9] = 1.0
+    mu, sd = moments(x)
+    z = (x - mu) / sd
     _, s, vt = np.linalg.svd(z - z.mean(0), full_matrices=False)
     comp = vt[:k]
     scale = s[:k] / np.sqrt(len(z))  # each component's standard deviation on the fitting frames
