@@ -20,7 +20,10 @@ if ! command -v cargo >/dev/null 2>&1; then
   exit 1
 fi
 
-if rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown; then
+# lists are read whole before matching: `rustup … | grep -q` under pipefail fails when grep's early
+# exit kills the writer (SIGPIPE), depending on timing
+installed_targets="$(rustup target list --installed 2>/dev/null || true)"
+if grep -qx wasm32-unknown-unknown <<<"$installed_targets"; then
   echo "[setup] rust target wasm32-unknown-unknown: present"
 else
   echo "[setup] rustup target add wasm32-unknown-unknown"
@@ -28,8 +31,9 @@ else
 fi
 
 # the house rules' tools (npm test runs cargo fmt --check and cargo clippy -D warnings)
+installed_components="$(rustup component list --installed 2>/dev/null || true)"
 for c in rustfmt clippy; do
-  if rustup component list --installed 2>/dev/null | grep -q "^$c"; then
+  if grep -q "^$c" <<<"$installed_components"; then
     echo "[setup] rust component $c: present"
   else
     echo "[setup] rustup component add $c"

@@ -36,7 +36,8 @@ build_dir="$out/build-$sanitizer"
 bin_dir="$build_dir/$triple/release"
 
 t_start=$(date +%s)
-if rustup toolchain list | grep -q '^nightly'; then
+toolchains="$(rustup toolchain list)"   # read whole: `| grep -q` under pipefail races SIGPIPE
+if grep -q '^nightly' <<<"$toolchains"; then
   echo "[fuzz] nightly toolchain: present ($(rustup run nightly rustc --version))"
 else
   echo "[fuzz] rustup toolchain install nightly --profile minimal"

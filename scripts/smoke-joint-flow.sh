@@ -30,11 +30,16 @@ echo "[smoke] shape flow: generate → train → export → tract: ok"
 # image hints, first question (models/joint_flow/hint_probe.py): Ψ on renders with the landmark
 # model's feature map read in the same run, then every linear probe on those records
 "$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 60 --windows 4
-models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke | grep -q '| + both |'
+# outputs go to a file before grep reads them: `cmd | grep -q` closes the pipe at the first match and
+# the writer dies of SIGPIPE/BrokenPipeError, which pipefail reports as a failure, depending on timing
+models/.venv-train/bin/python models/joint_flow/hint_probe.py "$tmp/hints" --smoke > "$tmp/probe.md"
+grep -q '| + both |' "$tmp/probe.md"
 echo "[smoke] hint probe: render → Ψ with its feature map → linear probes: ok"
 # the joint flow fine-tuned on those windows of Ψ's own errors, with and without the hints (hint_train.py)
-models/.venv-train/bin/python models/joint_flow/hint_train.py "$tmp/hints" --smoke --arms joints,hints,control | grep -q '^| hints | '
+models/.venv-train/bin/python models/joint_flow/hint_train.py "$tmp/hints" --smoke --arms joints,hints,control > "$tmp/hint_train.md"
+grep -q '^| hints | ' "$tmp/hint_train.md"
 echo "[smoke] hint training: shipped weights read back → fine-tuned with and without hints: ok"
 # Ψ itself on a rendered sequence with 3D truth, through LPF and the shipped network (fhf psi-rendered)
-"$fhf" psi-rendered --sequences 1 --frames 60 | grep -q ' | learned (N = 6) | '
+"$fhf" psi-rendered --sequences 1 --frames 60 > "$tmp/psi_rendered.md"
+grep -q ' | learned (N = 6) | ' "$tmp/psi_rendered.md"
 echo "[smoke] psi-rendered: render → Ψ → LPF and learned against the 3D truth: ok"

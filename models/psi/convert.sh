@@ -23,7 +23,9 @@ echo "[psi] fetching @mediapipe/hands@$version from the npm registry"
 pkg="$work/package"
 cp "$pkg/hand_landmark_full.tflite" "$pkg/hand_landmark_lite.tflite" "$work/"
 head -c 2341291 "$pkg/hands_solution_packed_assets.data" | tail -c +12 > "$work/palm_detection_full.tflite"
-tail -c +2341292 "$pkg/hands_solution_packed_assets.data" | head -c $((4326731 - 2341291)) > "$work/palm_detection_lite.tflite"
+# byte ranges by dd, not `tail | head -c`: head's early exit would kill tail (SIGPIPE) under pipefail
+dd if="$pkg/hands_solution_packed_assets.data" of="$work/palm_detection_lite.tflite" \
+  iflag=skip_bytes,count_bytes skip=2341291 count=$((4326731 - 2341291)) bs=1M status=none
 head -c 11 "$pkg/hands_solution_packed_assets.data" > "$here/handedness.txt"
 for m in palm_detection_full palm_detection_lite hand_landmark_full hand_landmark_lite; do
   echo "[psi] converting $m.tflite → $m.onnx"
