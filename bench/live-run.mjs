@@ -68,6 +68,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           }
           if (on) requestAnimationFrame(watch);
         };
+        const searches0 = l().tracker?.searches ?? 0;
         const frames0 = l().frames;
         const hands0 = l().framesWithHands;
         const draws0 = l().draws;
@@ -96,7 +97,8 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           fit_ms_median: med(fit),
           method: l().hands?.method ?? null,
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
-          palm_runs_per_100: model.length ? (100 * palmRuns) / model.length : null,
+          // the palm runs in the frames and those deferred past their answers (the pool's searches)
+          palm_runs_per_100: model.length ? (100 * (palmRuns + (l().tracker?.searches ?? 0) - searches0)) / model.length : null,
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),
           shape_age_s_median: med(shapeAge),

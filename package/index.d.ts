@@ -222,6 +222,12 @@ export interface TrackerOptions {
    * palm runs and 1.12–1.13× the tracked frames (README, "Benchmarks").
    */
   redetectMax?: number;
+  /**
+   * In a worker, answer a frame on which that look is due from the landmark model alone and run the palm model
+   * after the answer, the worker counted busy meanwhile (default true; without a worker the look stays in the
+   * frame). A hand it finds is tracked from that worker's next frame on: one frame later than inline.
+   */
+  deferSearch?: boolean;
   /** Frames are scaled down to this longest side first (1280). */
   maxSide?: number;
   /**
@@ -311,6 +317,8 @@ export interface Tracker {
   process(source: FrameSource, options: { time?: number; latest: true; predict?: Prediction }): Promise<TrackedFrame | null>;
   /** Frames `latest` dropped (replaced while waiting) so far. */
   readonly dropped: number;
+  /** Palm searches run after their frame's answer so far (deferSearch; 0 without a worker): not in a result's runs. */
+  readonly searches: number;
   /** The same, synchronously: only a tracker without a worker (Node, or `worker: false`) has it. */
   processSync?(source: FrameSource, options?: { time?: number; predict?: Prediction }): TrackedFrame;
   /** Forget tracked hands (after a seek or a cut). */

@@ -8,6 +8,11 @@
 // another palm run. Where there are no workers (Node, `worker: false`) the n trackers take turns on
 // the calling thread: the same results and order, no parallelism (what the Node tests exercise).
 //
+// With options.deferSearch (the default; workers only) a frame on which a worker's tracker wants to
+// look for another hand is answered from the landmark model alone, and the pool then asks that
+// worker for the palm search ('search'), counting it busy meanwhile, so the frame's answer does not
+// wait for the palm model and no frame waits behind a search while another worker is idle.
+//
 // Members (tracker.js: Tracker, WorkerTracker) have capture(source, time) → [message, transfer]
 // (the frame's pixels, taken now) and send(message, transfer) → Promise<result>, besides the
 // Tracker interface's options, sizeFor, intrinsics, pending, crashed, reset and close.
@@ -28,6 +33,8 @@ export class PoolTracker {
   #order = Promise.resolve(); // settles after the last given frame's answer was passed on
   #waiting = null; // the `latest` frame waiting for a member
   #dropped = 0;
+  #searches = 0;
+  #searching = 0; // deferred searches under way (in #busy too)
   #closed = false;
 
   /** @internal createTracker({ workers }) makes it. */
@@ -44,13 +51,15 @@ export class PoolTracker {
   sizeFor(width, height) { return this.#members[0].sizeFor(width, height); }
   intrinsics(width, height) { return this.#members[0].intrinsics(width, height); }
   /** Frames sent to the trackers and not answered yet (a `latest` frame waiting for one not counted). */
-  get pending() { return this.#busy.reduce((a, b) => a + b, 0); }
+  get pending() { return this.#busy.reduce((a, b) => a + b, 0) - this.#searching; }
   /** The first member's crash (or worker failure): the pool is then unusable as a whole. */
   get crashed() {
     for (const m of this.#members) if (m.crashed) return m.crashed;
     return null;
   }
   get dropped() { return this.#dropped; }
+  /** Palm searches run after their frame's answer (options.deferSearch), not in a result's runs. */
+  get searches() { return this.#searches; }
 
   /**
    * Ψ on a frame, captured now and answered in order. `latest`: the newest frame wins — it goes to
@@ -113,23 +122,40 @@ export class PoolTracker {
       () => {},
     );
     const settle = (r) => {
-      this.#busy[k]--;
       if (r) {
         this.#seen[k] = Math.max(this.#seen[k], r.time);
         if (!this.#newest || r.time > this.#newest.time) this.#newest = { time: r.time, joints: r.hands.length ? jointsOf(r.hands) : null };
       }
-      if (this.#waiting && this.#busy[k] === 0) {
-        const refused = this.#refusal();
-        if (refused) this.#rejectWaiting(refused);
-        else {
-          const w = this.#waiting;
-          this.#waiting = null;
-          this.#send(k, w);
-        }
+      if (r?.searchDue && !this.#closed) {
+        // the frame's deferred palm search, while the member still counts as busy (a frame sent to
+        // it now would wait behind the search)
+        const done = () => {
+          this.#searching--;
+          this.#freed(k);
+        };
+        this.#searches++;
+        this.#searching++;
+        this.#members[k].search().then(done, done);
+        return;
       }
+      this.#freed(k);
     };
     answer.then(settle, () => settle(null));
     ordered.then(job.resolve, job.reject);
+  }
+
+  /** Member k finished a frame or a search: the waiting `latest` frame goes to it once it is idle. */
+  #freed(k) {
+    this.#busy[k]--;
+    if (this.#waiting && this.#busy[k] === 0) {
+      const refused = this.#refusal();
+      if (refused) this.#rejectWaiting(refused);
+      else {
+        const w = this.#waiting;
+        this.#waiting = null;
+        this.#send(k, w);
+      }
+    }
   }
 
   /** The waiting frame is replaced: its bitmap closed, its call resolved with null. */

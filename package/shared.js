@@ -21,13 +21,14 @@ export function handsFromTracker(json) {
 export const defaultRedetectMax = (every) => (every === 1 ? 1 : Math.min(120, 4 * every));
 
 /** The tracker's options with defaults and checks (shared so both paths refuse the same input). */
-export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280, redetectEvery = 4, redetectMax, workers = 1, hfov, intrinsics } = {}) {
+export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2, staticMode = false, maxSide = 1280, redetectEvery = 4, redetectMax, workers = 1, hfov, intrinsics, deferSearch = true } = {}) {
   if (model !== 'full' && model !== 'lite') throw new TypeError(`createTracker: model must be "lite" or "full", got ${JSON.stringify(model)}`);
   if (!Number.isInteger(maxHands) || maxHands < 1 || maxHands > 4) throw new RangeError(`createTracker: maxHands must be an integer in 1..4, got ${maxHands}`);
   if (!(Number.isFinite(maxSide) && maxSide >= 64)) throw new RangeError(`createTracker: maxSide must be ≥ 64 pixels, got ${maxSide}`);
   if (!Number.isInteger(redetectEvery) || redetectEvery < 1 || redetectEvery > 30) throw new RangeError(`createTracker: redetectEvery must be an integer in 1..30, got ${redetectEvery}`);
   if (redetectMax !== undefined && (!Number.isInteger(redetectMax) || redetectMax < 1 || redetectMax > 120)) throw new RangeError(`createTracker: redetectMax must be an integer in 1..120, got ${redetectMax}`);
   if (!Number.isInteger(workers) || workers < 1 || workers > 8) throw new RangeError(`createTracker: workers must be an integer in 1..8, got ${workers}`);
+  if (typeof deferSearch !== 'boolean') throw new TypeError(`createTracker: deferSearch must be a boolean, got ${typeof deferSearch}`);
   // the camera: a horizontal field of view (degrees) or {fx, fy, cx, cy, width, height} (pixels of frames
   // of that size); the core checks the values (createTracker asks it before loading anything)
   if (hfov !== undefined && intrinsics !== undefined) throw new TypeError('createTracker: give hfov or intrinsics, not both');
@@ -38,7 +39,7 @@ export function trackerOptions({ model = 'full', mirrored = false, maxHands = 2,
     if (!intrinsics || typeof intrinsics !== 'object' || keys.some((key) => typeof intrinsics[key] !== 'number')) throw new TypeError(`createTracker: intrinsics must be {${keys.join(', ')}} (numbers, pixels)`);
     k = Float32Array.from(keys, (key) => intrinsics[key]); // as the core takes it (and a worker message carries it)
   }
-  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery, redetectMax: redetectMax ?? defaultRedetectMax(redetectEvery), workers, hfov, intrinsics: k };
+  return { model, mirrored: !!mirrored, maxHands, staticMode: !!staticMode, maxSide, redetectEvery, redetectMax: redetectMax ?? defaultRedetectMax(redetectEvery), workers, hfov, intrinsics: k, deferSearch };
 }
 
 /** Size of a frame scaled down (never up) so that its longest side is at most `maxSide`. */

@@ -92,6 +92,8 @@ class Tracker {
 
   /** Frames dropped by `latest` (always 0 here: a frame runs on the calling thread as it is given). */
   get dropped() { return 0; }
+  /** Palm searches deferred past a frame's answer (always 0: without a worker the search stays in its frame). */
+  get searches() { return 0; }
 
   async process(source, { time, predict } = {}) {
     return this.processSync(source, { time, predict });
@@ -222,6 +224,11 @@ class WorkerTracker {
   /** @internal (pool.js) Ψ on a captured frame, in the worker. */
   send(msg, transfer) {
     return this.call(msg, transfer);
+  }
+
+  /** @internal (pool.js) the palm search the last frame deferred (its answer said searchDue): {added, ms}. */
+  search() {
+    return this.call({ type: 'search' });
   }
 
   /** @internal (pool.js) the frame taken now (its pixels, time and prediction) as the worker's message and its transfer list. */

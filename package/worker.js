@@ -9,6 +9,7 @@
 // Messages in:  {id, type: 'init', module | wasm, palm, landmark, options}
 //               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, width, height, data, predict?}
 //               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
+//               {id, type: 'search'} (the palm search a frame deferred, answered {added, ms}: options.deferSearch)
 //               {id, type: 'reset'}
 //               {id, type: 'init-flows', module | wasm, jointFlow, shapeFlow?} (the networks' ONNX bytes or URLs)
 //               {id, type: 'fit', text, method, autoStride, memory?, refineFrom?} (a joints document's JSON
@@ -84,6 +85,8 @@ async function handle(msg) {
         const [palm, landmark] = await Promise.all([bytes(msg.palm), bytes(msg.landmark)]);
         const o = msg.options;
         tracker = new HandTracker(palm, landmark, o.staticMode, o.mirrored, o.maxHands, o.redetectEvery, o.hfov, o.intrinsics, o.redetectMax);
+        // the palm search for another hand after the frame's answer, asked for by the pool ('search')
+        tracker.setDeferSearch(!!o.deferSearch);
       });
     case 'frame': {
       if (!tracker) throw new Error('the worker has no tracker yet');
@@ -98,7 +101,13 @@ async function handle(msg) {
       const hands = handsFromTracker(tracker.processRgba(width, height, data));
       const ms = performance.now() - t0;
       const runs = tracker.lastRuns();
-      return { time: msg.time, width, height, hands, ms, runs: [runs[0], runs[1]] };
+      return { time: msg.time, width, height, hands, ms, runs: [runs[0], runs[1]], searchDue: tracker.searchDue() };
+    }
+    case 'search': {
+      if (!tracker) throw new Error('the worker has no tracker yet');
+      const t0 = performance.now();
+      const added = tracker.search();
+      return { added, ms: performance.now() - t0 };
     }
     case 'init-flows':
       return initOnce(msg, async () => {

@@ -221,6 +221,42 @@ fn redetect_max_backs_the_palm_search_off_while_it_finds_no_new_hand() {
     assert_eq!(palm_runs(&mut t, &[&photo; 7]), vec![0, 2, 4, 6]);
 }
 
+/// issue #14 (the palm model off the landmark path): with `defer_search` a frame on which the search
+/// for a second hand is due is answered from the landmark model alone, and `search()` afterwards
+/// runs the palm model on that frame; the hand it finds is tracked from the next frame on. Left
+/// pending, the search runs at the start of the next frame instead.
+#[test]
+fn a_deferred_palm_search_answers_first_and_tracks_its_hand_from_the_next_frame() {
+    let open = |f: &str| image::open(root().join("tests/data/photos").join(f)).unwrap().to_rgb8();
+    let (a, b) = (open("halfcurl.jpg"), open("nocurl.jpg")); // 480 × 640 each
+    let mut one = image::RgbImage::from_pixel(960, 640, image::Rgb([40, 40, 40]));
+    image::imageops::overlay(&mut one, &a, 0, 0);
+    let mut two = one.clone();
+    image::imageops::overlay(&mut two, &b, 480, 0);
+    let frames = [&one, &one, &two, &two, &two];
+    // per frame: (hands, palm runs in the frame, a search due after it, hands the search added)
+    let run = |defer: bool, call_search: bool| {
+        let opts = TrackerOptions { redetect_every: 1, defer_search: defer, ..TrackerOptions::default() }; // max_hands 2
+        let mut t = HandTracker::from_bytes(&model("palm_detection_lite"), &model("hand_landmark_lite"), opts).unwrap();
+        frames
+            .iter()
+            .map(|f| {
+                let hands = t.process(f).unwrap().len();
+                let (runs, due) = (t.last_timing().palm_runs, t.search_due());
+                let added = if call_search { t.search().unwrap() } else { None };
+                (hands, runs, due, added)
+            })
+            .collect::<Vec<_>>()
+    };
+    // inline (MediaPipe's order): the palm model in every frame until two hands are tracked
+    assert_eq!(run(false, true), vec![(1, 1, false, None), (1, 1, false, None), (2, 1, false, None), (2, 0, false, None), (2, 0, false, None)]);
+    // deferred: frame 0 tracks nothing yet (palm inline); then each frame is answered without the
+    // palm model, the search after it finds the second hand in frame 2, tracked from frame 3
+    assert_eq!(run(true, true), vec![(1, 1, false, None), (1, 0, true, Some(0)), (1, 0, true, Some(1)), (2, 0, false, None), (2, 0, false, None)]);
+    // deferred and never searched: each pending search runs as the next frame starts
+    assert_eq!(run(true, false), vec![(1, 1, false, None), (1, 0, true, None), (1, 1, true, None), (2, 1, false, None), (2, 0, false, None)]);
+}
+
 /// Tiny ONNX models written by hand (protobuf wire format; no Python `onnx` here): one
 /// `[1, side, side, 3]` f32 input `x`, and per requested output `n` an output of shape
 /// `[1, 1, 1, n]` (the input's mean tiled n times), cast to int64 where `ints` says so.

@@ -8,7 +8,9 @@
 // A request the worker cannot deserialize (messageerror) is reported instead of left unanswered.
 // As a fitter (fit()'s learned and full fits in browsers, a full stream's shape worker) it fits joints
 // documents with the networks, as fit() does here; and a stream's refits (refit "worker"), its stride
-// scores round-tripped.
+// scores round-tripped. With deferSearch (issue #14) a frame on which the search for another hand is
+// due is answered without the palm model and the pool asks the worker for that search afterwards: the
+// second hand of a two-hand frame is tracked from the next frame on.
 // Needs pkg/ (scripts/build-package.sh) with the lite models.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -20,6 +22,8 @@ const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..')
 const pkg = path.join(repo, 'pkg');
 const url = (p) => pathToFileURL(path.join(pkg, p)).href;
 const { WorkerClient } = await import(url('shared.js'));
+const { PoolTracker } = await import(url('pool.js'));
+const { decodeRgba } = await import('./photo.mjs');
 const glue = await import(url('wasm/simd/fourier_hand_flow.js')); // the module the worker imports
 const fhf = await import(url('index.js'));
 
@@ -103,6 +107,47 @@ test('the worker runs Ψ on RGBA frames and keeps working after a bad frame (a p
   assert.equal(r.width, 64);
   await assert.rejects(w.client.call({ type: 'frame', time: 0, width: 64, height: 48, data: new Uint8Array(10) }), (e) => e instanceof Error && !/crashed/.test(e.message));
   assert.deepEqual((await frame(w.client)).hands, [], 'a bad frame is not a crash');
+});
+
+test('deferSearch: the worker answers a frame before its palm search, which the pool asks for after it', async () => {
+  // one hand (left half), then two: halfcurl.jpg and nocurl.jpg side by side (480 × 640 each)
+  const photos = ['halfcurl.jpg', 'nocurl.jpg'].map((f) => decodeRgba(path.join(repo, 'tests/data/photos', f)));
+  const composite = (n) => {
+    const [width, height] = [960, 640];
+    const data = new Uint8Array(width * height * 4).fill(40);
+    for (let i = 0; i < n; i++) for (let y = 0; y < height; y++) data.set(photos[i].data.subarray(y * 480 * 4, (y + 1) * 480 * 4), (y * width + 480 * i) * 4);
+    return { width, height, data };
+  };
+  const [one, two] = [composite(1), composite(2)];
+  const run = async (deferSearch) => {
+    const w = await startWorker();
+    started.push(w);
+    const options = { staticMode: false, mirrored: false, maxHands: 2, redetectEvery: 1, redetectMax: 1, deferSearch };
+    await w.client.call({ type: 'init', module, palm: model('palm_detection_lite'), landmark: model('hand_landmark_lite'), options });
+    // a pool member over the real worker (WorkerTracker's protocol: frame, then search when due)
+    const member = {
+      crashed: null,
+      capture: async (src, time) => [{ type: 'frame', time, width: src.width, height: src.height, data: new Uint8Array(src.data) }, []],
+      send: (msg) => w.client.call(msg),
+      search: () => w.client.call({ type: 'search' }),
+      reset: () => w.client.call({ type: 'reset' }),
+      close: () => {},
+    };
+    const pool = new PoolTracker([member]);
+    const frames = [];
+    for (const [i, f] of [one, one, two, two, two].entries()) {
+      const r = await pool.process(f, { time: i / 30 });
+      frames.push([r.hands.length, r.runs[0], r.searchDue]);
+    }
+    await pool.process(two, { time: 5 / 30 }); // after the searches before it
+    const searches = w.sent.filter((m) => m.type === 'search').length;
+    return { frames, searches, counted: pool.searches };
+  };
+  // inline: the palm model in each frame until both hands are tracked, then none
+  assert.deepEqual(await run(false), { frames: [[1, 1, false], [1, 1, false], [2, 1, false], [2, 0, false], [2, 0, false]], searches: 0, counted: 0 });
+  // deferred: frame 0 finds the first hand (nothing tracked: palm inline); frames 1 and 2 are answered
+  // without the palm model, each search after its answer; frame 2's finds the second hand, tracked from frame 3
+  assert.deepEqual(await run(true), { frames: [[1, 1, false], [1, 0, true], [1, 0, true], [2, 0, false], [2, 0, false]], searches: 2, counted: 2 });
 });
 
 test('a second init is refused with a clear Error, and the first tracker keeps working', async () => {

@@ -3,7 +3,7 @@
 // browser cannot run it there, the download progress shown by the caller; and which model pair a
 // source uses.
 import { createTracker } from './core.js';
-import { LIVE_REDETECT_MAX, MAX_SIDE, PSI_IN_WORKER, PSI_WORKERS, state, ui } from './state.js';
+import { DEFER_SEARCH, LIVE_REDETECT_MAX, MAX_SIDE, PSI_IN_WORKER, PSI_WORKERS, state, ui } from './state.js';
 import { mb, messageOf, nextFrame } from './status.js';
 
 /** `${variant}:${staticMode}:${redetectEvery}:${redetectMax}:${workers}` → the package's tracker. */
@@ -45,7 +45,7 @@ export async function getTracker(variant, staticMode, session, report, { live = 
     const of = total ? ` / ${mb(total)}` : '';
     report(`Downloading the ${variant} hand models… ${mb(loaded)}${of} MB`, total ? loaded / total : 0);
   };
-  const options = { model: variant, staticMode, maxHands: 2, redetectEvery, redetectMax, workers, maxSide: MAX_SIDE, onProgress };
+  const options = { model: variant, staticMode, maxHands: 2, redetectEvery, redetectMax, workers, maxSide: MAX_SIDE, onProgress, deferSearch: DEFER_SEARCH };
   const t0 = performance.now();
   let tracker = null;
   if (PSI_IN_WORKER) {

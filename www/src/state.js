@@ -100,6 +100,12 @@ export const PSI_WORKERS = numParam('psiworkers', 1, 8) ?? ((navigator.hardwareC
  * this thread then only samples and draws (README "Streams": tracked fps and latency with each).
  */
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
+
+/**
+ * Whether Ψ's workers defer the palm search past a frame's answer (createTracker's `deferSearch`, the
+ * package's default true; `?defersearch=0` turns it off, for `node bench/live.mjs --variants`).
+ */
+export const DEFER_SEARCH = new URLSearchParams(location.search).get('defersearch') !== '0';
 /**
  * Live, the palm model's search for a second hand backs off from every 4th frame to every 16th while
  * it finds none: createTracker's `redetectMax`, left to the package's default (4 × redetectEvery)

@@ -96,6 +96,15 @@ pub struct TrackerOptions {
     /// once per `redetect_max` frames instead of once per `redetect_every`. At or below
     /// `redetect_every` (0, the default): no back-off.
     pub redetect_max: u32,
+    /// Defer that search past the frame's answer (issue #14: the palm model off the landmark
+    /// path): while some hand is tracked, a frame on which a search is due runs only the landmark
+    /// model and keeps the frame, and [`HandTracker::search`] then runs the palm model on it (a
+    /// worker does so after posting the frame's hands, so that frame's answer does not wait for
+    /// the palm model's 2–3 landmark runs). A palm found there is tracked from the next frame on:
+    /// a hand coming into view is found one frame later than without. With no hand tracked the
+    /// palm model runs in the frame as before (there is no answer to give without it). A search
+    /// left pending runs at the start of the next [`HandTracker::process`]. Off by default.
+    pub defer_search: bool,
 }
 
 impl Default for TrackerOptions {
@@ -109,6 +118,7 @@ impl Default for TrackerOptions {
             camera: CameraModel::Fov(DEFAULT_HFOV_DEG),
             redetect_every: 1,
             redetect_max: 0,
+            defer_search: false,
         }
     }
 }
@@ -156,6 +166,9 @@ pub struct HandTracker {
     /// Frames between palm searches while a hand is tracked now: `redetect_every`, doubled after
     /// each search that found no new hand up to `redetect_max`.
     interval: u32,
+    /// A deferred search ([`TrackerOptions::defer_search`]): the frame it runs on, and whether that
+    /// frame lost a tracked hand (the next search is then soon whatever this one finds).
+    pending: Option<(RgbImage, bool)>,
 }
 
 impl HandTracker {
@@ -175,6 +188,7 @@ impl HandTracker {
             last: FrameTiming::default(),
             since_detect: 0,
             interval: 1,
+            pending: None,
         })
     }
 
@@ -205,6 +219,7 @@ impl HandTracker {
     pub fn reset(&mut self) {
         self.tracked.clear();
         self.predicted.clear();
+        self.pending = None;
         self.since_detect = 0;
         self.interval = self.opts.redetect_every.max(1);
     }
@@ -280,6 +295,10 @@ impl HandTracker {
             return Err(PsiError::Input(format!("a {w}×{h} frame is too large (at most {MAX_FRAME_PIXELS} pixels): scale it down")));
         }
         let mut timing = FrameTiming::default();
+        // a deferred search nobody ran: now, before this frame (its palms tracked from here on)
+        if self.pending.is_some() {
+            timing.palm_runs += u32::from(self.search()?.is_some());
+        }
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
         let predicted = std::mem::take(&mut self.predicted);
         if !self.opts.static_mode && !predicted.is_empty() {
@@ -303,18 +322,11 @@ impl HandTracker {
         let detect = rois.len() < self.opts.max_hands && due;
         self.since_detect = if detect { 0 } else { self.since_detect.saturating_add(1) };
         let tracked_before = rois.len();
-        if detect {
+        let defer = detect && self.opts.defer_search && !self.opts.static_mode && !rois.is_empty();
+        if detect && !defer {
             timing.palm_runs += 1;
-            for r in self.detect_palms(image)? {
-                if rois.len() >= self.opts.max_hands {
-                    break;
-                }
-                if rois.iter().all(|t| t.bbox_iou(&r) <= 0.5) {
-                    rois.push(r);
-                }
-            }
-            // a search that found no new hand waits twice as long for the next (up to redetect_max)
-            self.interval = if rois.len() > tracked_before { every } else { self.interval.saturating_mul(2).min(self.opts.redetect_max.max(every)) };
+            let palms = self.detect_palms(image)?;
+            self.add_palms(&mut rois, palms, tracked_before);
         }
         let mut hands: Vec<HandLandmarks> = Vec::new();
         for roi in &rois {
@@ -340,8 +352,50 @@ impl HandTracker {
             self.interval = every; // a tracked hand lost: look for it again soon
         }
         self.tracked = hands.iter().map(|h| rect_from_landmarks(&h.image_landmarks)).collect();
+        if defer {
+            self.pending = Some((image.clone(), hands.len() < tracked_before));
+        }
         self.last = timing;
         Ok(hands)
+    }
+
+    /// New palms into the ROIs (at most `max_hands`; one overlapping a ROI, bounding-box IoU > 0.5,
+    /// is that hand), and the search's back-off: one that found no new hand waits twice as long for
+    /// the next (up to `redetect_max`), one that did starts again at `redetect_every`.
+    fn add_palms(&mut self, rois: &mut Vec<RotatedRect>, palms: Vec<RotatedRect>, before: usize) {
+        for r in palms {
+            if rois.len() >= self.opts.max_hands {
+                break;
+            }
+            if rois.iter().all(|t| t.bbox_iou(&r) <= 0.5) {
+                rois.push(r);
+            }
+        }
+        let every = self.opts.redetect_every.max(1);
+        self.interval = if rois.len() > before { every } else { self.interval.saturating_mul(2).min(self.opts.redetect_max.max(every)) };
+    }
+
+    /// Whether a deferred palm search waits for [`HandTracker::search`]
+    /// ([`TrackerOptions::defer_search`]).
+    #[must_use]
+    pub fn search_due(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Runs a deferred palm search on the frame it was deferred from: palms not overlapping the
+    /// hands that frame tracked are tracked from the next frame on. `None` when none was due, else
+    /// the number of hands it added.
+    pub fn search(&mut self) -> Result<Option<usize>, PsiError> {
+        let Some((image, lost)) = self.pending.take() else { return Ok(None) };
+        let palms = self.detect_palms(&image)?;
+        let mut rois = std::mem::take(&mut self.tracked);
+        let before = rois.len();
+        self.add_palms(&mut rois, palms, before);
+        self.tracked = rois;
+        if lost {
+            self.interval = self.opts.redetect_every.max(1); // as process() does for a lost hand
+        }
+        Ok(Some(self.tracked.len() - before))
     }
 
     /// Processes an RGBA buffer (ImageData, a decoded video frame).

@@ -608,6 +608,28 @@ impl JsHandTracker {
         self.inner.reset();
     }
 
+    /// Defers the palm search past the frame's answer while a hand is tracked
+    /// (`psi::TrackerOptions::defer_search`): `searchDue()` then says a frame's search is waiting,
+    /// and `search()` runs it (a worker, after posting that frame's hands).
+    #[wasm_bindgen(js_name = setDeferSearch)]
+    pub fn set_defer_search(&mut self, on: bool) {
+        let opts = crate::psi::TrackerOptions { defer_search: on, ..self.inner.options().clone() };
+        self.inner.set_options(opts);
+    }
+
+    /// Whether a deferred palm search waits for `search()`.
+    #[wasm_bindgen(js_name = searchDue)]
+    #[must_use]
+    pub fn search_due(&self) -> bool {
+        self.inner.search_due()
+    }
+
+    /// Runs a deferred palm search (`psi::HandTracker::search`): the number of hands it added
+    /// (tracked from the next frame on), or -1 when none was due.
+    pub fn search(&mut self) -> Result<i32, JsError> {
+        Ok(self.inner.search().map_err(js)?.map_or(-1, |n| i32::try_from(n).unwrap_or(i32::MAX)))
+    }
+
     /// Where the hands will be in the next frame (`psi::HandTracker::predict`): 63 floats per hand,
     /// 21 joints × (x, y, z) in metres in the camera frame (as `processRgba`'s `joints`), e.g. a
     /// flow sampled at the next frame's capture time. The next `processRgba` looks for each hand
