@@ -49,7 +49,6 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
         const shapeMs = [];
         const shapeAge = [];
         const withShape = [];
-        let palmRuns = 0;
         let seen = l().frames;
         let on = true;
         const watch = () => {
@@ -57,7 +56,6 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           if (x.frames !== seen) {
             seen = x.frames;
             model.push(x.modelMs);
-            palmRuns += x.last?.runs?.[0] ?? 0;
             latency.push(x.latencyMs);
             if (x.flowOk) fit.push(x.fitMs);
             if (x.hands?.shapeInWorker && x.hands.shapeAge !== null) {
@@ -68,7 +66,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           }
           if (on) requestAnimationFrame(watch);
         };
-        const searches0 = l().tracker?.searches ?? 0;
+        const palm0 = l().palmRuns + (l().tracker?.searches ?? 0);
         const frames0 = l().frames;
         const hands0 = l().framesWithHands;
         const draws0 = l().draws;
@@ -97,8 +95,9 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           fit_ms_median: med(fit),
           method: l().hands?.method ?? null,
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
-          // the palm runs in the frames and those deferred past their answers (the pool's searches)
-          palm_runs_per_100: model.length ? (100 * (palmRuns + (l().tracker?.searches ?? 0) - searches0)) / model.length : null,
+          // the palm runs in the frames' results (every result counted by the page: this loop sees one
+          // per animation frame) and those deferred past their answers (the pool's searches), per result
+          palm_runs_per_100: l().frames > frames0 ? (100 * (l().palmRuns + (l().tracker?.searches ?? 0) - palm0)) / (l().frames - frames0) : null,
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),
           shape_age_s_median: med(shapeAge),

@@ -75,7 +75,9 @@ test('tracker.process(frame, { latest: true }): the newest frame wins, the ones 
   const r = await page.evaluate(async () => {
     const { init, createTracker } = await import('fourier-hand-flow');
     await init();
-    const tracker = await createTracker({ model: 'lite' });
+    // deferSearch off: its search for a second hand after the fifth frame (redetectEvery 4) would keep the
+    // worker busy at the close() below, so that `a` waited and `b` replaced it (the rule tested above)
+    const tracker = await createTracker({ model: 'lite', deferSearch: false });
     const photo = await createImageBitmap(await (await fetch('/tests/data/photos/halfcurl.jpg')).blob());
     // six frames at once (a camera faster than Ψ): the first runs, the last waits, the four between are dropped
     const calls = Array.from({ length: 6 }, (_, i) => tracker.process(photo, { time: 10 + i / 30, latest: true }));

@@ -140,7 +140,7 @@ test('deferSearch: the worker answers a frame before its palm search, which the 
       frames.push([r.hands.length, r.runs[0], r.searchDue]);
     }
     await pool.process(two, { time: 5 / 30 }); // after the searches before it
-    const searches = w.sent.filter((m) => m.type === 'search').length;
+    const searches = w.worker.sent.filter((m) => m.type === 'search').length;
     return { frames, searches, counted: pool.searches };
   };
   // inline: the palm model in each frame until both hands are tracked, then none

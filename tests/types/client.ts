@@ -32,8 +32,10 @@ export async function offline(video: HTMLVideoElement): Promise<Float32Array | n
   if (!info.tracker) throw new Error(`no tracker in the ${info.build} build`);
   const tracker: Tracker = await createTracker({ model: 'lite', mirrored: true, maxHands: 2, redetectEvery: 4, redetectMax: 16, onProgress: bar });
   const every: number = tracker.options.redetectEvery + tracker.options.redetectMax;
-  const pool: Tracker = await createTracker({ model: 'lite', workers: 2 });
-  const inFlight: number = pool.workers + pool.options.workers;
+  const pool: Tracker = await createTracker({ model: 'lite', workers: 2, deferSearch: true });
+  const inFlight: number = pool.workers + pool.options.workers + pool.searches;
+  const deferred: boolean = pool.options.deferSearch;
+  if (!deferred) throw new Error('deferSearch was asked for');
   pool.close();
   const frames: TrackedFrame[] = [];
   frames.push(await tracker.process(video));

@@ -207,6 +207,7 @@ export function newLive() {
     buffer: [], // { time (s), hands }
     frames: 0,
     framesWithHands: 0,
+    palmRuns: 0, // palm model runs in the frames' results (not the pool's deferred searches: tracker.searches)
     maxHands: 0,
     last: null, // { width, height, hands, runs }
     lastWithHands: null,

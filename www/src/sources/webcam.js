@@ -209,6 +209,7 @@ function liveResult(live, r, captured) {
   live.latencyMs = arrived - captured;
   live.last = { width: r.width, height: r.height, hands: r.hands, runs: r.runs, modelMs: r.ms };
   live.frames++;
+  live.palmRuns += r.runs?.[0] ?? 0;
   live.maxHands = Math.max(live.maxHands, r.hands.length);
   if (r.hands.length) {
     live.framesWithHands++;
