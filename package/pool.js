@@ -114,7 +114,15 @@ export class PoolTracker {
     const newest = this.#newest;
     if (!job.msg.predict && newest?.joints && newest.time > this.#seen[k]) job.msg.predict = newest.joints;
     this.#busy[k]++;
-    const answer = this.#members[k].send(job.msg, job.transfer);
+    let searchDue = false;
+    // the worker's searchDue is the pool's to act on: the caller gets the frame as the inline tracker gives it
+    const answer = this.#members[k].send(job.msg, job.transfer).then((r) => {
+      if (!r || !('searchDue' in r)) return r;
+      searchDue = !!r.searchDue;
+      const frame = { ...r };
+      delete frame.searchDue;
+      return frame;
+    });
     // passed on in the order given: after the previous frame's answer (or failure)
     const ordered = this.#order.then(() => answer);
     this.#order = ordered.then(
@@ -126,7 +134,7 @@ export class PoolTracker {
         this.#seen[k] = Math.max(this.#seen[k], r.time);
         if (!this.#newest || r.time > this.#newest.time) this.#newest = { time: r.time, joints: r.hands.length ? jointsOf(r.hands) : null };
       }
-      if (r?.searchDue && !this.#closed) {
+      if (searchDue && !this.#closed) {
         // the frame's deferred palm search, while the member still counts as busy (a frame sent to
         // it now would wait behind the search)
         const done = () => {

@@ -137,17 +137,18 @@ test('deferSearch: the worker answers a frame before its palm search, which the 
     const frames = [];
     for (const [i, f] of [one, one, two, two, two].entries()) {
       const r = await pool.process(f, { time: i / 30 });
-      frames.push([r.hands.length, r.runs[0], r.searchDue]);
+      assert.equal('searchDue' in r, false, 'the caller gets the frame as the inline tracker gives it');
+      frames.push([r.hands.length, r.runs[0]]);
     }
-    await pool.process(two, { time: 5 / 30 }); // after the searches before it
-    const searches = w.worker.sent.filter((m) => m.type === 'search').length;
-    return { frames, searches, counted: pool.searches };
+    // what the pool sent the worker, in order (a search goes right after its frame's answer)
+    const sent = w.worker.sent.filter((m) => m.type !== 'init').map((m) => m.type[0]).join('');
+    return { frames, sent, counted: pool.searches };
   };
   // inline: the palm model in each frame until both hands are tracked, then none
-  assert.deepEqual(await run(false), { frames: [[1, 1, false], [1, 1, false], [2, 1, false], [2, 0, false], [2, 0, false]], searches: 0, counted: 0 });
+  assert.deepEqual(await run(false), { frames: [[1, 1], [1, 1], [2, 1], [2, 0], [2, 0]], sent: 'fffff', counted: 0 });
   // deferred: frame 0 finds the first hand (nothing tracked: palm inline); frames 1 and 2 are answered
   // without the palm model, each search after its answer; frame 2's finds the second hand, tracked from frame 3
-  assert.deepEqual(await run(true), { frames: [[1, 1, false], [1, 0, true], [1, 0, true], [2, 0, false], [2, 0, false]], searches: 2, counted: 2 });
+  assert.deepEqual(await run(true), { frames: [[1, 1], [1, 0], [1, 0], [2, 0], [2, 0]], sent: 'ffsfsff', counted: 2 });
 });
 
 test('a second init is refused with a clear Error, and the first tracker keeps working', async () => {
