@@ -6,15 +6,19 @@
  * tracked at a few results a second still moves on every frame. The shown time advances with real
  * time at 1 − `slew` … 1 + `catchUp` (so it never jumps and never goes back), steering to `target`
  * behind `now`: the recent results' capture spacing + latency (the `rank`-th largest of the last
- * `spans`, 0 = the largest) less the lead plus `ease`, capped at `maxDelay`, so that it is `ease`
- * short of newest frame + `lead` (the flow's Fourier extrapolation, never passed; nor is `now`) just
- * as the next result is due. A result later than that: the clock slows into newest + lead, the gap
- * shrinking with time constant `ease` (never a dead stop; `late` says so). Times in seconds, on
- * any one clock.
+ * `spans`, 0 = the largest) less the lead plus a margin, capped at `maxDelay`, so that it is the
+ * margin short of newest frame + `lead` (the flow's Fourier extrapolation, never passed; nor is
+ * `now`) just as the next result is due. A result later than that: the clock slows into newest +
+ * lead, the gap shrinking with the margin as time constant (never a dead stop; `late` says so).
+ * The margin adapts to how much those spans vary, as a jitter buffer does: their largest less
+ * their median, between `minEase` (one 60 Hz frame: steady results, a small delay) and `ease`
+ * (50 ms: results that come unevenly keep the old fixed margin); `ease` until two spans are known.
+ * Times in seconds, on any one clock.
  */
 export class DisplayClock {
   #spans = [];
   #span = 0;
+  #margin = null; // null: no spans yet (the margin is then `ease`)
   #prevCaptured = null;
   #newest = null;
   #shown = null;
@@ -28,9 +32,14 @@ export class DisplayClock {
    */
   step = 1;
   late = false;
+  /** The margin in force (s): see the class comment. */
+  get margin() {
+    const { ease, minEase } = this.opts;
+    return this.#margin === null ? ease : Math.min(ease, Math.max(minEase, this.#margin));
+  }
 
-  constructor({ spans = 6, rank = 0, slew = 0.1, catchUp = 0.25, settle = 0.5, maxDelay = 1.5, ease = 0.05 } = {}) {
-    this.opts = { spans, rank, slew, catchUp, settle, maxDelay, ease };
+  constructor({ spans = 6, rank = 0, slew = 0.1, catchUp = 0.25, settle = 0.5, maxDelay = 1.5, ease = 0.05, minEase = 1 / 60 } = {}) {
+    this.opts = { spans, rank, slew, catchUp, settle, maxDelay, ease, minEase };
   }
 
   /** A result arrived at `arrived` for the frame captured at `captured` (s). */
@@ -40,6 +49,8 @@ export class DisplayClock {
       if (this.#spans.length > this.opts.spans) this.#spans.shift();
       const sorted = [...this.#spans].sort((a, b) => b - a);
       this.#span = sorted[Math.min(this.opts.rank, sorted.length - 1)];
+      // how unevenly results come: the largest span less the median (upper one of an even count)
+      if (sorted.length >= 2) this.#margin = sorted[0] - sorted[Math.floor((sorted.length - 1) / 2)];
     }
     this.#prevCaptured = captured;
     this.#newest = captured;
@@ -48,7 +59,8 @@ export class DisplayClock {
   /** The capture time to show at `now` with `lead` (s); null before the first result. */
   shown(now, lead) {
     if (this.#newest === null) return null;
-    const { slew, catchUp, settle, maxDelay, ease } = this.opts;
+    const { slew, catchUp, settle, maxDelay } = this.opts;
+    const ease = this.margin;
     // `ease` of margin: on time, the shown time reaches newest + lead − ease as the next result is due
     this.target = Math.min(maxDelay, Math.max(0, this.#span - lead + ease));
     const bound = this.#newest + lead; // the flow's extrapolation horizon, never passed
@@ -83,6 +95,7 @@ export class DisplayClock {
   reset() {
     this.#spans = [];
     this.#span = 0;
+    this.#margin = null;
     this.#prevCaptured = this.#newest = this.#shown = this.#at = null;
     this.delay = this.target = 0;
     this.step = 1;

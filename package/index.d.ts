@@ -698,8 +698,13 @@ export interface DisplayClockOptions {
   settle?: number;
   /** The most the shown time stays behind real time (s, 1.5). */
   maxDelay?: number;
-  /** Margin short of newest + lead when a result is on time, and the ease's time constant (s, 0.05). */
+  /**
+   * The most margin short of newest + lead when a result is on time, which is also the ease's time constant
+   * (s, 0.05). The margin in force is the recent spans' largest less their median, between minEase and this.
+   */
   ease?: number;
+  /** The least margin (s, 1/60: one 60 Hz frame); minEase = ease fixes it (the 50 ms of before). */
+  minEase?: number;
 }
 
 /**
@@ -716,8 +721,10 @@ export class DisplayClock {
   readonly target: number;
   /** The shown time's rate over the last frame (× real time). */
   readonly step: number;
-  /** The last frame was held back by a late result (within `ease` of newest + lead). */
+  /** The last frame was held back by a late result (within the margin of newest + lead). */
   readonly late: boolean;
+  /** The margin in force (s): how unevenly the recent results came, between minEase and ease. */
+  readonly margin: number;
   /** A result for the frame captured at `captured` arrived at `arrived`. */
   arrived(captured: number, arrived: number): void;
   /** The capture time to show at `now` with `lead` (s); null before the first result. */

@@ -1,6 +1,7 @@
 // package/clock.js's DisplayClock (the demo's live hand): the shown capture time advances on every
 // call between results, stays within newest + lead, never goes back, and its delay settles at the
-// results' spacing + latency less the lead. Simulated times, no wall clock.
+// results' spacing + latency less the lead plus a margin that adapts to how unevenly they come.
+// Simulated times, no wall clock.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { DisplayClock } from '../../package/clock.js';
@@ -33,21 +34,44 @@ test('between results the shown time moves on every frame, within the lead, neve
     if (late[i].s === late[i - 1].s) held++;
   }
   assert.ok(held <= 0.05 * late.length, `${held} of ${late.length} frames held`);
-  // delay → spacing + latency − lead + the ease margin (50 ms) = 0.29 s
-  assert.ok(Math.abs(clock.target - 0.29) < 1e-9, `target ${clock.target}`);
+  // delay → spacing + latency − lead + the margin (results evenly spaced: its least, one 60 Hz frame)
+  const want = 0.2 + 0.19 - 0.15 + 1 / 60;
+  assert.ok(Math.abs(clock.margin - 1 / 60) < 1e-9 && Math.abs(clock.target - want) < 1e-9, `margin ${clock.margin}, target ${clock.target}`);
   const delays = late.map((x) => x.now - x.s);
   const mean = delays.reduce((a, b) => a + b, 0) / delays.length;
-  assert.ok(Math.abs(mean - 0.29) < 0.02, `mean delay ${mean}`);
+  assert.ok(Math.abs(mean - want) < 0.02, `mean delay ${mean}`);
   for (const x of late) assert.ok(x.now - x.s >= 0.15 - 1e-9, 'never past newest + lead (the newest capture is at least latency old)');
 });
 
-test('a lead beyond spacing + latency + the ease margin shows real time; lead 0 only fitted times', () => {
+test('a lead beyond spacing + latency + the margin shows real time; lead 0 only fitted times', () => {
   const fast = run({ period: 1 / 30, latency: 0.05, lead: 0.2 });
   assert.equal(fast.clock.target, 0);
   const last = fast.shown[fast.shown.length - 1];
   assert.ok(Math.abs(last.s - last.now) < 1e-6, `shown at now (${last.now - last.s} s behind)`);
   const none = run({ period: 0.1, latency: 0.08, lead: 0 });
-  assert.ok(Math.abs(none.clock.target - 0.23) < 1e-9 && Math.abs(none.clock.delay - 0.23) < 0.02, `delay ${none.clock.delay}`);
+  const want = 0.1 + 0.08 + 1 / 60;
+  assert.ok(Math.abs(none.clock.target - want) < 1e-9 && Math.abs(none.clock.delay - want) < 0.02, `delay ${none.clock.delay}`);
+});
+
+test('the margin follows how unevenly results come: one 60 Hz frame when even, up to ease (50 ms) when not', () => {
+  const clock = new DisplayClock();
+  assert.equal(clock.margin, 0.05, 'ease before any span is known');
+  // spans (spacing + latency) of 100 ms, then one in three 30 ms longer: largest − median 30 ms
+  for (let k = 0; k < 12; k++) clock.arrived(k * 0.05, k * 0.05 + 0.05);
+  assert.ok(Math.abs(clock.margin - 1 / 60) < 1e-9, `even: ${clock.margin}`);
+  for (let k = 12; k < 24; k++) clock.arrived(k * 0.05, k * 0.05 + 0.05 + (k % 3 === 0 ? 0.03 : 0));
+  assert.ok(Math.abs(clock.margin - 0.03) < 1e-9, `uneven: ${clock.margin}`);
+  for (let k = 24; k < 36; k++) clock.arrived(k * 0.05, k * 0.05 + 0.05 + (k % 6 === 0 ? 0.15 : 0));
+  assert.equal(clock.margin, 0.05, 'one in six 150 ms later: at most ease');
+  // half of them 200 ms later: the largest span is the common case, which the delay covers already
+  for (let k = 36; k < 48; k++) clock.arrived(k * 0.05, k * 0.05 + 0.05 + (k % 2 === 0 ? 0.2 : 0));
+  assert.ok(Math.abs(clock.margin - 1 / 60) < 1e-9, `bimodal: ${clock.margin}`);
+  // the old fixed margin: minEase = ease
+  const fixed = new DisplayClock({ minEase: 0.05 });
+  for (let k = 0; k < 12; k++) fixed.arrived(k * 0.05, k * 0.05 + 0.05);
+  assert.equal(fixed.margin, 0.05);
+  clock.reset();
+  assert.equal(clock.margin, 0.05, 'reset: ease again');
 });
 
 test('the delay moves at most the slew, so the clock never jumps', () => {
@@ -69,7 +93,8 @@ test('the delay moves at most the slew, so the clock never jumps', () => {
     }
     prev = s;
   }
-  assert.ok(Math.abs(clock.delay - 0.4) < 0.02, `delay ${clock.delay}`);
+  // spacing 0.1 + latency 0.3 − lead 0.05 + the margin (even results: one 60 Hz frame)
+  assert.ok(Math.abs(clock.delay - (0.35 + 1 / 60)) < 0.02, `delay ${clock.delay}`);
   clock.reset();
   assert.equal(clock.shown(9, 0.05), null);
 });

@@ -115,11 +115,16 @@ export const DEFER_SEARCH = new URLSearchParams(location.search).get('defersearc
  */
 export const LIVE_REDETECT_MAX = numParam('redetectmax', 1, 120);
 /**
- * The live display clock's options (DisplayClock's; `?clockrank=N` (0..5) and `?clockease=S` (0..0.2 s)
- * to try others): the package's defaults unless asked.
+ * The live display clock's options (DisplayClock's; `?clockrank=N` (0..5), `?clockease=S` and
+ * `?clockminease=S` (0..0.2 s: the margin's most and least; clockminease=0.05 is the fixed 50 ms
+ * margin of before) to try others): the package's defaults unless asked.
  */
 export const CLOCK_OPTIONS = Object.fromEntries(
-  Object.entries({ rank: numParam('clockrank', 0, 5), ease: numParam('clockease', 0, 0.2, { integer: false }) }).filter(([, v]) => v !== undefined),
+  Object.entries({
+    rank: numParam('clockrank', 0, 5),
+    ease: numParam('clockease', 0, 0.2, { integer: false }),
+    minEase: numParam('clockminease', 0, 0.2, { integer: false }),
+  }).filter(([, v]) => v !== undefined),
 );
 /** `?trace`: the live path's sections become performance.measure spans (bench/live_trace.mjs reads them). */
 export const TRACE = new URLSearchParams(location.search).has('trace');
