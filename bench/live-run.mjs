@@ -68,6 +68,7 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
         };
         const palm0 = l().palmRuns + (l().tracker?.searches ?? 0);
         const frames0 = l().frames;
+        const cam0 = { presented: l().framesPresented, seen: l().framesSeen, sent: l().framesSent };
         const hands0 = l().framesWithHands;
         const draws0 = l().draws;
         const fits0 = l().hands?.shapeFits ?? 0;
@@ -97,6 +98,8 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
           // the palm runs in the frames' results (every result counted by the page: this loop sees one
           // per animation frame) and those deferred past their answers (the pool's searches), per result
+          // where camera frames went missing: presented by the video, seen by a frame callback, sent to Ψ
+          camera_frames: { presented: l().framesPresented - cam0.presented, seen: l().framesSeen - cam0.seen, sent: l().framesSent - cam0.sent },
           palm_runs_per_100: l().frames > frames0 ? (100 * (l().palmRuns + (l().tracker?.searches ?? 0) - palm0)) / (l().frames - frames0) : null,
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),

@@ -100,6 +100,10 @@ try {
       if (live.error) throw new Error(`live run (${c.n} workers, method ${c.m}): ${live.error}`);
       const oneFrame = live.latency_by_lead.find((r) => Math.abs(r.lead_ms - 33.3) < 1);
       const row = { tracked_fps: live.tracker_fps, psi_ms: live.psi_ms_median, latency_ms: oneFrame.behind_ms_median, late_share: oneFrame.animation_frames ? oneFrame.late_frames / oneFrame.animation_frames : NaN, draws_per_s: live.draws_per_s, fit_ms: live.fit_ms_median ?? NaN, palm_runs_per_100: live.palm_runs_per_100 ?? NaN };
+      // camera frames presented by the video (its frame callbacks' metadata), and the shares that a
+      // frame callback saw and that went to Ψ: where a live run's missing frames went
+      const cam = live.camera_frames;
+      if (cam?.presented > 0) Object.assign(row, { camera_fps: cam.presented / live.seconds, seen_share: cam.seen / cam.presented, sent_share: cam.sent / cam.presented });
       if (live.method === 'full' && live.shape_ms_median !== null) Object.assign(row, { shape_fits_per_s: live.shape_fits / live.seconds, shape_ms: live.shape_ms_median, shape_age_s: live.shape_age_s_median, shaped_share: live.shaped_share });
       if (live.shape_error) log(`method ${c.m}: the shape worker said: ${live.shape_error}`);
       byConfig.get(c.key).push(row);
@@ -107,7 +111,7 @@ try {
       if (c.m !== null && live.method !== c.m) throw new Error(`method ${c.m}: the live stream ran ${live.method}`);
       if (c.r !== null && live.refit !== c.r) throw new Error(`?refit=${c.r}: the live stream refitted ${live.refit}`);
       c.workers = live.workers;
-      if (several) console.log(`${label(c, live)} round=${round} ${Object.entries(row).map(([k, v]) => `${k}=${v.toFixed(k === 'shape_age_s' || k === 'shape_fits_per_s' || k === 'shaped_share' || k === 'late_share' ? 2 : 1)}`).join(' ')}`);
+      if (several) console.log(`${label(c, live)} round=${round} ${Object.entries(row).map(([k, v]) => `${k}=${v.toFixed(['shape_age_s', 'shape_fits_per_s', 'shaped_share', 'late_share', 'seen_share', 'sent_share'].includes(k) ? 2 : 1)}`).join(' ')}`);
     }
   }
   const med = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];

@@ -226,8 +226,10 @@ export function newLive() {
     t: 0,
     error: null,
     hasRvfc: false,
-    framesSeen: 0,
+    framesSeen: 0, // video frame callbacks (requestVideoFrameCallback)
     framesDone: 0,
+    framesPresented: 0, // the video's presented frames, as the last callback's metadata counted them
+    framesSent: 0, // fresh camera frames sent to Ψ
     lastStep: 0,
     /** Frames in Ψ (its workers) now: at most the tracker's `workers`. */
     inFlight: 0,

@@ -81,9 +81,11 @@ export async function startWebcam(session) {
     live.status = 'running';
     live.hasRvfc = 'requestVideoFrameCallback' in v;
     if (live.hasRvfc) {
-      const onFrame = () => {
+      const onFrame = (_now, meta) => {
         if (session !== state.session || !live.running) return;
         live.framesSeen++;
+        // the compositor's count: frames presented between two callbacks never reached Ψ
+        if (Number.isInteger(meta?.presentedFrames)) live.framesPresented = meta.presentedFrames;
         v.requestVideoFrameCallback(onFrame);
       };
       v.requestVideoFrameCallback(onFrame);
@@ -164,6 +166,7 @@ export function liveTick(now) {
   const v = ui.video;
   const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
   if (live.inFlight < (live.tracker?.workers ?? 1) && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
+    if (fresh) live.framesSent++;
     live.framesDone = live.framesSeen;
     live.lastStep = now;
     traced('live:step', () => liveStep(v, state.session));
