@@ -96,10 +96,10 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           fit_ms_median: med(fit),
           method: l().hands?.method ?? null,
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
-          // the palm runs in the frames' results (every result counted by the page: this loop sees one
-          // per animation frame) and those deferred past their answers (the pool's searches), per result
           // where camera frames went missing: presented by the video, seen by a frame callback, sent to Ψ
           camera_frames: { presented: l().framesPresented - cam0.presented, seen: l().framesSeen - cam0.seen, sent: l().framesSent - cam0.sent },
+          // the palm runs in the frames' results (every result counted by the page: this loop sees one
+          // per animation frame) and those deferred past their answers (the pool's searches), per result
           palm_runs_per_100: l().frames > frames0 ? (100 * (l().palmRuns + (l().tracker?.searches ?? 0) - palm0)) / (l().frames - frames0) : null,
           shape_fits: (l().hands?.shapeFits ?? 0) - fits0,
           shape_ms_median: med(shapeMs),
