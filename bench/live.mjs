@@ -103,6 +103,7 @@ try {
       // camera frames presented by the video (its frame callbacks' metadata), and the shares that a
       // frame callback saw and that went to Ψ: where a live run's missing frames went
       const cam = live.camera_frames;
+      if (Number.isFinite(live.send_delay_ms_median)) row.send_delay_ms = live.send_delay_ms_median;
       if (cam?.presented > 0) Object.assign(row, { camera_fps: cam.presented / live.seconds, seen_share: cam.seen / cam.presented, sent_share: cam.sent / cam.presented });
       if (live.method === 'full' && live.shape_ms_median !== null) Object.assign(row, { shape_fits_per_s: live.shape_fits / live.seconds, shape_ms: live.shape_ms_median, shape_age_s: live.shape_age_s_median, shaped_share: live.shaped_share });
       if (live.shape_error) log(`method ${c.m}: the shape worker said: ${live.shape_error}`);

@@ -297,6 +297,10 @@ export interface Tracker {
   /**
    * Hands in one frame. `time` defaults to the VideoFrame's timestamp or performance.now() / 1000.
    * Frames are processed in order; await one before sending the next to keep latency low.
+   * A VideoFrame (a MediaStreamTrackProcessor's, a decoder's) is cloned when process() is called and
+   * the clone goes to the worker, which converts and scales it: the caller's frame is its own to
+   * close as soon as process() has returned, and this thread does no pixel work for it (a video
+   * element or canvas is copied into an ImageBitmap here first).
    * `predict`: where the hands will be in this frame (HandStream.predict(time)): each hand is looked
    * for there first — the ROI of its predicted joints, projected through the tracker's camera,
    * replaces the one from the last landmarks, and a hand lost in the last frame is looked for there

@@ -248,6 +248,14 @@ class WorkerTracker {
     const [w, h] = sourceSize(source);
     if (!(w > 0 && h > 0)) throw new TypeError('process: the source has no pixels yet (a video before its first frame?)');
     const { width, height } = scaledSize(w, h, this.#opts.maxSide);
+    if (typeof VideoFrame !== 'undefined' && source instanceof VideoFrame) {
+      // a VideoFrame goes to the worker as it is (a clone: the same pixels, no copy, and the
+      // caller's frame stays the caller's to close, even at once), and is converted and scaled
+      // there: this thread does no pixel work for it. Cloned before any await, so the frame may
+      // be closed as soon as process() has returned its promise.
+      const frame = source.clone();
+      return [{ type: 'frame', time: t, bitmap: frame, width, height }, [frame]];
+    }
     const opts = width === w && height === h ? {} : { resizeWidth: width, resizeHeight: height, resizeQuality: 'medium' };
     const bitmap = await createImageBitmap(source, opts);
     return [{ type: 'frame', time: t, bitmap }, [bitmap]];

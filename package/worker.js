@@ -1,13 +1,14 @@
 // The inference worker of fourier-hand-flow, in one of two roles. As a tracker (createTracker() in
 // tracker.js) it runs Ψ (HandTracker, MediaPipe's hand models in tract/wasm) off the main thread:
-// the main thread only sends frames (ImageBitmaps, or RGBA pixels) and gets per-frame hands back.
+// the main thread only sends frames (ImageBitmaps, VideoFrames, or RGBA pixels) and gets per-frame hands back.
 // As a fitter (flow_worker.js: fit()'s learned and full fits in browsers, a full stream's shape
 // flow, a stream's refits) it fits joints documents with the joint and shape flow networks and answers each flow in
 // its binary form (HandFlow.toBytes), so that the networks' 10–100 ms a window run beside the page,
 // not in its frames.
 //
 // Messages in:  {id, type: 'init', module | wasm, palm, landmark, options}
-//               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, width, height, data, predict?}
+//               {id, type: 'frame', time, bitmap, predict?} | {id, type: 'frame', time, bitmap: VideoFrame, width, height, predict?}
+//               | {id, type: 'frame', time, width, height, data, predict?}
 //               (predict: Float32Array, 63 floats per hand: HandTracker.predict before the frame)
 //               {id, type: 'search'} (the palm search a frame deferred, answered {added, ms}: options.deferSearch)
 //               {id, type: 'reset'}
@@ -92,7 +93,9 @@ async function handle(msg) {
       if (!tracker) throw new Error('the worker has no tracker yet');
       let { width, height, data } = msg;
       if (msg.bitmap) {
-        ({ width, height } = msg.bitmap);
+        // an ImageBitmap at Ψ's size, or a VideoFrame (width, height: the size to scale it to)
+        width ??= msg.bitmap.width;
+        height ??= msg.bitmap.height;
         data = pixelsOf(msg.bitmap, width, height, canvas);
         msg.bitmap.close();
       }

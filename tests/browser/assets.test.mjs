@@ -114,6 +114,66 @@ test('tracker.process(frame, { latest: true }): the newest frame wins, the ones 
   await page.close();
 });
 
+test('tracker.process(VideoFrame): a clone goes to the worker (the caller may close its frame at once), the same hands as the ImageBitmap, scaled to maxSide there', { timeout: 120_000 }, async () => {
+  const { page, problems } = await assetsPage();
+  const r = await page.evaluate(async () => {
+    const { init, createTracker } = await import('fourier-hand-flow');
+    await init();
+    const photo = await createImageBitmap(await (await fetch('/tests/data/photos/halfcurl.jpg')).blob());
+    const maxDiff = (a, b) => Math.max(...a.hands[0].joints.flatMap((j, i) => j.map((x, k) => Math.abs(x - b.hands[0].joints[i][k]))));
+    // what the frames' messages to the worker carry (the page's postMessage, watched)
+    const sent = [];
+    const post = Worker.prototype.postMessage;
+    Worker.prototype.postMessage = function (msg, transfer) {
+      if (msg?.type === 'frame') sent.push(msg.bitmap?.constructor.name ?? 'pixels');
+      return post.call(this, msg, transfer);
+    };
+    const out = { sent };
+    for (const maxSide of [1280, 320]) {
+      const tracker = await createTracker({ model: 'lite', staticMode: true, maxSide });
+      const viaBitmap = await tracker.process(photo, { time: 1 });
+      const frame = new VideoFrame(photo, { timestamp: 2_500_000 });
+      const answer = tracker.process(frame); // its time: the frame's timestamp (µs)
+      const openAfterCall = frame.format !== null && frame.displayWidth === photo.width;
+      frame.close(); // the caller's to close as soon as process() has returned
+      const viaFrame = await answer;
+      const closed = new VideoFrame(photo, { timestamp: 0 });
+      closed.close();
+      const refused = await tracker.process(closed).then(() => 'resolved', (e) => `${e.name}: ${e.message}`);
+      tracker.close();
+      out[maxSide] = {
+        openAfterCall,
+        time: viaFrame.time,
+        size: [viaFrame.width, viaFrame.height],
+        bitmapSize: [viaBitmap.width, viaBitmap.height],
+        hands: [viaFrame.hands.length, viaBitmap.hands.length],
+        maxDiff: viaFrame.hands.length && viaBitmap.hands.length ? maxDiff(viaFrame, viaBitmap) : null,
+        refused,
+      };
+    }
+    return out;
+  });
+  console.log(`# VideoFrame: ${JSON.stringify(r)}`);
+  // per tracker: the ImageBitmap, then the VideoFrame itself (no ImageBitmap made of it on this thread)
+  assert.deepEqual(r.sent, ['ImageBitmap', 'VideoFrame', 'ImageBitmap', 'VideoFrame']);
+  for (const maxSide of ['1280', '320']) {
+    const x = r[maxSide];
+    assert.equal(x.openAfterCall, true, 'the caller\'s frame is still open after process() (a clone was sent)');
+    assert.equal(x.time, 2.5, 'the time is the frame\'s timestamp');
+    assert.deepEqual(x.size, x.bitmapSize, `Ψ saw the frame at the ImageBitmap's size (maxSide ${maxSide})`);
+    assert.deepEqual(x.hands, [1, 1]);
+    assert.match(x.refused, /TypeError: process: the source has no pixels/);
+  }
+  assert.deepEqual(r['1280'].size, [480, 640]);
+  assert.deepEqual(r['320'].size, [240, 320]);
+  // the same pixels at full size; scaled in the worker (canvas drawImage) against createImageBitmap's
+  // resize here, the two resamplers differ a little
+  assert.ok(r['1280'].maxDiff < 1e-6, `full size: joints ${r['1280'].maxDiff} m from the ImageBitmap's`);
+  assert.ok(r['320'].maxDiff < 0.01, `scaled to 320: joints ${r['320'].maxDiff} m from the ImageBitmap's`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('createTracker({ workers: 2 }): two module workers, answers in the order given, the hand handed from one worker to the other', { timeout: 120_000 }, async () => {
   const { page, problems } = await assetsPage();
   const r = await page.evaluate(async () => {

@@ -162,6 +162,8 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       span: l.buffer[l.buffer.length - 1].time - l.buffer[0].time,
       gap: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 1].time - l.buffer[l.buffer.length - 2].time : 0,
       previous: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 2].time : null,
+      steps: l.buffer.slice(1).map((f, i) => f.time - l.buffer[i].time),
+      frameCaptured: l.frameCaptured,
       last: l.lastWithHands,
       t: l.t,
       shownT: l.shownT,
@@ -184,6 +186,11 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(live.withHands >= 0.8 * live.frames, `a hand in ${live.withHands} of ${live.frames} frames`);
   assert.ok(live.fps > 0.5, `Ψ at ${live.fps} fps`);
   assert.ok(live.span <= 2.5, `the rolling buffer spans ${live.span} s`);
+  // the frames' times are the camera's capture times (the video frame callback's captureTime), not
+  // the animation frame that sent them: the steps between them are whole frames of the 15 fps clip
+  assert.ok(Number.isFinite(live.frameCaptured), `the video frame callback gives capture times (${live.frameCaptured})`);
+  const offGrid = live.steps.filter((d) => Math.abs(d - Math.round(d * 15) / 15) > 0.006);
+  assert.ok(offGrid.length <= 0.1 * live.steps.length, `frame times on the camera's 15 fps grid: ${offGrid.length} of ${live.steps.length} steps off it (${offGrid.slice(0, 5).map((d) => (1000 * d).toFixed(1)).join(', ')} ms)`);
   assert.ok(live.tracks >= 1);
   // the newest frame ends the flow, unless Ψ paused longer than the fit's max_gap (0.5 s, at least 2 grid
   // steps at these rates) before it on a loaded machine: then it starts a new run of one frame, which the

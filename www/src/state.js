@@ -102,6 +102,11 @@ export const PSI_WORKERS = numParam('psiworkers', 1, 8) ?? ((navigator.hardwareC
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 
 /**
+ * `?glscale=S` (0.25..1): the WebGL canvases' (the 3D view's and the mesh overlay's) drawing buffers
+ * at S × their device-pixel size, the page scaling them up.
+ */
+export const GL_SCALE = numParam('glscale', 0.25, 1, { integer: false }) ?? 1;
+/**
  * Whether Ψ's workers defer the palm search past a frame's answer (createTracker's `deferSearch`, the
  * package's default true; `?defersearch=0` turns it off, for `node bench/live.mjs --variants`).
  */
@@ -226,9 +231,13 @@ export function newLive() {
     t: 0,
     error: null,
     hasRvfc: false,
+    /** Per frame sent to Ψ, how long after its capture (ms; the newest 256–512). */
+    sendDelays: [],
     framesSeen: 0, // video frame callbacks (requestVideoFrameCallback)
     framesDone: 0,
     framesPresented: 0, // the video's presented frames, as the last callback's metadata counted them
+    frameCaptured: null, // the camera's capture time (performance.now() ms) of the frame the video shows, from its callback's metadata
+    lastCaptured: -Infinity, // the capture time (ms) given to the frame sent last
     framesSent: 0, // fresh camera frames sent to Ψ
     lastStep: 0,
     /** Frames in Ψ (its workers) now: at most the tracker's `workers`. */

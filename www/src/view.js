@@ -1,14 +1,14 @@
 // The 3D view: canvas sizing, the orbit view, the shown flow
 // (useFlow / dropFlow), the clock's time (setTime, shownTime), draw, and the scrubber (its read-outs
 // and whether it is being dragged).
-import { isUploadVideo, state, ui } from './state.js';
+import { GL_SCALE, isUploadVideo, state, ui } from './state.js';
 import { compareDraw, paneView } from './compare.js';
 import { plotRawDoc } from './plot.js';
 import { drawUploadFrame, seekVideoTo } from './sources/upload.js';
 
-/** Sizes a canvas's drawing buffer to its client size (device pixels, dpr ≤ 2); true if it changed. */
-export function fitCanvasSize(canvas) {
-  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+/** Sizes a canvas's drawing buffer to its client size (device pixels, dpr ≤ 2, × GL_SCALE for WebGL's); true if it changed. */
+export function fitCanvasSize(canvas, scale = GL_SCALE) {
+  const dpr = Math.min(window.devicePixelRatio || 1, 2) * scale;
   const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
   const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
   if (canvas.width === w && canvas.height === h) return false;

@@ -297,7 +297,8 @@ impl HandTracker {
         let mut timing = FrameTiming::default();
         // a deferred search nobody ran: now, before this frame (its palms tracked from here on)
         if self.pending.is_some() {
-            timing.palm_runs += u32::from(self.search()?.is_some());
+            self.search()?;
+            timing.palm_runs += 1;
         }
         let mut rois = if self.opts.static_mode { Vec::new() } else { std::mem::take(&mut self.tracked) };
         let predicted = std::mem::take(&mut self.predicted);
@@ -371,6 +372,7 @@ impl HandTracker {
                 rois.push(r);
             }
         }
+        // (process() holds `every` too; search() does not, so it is read here for both)
         let every = self.opts.redetect_every.max(1);
         self.interval = if rois.len() > before { every } else { self.interval.saturating_mul(2).min(self.opts.redetect_max.max(every)) };
     }

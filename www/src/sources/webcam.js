@@ -84,6 +84,8 @@ export async function startWebcam(session) {
       const onFrame = (_now, meta) => {
         if (session !== state.session || !live.running) return;
         live.framesSeen++;
+        // the camera's capture time of the frame the video now shows (performance.now()'s clock)
+        live.frameCaptured = Number.isFinite(meta?.captureTime) ? meta.captureTime : null;
         // the compositor's count: frames presented between two callbacks never reached Ψ
         if (Number.isInteger(meta?.presentedFrames)) live.framesPresented = meta.presentedFrames;
         v.requestVideoFrameCallback(onFrame);
@@ -169,7 +171,14 @@ export function liveTick(now) {
     if (fresh) live.framesSent++;
     live.framesDone = live.framesSeen;
     live.lastStep = now;
-    traced('live:step', () => liveStep(v, state.session));
+    // a new frame at the camera's capture time where the video frame callback gave one; a frame
+    // sent again (no new one for 250 ms), or one without, at the time it is sent; never at or before
+    // the frame sent last (the stream takes increasing times only)
+    const sentAt = performance.now();
+    const at = fresh && live.frameCaptured !== null ? Math.min(live.frameCaptured, sentAt) : sentAt;
+    const captured = Math.max(at, live.lastCaptured + 1);
+    live.lastCaptured = captured;
+    traced('live:step', () => liveStep(v, captured, state.session));
   }
   const drawn = live.draws;
   const counted = live.flowOk && !!state.flow;
@@ -183,11 +192,16 @@ export function liveTick(now) {
   if (live.draws !== drawn) live.interval.draws++;
 }
 
-/** Tracks one camera frame (in the worker); its result is fitted and drawn when it arrives. */
-function liveStep(v, session) {
+/**
+ * Tracks the camera frame the video shows (in the worker), captured at `captured` (performance.now()
+ * ms); its result is fitted and drawn when it arrives.
+ */
+function liveStep(v, captured, session) {
   const live = state.live;
-  const captured = performance.now();
   live.inFlight++;
+  // how long after its capture the frame was sent (the bench's send_delay_ms)
+  live.sendDelays.push(performance.now() - captured);
+  if (live.sendDelays.length > 512) live.sendDelays.splice(0, 256);
   live.tracker
     .process(v, { time: captured / 1000 })
     .then((r) => {
