@@ -114,6 +114,15 @@ function summarise(events, window) {
     byName.set(e.name, (byName.get(e.name) ?? 0) + (b - a));
   }
   const top_events = [...byName].sort((x, y) => y[1] - x[1]).slice(0, 15).map(([name, us]) => ({ name, ms: round(us / 1000) }));
+  // the same for the GPU process's main thread (WebGL's commands, SwiftShader in software GL)
+  const gpuKey = [...names].find(([k, n]) => n === 'CrGpuMain' && /GPU/i.test(procs.get(Number(k.split(':')[0])) ?? ''))?.[0];
+  const gpuByName = new Map();
+  for (const e of events) {
+    if (`${e.pid}:${e.tid}` !== gpuKey || !inWindow(e)) continue;
+    const [a, b] = clip(e);
+    gpuByName.set(e.name, (gpuByName.get(e.name) ?? 0) + (b - a));
+  }
+  const gpu_top_events = [...gpuByName].sort((x, y) => y[1] - x[1]).slice(0, 15).map(([name, us]) => ({ name, ms: round(us / 1000) }));
   // the demo's sections: user-timing measures (async b/e pairs, or complete events)
   const sections = {};
   const open = new Map();
@@ -135,12 +144,12 @@ function summarise(events, window) {
     }
   }
   for (const s of Object.values(sections)) s.ms = round(s.ms, 2);
-  return { threads, main: breakdown, sections, top_events, animation_frames_in_trace: raf.length };
+  return { threads, main: breakdown, sections, top_events, gpu_top_events, animation_frames_in_trace: raf.length };
 }
 
 const clip = webcamClip(CAMERA_FPS);
 const server = await serve(0).ready;
-const url = `http://127.0.0.1:${server.address().port}/?trace`;
+const url = `http://127.0.0.1:${server.address().port}/?trace${process.env.FHF_QUERY ? `&${process.env.FHF_QUERY}` : ""}`;
 const browser = await chromium.launch({
   executablePath: CHROMIUM,
   args: [...CHROMIUM_ARGS, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],

@@ -44,12 +44,14 @@ test('node bench/live.mjs --methods learned --refit worker: the demo live with t
   });
   // (live.mjs throws when the demo's stream did not refit in a worker or ran another method)
   const row = stdout.split('\n').find((l) => l.includes(' round=1 '));
-  const m = row?.match(new RegExp(`^method=learned refit=worker workers=\\d+ round=1 tracked_fps=${num} .* fit_ms=${num} palm_runs_per_100=${num} camera_fps=${num} seen_share=${num} sent_share=${num}$`));
+  const m = row?.match(new RegExp(`^method=learned refit=worker workers=\\d+ round=1 tracked_fps=${num} .* fit_ms=${num} palm_runs_per_100=${num} send_delay_ms=${num} camera_fps=${num} seen_share=${num} sent_share=${num}$`));
   assert.ok(m, stdout);
   assert.ok(Number(m[1]) > 0, `the live demo tracked frames: ${row}`);
   assert.ok(Number(m[2]) > 0, `the worker's refits were timed: ${row}`);
-  // the camera's frames: presented by the video, then the shares seen by a frame callback and sent to Ψ
-  const [camera, seen, sent] = [m[4], m[5], m[6]].map(Number);
+  // the camera's frames: how long after capture they were sent, presented by the video, then the shares
+  // seen by a frame callback and sent to Ψ
+  const [sendDelay, camera, seen, sent] = [m[4], m[5], m[6], m[7]].map(Number);
+  assert.ok(sendDelay >= 0, `frames sent after their capture: ${row}`);
   // (a frame seen just before the counted window may be sent in it: sent can pass seen by one frame)
   assert.ok(camera > 0 && sent > 0 && sent <= seen + 0.1 && seen <= 1 + 1e-9, `camera frames ${row}`);
 });

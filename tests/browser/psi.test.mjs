@@ -114,8 +114,20 @@ function assertOverlayMatchesCpu(r, label) {
   }
 }
 
+/** An init script: every video frame callback's metadata.captureTime (ms) is kept in window.__captureTimes. */
+function recordCaptureTimes() {
+  const rvfc = HTMLVideoElement.prototype.requestVideoFrameCallback;
+  window.__captureTimes = [];
+  HTMLVideoElement.prototype.requestVideoFrameCallback = function (cb) {
+    return rvfc.call(this, (now, meta) => {
+      if (Number.isFinite(meta?.captureTime)) window.__captureTimes.push(meta.captureTime);
+      cb(now, meta);
+    });
+  };
+}
+
 test('webcam (fake camera): landmarks on every frame, the live fit drawn over the video', { timeout: 240_000 }, async () => {
-  const page = await openDemo();
+  const page = await openDemo({ initScript: recordCaptureTimes });
   await watchProgress(page);
   await chooseSource(page, 'Webcam');
   await page.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000 });
@@ -162,14 +174,16 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       span: l.buffer[l.buffer.length - 1].time - l.buffer[0].time,
       gap: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 1].time - l.buffer[l.buffer.length - 2].time : 0,
       previous: l.buffer.length >= 2 ? l.buffer[l.buffer.length - 2].time : null,
-      steps: l.buffer.slice(1).map((f, i) => f.time - l.buffer[i].time),
-      frameCaptured: l.frameCaptured,
+      times: l.buffer.map((f) => 1000 * f.time),
+      captureTimes: window.__captureTimes,
       last: l.lastWithHands,
       t: l.t,
       shownT: l.shownT,
       delay: 1000 * l.clock.delay,
       lead: f.state.lead,
       draws: l.draws,
+      ticks: l.ticks,
+      drawPaced: l.drawPaced,
       inWorker: l.inWorker,
       latencyMs: l.latencyMs,
       endTime: f.flow.endTime,
@@ -186,11 +200,12 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(live.withHands >= 0.8 * live.frames, `a hand in ${live.withHands} of ${live.frames} frames`);
   assert.ok(live.fps > 0.5, `Ψ at ${live.fps} fps`);
   assert.ok(live.span <= 2.5, `the rolling buffer spans ${live.span} s`);
-  // the frames' times are the camera's capture times (the video frame callback's captureTime), not
-  // the animation frame that sent them: the steps between them are whole frames of the 15 fps clip
-  assert.ok(Number.isFinite(live.frameCaptured), `the video frame callback gives capture times (${live.frameCaptured})`);
-  const offGrid = live.steps.filter((d) => Math.abs(d - Math.round(d * 15) / 15) > 0.006);
-  assert.ok(offGrid.length <= 0.1 * live.steps.length, `frame times on the camera's 15 fps grid: ${offGrid.length} of ${live.steps.length} steps off it (${offGrid.slice(0, 5).map((d) => (1000 * d).toFixed(1)).join(', ')} ms)`);
+  // the frames' times are the camera's capture times (the video frame callbacks' captureTime), not the
+  // animation frames that sent them (at most one sent before the first callback, at its send time)
+  const captured = new Set(live.captureTimes.map((c) => c.toFixed(3)));
+  const notCaptured = live.times.filter((t) => !captured.has(t.toFixed(3)));
+  assert.ok(live.captureTimes.length > 0, 'the video frame callbacks give capture times');
+  assert.ok(notCaptured.length <= 1, `frame times that are no callback's captureTime: ${notCaptured.length} of ${live.times.length} (${notCaptured.slice(0, 4).map((t) => t.toFixed(1)).join(', ')} ms)`);
   assert.ok(live.tracks >= 1);
   // the newest frame ends the flow, unless Ψ paused longer than the fit's max_gap (0.5 s, at least 2 grid
   // steps at these rates) before it on a loaded machine: then it starts a new run of one frame, which the
@@ -203,9 +218,17 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   assert.ok(live.shownT <= live.t + live.lead + 1e-9, `drawn at ${live.shownT}: at most the lead ${live.lead} past the newest frame ${live.t}`);
   assert.ok(live.shownT >= live.t - live.delay / 1000 - 0.1, `drawn at ${live.shownT}: about the display delay ${live.delay.toFixed(0)} ms behind the newest frame ${live.t} at most`);
   assert.equal(live.inWorker, true, 'Ψ runs in the worker (pkg/worker.js)');
-  // every Ψ result is drawn on the next animation frame (the first has no flow yet; under load two results
-  // may land between animation frames, and then only the newest is drawn)
-  assert.ok(live.draws >= Math.min(live.frames - 1, 0.8 * live.frames), `the live hand is drawn for each Ψ result (${live.draws} draws, ${live.frames} Ψ frames)`);
+  if (live.drawPaced) {
+    // software WebGL: the live view draws when the video presents a new camera frame (liveDraw()
+    // "video"), so two results between two camera frames are one draw: every such frame with a flow
+    // is drawn, and they are about as many as the results (the first ones have no flow yet)
+    assert.ok(live.draws >= Math.min(live.ticks - 1, 0.8 * live.ticks), `the live hand is drawn on each new camera frame (${live.draws} draws, ${live.ticks} frames with a flow)`);
+    assert.ok(live.ticks >= 0.5 * live.frames, `the live view drew at the camera's frames (${live.ticks} for ${live.frames} Ψ results)`);
+  } else {
+    // every Ψ result is drawn on the next animation frame (the first has no flow yet; under load two results
+    // may land between animation frames, and then only the newest is drawn)
+    assert.ok(live.draws >= Math.min(live.frames - 1, 0.8 * live.frames), `the live hand is drawn for each Ψ result (${live.draws} draws, ${live.frames} Ψ frames)`);
+  }
   assert.ok(live.latencyMs > 0 && Number(live.hud[4]) > 0, `capture → hands latency ${live.latencyMs} ms, HUD ${live.hud[4]}`);
   const moved = Math.max(...live.last.hands[0].imageLandmarks.map((p, i) => Math.hypot(p[0] - first.hands[0].imageLandmarks[i][0], p[1] - first.hands[0].imageLandmarks[i][1])));
   assert.ok(moved > 1, `the landmarks follow the moving clip (moved ${moved.toFixed(1)} px)`);
@@ -220,8 +243,12 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
   // flow either moved the shown time at ≥ ¼ real time or was held back by a late Ψ result (the clock
   // eases into newest + lead, which it never passes) — no third kind; most frames moved; and results
   // that had two or more animation frames before them had two or more draws.
+  // (drawing on every animation frame, as on a GPU: headless Chromium's software WebGL paces the live
+  // view by the camera's frames, checked above, and with Ψ keeping up there is nothing between results)
   const moving = await page.evaluate(async () => {
     const f = window.__fhf;
+    const paced = f.live.drawPaced;
+    f.setLiveDraw('display');
     f.setLead(150);
     const l = f.live;
     const [d0, n0, k0, m0, q0, i0] = [l.draws, l.frames, l.ticks, l.moving, l.late, l.frames];
@@ -241,6 +268,7 @@ test('webcam (fake camera): landmarks on every frame, the live fit drawn over th
       latency: l.latencyMs,
     };
     f.setLead(33.333);
+    if (paced) f.setLiveDraw('video');
     return out;
   });
   const multi = moving.intervals.filter((i) => i.ticks >= 2);

@@ -172,5 +172,10 @@ export function installHooks() {
       ui.lead.value = String(ms);
       ui.lead.dispatchEvent(new Event('change'));
     },
+    /** While live: the live view draws on every animation frame ("display") or with the camera's frames ("video"; liveDraw() in state.js). */
+    setLiveDraw: (mode) => {
+      state.live.drawPaced = mode === 'video' && state.live.hasRvfc;
+      return state.live.drawPaced;
+    },
   };
 }

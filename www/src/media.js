@@ -1,6 +1,6 @@
 // The video pane: the mesh overlay's renderer, the pane's layout (sized to the frames), the 2D
 // landmarks drawn over the frames, grabbing a frame's pixels, and hands as per-frame joints.
-import { BONES, GL_SCALE, HAND_COLOURS, HFOV_DEG, state, ui } from './state.js';
+import { BONES, glScale, HAND_COLOURS, HFOV_DEG, state, ui } from './state.js';
 import { messageOf, notify } from './status.js';
 import { createRenderer } from './core.js';
 import { applyTexture } from './texture.js';
@@ -36,8 +36,8 @@ export function layoutMedia() {
   const bw = Math.max(1, Math.round(fw * dpr));
   const bh = Math.max(1, Math.round(fh * dpr));
   for (const c of [ui.overlayMesh, ui.overlay2d, ui.still]) {
-    // the mesh overlay is WebGL: its buffer at GL_SCALE (the 2D canvases at full size)
-    const k = c === ui.overlayMesh ? GL_SCALE : 1;
+    // the mesh overlay is WebGL: its buffer at glScale() (the 2D canvases at full size)
+    const k = c === ui.overlayMesh ? glScale() : 1;
     const [cw2, ch2] = [Math.max(1, Math.round(bw * k)), Math.max(1, Math.round(bh * k))];
     if (c.width !== cw2 || c.height !== ch2) {
       c.width = cw2;

@@ -1,7 +1,7 @@
 // Shared page state: the element table `ui`, the constants (field of view, frame sizes, the plot's
 // settings, hand bones and colours), and the one mutable `state` object (with newLive / newUpload,
 // the per-session records of the webcam and of an upload) that the other modules read and change.
-import { DisplayClock } from './core.js';
+import { DisplayClock, isSoftwareGl } from './core.js';
 
 export const $ = (id) => document.getElementById(id);
 export const ui = {
@@ -101,11 +101,27 @@ export const PSI_WORKERS = numParam('psiworkers', 1, 8) ?? ((navigator.hardwareC
  */
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 
+const GL_SCALE_ASKED = numParam('glscale', 0.25, 1, { integer: false });
+const LIVE_DRAW_ASKED = ['display', 'video'].find((v) => v === new URLSearchParams(location.search).get('livedraw'));
 /**
- * `?glscale=S` (0.25..1): the WebGL canvases' (the 3D view's and the mesh overlay's) drawing buffers
- * at S × their device-pixel size, the page scaling them up.
+ * The WebGL canvases' (the 3D view's, the mesh overlay's, the compare panes') drawing buffers at this
+ * × their device-pixel size, the page scaling them up: 0.5 live (the webcam) on software WebGL, else 1;
+ * `?glscale=S` (0.25..1) for every source. In software GL every drawn frame is rendered by SwiftShader
+ * and read back on this thread (`bench/live_trace.mjs`: GLES2::ReadPixels), beside Ψ on the same
+ * cores; README "Benchmarks" has the live A/B that chose this.
  */
-export const GL_SCALE = numParam('glscale', 0.25, 1, { integer: false }) ?? 1;
+export function glScale() {
+  if (GL_SCALE_ASKED !== undefined) return GL_SCALE_ASKED;
+  return state.source === 'webcam' && isSoftwareGl() ? 0.5 : 1;
+}
+/**
+ * When the live view draws (`?livedraw=display|video`): "display", on every animation frame (the
+ * display clock moves the hand at the display's rate, the default on a GPU); "video", only in the
+ * rendering steps that present a new camera frame, at least every 100 ms (the default on software
+ * WebGL, where each drawn frame costs the cores Ψ runs on: a canvas drawn between two camera
+ * frames is a second composited frame for the same camera frame).
+ */
+export const liveDraw = () => LIVE_DRAW_ASKED ?? (isSoftwareGl() ? 'video' : 'display');
 /**
  * Whether Ψ's workers defer the palm search past a frame's answer (createTracker's `deferSearch`, the
  * package's default true; `?defersearch=0` turns it off, for `node bench/live.mjs --variants`).
@@ -238,6 +254,10 @@ export function newLive() {
     framesPresented: 0, // the video's presented frames, as the last callback's metadata counted them
     frameCaptured: null, // the camera's capture time (performance.now() ms) of the frame the video shows, from its callback's metadata
     lastCaptured: -Infinity, // the capture time (ms) given to the frame sent last
+    /** liveDraw() "video" (and video frame callbacks): the live view draws when a new camera frame is presented. */
+    drawPaced: false,
+    drawnFrame: -1, // while drawPaced: framesSeen at the last live tick, and its time (performance.now() ms)
+    drawnTick: -Infinity,
     framesSent: 0, // fresh camera frames sent to Ψ
     lastStep: 0,
     /** Frames in Ψ (its workers) now: at most the tracker's `workers`. */

@@ -1,13 +1,13 @@
 // The 3D view: canvas sizing, the orbit view, the shown flow
 // (useFlow / dropFlow), the clock's time (setTime, shownTime), draw, and the scrubber (its read-outs
 // and whether it is being dragged).
-import { GL_SCALE, isUploadVideo, state, ui } from './state.js';
+import { glScale, isUploadVideo, state, ui } from './state.js';
 import { compareDraw, paneView } from './compare.js';
 import { plotRawDoc } from './plot.js';
 import { drawUploadFrame, seekVideoTo } from './sources/upload.js';
 
-/** Sizes a canvas's drawing buffer to its client size (device pixels, dpr ≤ 2, × GL_SCALE for WebGL's); true if it changed. */
-export function fitCanvasSize(canvas, scale = GL_SCALE) {
+/** Sizes a canvas's drawing buffer to its client size (device pixels, dpr ≤ 2, × glScale() for WebGL's); true if it changed. */
+export function fitCanvasSize(canvas, scale = glScale()) {
   const dpr = Math.min(window.devicePixelRatio || 1, 2) * scale;
   const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
   const h = Math.max(1, Math.round(canvas.clientHeight * dpr));

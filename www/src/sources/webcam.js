@@ -2,7 +2,7 @@
 // tracker), the last ~2 s refitted live (the package's HandStream, at the frames' capture times),
 // and the live flow drawn at the display clock's time.
 import { createStream, MAX_LEAD } from '../core.js';
-import { LIVE_REFIT, LIVE_SECONDS, newLive, state, ui } from '../state.js';
+import { liveDraw, LIVE_REFIT, LIVE_SECONDS, newLive, state, ui } from '../state.js';
 import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
 import { netsFor } from '../methods.js';
 import { clearCanvases, resizeCanvas } from '../view.js';
@@ -80,6 +80,8 @@ export async function startWebcam(session) {
     live.running = true;
     live.status = 'running';
     live.hasRvfc = 'requestVideoFrameCallback' in v;
+    live.lastStep = performance.now(); // (the first frame waits up to 250 ms for its frame callback)
+    live.drawPaced = live.hasRvfc && liveDraw() === 'video';
     if (live.hasRvfc) {
       const onFrame = (_now, meta) => {
         if (session !== state.session || !live.running) return;
@@ -167,18 +169,29 @@ export function liveTick(now) {
   }
   const v = ui.video;
   const fresh = !live.hasRvfc || live.framesSeen !== live.framesDone;
-  if (live.inFlight < (live.tracker?.workers ?? 1) && (fresh || now - live.lastStep >= 250) && v.readyState >= 2 && v.videoWidth) {
+  // before the first video frame callback, the frame the video shows every 250 ms (a video that
+  // reports no frames still reaches Ψ); after it, only new frames, each at its capture time
+  const stale = !fresh && live.framesSeen === 0 && now - live.lastStep >= 250;
+  if (live.inFlight < (live.tracker?.workers ?? 1) && (fresh || stale) && v.readyState >= 2 && v.videoWidth) {
     if (fresh) live.framesSent++;
     live.framesDone = live.framesSeen;
     live.lastStep = now;
-    // a new frame at the camera's capture time where the video frame callback gave one; a frame
-    // sent again (no new one for 250 ms), or one without, at the time it is sent; never at or before
-    // the frame sent last (the stream takes increasing times only)
+    // a new frame at the camera's capture time where the video frame callback gave one; one without
+    // (or sent before the first callback) at the time it is sent; never at or before the frame sent
+    // last (the stream takes increasing times only)
     const sentAt = performance.now();
     const at = fresh && live.frameCaptured !== null ? Math.min(live.frameCaptured, sentAt) : sentAt;
     const captured = Math.max(at, live.lastCaptured + 1);
     live.lastCaptured = captured;
     traced('live:step', () => liveStep(v, captured, state.session));
+  }
+  // paced by the video (liveDraw() "video"): drawn in the rendering steps that present a new camera
+  // frame (its video frame callback ran before this one), or after 100 ms without one; the other
+  // animation frames are not the live view's (neither drawn nor counted)
+  if (live.drawPaced) {
+    if (live.framesSeen === live.drawnFrame && now - live.drawnTick < 100) return;
+    live.drawnFrame = live.framesSeen;
+    live.drawnTick = now;
   }
   const drawn = live.draws;
   const counted = live.flowOk && !!state.flow;
