@@ -6,6 +6,7 @@
 // handling, garbage collection, style/layout/paint/commit. Also counted in the page over the same
 // second: animation frames, live draws and Ψ results.
 // Run: node bench/live_trace.mjs [--lead-ms 150] [--seconds 1] [--camera-fps 30] [--compare]
+// (FHF_QUERY=glscale=0.5: added to the demo's URL, e.g. its ?glscale / ?livedraw settings).
 // Prints one JSON object (bench/report.py reads it as live_trace.json); progress goes to stderr.
 // Needs www/pkg (scripts/build-wasm.sh, with the models), ffmpeg and /usr/bin/chromium.
 import os from 'node:os';
@@ -149,7 +150,7 @@ function summarise(events, window) {
 
 const clip = webcamClip(CAMERA_FPS);
 const server = await serve(0).ready;
-const url = `http://127.0.0.1:${server.address().port}/?trace${process.env.FHF_QUERY ? `&${process.env.FHF_QUERY}` : ""}`;
+const url = `http://127.0.0.1:${server.address().port}/?trace${process.env.FHF_QUERY ? `&${process.env.FHF_QUERY}` : ''}`;
 const browser = await chromium.launch({
   executablePath: CHROMIUM,
   args: [...CHROMIUM_ARGS, '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream', `--use-file-for-fake-video-capture=${clip}`],

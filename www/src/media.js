@@ -38,10 +38,10 @@ export function layoutMedia() {
   for (const c of [ui.overlayMesh, ui.overlay2d, ui.still]) {
     // the mesh overlay is WebGL: its buffer at glScale() (the 2D canvases at full size)
     const k = c === ui.overlayMesh ? glScale() : 1;
-    const [cw2, ch2] = [Math.max(1, Math.round(bw * k)), Math.max(1, Math.round(bh * k))];
-    if (c.width !== cw2 || c.height !== ch2) {
-      c.width = cw2;
-      c.height = ch2;
+    const [bufW, bufH] = [Math.max(1, Math.round(bw * k)), Math.max(1, Math.round(bh * k))];
+    if (c.width !== bufW || c.height !== bufH) {
+      c.width = bufW;
+      c.height = bufH;
     }
   }
   state.upload.shownStill = -1;

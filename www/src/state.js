@@ -256,7 +256,7 @@ export function newLive() {
     lastCaptured: -Infinity, // the capture time (ms) given to the frame sent last
     /** liveDraw() "video" (and video frame callbacks): the live view draws when a new camera frame is presented. */
     drawPaced: false,
-    drawnFrame: -1, // while drawPaced: framesSeen at the last live tick, and its time (performance.now() ms)
+    drawnFrame: -1, // while drawPaced: framesSeen at the last tick the live view took, and its time (performance.now() ms)
     drawnTick: -Infinity,
     framesSent: 0, // fresh camera frames sent to Ψ
     lastStep: 0,
