@@ -101,6 +101,11 @@ export const PSI_WORKERS = numParam('psiworkers', 1, 8) ?? ((navigator.hardwareC
  */
 export const LIVE_REFIT = new URLSearchParams(location.search).get('refit') === 'worker' ? 'worker' : 'inline';
 
+/**
+ * A live `full` stream's shapeInterval (`?shapeinterval=S`, 0..5 s; createStream's, the package's
+ * 0.5 s of frames between the windows its shape worker fits) unless absent.
+ */
+export const LIVE_SHAPE_INTERVAL = numParam('shapeinterval', 0, 5, { integer: false });
 const GL_SCALE_ASKED = numParam('glscale', 0.25, 1, { integer: false });
 const LIVE_DRAW_ASKED = ['display', 'video'].find((v) => v === new URLSearchParams(location.search).get('livedraw'));
 /**

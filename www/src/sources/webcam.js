@@ -2,7 +2,7 @@
 // tracker), the last ~2 s refitted live (the package's HandStream, at the frames' capture times),
 // and the live flow drawn at the display clock's time.
 import { createStream, MAX_LEAD } from '../core.js';
-import { liveDraw, LIVE_REFIT, LIVE_SECONDS, newLive, state, ui } from '../state.js';
+import { liveDraw, LIVE_REFIT, LIVE_SECONDS, LIVE_SHAPE_INTERVAL, newLive, state, ui } from '../state.js';
 import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
 import { netsFor } from '../methods.js';
 import { clearCanvases, resizeCanvas } from '../view.js';
@@ -260,11 +260,13 @@ function liveResult(live, r, captured) {
 const liveMethod = () => state.method;
 
 /**
- * The live stream of `method` (createStream; `?refit=worker` refits in a worker): each refit's flow
- * is drawn from liveRefitted, inside push() inline, as the worker answers otherwise.
+ * The live stream of `method` (createStream; `?refit=worker` refits in a worker, `?shapeinterval=S`
+ * sets a full stream's shapeInterval): each refit's flow is drawn from liveRefitted, inside push()
+ * inline, as the worker answers otherwise.
  */
 function liveStream(method) {
-  return createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method, refit: method === 'raw' ? undefined : LIVE_REFIT, onRefit: liveRefitted });
+  const shaping = method === 'full' && LIVE_SHAPE_INTERVAL !== undefined ? { shapeInterval: LIVE_SHAPE_INTERVAL } : {};
+  return createStream({ window: LIVE_SECONDS, lead: MAX_LEAD, method, refit: method === 'raw' ? undefined : LIVE_REFIT, onRefit: liveRefitted, ...shaping });
 }
 
 /**
