@@ -98,7 +98,6 @@ export async function liveRun(url, { seconds = 5, cameraFps = 30, clip, leads = 
           refit: l().hands?.refitInWorker ? 'worker' : 'inline',
           // per frame sent to Ψ, how long after the camera captured it (the video frame callback's captureTime)
           send_delay_ms_median: med(l().sendDelays),
-          send_delay_ms_max: l().sendDelays.length ? Math.max(...l().sendDelays) : null,
           // where camera frames went missing: presented by the video, seen by a frame callback, sent to Ψ
           camera_frames: { presented: l().framesPresented - cam0.presented, seen: l().framesSeen - cam0.seen, sent: l().framesSent - cam0.sent },
           // the palm runs in the frames' results (every result counted by the page: this loop sees one

@@ -15,16 +15,20 @@ const arg = (name, dflt) => {
 };
 const build = arg('--build', 'pkg');
 const profile = process.argv.includes('--profile');
+const nets = arg('--joint-flow', '')
+  .split(',')
+  .filter(Boolean);
 const root = new URL('..', import.meta.url);
 const { init, createStream, loadFlowModels } = await import(new URL(`${build}/index.js`, root));
 await init();
-await loadFlowModels({ shape: false });
 const doc = JSON.parse(fs.readFileSync(new URL('www/sample/joints.json', root)));
 const frames = doc.frames.map((f, i) => ({ time: i / doc.fps, hands: f.hands.slice(0, 1) }));
 const session = profile ? new inspector.Session() : null;
 session?.connect();
 
-for (const method of ['lpf', 'learned']) {
+const runs = [{ method: 'lpf' }, ...(nets.length ? nets.map((net) => ({ method: 'learned', net })) : [{ method: 'learned' }])];
+for (const { method, net } of runs) {
+  if (method === 'learned') await loadFlowModels({ shape: false, jointFlow: net ? new Uint8Array(fs.readFileSync(net)) : undefined });
   const stream = await createStream({ window: 2, lead: 1 / 30, method });
   const ms = [];
   const profiled = session && method === 'learned';
@@ -38,7 +42,7 @@ for (const method of ['lpf', 'learned']) {
     ms.push(performance.now() - t0);
   }
   const tail = ms.slice(3 * doc.fps).sort((a, b) => a - b);
-  console.log(`method=${method} push_ms_median=${tail[tail.length >> 1].toFixed(2)} push_ms_p90=${tail[Math.floor(0.9 * tail.length)].toFixed(2)} pushes=${tail.length}`);
+  console.log(`method=${method}${net ? ` net=${net}` : ''} push_ms_median=${tail[tail.length >> 1].toFixed(2)} push_ms_p90=${tail[Math.floor(0.9 * tail.length)].toFixed(2)} pushes=${tail.length}`);
   stream.free();
   if (profiled) {
     const { profile: p } = await session.post('Profiler.stop');

@@ -23,8 +23,8 @@ DATA = {
                   "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2, noise level x0.1-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
                   "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset --wide (the joint flow's wide distribution) with the frozen joint flow network "
-                  "of sha256 77c5ea07e2e7befc596d74200310e11181665234986e63de56fe15d4de83bcf1 (the shipped one, retrained "
-                  "2026-12-17): data/shape_train = 2000 sequences, seeds 500000..501999; "
+                  "of sha256 77c5ea07e2e7befc596d74200310e11181665234986e63de56fe15d4de83bcf1 (128 wide, retrained "
+                  "2026-12-17, shipped until 2026-12-24; the 64-wide joint flow shipped since runs under it unretrained): data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
 }
 
@@ -42,7 +42,7 @@ def main(name: str) -> None:
     cmd = f"models/{name}/train.py --data {cfg['data']} --val {cfg['val']} --out models/{name} --max-minutes {cfg['max_minutes']:g} --threads {cfg['threads']} --seed {cfg['seed']}"
     # the options that change what is trained, where they differ from train.py's defaults
     for key, default in (("residual_input", 0), ("global_context", 0), ("convs_per_block", 1), ("w_rel", 1.0), ("w_abs", 1.0), ("aug_rot_deg", 0.0),
-                         ("translation", "fit"), ("window_weight", "inverse"), ("hidden", 128)):
+                         ("translation", "fit"), ("window_weight", "inverse"), ("hidden", 128), ("mlp", 256)):
         if key in cfg and cfg[key] != default:
             cmd += f" --{key.replace('_', '-')} {cfg[key]:g}" if isinstance(default, float | int) else f" --{key.replace('_', '-')} {cfg[key]}"
     entry = {

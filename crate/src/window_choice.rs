@@ -278,10 +278,11 @@ pub fn learned_window_seconds(fps: f64, window: usize) -> f64 {
 
 /// The share of LPF's passed noise the joint flow network leaves, for [`learned_cap`]: the
 /// squared ratio of its root-relative MPJPE to LPF's on the in-distribution row of the
-/// out-of-distribution suite (narrow, 30 fps, the fitted white noise, stride 3: 13.19 against
-/// 19.90 mm; the basis floor there is 0.91 mm, so nearly all of LPF's error is passed noise).
-/// Taken from that row, not from the held-out ones.
-pub const NETWORK_NOISE_KEPT: f64 = 0.44;
+/// out-of-distribution suite (narrow, 30 fps, the fitted white noise, stride 3: the shipped
+/// 64-wide network 12.31 against 19.90 mm, (12.31 / 19.90)² = 0.383; the basis floor there is
+/// 0.91 mm, so nearly all of LPF's error is passed noise). Taken from that row, not from the
+/// held-out ones; it belongs to the network (the 128-wide one before it: 13.19 mm, 0.44).
+pub const NETWORK_NOISE_KEPT: f64 = 0.38;
 
 /// The LPF-side bound of a learned fit's stride ([`learned_stride`]'s `lpf_stride`) from
 /// [`choose_stride_passing`]'s scores: the window LPF's score would choose if the fit left only

@@ -49,6 +49,18 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SEED_ORIGIN = 2_000_000  # fhf hint-probe's first seed: global sequence ids count from it
 
 
+def onnx_widths(path: str) -> dict:
+    """`hidden` and `mlp` of an exported `joint_flow.onnx`, from its weights' shapes: the first
+    MatMul weight is the joint embedding's ([in, hidden]), the last the MLP's output layer's
+    ([mlp, 39]); so a base of any width (128 before 2026-12-24, 64 shipped since) loads."""
+    import onnx
+    from onnx import numpy_helper
+
+    g = onnx.load(path).graph
+    mats = sorted((i for i in g.initializer if i.name.startswith("onnx::MatMul_")), key=lambda i: int(i.name.rsplit("_", 1)[1]))
+    return {"hidden": int(numpy_helper.to_array(mats[0]).shape[1]), "mlp": int(numpy_helper.to_array(mats[-1]).shape[0])}
+
+
 def load_shipped(path: str, **config) -> JointFlowNet:
     """`JointFlowNet` with the weights of an exported `joint_flow.onnx`: the named initializers
     (biases, temporal convolutions) by name, the anonymous MatMul ones (every Linear's weight,
@@ -241,7 +253,7 @@ def main(argv=None) -> int:
             test = np.arange(len(win["seq"])) % 3 == 2
             val = np.arange(len(win["seq"])) % 3 == 1
         train = ~test & ~val
-    config = {"residual_input": True, "convs_per_block": 1}
+    config = {"residual_input": True, "convs_per_block": 1, **onnx_widths(a.base)}
     shipped = load_shipped(a.base, **config)
     dev = check_against_onnx(shipped, a.base, win)
     if dev > 1e-4:

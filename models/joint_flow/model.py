@@ -17,7 +17,8 @@ Pipeline (everything inside the exported graph):
   1. normalise: centre c = weighted mean of joint 0 over the window; joints and the a0 terms of init are
      shifted by -c and everything is scaled by 10 (decimetres). Frames with weight 0 are zeroed (Where),
      so whatever they hold, even NaN, cannot reach the output.
-  2. per frame, node features = [Linear(3->128)(xyz), xyz, weight] (132 ch; with residual_input the
+  2. (channel counts for hidden = 128, the default; the network shipped since 2026-12-24 is trained with
+     train.py --hidden 64, each 128 here then 64) per frame, node features = [Linear(3->128)(xyz), xyz, weight] (132 ch; with residual_input the
      frame's misfit to the WLS fit, xyz - init(tau_k) in cm, joins xyz: [Linear(6->128), xyz, misfit,
      weight], 138 ch, so the network sees how noisy the window is instead of inferring it), then a Chebyshev graph
      convolution (K = 2) to 128 channels and 3 residual blocks of two Chebyshev convolutions each over

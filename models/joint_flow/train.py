@@ -257,6 +257,9 @@ def main(argv=None) -> int:
                          "build) share the 2 cores, 2 OpenMP threads ran a step 5-30x slower than 1")
     ap.add_argument("--convs-per-block", type=int, default=1, choices=(1, 2),
                     help="Chebyshev convolutions per residual block (1 trains ~1.6x faster and did better per minute)")
+    ap.add_argument("--hidden", type=int, default=128,
+                    help="graph convolution channels (128: the 2026-12-17 network; 64, shipped since 2026-12-24: a stream's learned push 0.53-0.66x, issue #14)")
+    ap.add_argument("--mlp", type=int, default=256, help="width of the refinement MLP's two hidden layers")
     ap.add_argument("--residual-input", type=int, default=0, choices=(0, 1),
                     help="each frame's misfit to the WLS fit as extra node features (the noise level made visible)")
     ap.add_argument("--global-context", type=int, default=0, choices=(0, 1),
@@ -288,7 +291,7 @@ def main(argv=None) -> int:
     n_train, n_val = count(train), count(val)
     print(f"[joint_flow] train {n_train} windows ({a.data}), val {n_val} windows ({a.val or 'split'})", flush=True)
 
-    model = JointFlowNet(harmonics=a.harmonics, convs_per_block=a.convs_per_block, global_context=bool(a.global_context),
+    model = JointFlowNet(harmonics=a.harmonics, hidden=a.hidden, mlp=a.mlp, convs_per_block=a.convs_per_block, global_context=bool(a.global_context),
                          residual_input=bool(a.residual_input))
     params = parameter_count(model)
     print(f"[joint_flow] {params} parameters ({params * 4 / 1e6:.2f} MB float32)", flush=True)

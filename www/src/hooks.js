@@ -11,6 +11,7 @@ import { trackers } from './psi.js';
 import { decodeImage, loadTexture, setTextureOn } from './texture.js';
 import { selectSource } from './sources/sample.js';
 import { frameIndex } from './sources/upload.js';
+import { setDrawPaced } from './sources/webcam.js';
 
 /** Reads the canvas right after drawing at t: counts pixels that differ from the corner pixel. */
 function snapshot(t = state.t) {
@@ -173,9 +174,6 @@ export function installHooks() {
       ui.lead.dispatchEvent(new Event('change'));
     },
     /** While live: the live view draws on every animation frame ("display") or with the camera's frames ("video"; liveDraw() in state.js). */
-    setLiveDraw: (mode) => {
-      state.live.drawPaced = mode === 'video' && state.live.hasRvfc;
-      return state.live.drawPaced;
-    },
+    setLiveDraw: (mode) => setDrawPaced(state.live, mode),
   };
 }

@@ -24,6 +24,14 @@ function cameraMessage(e) {
   return `The webcam could not be started: ${messageOf(e)}`;
 }
 
+/** Whether the live view draws only with the camera's frames: `mode` "video" (liveDraw() in
+ * state.js) on a video with frame callbacks; "display" draws on every animation frame. Sets and
+ * returns `live.drawPaced` (startWebcam and the page's test hook `setLiveDraw`). */
+export function setDrawPaced(live, mode) {
+  live.drawPaced = mode === 'video' && live.hasRvfc;
+  return live.drawPaced;
+}
+
 export async function startWebcam(session) {
   const live = (state.live = newLive());
   live.status = 'starting';
@@ -81,7 +89,7 @@ export async function startWebcam(session) {
     live.status = 'running';
     live.hasRvfc = 'requestVideoFrameCallback' in v;
     live.lastStep = performance.now(); // (the first frame waits up to 250 ms for its frame callback)
-    live.drawPaced = live.hasRvfc && liveDraw() === 'video';
+    setDrawPaced(live, liveDraw());
     if (live.hasRvfc) {
       const onFrame = (_now, meta) => {
         if (session !== state.session || !live.running) return;
