@@ -49,30 +49,36 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SEED_ORIGIN = 2_000_000  # fhf hint-probe's first seed: global sequence ids count from it
 
 
+def matmul_weights(init: dict) -> list:
+    """The anonymous MatMul initializers of an exported `joint_flow.onnx` (every Linear's weight,
+    transposed), from its initializers by name, in the order the export wrote them."""
+    return [init[n] for n in sorted((n for n in init if n.startswith("onnx::MatMul_")), key=lambda n: int(n.rsplit("_", 1)[1]))]
+
+
+def onnx_initializers(path: str) -> dict:
+    """The initializers of an ONNX file by name, as numpy arrays."""
+    import onnx
+    from onnx import numpy_helper
+
+    return {i.name: numpy_helper.to_array(i) for i in onnx.load(path).graph.initializer}
+
+
 def onnx_widths(path: str) -> dict:
     """`hidden` and `mlp` of an exported `joint_flow.onnx`, from its weights' shapes: the first
     MatMul weight is the joint embedding's ([in, hidden]), the last the MLP's output layer's
     ([mlp, 39]); so a base of any width (128 before 2026-12-24, 64 shipped since) loads."""
-    import onnx
-    from onnx import numpy_helper
-
-    g = onnx.load(path).graph
-    mats = sorted((i for i in g.initializer if i.name.startswith("onnx::MatMul_")), key=lambda i: int(i.name.rsplit("_", 1)[1]))
-    return {"hidden": int(numpy_helper.to_array(mats[0]).shape[1]), "mlp": int(numpy_helper.to_array(mats[-1]).shape[0])}
+    mats = matmul_weights(onnx_initializers(path))
+    return {"hidden": int(mats[0].shape[1]), "mlp": int(mats[-1].shape[0])}
 
 
 def load_shipped(path: str, **config) -> JointFlowNet:
     """`JointFlowNet` with the weights of an exported `joint_flow.onnx`: the named initializers
     (biases, temporal convolutions) by name, the anonymous MatMul ones (every Linear's weight,
     transposed) in the order the export wrote them. Checked against onnxruntime by the caller."""
-    import onnx
-    from onnx import numpy_helper
-
-    g = onnx.load(path).graph
-    init = {i.name: numpy_helper.to_array(i) for i in g.initializer}
+    init = onnx_initializers(path)
     model = JointFlowNet(**config)
     state = model.state_dict()
-    mats = [init[n] for n in sorted((n for n in init if n.startswith("onnx::MatMul_")), key=lambda n: int(n.rsplit("_", 1)[1]))]
+    mats = matmul_weights(init)
     linear = [k for k in state if k.endswith(".weight") and not k.startswith("temporal") and not k.startswith("hint_embed")]
     if len(mats) != len(linear):
         raise SystemExit(f"{path}: {len(mats)} MatMul weights, the model has {len(linear)} Linear layers")
