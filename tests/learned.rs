@@ -32,9 +32,10 @@ fn shipped_noise_and_joint_flow() -> (NoiseModel, JointFlowNet) {
 /// network may be of LPF root-relative), 8 held-out sequences each (150 frames at 30 fps and
 /// below, the same seconds above): root-relative within each row's bound, absolute at most
 /// `abs_most` of LPF's.
-fn learned_against_lpf(baseline: &str, opts: &FitOptions, rows: &[(&str, Scenario, f64)], abs_most: f64) {
+/// Each row: (name, scenario, most root-relative ratio, most absolute ratio) to `baseline`.
+fn learned_against_lpf(baseline: &str, opts: &FitOptions, rows: &[(&str, Scenario, f64, f64)]) {
     let (noise, net) = shipped_noise_and_joint_flow();
-    for &(name, sc, most) in rows {
+    for &(name, sc, most, abs_most) in rows {
         let seeds = TEST_SEED_BASE + 500..TEST_SEED_BASE + 508;
         let frames = if sc.scene.fps > 30.0 { (150.0 * sc.scene.fps / 30.0).round() as usize } else { 150 };
         let [_, lpf, lrn] = evaluate_in(seeds, frames, &noise, &sc, opts, Some(&net)).unwrap();
@@ -53,27 +54,27 @@ fn base() -> Scenario {
 fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
     let base = base();
     let rows = [
-        ("narrow", base, 1.0),
-        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 1.0),
-        ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }, 1.0),
+        ("narrow", base, 1.0, 1.0),
+        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 1.0, 1.0),
+        ("far 0.8–1.5 m", Scenario { scene: Scene { depth: (0.8, 1.5), ..base.scene }, ..base }, 1.0, 1.0),
         // below the trained depths, where Ψ's errors are small (the second network lost here, 1.07×)
-        ("very near 0.1–0.18 m", Scenario { scene: Scene { depth: (0.1, 0.18), ..base.scene }, ..base }, 1.0),
-        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 1.0),
+        ("very near 0.1–0.18 m", Scenario { scene: Scene { depth: (0.1, 0.18), ..base.scene }, ..base }, 1.0, 1.0),
+        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 1.0, 1.0),
         // 10 fps, below the trained rates: the third network lost it (1.05×)
-        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 1.0),
+        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 1.0, 1.0),
         // nearly clean joints, where LPF is nearly exact: the shipped network is level with LPF here
         // (1.016× on the 60 sequences of `fhf eval --ood`, 1.018× on these 8; the 128-wide network
         // before it 0.99× and 1.004×), not below it; the bound
         // catches an error floor coming back (the third network 1.20×, one trained without window
         // weights 1.73×)
-        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.03),
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.03, 1.001),
     ];
     // the global translation is the automatic-stride LPF fit's (HandFlow::fit_full), which is at
-    // or below stride 3's: not worse than LPF at stride 3 in absolute error beyond a tie of 0.1 %
-    // (nearly clean joints, where the articulation is level with LPF's: the 64-wide network
-    // 74.63 against 74.61 mm on the 60 sequences of `fhf eval --ood`, 1.0005× on these 8; the
-    // 128-wide one before it 74.62)
-    learned_against_lpf("LPF (stride 3)", &FitOptions::default(), &rows, 1.001);
+    // or below stride 3's: not worse than LPF at stride 3 in absolute error (the last bound of each
+    // row), but for a tie of 0.1 % on nearly clean joints, where the articulation is level with
+    // LPF's: the 64-wide network 74.63 against 74.61 mm on the 60 sequences of `fhf eval --ood`,
+    // 1.0005× on these 8 (the 128-wide one before it 74.62)
+    learned_against_lpf("LPF (stride 3)", &FitOptions::default(), &rows);
 }
 
 /// Both with the stride chosen per input (`--stride auto`, the default of `fhf fit` and the
@@ -88,17 +89,17 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
 fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
     let base = base();
     let rows = [
-        ("narrow", base, 0.95),
-        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 0.95),
-        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 0.95),
-        ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 0.85),
-        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 0.95),
+        ("narrow", base, 0.95, 1.005),
+        ("AR(1) ρ = 0.9 (held out)", Scenario { variant: NoiseVariant { ar1: 0.9, ..NoiseVariant::FITTED }, ..base }, 0.95, 1.005),
+        ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 0.95, 1.005),
+        ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 0.85, 1.005),
+        ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 0.95, 1.005),
         // LPF's shortest window is nearly exact here: the learned fit is 0.955× it on 60 sequences,
         // 0.952× on these 8 (deterministic seeds; the 128-wide network 0.93×, 0.986×): the bound is
         // "not above LPF"
-        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.0),
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.0, 1.005),
     ];
-    learned_against_lpf("LPF (auto stride)", &FitOptions { auto_stride: true, ..FitOptions::default() }, &rows, 1.005);
+    learned_against_lpf("LPF (auto stride)", &FitOptions { auto_stride: true, ..FitOptions::default() }, &rows);
 }
 
 #[test]
