@@ -5,7 +5,8 @@
 // overlay, plot, HUD, sending a frame to Ψ, Ψ result handling with its refit and landmarks), animation-frame callbacks, worker message
 // handling, garbage collection, style/layout/paint/commit. Also counted in the page over the same
 // second: animation frames, live draws and Ψ results.
-// Run: node bench/live_trace.mjs [--lead-ms 150] [--seconds 1] [--camera-fps 30] [--compare]
+// Run: node bench/live_trace.mjs [--lead-ms 150] [--seconds 1] [--camera-fps 30] [--compare] [--method lpf|learned|full]
+// (--method: the demo's method picker, set as bench/live-run.mjs sets it, before the webcam starts; default the demo's own)
 // (FHF_QUERY=glscale=0.5: added to the demo's URL, e.g. its ?glscale / ?livedraw settings).
 // Prints one JSON object (bench/report.py reads it as live_trace.json); progress goes to stderr.
 // Needs www/pkg (scripts/build-wasm.sh, with the models), ffmpeg and /usr/bin/chromium.
@@ -21,6 +22,7 @@ const { values: opt } = parseArgs({
     seconds: { type: 'string', default: '1' },
     'camera-fps': { type: 'string', default: '30' },
     compare: { type: 'boolean', default: false },
+    method: { type: 'string' },
   },
 });
 const LEAD_MS = Number(opt['lead-ms']);
@@ -163,6 +165,7 @@ const out = {
   camera_fps: CAMERA_FPS,
   lead_ms: LEAD_MS,
   compare: opt.compare,
+  method: opt.method ?? null,
   seconds: SECONDS,
 };
 try {
@@ -171,6 +174,11 @@ try {
   await page.goto(url);
   await page.waitForFunction(() => document.body.dataset.state === 'ready', null, { timeout: 120_000, polling: 100 });
   if (opt.compare) await page.evaluate(() => window.__fhf.setCompareOn(true));
+  if (opt.method) {
+    log(`method ${opt.method}`);
+    if (!(await page.evaluate((m) => window.__fhf.setMethod(m), opt.method))) throw new Error(`the demo refused method ${opt.method}`);
+    await page.waitForFunction(() => document.getElementById('loading').hidden, null, { timeout: 120_000, polling: 100 });
+  }
   log('webcam (fake camera, lite models)');
   await page.evaluate(() => window.__fhf.selectSource('webcam'));
   await page.waitForFunction(() => window.__fhf.live.status !== 'starting', null, { timeout: 120_000, polling: 100 });

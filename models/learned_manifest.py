@@ -23,8 +23,8 @@ DATA = {
                   "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2, noise level x0.1-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
                   "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset --wide (the joint flow's wide distribution) with the frozen joint flow network "
-                  "of sha256 77c5ea07e2e7befc596d74200310e11181665234986e63de56fe15d4de83bcf1 (128 wide, retrained "
-                  "2026-12-17, shipped until 2026-12-24; the 64-wide joint flow shipped since runs under it unretrained): data/shape_train = 2000 sequences, seeds 500000..501999; "
+                  "of sha256 910ba330c0b7a77e87f8fd24f1596b5a55d5aa4368b9c14848b132ca597ee141 (64 wide, shipped since "
+                  "2026-12-24): data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
 }
 
