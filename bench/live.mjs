@@ -53,8 +53,17 @@ const variants = askedVariants === null ? [null] : askedVariants.split(',');
 const rounds = Number(flag('--rounds', '1'));
 if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
 if (!methods.every((m) => m === null || ['raw', 'lpf', 'learned', 'full'].includes(m))) throw new Error('--methods M[,M…] (raw, lpf, learned, full)');
+if (process.argv.includes('--help') || process.argv.includes('-h')) {
+  // the usage is this file's header comment
+  const head = fs.readFileSync(new URL(import.meta.url), 'utf8').split('\n');
+  console.log(head.slice(0, head.findIndex((l) => !l.startsWith('//'))).map((l) => l.replace(/^\/\/ ?/, '')).join('\n'));
+  process.exit(0);
+}
+const unknown = process.argv.slice(2).find((a) => a.startsWith('-'));
+if (unknown) throw new Error(`unknown option ${unknown} (node bench/live.mjs --help)`);
 const runs = Number(process.argv[2] ?? 20);
 const seconds = Number(process.argv[3] ?? 5);
+if (!(Number.isInteger(runs) && runs >= 1) || !(seconds > 0)) throw new Error(`usage: node bench/live.mjs [RUNS ≥ 1] [LIVE_SECONDS > 0] [options] (--help), got ${process.argv.slice(2).join(' ')}`);
 const log = (msg) => console.error(`[live] ${msg}`);
 
 if (!fs.existsSync(`${root}www/pkg/wasm/simd/fourier_hand_flow_bg.wasm`)) {
