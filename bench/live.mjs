@@ -27,43 +27,37 @@
 // bash bench/run.sh runs it as its live part. Numbers depend on the machine (they differ 3–5×
 // between machines of this kind): compare lines of one run, not runs of two machines.
 import fs from 'node:fs';
+import { parseArgs } from 'node:util';
 import { execFileSync } from 'node:child_process';
 import { serve } from '../scripts/serve.mjs';
 import { webcamClip } from '../tests/browser/fixtures.mjs';
 import { liveRun } from './live-run.mjs';
 
 const root = new URL('..', import.meta.url).pathname;
-const flag = (name, dflt) => {
-  const i = process.argv.indexOf(name);
-  if (i < 0) return dflt;
-  const v = process.argv[i + 1];
-  process.argv.splice(i, 2);
-  return v;
-};
-const asked = flag('--workers', null);
-// null: the demo's default (no ?psiworkers), else each pool size given
-const workers = asked === null ? [null] : asked.split(',').map(Number);
-const askedMethods = flag('--methods', null);
-const methods = askedMethods === null ? [null] : askedMethods.split(',');
-const askedRefits = flag('--refit', null);
-const refits = askedRefits === null ? [null] : askedRefits.split(',');
-if (!refits.every((r) => r === null || r === 'inline' || r === 'worker')) throw new Error('--refit R[,R…] (inline, worker)');
-const askedVariants = flag('--variants', null);
-const variants = askedVariants === null ? [null] : askedVariants.split(',');
-const rounds = Number(flag('--rounds', '1'));
-if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
-if (!methods.every((m) => m === null || ['raw', 'lpf', 'learned', 'full'].includes(m))) throw new Error('--methods M[,M…] (raw, lpf, learned, full)');
 if (process.argv.includes('--help') || process.argv.includes('-h')) {
   // the usage is this file's header comment
   const head = fs.readFileSync(new URL(import.meta.url), 'utf8').split('\n');
   console.log(head.slice(0, head.findIndex((l) => !l.startsWith('//'))).map((l) => l.replace(/^\/\/ ?/, '')).join('\n'));
   process.exit(0);
 }
-const unknown = process.argv.slice(2).find((a) => a.startsWith('-'));
-if (unknown) throw new Error(`unknown option ${unknown} (node bench/live.mjs --help)`);
-const runs = Number(process.argv[2] ?? 20);
-const seconds = Number(process.argv[3] ?? 5);
-if (!(Number.isInteger(runs) && runs >= 1) || !(seconds > 0)) throw new Error(`usage: node bench/live.mjs [RUNS ≥ 1] [LIVE_SECONDS > 0] [options] (--help), got ${process.argv.slice(2).join(' ')}`);
+// strict: an unknown option is an error that names it (node bench/live.mjs --help)
+const { values: opt, positionals } = parseArgs({
+  options: { workers: { type: 'string' }, methods: { type: 'string' }, refit: { type: 'string' }, variants: { type: 'string' }, rounds: { type: 'string', default: '1' } },
+  allowPositionals: true,
+});
+const list = (v) => (v === undefined ? [null] : v.split(','));
+// null: the demo's default (no ?psiworkers), else each pool size given
+const workers = opt.workers === undefined ? [null] : opt.workers.split(',').map(Number);
+const methods = list(opt.methods);
+const refits = list(opt.refit);
+if (!refits.every((r) => r === null || r === 'inline' || r === 'worker')) throw new Error('--refit R[,R…] (inline, worker)');
+const variants = list(opt.variants);
+const rounds = Number(opt.rounds);
+if (!workers.every((n) => n === null || (Number.isInteger(n) && n >= 1 && n <= 8)) || !(rounds >= 1)) throw new Error('--workers N[,N…] (1..8), --rounds R (≥ 1)');
+if (!methods.every((m) => m === null || ['raw', 'lpf', 'learned', 'full'].includes(m))) throw new Error('--methods M[,M…] (raw, lpf, learned, full)');
+const runs = Number(positionals[0] ?? 20);
+const seconds = Number(positionals[1] ?? 5);
+if (!(Number.isInteger(runs) && runs >= 1) || !(seconds > 0) || positionals.length > 2) throw new Error(`usage: node bench/live.mjs [RUNS ≥ 1] [LIVE_SECONDS > 0] [options] (--help), got ${process.argv.slice(2).join(' ')}`);
 const log = (msg) => console.error(`[live] ${msg}`);
 
 if (!fs.existsSync(`${root}www/pkg/wasm/simd/fourier_hand_flow_bg.wasm`)) {
@@ -96,7 +90,7 @@ try {
   // one configuration per pool size × method (null: the demo's default)
   const configs = workers.flatMap((n) => methods.flatMap((m) => refits.flatMap((r) => variants.map((v) => ({ n, m, r, v, key: `${n}/${m}/${r}/${v}` })))));
   const byConfig = new Map(configs.map((c) => [c.key, []]));
-  const several = configs.length > 1 || rounds > 1 || askedMethods !== null || askedRefits !== null || askedVariants !== null;
+  const several = configs.length > 1 || rounds > 1 || opt.methods !== undefined || opt.refit !== undefined || opt.variants !== undefined;
   const label = (c, live) => `${c.v === null ? '' : `variant=${c.v} `}${c.m === null ? '' : `method=${c.m} `}${c.r === null ? '' : `refit=${c.r} `}workers=${live?.workers ?? c.workers ?? c.n}`;
   for (let round = 1; round <= rounds; round++) {
     for (const c of configs) {
