@@ -24,7 +24,7 @@ DATA = {
                   "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset --wide (the joint flow's wide distribution) with the frozen joint flow network "
                   "of sha256 910ba330c0b7a77e87f8fd24f1596b5a55d5aa4368b9c14848b132ca597ee141 (64 wide, shipped since "
-                  "2026-12-24): data/shape_train = 2000 sequences, seeds 500000..501999; "
+                  "2026-12-24; exported joint-major since 2026-12-25, the same network: models/joint_flow/relayout.py): data/shape_train = 2000 sequences, seeds 500000..501999; "
                   "data/shape_val = 60 sequences, seeds 910000..910059; noise model models/joint_flow/noise_model.json",
 }
 
@@ -45,6 +45,10 @@ def main(name: str) -> None:
                          ("translation", "fit"), ("window_weight", "inverse"), ("hidden", 128), ("mlp", 256)):
         if key in cfg and cfg[key] != default:
             cmd += f" --{key.replace('_', '-')} {cfg[key]:g}" if isinstance(default, float | int) else f" --{key.replace('_', '-')} {cfg[key]}"
+    if "relayout" in metrics:  # the trained file exported again joint- / vertex-major (models/NAME/relayout.py)
+        r = metrics["relayout"]
+        form = "joint-major" if name == "joint_flow" else "vertex-major"
+        cmd += f"; then models/{name}/relayout.py --val {cfg['val']} (the same weights exported {form}: sha256 {r['from_sha256']} before)"
     entry = {
         "file": f"{name}/{name}.onnx",
         "what": WHAT[name],

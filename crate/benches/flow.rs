@@ -32,6 +32,18 @@ fn main() {
     let w = &lpf.tracks[0].segments[0].windows[0];
     let samples = vec![0.0f32; 17 * 21 * 3];
     let weights = vec![1.0f32; 17];
+    // FHF_PROFILE_FLOW=1: the joint flow network node by node instead (issue #14), on the window
+    // above (its work does not depend on the values), then the plain run beside it
+    if std::env::var_os("FHF_PROFILE_FLOW").is_some() {
+        let start = std::time::Instant::now();
+        let now = || start.elapsed().as_secs_f64() * 1e3;
+        let inputs = ShapeInputs::of_window(HandTemplate::builtin_ref(tr.handedness), &w.joints, tr.scale, 17).unwrap();
+        let plain = median_ms(runs, || drop(jf.refine(&samples, &weights, &w.joints).unwrap()));
+        print_profile("joint flow network", jf.profile(&samples, &weights, &w.joints, runs, now).unwrap(), plain, runs);
+        let plain = median_ms(runs.clamp(1, 10), || drop(sf.shape(&inputs).unwrap()));
+        print_profile("shape flow network", sf.profile(&inputs, runs.clamp(1, 10), now).unwrap(), plain, runs.clamp(1, 10));
+        return;
+    }
     out.insert("window/joint_flow_ms".into(), median_ms(runs, || drop(jf.refine(&samples, &weights, &w.joints).unwrap())).into());
     let template = HandTemplate::builtin_ref(tr.handedness);
     out.insert("window/shape_inputs_ms".into(), median_ms(runs, || drop(ShapeInputs::of_window(template, &w.joints, tr.scale, 17).unwrap())).into());
@@ -115,6 +127,17 @@ fn main() {
     out.insert("sample/min_bytes_per_vertex".into(), min_bytes.into());
     out.insert("sample/bandwidth_bound_vertex_samples_per_s".into(), (gb_s * 1e9 / min_bytes as f64).into());
     println!("{}", serde_json::Value::Object(out));
+}
+
+/// A network's profile (FHF_PROFILE_FLOW), its nodes by time, the slowest first, with the plain
+/// run's median (`plain` ms over `runs`) beside their sum.
+fn print_profile(what: &str, mut nodes: Vec<fourier_hand_flow::psi::models::NodeTime>, plain: f64, runs: usize) {
+    nodes.sort_by(|a, b| b.ms.total_cmp(&a.ms));
+    let total: f64 = nodes.iter().map(|n| n.ms).sum();
+    println!("{what}: {} nodes, their sum {total:.3} ms a run, the plain run {plain:.3} ms (median of {runs})", nodes.len());
+    for n in &nodes {
+        println!("{:8.4} ms {:5.1} %  {:<28} {:?} -> {:?}  {}", n.ms, 100.0 * n.ms / total, n.op, n.input_shape, n.output_shape, n.name);
+    }
 }
 
 /// The linear scan `HandFlow::blend_at` replaced: the weight of every window of track 0's

@@ -44,57 +44,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from hint_probe import load as load_records, moments  # noqa: E402
 from model import NUM_JOINTS, JointFlowNet, frame_positions  # noqa: E402
 from train import errors_mm, load_dataset, subset, window_errors, window_loss  # noqa: E402
+from onnx_weights import load_shipped, onnx_widths  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SEED_ORIGIN = 2_000_000  # fhf hint-probe's first seed: global sequence ids count from it
-
-
-def matmul_weights(init: dict) -> list:
-    """The anonymous MatMul initializers of an exported `joint_flow.onnx` (every Linear's weight,
-    transposed), from its initializers by name, in the order the export wrote them."""
-    return [init[n] for n in sorted((n for n in init if n.startswith("onnx::MatMul_")), key=lambda n: int(n.rsplit("_", 1)[1]))]
-
-
-def onnx_initializers(path: str) -> dict:
-    """The initializers of an ONNX file by name, as numpy arrays."""
-    import onnx
-    from onnx import numpy_helper
-
-    return {i.name: numpy_helper.to_array(i) for i in onnx.load(path).graph.initializer}
-
-
-def onnx_widths(path: str) -> dict:
-    """`hidden` and `mlp` of an exported `joint_flow.onnx`, from its weights' shapes: the first
-    MatMul weight is the joint embedding's ([in, hidden]), the last the MLP's output layer's
-    ([mlp, 39]); so a base of any width (128 before 2026-12-24, 64 shipped since) loads."""
-    mats = matmul_weights(onnx_initializers(path))
-    return {"hidden": int(mats[0].shape[1]), "mlp": int(mats[-1].shape[0])}
-
-
-def load_shipped(path: str, **config) -> JointFlowNet:
-    """`JointFlowNet` with the weights of an exported `joint_flow.onnx`: the named initializers
-    (biases, temporal convolutions) by name, the anonymous MatMul ones (every Linear's weight,
-    transposed) in the order the export wrote them. Checked against onnxruntime by the caller."""
-    init = onnx_initializers(path)
-    model = JointFlowNet(**config)
-    state = model.state_dict()
-    mats = matmul_weights(init)
-    linear = [k for k in state if k.endswith(".weight") and not k.startswith("temporal") and not k.startswith("hint_embed")]
-    if len(mats) != len(linear):
-        raise SystemExit(f"{path}: {len(mats)} MatMul weights, the model has {len(linear)} Linear layers")
-    new = {}
-    for k, m in zip(linear, mats):
-        if tuple(state[k].shape) != m.T.shape:
-            raise SystemExit(f"{path}: {k} is {tuple(state[k].shape)}, the ONNX weight in its place {m.shape}")
-        new[k] = torch.from_numpy(m.T.copy())
-    for k in state:
-        if k in init:
-            new[k] = torch.from_numpy(init[k].copy())
-    missing = [k for k in state if k not in new and not k.startswith("hint_embed")]
-    if missing:
-        raise SystemExit(f"{path}: no weights for {missing}")
-    model.load_state_dict(new, strict=False)
-    return model
 
 
 def check_against_onnx(model: JointFlowNet, path: str, d: dict) -> float:

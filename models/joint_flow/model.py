@@ -203,6 +203,49 @@ class JointFlowNet(nn.Module):
         out_n = init_n + self.refine(torch.cat([h, init_n], dim=-1))
         return self.shift_a0(out_n / SCALE, c, 1.0)
 
+    def forward_joint_major(self, joints: torch.Tensor, weights: torch.Tensor, init: torch.Tensor,
+                            hints: torch.Tensor | None = None) -> torch.Tensor:
+        """forward(), the same function computed joint-major ([B, J, T, C] inside): the form exported to ONNX
+        (train.py's export_onnx). In that layout every step is a MatMul on contiguous data: a Linear is [B·J·T, C] x
+        [C, C'], the graph operator is [J, J] x [B, J, T·C], and each temporal Conv1d (kernel 3, padding 1) is
+        its three time-shifted (strided) slices concatenated on the channels times one [3C, C'] matrix. The
+        frame-major form made tract move the axes to [J, C, T] (the Conv1d's layout) all through the graph,
+        where each Linear's bias is a broadcast over a middle axis that tract adds element by element
+        (`FHF_PROFILE_FLOW=1 cargo bench --bench flow`: 4 of those adds were a quarter of the network's time)."""
+        weights = weights.clamp(0.0, 1.0)
+        c = self.centre(joints, weights)  # [B, 3]
+        valid = (weights > 0).reshape(-1, 1, self.frames, 1)  # [B, 1, T, 1]
+        x = ((joints - c.reshape(-1, 1, 1, 3)) * SCALE).transpose(1, 2)  # [B, J, T, 3]
+        x = torch.where(valid, x, 0.0)
+        w = weights.reshape(-1, 1, self.frames, 1) * self.joint_ones.reshape(1, NUM_JOINTS, 1, 1)  # [B, J, T, 1]
+        init_n = self.shift_a0(init, c, -1.0) * SCALE  # [B, J, 39]
+        if self.residual_input:
+            coeffs = init_n.reshape(-1, NUM_JOINTS, 3, self.per_coord).transpose(2, 3)  # [B, J, 2N+1, 3]
+            fit = torch.matmul(self.basis.to(coeffs.dtype), coeffs)  # [T, 2N+1] x [B, J, 2N+1, 3] -> [B, J, T, 3]
+            r = torch.where(valid, (x - fit) * RESIDUAL_SCALE, 0.0)
+            x = torch.cat([x, r], dim=-1)
+        e = self.embed(x)
+        if self.hints:
+            e = e + self.hint_embed(torch.where(valid, hints.transpose(1, 2), 0.0))
+        h = torch.cat([e, x, w], dim=-1)  # [B, J, T, C0]
+        t = self.frames  # shapes as Python numbers, so that the exported graph has no Shape arithmetic
+        h = torch.relu(_cheb_joint_major(self.graph_in, h, t))
+        for blk in self.blocks:
+            y = h
+            for k, conv in enumerate(blk.convs):
+                y = _cheb_joint_major(conv, y if k == 0 else torch.relu(y), t)
+            h = torch.relu(h + y)
+        for layer in self.temporal:
+            if isinstance(layer, nn.Conv1d):
+                h, t = _conv1d_joint_major(layer, h, t)
+            else:
+                h = layer(h)
+        h = h.mean(dim=2)  # [B, J, 64]
+        if self.global_context:
+            h = torch.cat([h, h.mean(dim=1, keepdim=True) * self.joint_ones[0]], dim=-1)
+        out_n = init_n + self.refine(torch.cat([h, init_n], dim=-1))
+        return self.shift_a0(out_n / SCALE, c, 1.0)
+
     def frame_positions(self, coeffs: torch.Tensor) -> torch.Tensor:
         """positions() at the frame times with MatMul only (exported inside the graph)."""
         return positions_in_basis(coeffs, self.basis)
@@ -215,6 +258,26 @@ class JointFlowNet(nn.Module):
         basis = fourier_basis(taus, self.harmonics).to(coeffs.device)
         c = coeffs.reshape(coeffs.shape[0], coeffs.shape[1], 3, self.per_coord)
         return torch.einsum("bjdm,tm->btjd", c, basis)
+
+
+def _cheb_joint_major(conv: ChebConv, x: torch.Tensor, t: int) -> torch.Tensor:
+    """ChebConv on joint-major x [B, J, T, C] (T = t): x W0 + b + (G x) W1, G applied to [B, J, T·C]."""
+    ch = conv.w0.in_features
+    gx = torch.matmul(conv.graph, x.reshape(-1, NUM_JOINTS, t * ch)).reshape(-1, NUM_JOINTS, t, ch)
+    return conv.w0(x) + conv.w1(gx)
+
+
+def _conv1d_joint_major(conv: nn.Conv1d, x: torch.Tensor, t: int) -> tuple[torch.Tensor, int]:
+    """Conv1d (kernel 3, padding 1, any stride) over the T axis (T = t) of joint-major x [B, J, T, C], channels
+    last: the kernel's three taps are strided slices of the zero-padded input, concatenated on the channels
+    (tap-major) and multiplied by the weight reordered to [3·C, C']. Returns it and its T."""
+    k, s = conv.kernel_size[0], conv.stride[0]
+    assert k == 3 and conv.padding[0] == 1 and conv.dilation[0] == 1 and conv.groups == 1
+    t_out = (t + 2 - k) // s + 1
+    xp = nn.functional.pad(x, (0, 0, 1, 1))  # [B, J, T + 2, C]
+    taps = torch.cat([xp[:, :, i:i + s * (t_out - 1) + 1:s, :] for i in range(k)], dim=-1)  # [B, J, T', 3C]
+    w = conv.weight.permute(2, 1, 0).reshape(k * conv.in_channels, conv.out_channels)  # [3C, C']
+    return torch.matmul(taps, w) + conv.bias, t_out
 
 
 def parameter_count(model: nn.Module) -> int:

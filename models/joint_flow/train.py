@@ -164,11 +164,19 @@ def export_onnx(model: JointFlowNet, path: str, sample: dict) -> dict:
 
     model.eval()
     args = tuple(sample[k][:1] for k in ("joints", "weights", "init"))
-    torch.onnx.export(
-        model, args, path, dynamo=False, opset_version=17, do_constant_folding=True,
-        input_names=["joints", "weights", "init"], output_names=["coeffs"],
-        dynamic_axes={"joints": {0: "batch"}, "weights": {0: "batch"}, "init": {0: "batch"}, "coeffs": {0: "batch"}},
-    )
+    # exported in its joint-major form (JointFlowNet.forward_joint_major: the same function in the layout
+    # tract runs fastest; the checks below compare the file with the frame-major forward), its parameters
+    # kept as named initializers (no constant folding: tract and onnxruntime fold the weight transposes at
+    # load), so that hint_train.load_shipped reads them back by name
+    model.forward = model.forward_joint_major
+    try:
+        torch.onnx.export(
+            model, args, path, dynamo=False, opset_version=17, do_constant_folding=False,
+            input_names=["joints", "weights", "init"], output_names=["coeffs"],
+            dynamic_axes={"joints": {0: "batch"}, "weights": {0: "batch"}, "init": {0: "batch"}, "coeffs": {0: "batch"}},
+        )
+    finally:
+        del model.forward
     graph = onnx.load(path)
     # the exporter names the output's fixed axes symbolically: state them
     dims = graph.graph.output[0].type.tensor_type.shape.dim
@@ -199,6 +207,9 @@ def export_onnx(model: JointFlowNet, path: str, sample: dict) -> dict:
     feed["joints"][:, 5] = np.nan
     nan_out = sess.run(["coeffs"], feed)[0]
     nan_ok = bool(np.isfinite(nan_out).all() and np.abs(nan_out - base).max() == 0.0)
+    # the file is the joint-major form and the reference the frame-major forward: one function, or no file
+    if max_diff > 1e-4 or not nan_ok:
+        raise RuntimeError(f"{path}: the exported network differs from the model by {max_diff:g} (NaN in a missing frame ignored: {nan_ok})")
     return {"tract": tract_check(path, sample, sess),"file": os.path.basename(path), "bytes": os.path.getsize(path), "opset": 17, "op_types": ops,
             "onnxruntime_vs_torch_max_abs_diff": max_diff, "checks": checks,
             "missing_frame_nan_ignored": nan_ok, "node_count": len(graph.graph.node)}

@@ -99,13 +99,21 @@ def export_onnx(model: ShapeFlowNet, path: str, sample: dict) -> dict:
 
     model.eval()
     args = (sample["query"][0], sample["posed"][:1], sample["normals"][:1], sample["joints"][:1], sample["side"][:1])
-    torch.onnx.export(
-        model, args, path, dynamo=False, opset_version=17, do_constant_folding=True,
-        input_names=list(INPUTS), output_names=["coeffs"],
-        dynamic_axes={"query": {0: "vertices"}, "posed": {0: "batch", 2: "vertices"},
-                      "normals": {0: "batch", 2: "vertices"}, "joints": {0: "batch"}, "side": {0: "batch"},
-                      "coeffs": {0: "batch", 1: "vertices"}},
-    )
+    # exported in its vertex-major form (ShapeFlowNet.forward_vertex_major: the same function in the layout
+    # tract runs fastest; the checks below compare the file with the frame-major forward), its parameters
+    # kept as named initializers (no constant folding: tract and onnxruntime fold the weight transposes at
+    # load), so that relayout.py can read them back by name
+    model.forward = model.forward_vertex_major
+    try:
+        torch.onnx.export(
+            model, args, path, dynamo=False, opset_version=17, do_constant_folding=False,
+            input_names=list(INPUTS), output_names=["coeffs"],
+            dynamic_axes={"query": {0: "vertices"}, "posed": {0: "batch", 2: "vertices"},
+                          "normals": {0: "batch", 2: "vertices"}, "joints": {0: "batch"}, "side": {0: "batch"},
+                          "coeffs": {0: "batch", 1: "vertices"}},
+        )
+    finally:
+        del model.forward
     graph = onnx.load(path)
     dims = graph.graph.output[0].type.tensor_type.shape.dim
     dims[2].ClearField("dim_param")
@@ -124,6 +132,10 @@ def export_onnx(model: ShapeFlowNet, path: str, sample: dict) -> dict:
             ref = model(*(torch.from_numpy(feed[k]) for k in INPUTS)).numpy()
         got = sess.run(["coeffs"], feed)[0]
         checks.append({"window": i, "max_abs_diff": float(np.abs(got - ref).max())})
+    # the file is the vertex-major form and the reference the frame-major forward: one function, or no file
+    worst = max(c["max_abs_diff"] for c in checks)
+    if worst > 1e-4:
+        raise RuntimeError(f"{path}: the exported network differs from the model by {worst:g}")
     tract_info = tract_check(path, sample, sess)
     return {"file": os.path.basename(path), "bytes": os.path.getsize(path), "opset": 17,
             "op_types": sorted({n.op_type for n in graph.graph.node}), "node_count": len(graph.graph.node),

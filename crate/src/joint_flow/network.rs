@@ -51,6 +51,27 @@ impl JointFlowNet {
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
         Ok(JointFlowNet { plan, window, per_point })
     }
+
+    /// Times every node of the optimised plan over `iterations` runs (after a warm-up) on the
+    /// window `samples` / `weights` / `init`, as [`crate::psi::models::OnnxModel::profile`] does for
+    /// Ψ (issue #14: where a stream's learned refit goes; `FHF_PROFILE_FLOW=1 cargo bench --bench flow`).
+    pub fn profile(
+        &self,
+        samples: &[f32],
+        weights: &[f32],
+        init: &FourierFlow,
+        iterations: usize,
+        now: impl FnMut() -> f64,
+    ) -> Result<Vec<crate::psi::models::NodeTime>> {
+        let inputs = || {
+            Ok(tvec!(
+                Tensor::from_shape(&[1, self.window, NUM_JOINTS, 3], samples)?.into_tvalue(),
+                Tensor::from_shape(&[1, self.window], weights)?.into_tvalue(),
+                Tensor::from_shape(&[1, NUM_JOINTS, self.per_point], init.coeffs())?.into_tvalue()
+            ))
+        };
+        crate::psi::models::profile_plan(&self.plan, inputs, iterations, now).map_err(|e| Error::Fit(format!("joint flow network failed: {e:#}")))
+    }
 }
 
 impl WindowRefiner for JointFlowNet {
@@ -69,5 +90,31 @@ impl WindowRefiner for JointFlowNet {
         }
         keep_fit_translation(&mut coeffs, init);
         FourierFlow::from_coeffs(init.basis(), coeffs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // issue #14: the flow networks' profile covers the plan's work, as Ψ's does. A fake clock
+    // advancing 0.5 ms a call makes every timed node 0.5 ms a run; the shipped joint-major file
+    // is matrix products (no Conv, no im2col left: models/joint_flow/model.py's forward_joint_major).
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn the_profile_times_each_node_once_per_run_and_the_shipped_file_is_matrix_products() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/joint_flow/joint_flow.onnx");
+        let net = JointFlowNet::from_bytes(&std::fs::read(root).unwrap(), 17, 6).unwrap();
+        let init = FourierFlow::zeros(crate::fourier::Basis::new(6), NUM_JOINTS);
+        let mut clock = 0.0;
+        let nodes = net
+            .profile(&vec![0.1; 17 * NUM_JOINTS * 3], &[1.0; 17], &init, 3, || {
+                clock += 0.5;
+                clock
+            })
+            .unwrap();
+        assert!(nodes.iter().all(|n| (n.ms - 0.5).abs() < 1e-9), "each node: one 0.5 ms tick per run");
+        assert!(nodes.iter().filter(|n| n.op == "OptMatMul").count() >= 12, "{:?}", nodes.iter().map(|n| &n.op).collect::<Vec<_>>());
+        assert!(!nodes.iter().any(|n| n.op.contains("Im2col") || n.op.contains("Conv")), "{:?}", nodes.iter().map(|n| &n.op).collect::<Vec<_>>());
     }
 }

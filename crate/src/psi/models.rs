@@ -167,45 +167,55 @@ impl OnnxModel {
     /// `Instant` natively, `performance.now()` in wasm); returns every node that ran, in plan
     /// order, with its mean time per run. The clock calls add a little to each node, so the sum
     /// is slightly above a plain [`OnnxModel::run`].
-    pub fn profile(&self, iterations: usize, mut now: impl FnMut() -> f64) -> Result<Vec<NodeTime>, PsiError> {
-        let err = |e: TractError| PsiError::Inference { name: self.name, reason: format!("{e:#}") };
-        let model = self.plan.model();
-        let mut state = SimpleState::new(&self.plan).map_err(err)?;
-        let mut ms = vec![0.0; model.nodes.len()];
-        let mut ran = vec![false; model.nodes.len()];
+    pub fn profile(&self, iterations: usize, now: impl FnMut() -> f64) -> Result<Vec<NodeTime>, PsiError> {
         let input = vec![0.5f32; self.side * self.side * 3];
-        for it in 0..=iterations.max(1) {
-            let tensor = Tensor::from_shape(&[1, self.side, self.side, 3], &input).map_err(err)?;
-            state
-                .run_plan_with_eval(tvec!(tensor.into_tvalue()), |ctx, op_state, node, inputs| {
-                    let t0 = now();
-                    let out = tract_onnx::tract_core::plan::eval(ctx, op_state, node, inputs);
-                    if it > 0 {
-                        ms[node.id] += now() - t0;
-                        ran[node.id] = true;
-                    }
-                    out
-                })
-                .map_err(err)?;
-        }
-        let concrete = |shape: &ShapeFact| shape.as_concrete().map(<[usize]>::to_vec).unwrap_or_default();
-        let mut nodes = Vec::new();
-        for node in model.nodes.iter().filter(|n| ran[n.id]) {
-            let input_shape = match node.inputs.first() {
-                Some(&outlet) => concrete(&model.outlet_fact(outlet).map_err(err)?.shape),
-                None => Vec::new(),
-            };
-            nodes.push(NodeTime {
-                id: node.id,
-                op: node.op().name().to_string(),
-                name: node.name.clone(),
-                input_shape,
-                output_shape: node.outputs.first().map(|o| concrete(&o.fact.shape)).unwrap_or_default(),
-                ms: ms[node.id] / iterations.max(1) as f64,
-            });
-        }
-        Ok(nodes)
+        let inputs = || Ok(tvec!(Tensor::from_shape(&[1, self.side, self.side, 3], &input)?.into_tvalue()));
+        profile_plan(&self.plan, inputs, iterations, now).map_err(|e| PsiError::Inference { name: self.name, reason: format!("{e:#}") })
     }
+}
+
+/// Runs `plan` `iterations` times (after one untimed warm-up run) on the inputs `inputs()` makes,
+/// timing each node's evaluation with `now` (milliseconds); every node that ran, in plan order,
+/// with its mean time per run ([`OnnxModel::profile`]; the learned flows' networks use it too:
+/// `crate::joint_flow::JointFlowNet::profile`).
+pub(crate) fn profile_plan(
+    plan: &Plan,
+    mut inputs: impl FnMut() -> TractResult<TVec<TValue>>,
+    iterations: usize,
+    mut now: impl FnMut() -> f64,
+) -> TractResult<Vec<NodeTime>> {
+    let model = plan.model();
+    let mut state = SimpleState::new(plan)?;
+    let mut ms = vec![0.0; model.nodes.len()];
+    let mut ran = vec![false; model.nodes.len()];
+    for it in 0..=iterations.max(1) {
+        state.run_plan_with_eval(inputs()?, |ctx, op_state, node, inputs| {
+            let t0 = now();
+            let out = tract_onnx::tract_core::plan::eval(ctx, op_state, node, inputs);
+            if it > 0 {
+                ms[node.id] += now() - t0;
+                ran[node.id] = true;
+            }
+            out
+        })?;
+    }
+    let concrete = |shape: &ShapeFact| shape.as_concrete().map(<[usize]>::to_vec).unwrap_or_default();
+    let mut nodes = Vec::new();
+    for node in model.nodes.iter().filter(|n| ran[n.id]) {
+        let input_shape = match node.inputs.first() {
+            Some(&outlet) => concrete(&model.outlet_fact(outlet)?.shape),
+            None => Vec::new(),
+        };
+        nodes.push(NodeTime {
+            id: node.id,
+            op: node.op().name().to_string(),
+            name: node.name.clone(),
+            input_shape,
+            output_shape: node.outputs.first().map(|o| concrete(&o.fact.shape)).unwrap_or_default(),
+            ms: ms[node.id] / iterations.max(1) as f64,
+        });
+    }
+    Ok(nodes)
 }
 
 /// The run-time check of [`OnnxModel::run`]: `outputs` outputs, output `i` of `sizes[i]` values.

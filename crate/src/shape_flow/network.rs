@@ -68,6 +68,23 @@ impl ShapeFlowNet {
         let query = Tensor::from_shape(&[v, QUERY_FEATURES], &ShapeInputs::query_descriptors(template)).map_err(err)?;
         Ok(ShapeFlowNet { plan, query, window, vertices: v, basis })
     }
+
+    /// Times every node of the optimised plan over `iterations` runs (after a warm-up) on `inputs`,
+    /// as [`crate::psi::models::OnnxModel::profile`] does for Ψ (issue #14:
+    /// `FHF_PROFILE_FLOW=1 cargo bench --bench flow`).
+    pub fn profile(&self, inputs: &ShapeInputs, iterations: usize, now: impl FnMut() -> f64) -> Result<Vec<crate::psi::models::NodeTime>> {
+        let (t, v) = (self.window, self.vertices);
+        let tensors = || {
+            Ok(tvec!(
+                self.query.clone().into_tvalue(),
+                Tensor::from_shape(&[1, t, v, 3], &inputs.posed)?.into_tvalue(),
+                Tensor::from_shape(&[1, t, v, 3], &inputs.normals)?.into_tvalue(),
+                Tensor::from_shape(&[1, t, NUM_JOINTS, 3], &inputs.joints)?.into_tvalue(),
+                Tensor::from_shape(&[1], &[if inputs.left { 1.0f32 } else { 0.0 }])?.into_tvalue()
+            ))
+        };
+        crate::psi::models::profile_plan(&self.plan, tensors, iterations, now).map_err(|e| Error::Fit(format!("shape flow network failed: {e:#}")))
+    }
 }
 
 impl WindowShaper for ShapeFlowNet {
