@@ -27,6 +27,14 @@ models/.venv-train/bin/python models/shape_flow/train.py --smoke --data "$tmp/st
 grep -q '"method":"full"' "$tmp/full.json"
 grep -q '"vertices":\[' "$tmp/full.json"
 echo "[smoke] shape flow: generate → train → export → tract: ok"
+# relayout.py (the shipped files' re-export in the layout train.py now writes): on a file already in that layout it
+# reads the weights back by name and writes the same bytes
+mkdir -p "$tmp/relayout"
+models/.venv-train/bin/python models/joint_flow/relayout.py --onnx "$tmp/net/joint_flow.onnx" --out "$tmp/relayout/joint_flow.onnx" --val "$tmp/val" --residual-input 0 > "$tmp/relayout/jf.json"
+cmp "$tmp/net/joint_flow.onnx" "$tmp/relayout/joint_flow.onnx"
+models/.venv-train/bin/python models/shape_flow/relayout.py --onnx "$tmp/snet/shape_flow.onnx" --out "$tmp/relayout/shape_flow.onnx" --val "$tmp/sval" > "$tmp/relayout/sf.json"
+cmp "$tmp/snet/shape_flow.onnx" "$tmp/relayout/shape_flow.onnx"
+echo "[smoke] relayout: weights read back → the same file: ok"
 # image hints, first question (models/joint_flow/hint_probe.py): Ψ on renders with the landmark
 # model's feature map read in the same run, then every linear probe on those records
 "$fhf" hint-probe --out "$tmp/hints" --sequences 2 --frames 60 --windows 4

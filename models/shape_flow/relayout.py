@@ -58,7 +58,7 @@ def check_against_onnx(model: ShapeFlowNet, path: str, d: dict) -> float:
 
     sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
     worst = 0.0
-    for i in range(3):
+    for i in range(min(3, d["side"].shape[0])):
         feed = {"query": d["query"][i].numpy(), **{k: d[k][i:i + 1].numpy() for k in INPUTS[1:]}}
         with torch.no_grad():
             got = model(*(torch.from_numpy(feed[k]) for k in INPUTS)).numpy()
