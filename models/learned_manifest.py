@@ -45,9 +45,9 @@ def main(name: str) -> None:
                          ("translation", "fit"), ("window_weight", "inverse"), ("hidden", 128), ("mlp", 256)):
         if key in cfg and cfg[key] != default:
             cmd += f" --{key.replace('_', '-')} {cfg[key]:g}" if isinstance(default, float | int) else f" --{key.replace('_', '-')} {cfg[key]}"
-    if "relayout" in metrics:  # the trained file exported again joint- / vertex-major (models/NAME/relayout.py)
+    if "relayout" in metrics:  # the trained file exported again joint-major / channels-last (models/NAME/relayout.py)
         r = metrics["relayout"]
-        form = "joint-major" if name == "joint_flow" else "vertex-major"
+        form = "joint-major" if name == "joint_flow" else "channels-last"
         cmd += f"; then models/{name}/relayout.py --val {cfg['val']} (the same weights exported {form}: sha256 {r['from_sha256']} before)"
     entry = {
         "file": f"{name}/{name}.onnx",

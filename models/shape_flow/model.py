@@ -100,38 +100,42 @@ class ShapeFlowNet(nn.Module):
             out = out + (c[:, :, None] * a0[None]).reshape(b, 1, self.per_point)
         return out
 
-    def forward_vertex_major(self, query, posed, normals, joints, side):
-        """forward(), the same function computed vertex-major ([B, V, T, C] inside): the form exported to ONNX
-        (train.py's export_onnx). Every Linear is then a MatMul on contiguous rows and each temporal Conv1d
-        (kernel 3, no padding) its three time-shifted (strided) slices concatenated on the channels times one
-        [3H, H'] matrix; the frame-major form made tract move the axes to the Conv1d's [V, H, T] all through
-        the graph, where each bias is a broadcast over a middle axis (models/joint_flow/model.py's
-        forward_joint_major, the same change: `FHF_PROFILE_FLOW=1 cargo bench --bench flow`)."""
-        t = posed.shape[1]
+    def forward_channels_last(self, query, posed, normals, joints, side):
+        """forward(), the same function computed channels last in the inputs' own [B, T, V, C] order: the form
+        exported to ONNX (train.py's export_onnx), the one tract runs without moving axes or broadcasting over a
+        middle axis, which it does element by element (`FHF_PROFILE_FLOW=1 cargo bench --bench flow`):
+        - the posed-vertex Linear, enc_posed([10 (p - c), 10 (p - wrist_t), n]) = p 10 (Wc + Ww) + n Wn - 10 c Wc
+          - 10 wrist_t Ww, and the per-frame terms (those two and the pose code's) are one MatMul batched over
+          the frames: [p, n, 1] [B, T, V, 7] x [10 (Wc + Ww); Wn; per-frame term] [B, T, 7, H];
+        - the per-vertex query term (and the side's) is [1, 1, V, H], added over the leading axes;
+        - each temporal Conv1d (kernel 3, no padding) is three strided slices along T concatenated on the
+          channels times one [3H, H'] matrix.
+        The frame-major export (forward, permuted to the Conv1d's [B V, H, T]) made tract move the axes to
+        [V, H, T] all through the graph, where each bias and the query term are broadcasts over a middle axis."""
+        t = T_FRAMES
         c = joints[:, :, 0, :].mean(dim=1)  # [B, 3]
         wrist = joints[:, :, 0, :]  # [B, T, 3]
         code = self.pose(((joints - wrist.unsqueeze(2)) * SCALE).flatten(2))  # [B, T, P]
         q = torch.cat([query[..., :3] * SCALE, query[..., 3:]], dim=-1)
-        q = q[None, :, None] if q.dim() == 2 else q[:, :, None]  # [1 or B, V, 1, 23]
+        q = q[None, None] if q.dim() == 2 else q[:, None]  # [1 or B, 1, V, 23]
         onehot = torch.stack([side, 1.0 - side], dim=-1)  # [B, 2]
+        per_vertex = self.enc_query(q) + self.enc_side(onehot)[:, None, None, :]  # [1 or B, 1, V, H]
         per_frame = self.enc_code(code)  # [B, T, H]
-        h = self.enc_query(q) + self.enc_side(onehot)[:, None, None, :]  # [1 or B, V, 1, H]
-        if self.pose_flow:
-            # enc_posed([10 (p - c), 10 (p - wrist_t), n]) = p 10 (Wc + Ww) + n Wn - 10 c Wc - 10 wrist_t Ww: two
-            # MatMuls with k = 3 on the vertices and the rest per frame, folded into the pose code's [B, T, H] term
-            # (the concatenated descriptor was three MatMuls and two broadcast Subs over [B, V, T, 3] in tract)
-            w = self.enc_posed.weight  # [H, 9]: the columns of 10 (p - c), 10 (p - wrist), n
-            wc, ww, wn = w[:, 0:3].T, w[:, 3:6].T, w[:, 6:9].T  # [3, H] each
-            h = h + torch.matmul(posed.transpose(1, 2), (wc + ww) * SCALE) + torch.matmul(normals.transpose(1, 2), wn)  # [B, V, T, H]
-            per_frame = per_frame - torch.matmul(wrist, ww * SCALE) - torch.matmul(c, wc * SCALE)[:, None, :]
-        h = h + per_frame[:, None, :, :]  # [B, V, T, H]
-        h = self.encoder(h)  # [B, V, T, H]
+        w = self.enc_posed.weight  # [H, 9]: the columns of 10 (p - c), 10 (p - wrist), n
+        wc, ww, wn = w[:, 0:3].T, w[:, 3:6].T, w[:, 6:9].T  # [3, H] each
+        if not self.pose_flow:
+            wc, ww, wn = wc * 0.0, ww * 0.0, wn * 0.0
+        per_frame = per_frame - torch.matmul(wrist, ww * SCALE) - torch.matmul(c, wc * SCALE)[:, None, :]
+        b = per_frame.shape[0]
+        x = torch.cat([posed, normals, torch.ones_like(posed[..., :1])], dim=-1)  # [B, T, V, 7]
+        wt = torch.cat([((wc + ww) * SCALE).expand(b, t, 3, -1), wn.expand(b, t, 3, -1), per_frame[:, :, None, :]], dim=2)  # [B, T, 7, H]
+        h = self.encoder(torch.matmul(x, wt) + per_vertex)  # [B, T, V, H]
         for layer in self.temporal:
             if isinstance(layer, nn.Conv1d):
                 h, t = _conv1d_channels_last(layer, h, t)
             else:
                 h = layer(h)
-        out = h[:, :, 0, :] / SCALE  # [B, V, 39] (T = 1 after the encoder), metres
+        out = h[:, 0] / SCALE  # [B, V, 39] (T = 1 after the encoder), metres
         if not self.pose_flow:
             a0 = torch.zeros(3, self.per_coord, dtype=out.dtype)
             a0[:, 0] = 1.0
@@ -146,13 +150,13 @@ class ShapeFlowNet(nn.Module):
 
 
 def _conv1d_channels_last(conv: nn.Conv1d, x: torch.Tensor, t: int) -> tuple[torch.Tensor, int]:
-    """Conv1d (kernel 3, no padding, any stride) over axis 2 (T = t) of x [B, V, T, C], channels last: the
-    kernel's three taps as strided slices, concatenated on the channels (tap-major), times the weight
+    """Conv1d (kernel 3, no padding, any stride) over axis 1 (T = t) of x [B, T, V, C], channels last: the
+    kernel's three taps as strided slices along T, concatenated on the channels (tap-major), times the weight
     reordered to [3C, C']. Returns it and its T."""
     k, s = conv.kernel_size[0], conv.stride[0]
     assert k == 3 and conv.padding[0] == 0 and conv.dilation[0] == 1 and conv.groups == 1
     t_out = (t - k) // s + 1
-    taps = torch.cat([x[:, :, i:i + s * (t_out - 1) + 1:s, :] for i in range(k)], dim=-1)  # [B, V, T', 3C]
+    taps = torch.cat([x[:, i:i + s * (t_out - 1) + 1:s] for i in range(k)], dim=-1)  # [B, T', V, 3C]
     w = conv.weight.permute(2, 1, 0).reshape(k * conv.in_channels, conv.out_channels)
     return torch.matmul(taps, w) + conv.bias, t_out
 

@@ -1,4 +1,4 @@
-"""Exports a trained shape_flow.onnx again in the vertex-major form (issue #14), the same weights and function.
+"""Exports a trained shape_flow.onnx again in the channels-last form (issue #14), the same weights and function.
 
     models/.venv-train/bin/python models/shape_flow/relayout.py --val data/shape_val      # the shipped file, in place
     models/.venv-train/bin/python models/shape_flow/relayout.py --onnx IN --out OUT --val data/shape_val
@@ -7,7 +7,7 @@ As models/joint_flow/relayout.py does for the joint flow: the weights are read b
 initializer named for a parameter by its name; in a file exported constant-folded, before 2026-12-25, a
 Linear's weight is an anonymous transposed MatMul initializer, found by the MatMul node that uses it,
 whose last scope is the Linear's name), checked against onnxruntime on the file itself, and exported by
-train.py's export_onnx, which now writes every network vertex-major (ShapeFlowNet.forward_vertex_major) and
+train.py's export_onnx, which now writes every network channels-last (ShapeFlowNet.forward_channels_last) and
 checks the new file against the frame-major forward with onnxruntime and tract. --val: windows of a dataset
 written by `fhf shape-dataset`. The metrics.json beside --out (when there is one) gets the new file's export
 checks under "onnx" and the conversion under "relayout".
@@ -49,7 +49,7 @@ def load_onnx(path: str, pose_flow: bool = True) -> ShapeFlowNet:
     wrong = [k for k in new if tuple(state[k].shape) != new[k].shape]
     if missing or wrong:
         raise SystemExit(f"{path}: no weights for {missing}; of another shape: {wrong}")
-    model.load_state_dict({k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in new.items()})
+    model.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in new.items()})  # a copy: writable, contiguous
     return model.eval()
 
 
@@ -69,7 +69,7 @@ def check_against_onnx(model: ShapeFlowNet, path: str, d: dict) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--onnx", default=os.path.join(HERE, "shape_flow.onnx"), help="the exported network read")
-    ap.add_argument("--out", help="the vertex-major file written (default: --onnx, replaced)")
+    ap.add_argument("--out", help="the channels-last file written (default: --onnx, replaced)")
     ap.add_argument("--val", required=True, help="a dataset directory (fhf shape-dataset) whose windows the checks run on")
     a = ap.parse_args(argv)
     out = a.out or a.onnx
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
         raise SystemExit(f"the weights read back from {a.onnx} differ from onnxruntime on it by {readback:g}")
     before = sha256(a.onnx)
     info = export_onnx(model, out, val)
-    return finish(before, out, info, readback, model.config, "vertex-major", "models/shape_flow/relayout.py")
+    return finish(before, out, info, readback, model.config, "channels-last", "models/shape_flow/relayout.py")
 
 
 if __name__ == "__main__":

@@ -99,11 +99,11 @@ def export_onnx(model: ShapeFlowNet, path: str, sample: dict) -> dict:
 
     model.eval()
     args = (sample["query"][0], sample["posed"][:1], sample["normals"][:1], sample["joints"][:1], sample["side"][:1])
-    # exported in its vertex-major form (ShapeFlowNet.forward_vertex_major: the same function in the layout
+    # exported in its channels-last form (ShapeFlowNet.forward_channels_last: the same function in the layout
     # tract runs fastest; the checks below compare the file with the frame-major forward), its parameters
     # kept as named initializers (no constant folding: tract and onnxruntime fold the weight transposes at
     # load), so that relayout.py can read them back by name
-    model.forward = model.forward_vertex_major
+    model.forward = model.forward_channels_last
     try:
         torch.onnx.export(
             model, args, path, dynamo=False, opset_version=17, do_constant_folding=False,
@@ -132,7 +132,7 @@ def export_onnx(model: ShapeFlowNet, path: str, sample: dict) -> dict:
             ref = model(*(torch.from_numpy(feed[k]) for k in INPUTS)).numpy()
         got = sess.run(["coeffs"], feed)[0]
         checks.append({"window": i, "max_abs_diff": float(np.abs(got - ref).max())})
-    # the file is the vertex-major form and the reference the frame-major forward: one function, or no file
+    # the file is the channels-last form and the reference the frame-major forward: one function, or no file
     worst = max(c["max_abs_diff"] for c in checks)
     if worst > 1e-4:
         raise RuntimeError(f"{path}: the exported network differs from the model by {worst:g}")
@@ -153,7 +153,12 @@ def tract_check(path: str, sample: dict, sess) -> dict:
         feed = [sample["query"][0].numpy(), sample["posed"][:1].numpy(), sample["normals"][:1].numpy(),
                 sample["joints"][:1].numpy(), sample["side"][:1].numpy()]
         ref = sess.run(["coeffs"], dict(zip(INPUTS, feed)))[0]
-        got = tract.onnx().load(path).into_model().into_runnable().run(feed)[0].to_numpy()
+        # with concrete input facts, as the crate loads it (shape_flow::network): tract 0.23's declutter fails on
+        # this graph with a symbolic vertex count (the split of a MatMul over a concatenated input)
+        model = tract.onnx().load(path)
+        for i, a in enumerate(feed):
+            model.set_input_fact(i, ",".join(map(str, a.shape)) + ",f32")
+        got = model.into_model().into_runnable().run(feed)[0].to_numpy()
         out["max_abs_diff_vs_onnxruntime"] = float(np.abs(got - ref).max())
         out["ok"] = out["max_abs_diff_vs_onnxruntime"] < 1e-5
     except Exception as e:  # a finding, not a crash of the training run
