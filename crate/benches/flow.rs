@@ -32,8 +32,8 @@ fn main() {
     let w = &lpf.tracks[0].segments[0].windows[0];
     let samples = vec![0.0f32; 17 * 21 * 3];
     let weights = vec![1.0f32; 17];
-    // FHF_PROFILE_FLOW=1: the joint flow network node by node instead (issue #14), on the window
-    // above (its work does not depend on the values), then the plain run beside it
+    // FHF_PROFILE_FLOW=1: the joint and shape flow networks node by node instead (issue #14), on
+    // the window above (their work does not depend on the values), each with its plain run beside it
     if std::env::var_os("FHF_PROFILE_FLOW").is_some() {
         let start = std::time::Instant::now();
         let now = || start.elapsed().as_secs_f64() * 1e3;

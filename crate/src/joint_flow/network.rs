@@ -52,6 +52,16 @@ impl JointFlowNet {
         Ok(JointFlowNet { plan, window, per_point })
     }
 
+    /// The plan's inputs for a window (`joints`, `weights`, `init`): what [`WindowRefiner::refine`]
+    /// runs and [`Self::profile`] times.
+    fn inputs(&self, samples: &[f32], weights: &[f32], init: &FourierFlow) -> TractResult<TVec<TValue>> {
+        Ok(tvec!(
+            Tensor::from_shape(&[1, self.window, NUM_JOINTS, 3], samples)?.into_tvalue(),
+            Tensor::from_shape(&[1, self.window], weights)?.into_tvalue(),
+            Tensor::from_shape(&[1, NUM_JOINTS, self.per_point], init.coeffs())?.into_tvalue()
+        ))
+    }
+
     /// Times every node of the optimised plan over `iterations` runs (after a warm-up) on the
     /// window `samples` / `weights` / `init`, as [`crate::psi::models::OnnxModel::profile`] does for
     /// Ψ (issue #14: where a stream's learned refit goes; `FHF_PROFILE_FLOW=1 cargo bench --bench flow`).
@@ -63,14 +73,8 @@ impl JointFlowNet {
         iterations: usize,
         now: impl FnMut() -> f64,
     ) -> Result<Vec<crate::psi::models::NodeTime>> {
-        let inputs = || {
-            Ok(tvec!(
-                Tensor::from_shape(&[1, self.window, NUM_JOINTS, 3], samples)?.into_tvalue(),
-                Tensor::from_shape(&[1, self.window], weights)?.into_tvalue(),
-                Tensor::from_shape(&[1, NUM_JOINTS, self.per_point], init.coeffs())?.into_tvalue()
-            ))
-        };
-        crate::psi::models::profile_plan(&self.plan, inputs, iterations, now).map_err(|e| Error::Fit(format!("joint flow network failed: {e:#}")))
+        crate::psi::models::profile_plan(&self.plan, || self.inputs(samples, weights, init), iterations, now)
+            .map_err(|e| Error::Fit(format!("joint flow network failed: {e:#}")))
     }
 }
 
@@ -80,10 +84,7 @@ impl WindowRefiner for JointFlowNet {
             return Err(Error::Argument("joint flow network inputs of the wrong size".into()));
         }
         let err = |e: TractError| Error::Fit(format!("joint flow network failed: {e:#}"));
-        let j = Tensor::from_shape(&[1, self.window, NUM_JOINTS, 3], samples).map_err(err)?;
-        let w = Tensor::from_shape(&[1, self.window], weights).map_err(err)?;
-        let c = Tensor::from_shape(&[1, NUM_JOINTS, self.per_point], init.coeffs()).map_err(err)?;
-        let out = self.plan.run(tvec!(j.into_tvalue(), w.into_tvalue(), c.into_tvalue())).map_err(err)?;
+        let out = self.plan.run(self.inputs(samples, weights, init).map_err(err)?).map_err(err)?;
         let mut coeffs: Vec<f32> = out[0].to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect();
         if coeffs.len() != init.coeffs().len() {
             return Err(Error::Fit(format!("joint flow network: {} output coefficients, {} expected", coeffs.len(), init.coeffs().len())));

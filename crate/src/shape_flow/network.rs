@@ -69,21 +69,25 @@ impl ShapeFlowNet {
         Ok(ShapeFlowNet { plan, query, window, vertices: v, basis })
     }
 
+    /// The plan's inputs for a window (the template's queries, `posed`, `normals`, `joints`, `side`):
+    /// what [`WindowShaper::shape`] runs and [`Self::profile`] times.
+    fn tensors(&self, inputs: &ShapeInputs) -> TractResult<TVec<TValue>> {
+        let (t, v) = (self.window, self.vertices);
+        Ok(tvec!(
+            self.query.clone().into_tvalue(),
+            Tensor::from_shape(&[1, t, v, 3], &inputs.posed)?.into_tvalue(),
+            Tensor::from_shape(&[1, t, v, 3], &inputs.normals)?.into_tvalue(),
+            Tensor::from_shape(&[1, t, NUM_JOINTS, 3], &inputs.joints)?.into_tvalue(),
+            Tensor::from_shape(&[1], &[if inputs.left { 1.0f32 } else { 0.0 }])?.into_tvalue()
+        ))
+    }
+
     /// Times every node of the optimised plan over `iterations` runs (after a warm-up) on `inputs`,
     /// as [`crate::psi::models::OnnxModel::profile`] does for Ψ (issue #14:
     /// `FHF_PROFILE_FLOW=1 cargo bench --bench flow`).
     pub fn profile(&self, inputs: &ShapeInputs, iterations: usize, now: impl FnMut() -> f64) -> Result<Vec<crate::psi::models::NodeTime>> {
-        let (t, v) = (self.window, self.vertices);
-        let tensors = || {
-            Ok(tvec!(
-                self.query.clone().into_tvalue(),
-                Tensor::from_shape(&[1, t, v, 3], &inputs.posed)?.into_tvalue(),
-                Tensor::from_shape(&[1, t, v, 3], &inputs.normals)?.into_tvalue(),
-                Tensor::from_shape(&[1, t, NUM_JOINTS, 3], &inputs.joints)?.into_tvalue(),
-                Tensor::from_shape(&[1], &[if inputs.left { 1.0f32 } else { 0.0 }])?.into_tvalue()
-            ))
-        };
-        crate::psi::models::profile_plan(&self.plan, tensors, iterations, now).map_err(|e| Error::Fit(format!("shape flow network failed: {e:#}")))
+        crate::psi::models::profile_plan(&self.plan, || self.tensors(inputs), iterations, now)
+            .map_err(|e| Error::Fit(format!("shape flow network failed: {e:#}")))
     }
 }
 
@@ -99,14 +103,7 @@ impl WindowShaper for ShapeFlowNet {
             return Err(Error::Argument(format!("shape flow network inputs of the wrong size (planned for T = {t}, V = {v})")));
         }
         let err = |e: TractError| Error::Fit(format!("shape flow network failed: {e:#}"));
-        let posed = Tensor::from_shape(&[1, t, v, 3], &inputs.posed).map_err(err)?;
-        let normals = Tensor::from_shape(&[1, t, v, 3], &inputs.normals).map_err(err)?;
-        let joints = Tensor::from_shape(&[1, t, NUM_JOINTS, 3], &inputs.joints).map_err(err)?;
-        let side = Tensor::from_shape(&[1], &[if inputs.left { 1.0f32 } else { 0.0 }]).map_err(err)?;
-        let out = self
-            .plan
-            .run(tvec!(self.query.clone().into_tvalue(), posed.into_tvalue(), normals.into_tvalue(), joints.into_tvalue(), side.into_tvalue()))
-            .map_err(err)?;
+        let out = self.plan.run(self.tensors(inputs).map_err(err)?).map_err(err)?;
         let coeffs: Vec<f32> = out[0].to_plain_array_view::<f32>().map_err(err)?.iter().copied().collect();
         if coeffs.len() != v * self.basis.per_point() {
             return Err(Error::Fit(format!("shape flow network returned {} numbers, expected {}", coeffs.len(), v * self.basis.per_point())));
