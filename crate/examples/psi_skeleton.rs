@@ -1,0 +1,161 @@
+//! Issue #11's skeleton probe: how Ψ's joints (MediaPipe's landmark convention) differ from the
+//! template's skeleton, which the pose flow skins with (template bone lengths × one hand scale,
+//! `skeleton::bone_transforms`), and what that costs the mesh in the image.
+//!
+//! `cargo run --release --example psi_skeleton -- [--renders N] [PHOTO.jpg …]`
+//! - `--renders N` (default 8): N synthetic sequences (the seeds of `fhf psi-noise`), every 2nd of
+//!   60 frames rendered and run through Ψ (full models, tracking): per bone the median ratio of Ψ's
+//!   bone length to the truth's; the median ratio of the hand scale the fit estimates from Ψ's
+//!   joints to the one from the truth's; and, per frame, the template skinned on Ψ's joints (as the
+//!   pose flow does, no temporal fit) against the true vertices in the image, mean px, beside the
+//!   template skinned on the *true* joints (the identity floor: bone lengths and thickness the
+//!   template does not have) and on Ψ's joints at the truth's hand scale.
+//!   Then the same on N further sequences (seeds 2 000 100 on, not used above) with Ψ's joints
+//!   corrected by those ratios (each bone, from the wrist out, divided by its median ratio:
+//!   the template's proportions with Ψ's bone directions, the scale estimated again): what
+//!   a correction of Ψ's bone lengths alone changes in the mesh (only its hand scale: the
+//!   skinning takes bone directions from the joints and lengths from the template).
+//! - each photo: Ψ (static mode), then the template's joints placed by `bone_transforms` from Ψ's
+//!   joints (the mesh's skeleton) against Ψ's, mean and fingertip gap in mm and in px (60° camera).
+//!
+//! Ψ's noise model (`fhf psi-noise`) has no per-joint mean offset in the hand's frame, so what
+//! this prints is not in the synthetic training data the learned flows see (README, "Ψ's skeleton").
+use fourier_hand_flow::camera::Intrinsics;
+use fourier_hand_flow::dataset::{make_sequence, FRAME_SIZE};
+use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
+use fourier_hand_flow::skeleton::{bone_child, bone_parent, bone_transforms, estimate_scale, joints_from_transforms, Joints, NUM_BONES, NUM_JOINTS};
+use fourier_hand_flow::skinning::skin;
+use fourier_hand_flow::template::HandTemplate;
+use glam::Vec3;
+
+const TIPS: [usize; 5] = [4, 8, 12, 16, 20];
+
+fn median(v: &mut [f32]) -> f32 {
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2]
+}
+
+fn bone_length(j: &Joints, b: usize) -> f32 {
+    (j[bone_child(b)] - j[bone_parent(b)]).length()
+}
+
+/// Mean image distance (px) between the template skinned on `joints` at `scale` and `truth` (3 × V).
+fn mesh_px(t: &HandTemplate, k: &Intrinsics, joints: &Joints, scale: f32, truth: &[f32]) -> Option<f32> {
+    let bones = bone_transforms(t.joints(), joints, scale).ok()?;
+    let mut pos = vec![0.0f32; 3 * t.vertex_count()];
+    skin(t, &bones, &mut pos, None);
+    let d = |a: &[f32]| glam::Vec2::from(k.project(Vec3::from_slice(a)));
+    let sum: f32 = pos.chunks_exact(3).zip(truth.chunks_exact(3)).map(|(p, q)| (d(p) - d(q)).length()).sum();
+    Some(sum / t.vertex_count() as f32)
+}
+
+/// Ψ's joints with each bone, from the wrist out, divided by `ratio[b]`.
+fn corrected(j: &Joints, ratio: &[f32; NUM_BONES]) -> Joints {
+    let mut out = *j;
+    for b in 0..NUM_BONES {
+        out[bone_child(b)] = out[bone_parent(b)] + (j[bone_child(b)] - j[bone_parent(b)]) / ratio[b];
+    }
+    out
+}
+
+/// Per bone the median Ψ / truth length ratio on sequences `first..first + n` (`correct`: Ψ's joints
+/// corrected by it first), printed with the mesh's image error.
+fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: Option<&[f32; NUM_BONES]>) -> Option<[f32; NUM_BONES]> {
+    let (w, h) = FRAME_SIZE;
+    let mut ratios: Vec<Vec<f32>> = vec![Vec::new(); NUM_BONES];
+    let (mut scale_ratio, mut px_psi, mut px_truth, mut px_true_scale) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for s in 0..n {
+        let seq = make_sequence(first + s, 60, 30.0, 0.0);
+        let k = Intrinsics::from_fov(w, h, seq.hfov_deg);
+        tracker.reset();
+        let (side, posed) = &seq.hands[0];
+        let t = HandTemplate::builtin_ref(*side);
+        for f in (0..posed.len()).step_by(2) {
+            let hands = tracker.process(&seq.render(f)).expect("Ψ runs on a render");
+            let truth = &posed[f];
+            let dist = |j: &Joints| (j[9] - truth.joints[9]).length();
+            let Some(found) = hands.iter().map(|h| &h.joints).filter(|j| dist(j) < 0.25).min_by(|a, b| dist(a).total_cmp(&dist(b))) else { continue };
+            let fixed = correct.map(|r| corrected(found, r));
+            let psi = fixed.as_ref().unwrap_or(found);
+            for (b, r) in ratios.iter_mut().enumerate() {
+                r.push(bone_length(psi, b) / bone_length(&truth.joints, b));
+            }
+            let (s_psi, s_truth) = (estimate_scale(t.joints(), psi), estimate_scale(t.joints(), &truth.joints));
+            scale_ratio.push(s_psi / s_truth);
+            px_psi.extend(mesh_px(t, &k, psi, s_psi, &truth.vertices));
+            px_truth.extend(mesh_px(t, &k, &truth.joints, s_truth, &truth.vertices));
+            px_true_scale.extend(mesh_px(t, &k, psi, s_truth, &truth.vertices));
+        }
+        eprint!("\rsequence {}/{n}", s + 1);
+    }
+    eprintln!();
+    if scale_ratio.is_empty() {
+        println!("renders: Ψ found no hand");
+        return None;
+    }
+    let medians: [f32; NUM_BONES] = std::array::from_fn(|b| median(&mut ratios[b]));
+    let r: Vec<String> = medians.iter().map(|m| format!("{m:.2}")).collect();
+    let what = if correct.is_some() { "Ψ's joints corrected by those ratios" } else { "Ψ's joints" };
+    println!("renders, seeds {first}–{}, {what}: {} frames with the hand found ({FRAME_SIZE:?} px)", first + n - 1, scale_ratio.len());
+    println!("  Ψ / truth bone length, median per bone (thumb CMC→tip, index MCP→tip, …; wrist→MCP bones first in each finger): {}", r.join(" "));
+    println!("  Ψ / truth hand scale (estimate_scale), median: {:.3}", median(&mut scale_ratio));
+    println!(
+        "  template skinned per frame vs the true vertices, mean px (median over frames): on Ψ's joints {:.2}; on Ψ's joints at the truth's scale {:.2}; on the true joints {:.2}",
+        median(&mut px_psi),
+        median(&mut px_true_scale),
+        median(&mut px_truth)
+    );
+    Some(medians)
+}
+
+fn photo(tracker: &mut HandTracker, path: &str) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{path}: {e}")).to_rgb8();
+    let (w, h) = img.dimensions();
+    let k = Intrinsics::from_fov(w, h, 60.0);
+    tracker.reset();
+    for hand in tracker.process(&img).expect("Ψ runs on a photo") {
+        let t = HandTemplate::builtin_ref(hand.handedness);
+        let j = &hand.joints;
+        let s = estimate_scale(t.joints(), j);
+        let fk = joints_from_transforms(t.joints(), &bone_transforms(t.joints(), j, s).expect("Ψ's joints give bone frames"));
+        let mm: Vec<f32> = (0..NUM_JOINTS).map(|i| (fk[i] - j[i]).length() * 1000.0).collect();
+        let px: Vec<f32> = (0..NUM_JOINTS).map(|i| (glam::Vec2::from(k.project(fk[i])) - glam::Vec2::from(k.project(j[i]))).length()).collect();
+        let ratio: Vec<String> = (0..NUM_BONES).map(|b| format!("{:.2}", bone_length(j, b) / (bone_length(t.joints(), b) * s))).collect();
+        println!(
+            "{path} ({w}×{h}, {} hand, wrist at {:.2} m, scale {s:.3}): the mesh's joints vs Ψ's mean {:.1} mm / {:.1} px, fingertips {:?} px; Ψ / template × scale bone lengths {}",
+            hand.handedness.as_str(),
+            j[0].z,
+            mm.iter().sum::<f32>() / NUM_JOINTS as f32,
+            px.iter().sum::<f32>() / NUM_JOINTS as f32,
+            TIPS.map(|i| px[i].round() as i32),
+            ratio.join(" ")
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut n = 8u64;
+    let mut photos = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--renders" {
+            n = it.next().and_then(|v| v.parse().ok()).expect("--renders N");
+        } else {
+            photos.push(a.clone());
+        }
+    }
+    let palm = std::fs::read("models/psi/palm_detection_full.onnx").expect("run from the repository root");
+    let lm = std::fs::read("models/psi/hand_landmark_full.onnx").expect("run from the repository root");
+    if n > 0 {
+        let mut tracker = HandTracker::from_bytes(&palm, &lm, TrackerOptions::default()).expect("Ψ loads");
+        if let Some(ratio) = renders(&mut tracker, 2_000_000, n, None) {
+            renders(&mut tracker, 2_000_100, n, None);
+            renders(&mut tracker, 2_000_100, n, Some(&ratio));
+        }
+    }
+    let mut still = HandTracker::from_bytes(&palm, &lm, TrackerOptions { static_mode: true, ..TrackerOptions::default() }).expect("Ψ loads");
+    for p in &photos {
+        photo(&mut still, p);
+    }
+}
