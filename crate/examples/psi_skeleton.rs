@@ -10,11 +10,11 @@
 //!   pose flow does, no temporal fit) against the true vertices in the image, mean px, beside the
 //!   template skinned on the *true* joints (the identity floor: bone lengths and thickness the
 //!   template does not have) and on Ψ's joints at the truth's hand scale.
-//!   Then the same on N further sequences (seeds 2 000 100 on, not used above) with Ψ's joints
-//!   corrected by those ratios (each bone, from the wrist out, divided by its median ratio:
-//!   the template's proportions with Ψ's bone directions, the scale estimated again): what
-//!   a correction of Ψ's bone lengths alone changes in the mesh (only its hand scale: the
-//!   skinning takes bone directions from the joints and lengths from the template).
+//!   Then the same on N further sequences (seeds 2 000 100 on, not used above): as they are; with
+//!   Ψ's joints corrected by those ratios (each bone, from the wrist out, divided by its median
+//!   ratio: the template's proportions with Ψ's bone directions, the scale estimated again); and
+//!   with each joint moved by its mean root-relative residual on the first N sequences in the
+//!   frame of its bone. Each prints Ψ's root-relative error (joint 9) beside the mesh's.
 //! - each photo: Ψ (static mode), then the template's joints placed by `bone_transforms` from Ψ's
 //!   joints (the mesh's skeleton) against Ψ's, mean and fingertip gap in mm and in px (60° camera).
 //!
@@ -23,7 +23,9 @@
 use fourier_hand_flow::camera::Intrinsics;
 use fourier_hand_flow::dataset::{make_sequence, FRAME_SIZE};
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
-use fourier_hand_flow::skeleton::{bone_child, bone_parent, bone_transforms, estimate_scale, joints_from_transforms, Joints, NUM_BONES, NUM_JOINTS};
+use fourier_hand_flow::skeleton::{
+    bone_child, bone_frames, bone_parent, bone_transforms, estimate_scale, joints_from_transforms, Joints, NUM_BONES, NUM_JOINTS,
+};
 use fourier_hand_flow::skinning::skin;
 use fourier_hand_flow::template::HandTemplate;
 use glam::Vec3;
@@ -49,6 +51,32 @@ fn mesh_px(t: &HandTemplate, k: &Intrinsics, joints: &Joints, scale: f32, truth:
     Some(sum / t.vertex_count() as f32)
 }
 
+/// What is done to Ψ's joints before skinning.
+enum Correction<'a> {
+    None,
+    /// Each bone, from the wrist out, divided by its ratio.
+    Lengths(&'a [f32; NUM_BONES]),
+    /// Each joint but the root moved by its mean root-relative residual in the frame of the bone
+    /// that ends at it (Ψ's own frames), times the hand scale.
+    Offsets(&'a [Vec3; NUM_JOINTS]),
+}
+
+/// The bone that ends at joint `c` (the middle metacarpal's for the wrist, which ends none).
+fn bone_to(c: usize) -> usize {
+    (0..NUM_BONES).find(|&b| bone_child(b) == c).unwrap_or_else(|| (0..NUM_BONES).find(|&b| bone_child(b) == ROOT).expect("a bone ends at the root"))
+}
+
+const ROOT: usize = 9;
+
+fn offset(j: &Joints, u: &[Vec3; NUM_JOINTS], scale: f32) -> Option<Joints> {
+    let f = bone_frames(j).ok()?;
+    let mut out = *j;
+    for c in (0..NUM_JOINTS).filter(|&c| c != ROOT) {
+        out[c] += f[bone_to(c)] * u[c] * scale;
+    }
+    Some(out)
+}
+
 /// Ψ's joints with each bone, from the wrist out, divided by `ratio[b]`.
 fn corrected(j: &Joints, ratio: &[f32; NUM_BONES]) -> Joints {
     let mut out = *j;
@@ -60,7 +88,9 @@ fn corrected(j: &Joints, ratio: &[f32; NUM_BONES]) -> Joints {
 
 /// Per bone the median Ψ / truth length ratio on sequences `first..first + n` (`correct`: Ψ's joints
 /// corrected by it first), printed with the mesh's image error.
-fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: Option<&[f32; NUM_BONES]>) -> Option<[f32; NUM_BONES]> {
+fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) -> Option<([f32; NUM_BONES], [Vec3; NUM_JOINTS])> {
+    let mut resid = [Vec3::ZERO; NUM_JOINTS];
+    let mut rel_mm = Vec::new();
     let (w, h) = FRAME_SIZE;
     let mut ratios: Vec<Vec<f32>> = vec![Vec::new(); NUM_BONES];
     let (mut scale_ratio, mut px_psi, mut px_truth, mut px_true_scale) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -75,8 +105,21 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: Option<&[f32;
             let truth = &posed[f];
             let dist = |j: &Joints| (j[9] - truth.joints[9]).length();
             let Some(found) = hands.iter().map(|h| &h.joints).filter(|j| dist(j) < 0.25).min_by(|a, b| dist(a).total_cmp(&dist(b))) else { continue };
-            let fixed = correct.map(|r| corrected(found, r));
+            let fixed = match correct {
+                Correction::None => None,
+                Correction::Lengths(r) => Some(corrected(found, r)),
+                Correction::Offsets(u) => offset(found, u, estimate_scale(t.joints(), found)),
+            };
             let psi = fixed.as_ref().unwrap_or(found);
+            // root-relative residuals in Ψ's bone frames, per unit hand scale (the offsets' estimate)
+            if let Ok(f) = bone_frames(psi) {
+                let s = estimate_scale(t.joints(), psi);
+                for (c, r) in resid.iter_mut().enumerate() {
+                    *r += f[bone_to(c)].transpose() * ((truth.joints[c] - truth.joints[ROOT]) - (psi[c] - psi[ROOT])) / s;
+                }
+            }
+            let rel: f32 = (0..NUM_JOINTS).map(|c| ((truth.joints[c] - truth.joints[ROOT]) - (psi[c] - psi[ROOT])).length()).sum::<f32>() / NUM_JOINTS as f32;
+            rel_mm.push(rel * 1000.0);
             for (b, r) in ratios.iter_mut().enumerate() {
                 r.push(bone_length(psi, b) / bone_length(&truth.joints, b));
             }
@@ -95,7 +138,11 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: Option<&[f32;
     }
     let medians: [f32; NUM_BONES] = std::array::from_fn(|b| median(&mut ratios[b]));
     let r: Vec<String> = medians.iter().map(|m| format!("{m:.2}")).collect();
-    let what = if correct.is_some() { "Ψ's joints corrected by those ratios" } else { "Ψ's joints" };
+    let what = match correct {
+        Correction::None => "Ψ's joints",
+        Correction::Lengths(_) => "Ψ's joints, bone lengths corrected by the first run's ratios",
+        Correction::Offsets(_) => "Ψ's joints, moved by the first run's mean offsets in their bones' frames",
+    };
     println!("renders, seeds {first}–{}, {what}: {} frames with the hand found ({FRAME_SIZE:?} px)", first + n - 1, scale_ratio.len());
     println!("  Ψ / truth bone length, median per bone (thumb CMC→tip, index MCP→tip, …; wrist→MCP bones first in each finger): {}", r.join(" "));
     println!("  Ψ / truth hand scale (estimate_scale), median: {:.3}", median(&mut scale_ratio));
@@ -105,7 +152,9 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: Option<&[f32;
         median(&mut px_true_scale),
         median(&mut px_truth)
     );
-    Some(medians)
+    let frames = scale_ratio.len() as f32;
+    println!("  root-relative MPJPE of those joints (joint 9), mean: {:.2} mm", rel_mm.iter().sum::<f32>() / frames);
+    Some((medians, resid.map(|r| r / frames)))
 }
 
 fn photo(tracker: &mut HandTracker, path: &str) {
@@ -149,9 +198,10 @@ fn main() {
     let lm = std::fs::read("models/psi/hand_landmark_full.onnx").expect("run from the repository root");
     if n > 0 {
         let mut tracker = HandTracker::from_bytes(&palm, &lm, TrackerOptions::default()).expect("Ψ loads");
-        if let Some(ratio) = renders(&mut tracker, 2_000_000, n, None) {
-            renders(&mut tracker, 2_000_100, n, None);
-            renders(&mut tracker, 2_000_100, n, Some(&ratio));
+        if let Some((ratio, offsets)) = renders(&mut tracker, 2_000_000, n, &Correction::None) {
+            renders(&mut tracker, 2_000_100, n, &Correction::None);
+            renders(&mut tracker, 2_000_100, n, &Correction::Lengths(&ratio));
+            renders(&mut tracker, 2_000_100, n, &Correction::Offsets(&offsets));
         }
     }
     let mut still = HandTracker::from_bytes(&palm, &lm, TrackerOptions { static_mode: true, ..TrackerOptions::default() }).expect("Ψ loads");

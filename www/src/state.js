@@ -126,6 +126,15 @@ export function glScale() {
  * WebGL, where each drawn frame costs the cores Ψ runs on: a canvas drawn between two camera
  * frames is a second composited frame for the same camera frame).
  */
+/**
+ * The least time between two live draws paced by the video (`?livedrawms=N`, 0..200 ms; 0, the
+ * default: every new camera frame). On this repository's 2-core VM, drawing at most every 60 ms
+ * (`node bench/live.mjs 3 8 --methods lpf,full --variants livedrawms=0,livedrawms=60 --rounds 3`,
+ * 2026-12-25, a slow hour) drew 13–15 instead of 14–26 times a second and tracked no more frames:
+ * LPF 16.7 / 23.7 / 21.4 against 15.8 / 18.1 / 23.1 fps, full 18.4 / 14.9 / 14.8 against 17.1 / 15.1
+ * / 12.9 (README "Benchmarks").
+ */
+export const LIVE_DRAW_MIN_MS = numParam('livedrawms', 0, 200) ?? 0;
 export const liveDraw = () => LIVE_DRAW_ASKED ?? (isSoftwareGl() ? 'video' : 'display');
 /**
  * Whether Ψ's workers defer the palm search past a frame's answer (createTracker's `deferSearch`, the

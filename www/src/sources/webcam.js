@@ -2,7 +2,7 @@
 // tracker), the last ~2 s refitted live (the package's HandStream, at the frames' capture times),
 // and the live flow drawn at the display clock's time.
 import { createStream, MAX_LEAD } from '../core.js';
-import { liveDraw, LIVE_REFIT, LIVE_SECONDS, LIVE_SHAPE_INTERVAL, newLive, state, ui } from '../state.js';
+import { liveDraw, LIVE_DRAW_MIN_MS, LIVE_REFIT, LIVE_SECONDS, LIVE_SHAPE_INTERVAL, newLive, state, ui } from '../state.js';
 import { messageOf, notify, taskHide, taskShow, traced } from '../status.js';
 import { netsFor } from '../methods.js';
 import { clearCanvases, resizeCanvas } from '../view.js';
@@ -198,6 +198,7 @@ export function liveTick(now) {
   // animation frames are not the live view's (neither drawn nor counted)
   if (live.drawPaced) {
     if (live.framesSeen === live.drawnFrame && now - live.drawnTick < 100) return;
+    if (now - live.drawnTick < LIVE_DRAW_MIN_MS) return;
     live.drawnFrame = live.framesSeen;
     live.drawnTick = now;
   }
