@@ -308,7 +308,8 @@ pub enum Cmd {
         psi: RenderedPsi,
         #[arg(long, default_value = DEFAULT_JOINT_FLOW)]
         joint_flow: PathBuf,
-        /// Keep Ψ's observations here (a joints JSON per sequence) and read them back on later runs.
+        /// Keep Ψ's observations here (a joints JSON per sequence, under a folder per model pair:
+        /// `full/`, `lite/`) and read them back on later runs.
         #[arg(long)]
         cache: Option<PathBuf>,
         /// Window stride of the LPF and learned fits, or `auto` (the defaults: chosen per input).

@@ -216,6 +216,8 @@ fn run(cli: Cli) -> AnyResult<()> {
             let mut tracker = track::tracker(&psi.models, psi.model, false, false)?;
             tracker.set_options(fourier_hand_flow::psi::TrackerOptions { max_hands: 1, ..tracker.options().clone() });
             let net = learn::joint_flow_net(&joint_flow)?;
+            // one folder per model pair: the two pairs' observations differ
+            let cache = cache.map(|c| c.join(psi.model.variant().name()));
             print!("{}", rendered::psi_rendered(&mut tracker, &net, sequences, frames, &stride.options(), &rows, cache.as_deref())?);
         }
         #[cfg(feature = "tract")]

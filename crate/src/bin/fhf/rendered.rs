@@ -11,8 +11,8 @@
 //! Ψ's handedness label is not under test (on renders of the one template it is often wrong):
 //! each detection is taken as the sequence's hand, with Ψ's presence score as its weight. The fits
 //! bridge Ψ's gaps, so each method is scored on the frames Ψ found (the same frames for all) and
-//! on every frame it covers. Ψ's
-//! observations can be kept (`--cache DIR`, one joints JSON per sequence) so that a later run
+//! on every frame it covers. Ψ's observations can be kept (`--cache DIR`, one joints JSON per
+//! sequence, in a folder per model pair) so that a later run
 //! scores other networks or fits on the same observations without running Ψ again. `--rows TEXT`
 //! picks the scenes of `fhf eval --ood` that move the sequences (frame rate, depth, hand size,
 //! speed, camera) rather than the noise model's draw.
