@@ -18,8 +18,9 @@
 //! - each photo: Ψ (static mode), then the template's joints placed by `bone_transforms` from Ψ's
 //!   joints (the mesh's skeleton) against Ψ's, mean and fingertip gap in mm and in px (60° camera).
 //!
-//! Ψ's noise model (`fhf psi-noise`) has no per-joint mean offset in the hand's frame, so what
-//! this prints is not in the synthetic training data the learned flows see (README, "Ψ's skeleton").
+//! Ψ's noise model (`fhf psi-noise`) has no per-joint mean offset in the hand's frame; the two
+//! corrections say how little of Ψ's error such an offset is (README, "Ψ's skeleton is not the
+//! template's").
 use fourier_hand_flow::camera::Intrinsics;
 use fourier_hand_flow::dataset::{make_sequence, FRAME_SIZE};
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
@@ -31,6 +32,8 @@ use fourier_hand_flow::template::HandTemplate;
 use glam::Vec3;
 
 const TIPS: [usize; 5] = [4, 8, 12, 16, 20];
+/// The root of root-relative errors (the middle finger's MCP, as the evaluation's).
+const ROOT: usize = 9;
 
 fn median(v: &mut [f32]) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -66,8 +69,7 @@ fn bone_to(c: usize) -> usize {
     (0..NUM_BONES).find(|&b| bone_child(b) == c).unwrap_or_else(|| (0..NUM_BONES).find(|&b| bone_child(b) == ROOT).expect("a bone ends at the root"))
 }
 
-const ROOT: usize = 9;
-
+/// Ψ's joints but the root, each moved by `u` (per unit hand scale) in the frame of its bone.
 fn offset(j: &Joints, u: &[Vec3; NUM_JOINTS], scale: f32) -> Option<Joints> {
     let f = bone_frames(j).ok()?;
     let mut out = *j;
@@ -86,10 +88,12 @@ fn corrected(j: &Joints, ratio: &[f32; NUM_BONES]) -> Joints {
     out
 }
 
-/// Per bone the median Ψ / truth length ratio on sequences `first..first + n` (`correct`: Ψ's joints
-/// corrected by it first), printed with the mesh's image error.
+/// Ψ on rendered sequences `first..first + n` (`correct`: its joints corrected first): prints the
+/// median Ψ / truth length ratio per bone, the scale ratio, the mesh's image error and Ψ's
+/// root-relative error; returns the ratios and each joint's mean root-relative residual in its
+/// bone's frame per unit hand scale (what `Correction::Offsets` applies).
 fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) -> Option<([f32; NUM_BONES], [Vec3; NUM_JOINTS])> {
-    let mut resid = [Vec3::ZERO; NUM_JOINTS];
+    let (mut resid, mut resid_frames) = ([Vec3::ZERO; NUM_JOINTS], 0u32);
     let mut rel_mm = Vec::new();
     let (w, h) = FRAME_SIZE;
     let mut ratios: Vec<Vec<f32>> = vec![Vec::new(); NUM_BONES];
@@ -103,7 +107,7 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) 
         for f in (0..posed.len()).step_by(2) {
             let hands = tracker.process(&seq.render(f)).expect("Ψ runs on a render");
             let truth = &posed[f];
-            let dist = |j: &Joints| (j[9] - truth.joints[9]).length();
+            let dist = |j: &Joints| (j[ROOT] - truth.joints[ROOT]).length();
             let Some(found) = hands.iter().map(|h| &h.joints).filter(|j| dist(j) < 0.25).min_by(|a, b| dist(a).total_cmp(&dist(b))) else { continue };
             let fixed = match correct {
                 Correction::None => None,
@@ -117,6 +121,7 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) 
                 for (c, r) in resid.iter_mut().enumerate() {
                     *r += f[bone_to(c)].transpose() * ((truth.joints[c] - truth.joints[ROOT]) - (psi[c] - psi[ROOT])) / s;
                 }
+                resid_frames += 1;
             }
             let rel: f32 = (0..NUM_JOINTS).map(|c| ((truth.joints[c] - truth.joints[ROOT]) - (psi[c] - psi[ROOT])).length()).sum::<f32>() / NUM_JOINTS as f32;
             rel_mm.push(rel * 1000.0);
@@ -154,7 +159,7 @@ fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) 
     );
     let frames = scale_ratio.len() as f32;
     println!("  root-relative MPJPE of those joints (joint 9), mean: {:.2} mm", rel_mm.iter().sum::<f32>() / frames);
-    Some((medians, resid.map(|r| r / frames)))
+    Some((medians, resid.map(|r| r / resid_frames.max(1) as f32)))
 }
 
 fn photo(tracker: &mut HandTracker, path: &str) {

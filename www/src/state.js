@@ -120,13 +120,6 @@ export function glScale() {
   return state.source === 'webcam' && isSoftwareGl() ? 0.5 : 1;
 }
 /**
- * When the live view draws (`?livedraw=display|video`): "display", on every animation frame (the
- * display clock moves the hand at the display's rate, the default on a GPU); "video", only in the
- * rendering steps that present a new camera frame, at least every 100 ms (the default on software
- * WebGL, where each drawn frame costs the cores Ψ runs on: a canvas drawn between two camera
- * frames is a second composited frame for the same camera frame).
- */
-/**
  * The least time between two live draws paced by the video (`?livedrawms=N`, 0..200 ms; 0, the
  * default: every new camera frame). On this repository's 2-core VM, drawing at most every 60 ms
  * (`node bench/live.mjs 3 8 --methods lpf,full --variants livedrawms=0,livedrawms=60 --rounds 3`,
@@ -135,6 +128,13 @@ export function glScale() {
  * / 12.9 (README "Benchmarks").
  */
 export const LIVE_DRAW_MIN_MS = numParam('livedrawms', 0, 200) ?? 0;
+/**
+ * When the live view draws (`?livedraw=display|video`): "display", on every animation frame (the
+ * display clock moves the hand at the display's rate, the default on a GPU); "video", only in the
+ * rendering steps that present a new camera frame, at least every 100 ms (the default on software
+ * WebGL, where each drawn frame costs the cores Ψ runs on: a canvas drawn between two camera
+ * frames is a second composited frame for the same camera frame).
+ */
 export const liveDraw = () => LIVE_DRAW_ASKED ?? (isSoftwareGl() ? 'video' : 'display');
 /**
  * Whether Ψ's workers defer the palm search past a frame's answer (createTracker's `deferSearch`, the
