@@ -22,7 +22,7 @@
 //! corrections say how little of Ψ's error such an offset is (README, "Ψ's skeleton is not the
 //! template's").
 use fourier_hand_flow::camera::Intrinsics;
-use fourier_hand_flow::dataset::{make_sequence, FRAME_SIZE};
+use fourier_hand_flow::dataset::{make_sequence, nearest_hand, FRAME_SIZE};
 use fourier_hand_flow::psi::{HandTracker, TrackerOptions};
 use fourier_hand_flow::skeleton::{
     bone_child, bone_frames, bone_parent, bone_transforms, estimate_scale, joints_from_transforms, Joints, NUM_BONES, NUM_JOINTS,
@@ -95,20 +95,18 @@ fn corrected(j: &Joints, ratio: &[f32; NUM_BONES]) -> Joints {
 fn renders(tracker: &mut HandTracker, first: u64, n: u64, correct: &Correction) -> Option<([f32; NUM_BONES], [Vec3; NUM_JOINTS])> {
     let (mut resid, mut resid_frames) = ([Vec3::ZERO; NUM_JOINTS], 0u32);
     let mut rel_mm = Vec::new();
-    let (w, h) = FRAME_SIZE;
     let mut ratios: Vec<Vec<f32>> = vec![Vec::new(); NUM_BONES];
     let (mut scale_ratio, mut px_psi, mut px_truth, mut px_true_scale) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for s in 0..n {
         let seq = make_sequence(first + s, 60, 30.0, 0.0);
-        let k = Intrinsics::from_fov(w, h, seq.hfov_deg);
+        let k = seq.camera();
         tracker.reset();
         let (side, posed) = &seq.hands[0];
         let t = HandTemplate::builtin_ref(*side);
         for f in (0..posed.len()).step_by(2) {
             let hands = tracker.process(&seq.render(f)).expect("Ψ runs on a render");
             let truth = &posed[f];
-            let dist = |j: &Joints| (j[ROOT] - truth.joints[ROOT]).length();
-            let Some(found) = hands.iter().map(|h| &h.joints).filter(|j| dist(j) < 0.25).min_by(|a, b| dist(a).total_cmp(&dist(b))) else { continue };
+            let Some(found) = nearest_hand(&hands, &truth.joints).map(|h| &h.joints) else { continue };
             let fixed = match correct {
                 Correction::None => None,
                 Correction::Lengths(r) => Some(corrected(found, r)),

@@ -17,6 +17,7 @@ use crate::flow::{FitOptions, HandFlow};
 use crate::fourier::Basis;
 use crate::joint_flow::{window_data, WindowRefiner};
 use crate::joints_json::{HandObservation, JointSequence};
+use crate::psi::HandLandmarks;
 use crate::skeleton::{Joints, NUM_JOINTS};
 use crate::template::{HandTemplate, Handedness};
 use glam::Vec3;
@@ -135,11 +136,18 @@ pub fn make_sequence_in(seed: u64, frames: usize, scene: &Scene, two_hands: f32)
 }
 
 impl Sequence {
+    /// The scene's camera: the rendered frames' intrinsics ([`FRAME_SIZE`], the scene's field of view).
+    #[must_use]
+    pub fn camera(&self) -> Intrinsics {
+        let (w, h) = FRAME_SIZE;
+        Intrinsics::from_fov(w, h, self.hfov_deg)
+    }
+
     /// Renders frame `f` with the scene's camera.
     #[must_use]
     pub fn render(&self, f: usize) -> image::RgbImage {
         let (w, h) = FRAME_SIZE;
-        let k = Intrinsics::from_fov(w, h, self.hfov_deg);
+        let k = self.camera();
         let tris = HandTemplate::builtin_ref(Handedness::Right).triangles();
         let parts: Vec<(&[f32], &[f32])> = self.hands.iter().map(|(_, p)| (&p[f].vertices[..], &p[f].normals[..])).collect();
         render(&k, w, h, &parts, tris, &self.look)
@@ -150,6 +158,15 @@ impl Sequence {
     pub fn truth(&self) -> Vec<(Handedness, Vec<Joints>)> {
         self.hands.iter().map(|(s, p)| (*s, p.iter().map(|h| h.joints).collect())).collect()
     }
+}
+
+/// Ψ's detection of a rendered hand whose true joints are `truth`: Ψ's handedness can be wrong on
+/// renders, so the detection whose joint 9 is nearest the truth's, if within 25 cm (`fhf psi-noise`,
+/// `fhf hint-probe`, `examples/psi_skeleton.rs`).
+#[must_use]
+pub fn nearest_hand<'a>(hands: &'a [HandLandmarks], truth: &Joints) -> Option<&'a HandLandmarks> {
+    let d = |h: &HandLandmarks| (h.joints[9] - truth[9]).length();
+    hands.iter().min_by(|a, b| d(a).total_cmp(&d(b))).filter(|h| d(h) < 0.25)
 }
 
 /// Observations of a sequence through the noise model as a per-frame joints clip.
@@ -548,8 +565,7 @@ mod tests {
         let at = |hfov_deg| make_sequence_in(7, 60, &Scene { hfov_deg, ..Scene::training(30.0) }, 0.0);
         let (s60, s90) = (at(60.0), at(90.0));
         // the same image region: the wrist's base projects to about the same pixel in each camera
-        let (w, h) = FRAME_SIZE;
-        let px = |s: &Sequence| Intrinsics::from_fov(w, h, s.hfov_deg).project(s.hands[0].1[0].joints[0]);
+        let px = |s: &Sequence| s.camera().project(s.hands[0].1[0].joints[0]);
         let (a, b) = (px(&s60), px(&s90));
         assert!((a[0] - b[0]).abs() < 40.0 && (a[1] - b[1]).abs() < 40.0, "{a:?} vs {b:?}");
         // Ψ's errors in x and y scale as at the effective depth (the same draws, scaled)

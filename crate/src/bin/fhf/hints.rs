@@ -100,7 +100,7 @@ pub fn hint_probe(models: &Path, model: Model, feature: Option<&str>, o: &ProbeO
             let img = seq.render(f);
             rendered += 1;
             let hands = tracker.process(&img)?;
-            let Some(h) = crate::learn::nearest_hand(&hands, t) else {
+            let Some(h) = fourier_hand_flow::dataset::nearest_hand(&hands, t) else {
                 observed.push(Vec::new());
                 continue;
             };

@@ -3,22 +3,16 @@ use crate::files::AnyResult;
 use fourier_hand_flow::dataset::noise::NoiseModel;
 use fourier_hand_flow::dataset::noise::NoiseVariant;
 use fourier_hand_flow::dataset::{
-    basis_floor_in, evaluate, evaluate_in, make_sequence, make_sequence_in, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter, TEST_SEED_BASE,
+    basis_floor_in, evaluate, evaluate_in, make_sequence, make_sequence_in, nearest_hand, observe, observe_variant, Scenario, Scene, Sequence, WindowWriter,
+    TEST_SEED_BASE,
 };
 use fourier_hand_flow::joint_flow::WindowRefiner;
 use fourier_hand_flow::joints_json::JointSequence;
-use fourier_hand_flow::psi::{HandLandmarks, HandTracker};
+use fourier_hand_flow::psi::HandTracker;
 use fourier_hand_flow::skeleton::Joints;
 use fourier_hand_flow::FitOptions;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The detection of a rendered hand: Ψ's handedness can be wrong on renders, so the detection
-/// whose joint 9 is nearest the truth's, if within 25 cm (`fhf psi-noise`, `fhf hint-probe`).
-pub fn nearest_hand<'a>(hands: &'a [HandLandmarks], truth: &Joints) -> Option<&'a HandLandmarks> {
-    let d = |h: &HandLandmarks| (h.joints[9] - truth[9]).length();
-    hands.iter().min_by(|a, b| d(a).total_cmp(&d(b))).filter(|h| d(h) < 0.25)
-}
 
 pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Option<&Path>) -> AnyResult<NoiseModel> {
     if let Some(dir) = save {
