@@ -109,6 +109,12 @@ pub struct FitOptions {
     /// it refines that one: half the network runs of a two-window refit, the same flow where it
     /// is drawn.
     pub refine_from: f64,
+    /// The share of the joint flow network's correction a refined window keeps: its
+    /// coefficients are the window's LPF fit plus this times (network output − LPF fit) (1: the
+    /// network's output). An experiment's knob, not a tuned default (`fhf eval --refine-gain`):
+    /// on nearly clean joints (noise ×0.05, below the trained range) 0.5 is better than 1, on
+    /// every noisier row of the out-of-distribution suite worse (README, "Learned joint flow").
+    pub refine_gain: f32,
 }
 
 impl Default for FitOptions {
@@ -123,6 +129,7 @@ impl Default for FitOptions {
             min_score: 0.0,
             auto_stride: false,
             refine_from: f64::NEG_INFINITY,
+            refine_gain: 1.0,
         }
     }
 }
@@ -142,6 +149,9 @@ impl FitOptions {
         }
         if self.refine_from.is_nan() {
             return Err(Error::Argument("refine_from must be a time or −∞, got NaN".into()));
+        }
+        if !(0.0..=1.0).contains(&self.refine_gain) {
+            return Err(Error::Argument(format!("refine_gain must be in [0, 1], got {}", self.refine_gain)));
         }
         // what the flow JSON reads back (flow_json::MAX_TIME)
         if self.extrapolation > crate::flow_json::MAX_TIME {
@@ -473,6 +483,12 @@ impl HandFlow {
             let (joints, vertices) = match learned.refiner {
                 Some(r) if span_frames >= l && (data.start + span_frames) / fps >= opts.refine_from => {
                     let mut joints = r.refine(&data.samples, &data.weights, &data.init)?;
+                    if opts.refine_gain != 1.0 {
+                        let g = opts.refine_gain;
+                        for (c, i) in joints.coeffs_mut().iter_mut().zip(data.init.coeffs()) {
+                            *c = i + g * (*c - i);
+                        }
+                    }
                     if let Some((lpf, track)) = learned.translation {
                         Self::take_translation(&mut joints, lpf, track, run, data.start, span_frames, fps, opts)?;
                     }
@@ -998,6 +1014,22 @@ mod tests {
             assert_eq!(some.sample_track(0, t).unwrap().observation.joints, all.sample_track(0, t).unwrap().observation.joints, "at {t}");
         }
         assert!(HandFlow::fit(&seq, &FitOptions { refine_from: f64::NAN, ..opts }, Some(&Nudge)).is_err());
+    });
+
+    crate::core_test!(refine_gain_keeps_that_share_of_the_networks_correction, {
+        // Nudge's correction against the identity refiner's fit (the same LPF fit and translation)
+        let seq = clip(4.0, false);
+        let opts = FitOptions::default();
+        let a0 = |f: &HandFlow| f.tracks[0].segments[0].windows[0].joints.coeffs()[8 * 3 * Basis::new(DEFAULT_HARMONICS).per_coord()];
+        let fit = |g: f32, r: &dyn WindowRefiner| HandFlow::fit(&seq, &FitOptions { refine_gain: g, ..opts.clone() }, Some(r));
+        let keep = a0(&fit(1.0, &Keep).unwrap());
+        let full = a0(&fit(1.0, &Nudge).unwrap()) - keep;
+        assert!(full > 0.009, "the whole correction: {full}");
+        assert!((a0(&fit(0.0, &Nudge).unwrap()) - keep).abs() < 1e-7, "gain 0 is the LPF fit");
+        assert!((a0(&fit(0.25, &Nudge).unwrap()) - keep - 0.25 * full).abs() < 1e-6, "gain 0.25 keeps a quarter");
+        for g in [-0.1f32, 1.5, f32::NAN] {
+            assert!(fit(g, &Nudge).is_err(), "gain {g}");
+        }
     });
 
     crate::core_test!(a_learned_fit_takes_its_translation_from_the_auto_stride_lpf_fit, {

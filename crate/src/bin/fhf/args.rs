@@ -403,6 +403,11 @@ pub enum Cmd {
         /// Only `--ood`'s rows whose scenario name contains this text (e.g. `camera`); all by default.
         #[arg(long, requires = "ood")]
         rows: Option<String>,
+        /// `--ood`'s learned and full fits keep this share of the joint flow network's correction
+        /// (the LPF fit + gain × (network − LPF fit); `FitOptions::refine_gain`): an experiment,
+        /// 1 is the product's fit.
+        #[arg(long, default_value_t = 1.0, requires = "ood")]
+        refine_gain: f32,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {

@@ -253,15 +253,20 @@ fn run(cli: Cli) -> AnyResult<()> {
             ood,
             stride,
             rows,
+            refine_gain,
         } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
                 let rows = rows.as_deref().unwrap_or("");
-                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &stride.options(), rows)?);
+                let opts = fourier_hand_flow::FitOptions { refine_gain, ..stride.options() };
+                if !(0.0..=1.0).contains(&refine_gain) {
+                    return Err(format!("--refine-gain must be in [0, 1], got {refine_gain}").into());
+                }
+                print!("{}", learn::ood_table(&noise, &net, sequences, frames, &opts, rows)?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
-                    let mesh = learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every, &stride.options(), rows)?;
+                    let mesh = learn::ood_mesh_table(&noise, &net, &shaper, mesh_sequences.unwrap_or(sequences), frames, mesh_every, &opts, rows)?;
                     print!("\n{mesh}");
                 }
                 return Ok(());
