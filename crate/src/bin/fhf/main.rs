@@ -259,10 +259,10 @@ fn run(cli: Cli) -> AnyResult<()> {
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
                 let rows = rows.as_deref().unwrap_or("");
-                let opts = fourier_hand_flow::FitOptions { refine_gain, ..stride.options() };
                 if !(0.0..=1.0).contains(&refine_gain) {
                     return Err(format!("--refine-gain must be in [0, 1], got {refine_gain}").into());
                 }
+                let opts = fourier_hand_flow::FitOptions { refine_gain, ..stride.options() };
                 print!("{}", learn::ood_table(&noise, &net, sequences, frames, &opts, rows)?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
