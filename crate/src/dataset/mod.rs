@@ -504,6 +504,19 @@ pub fn evaluate_in(
     Ok(out)
 }
 
+/// A sequence's exact, complete joints as a clip (no noise, no dropout, score 1).
+#[must_use]
+pub fn exact_observations(seq: &Sequence) -> JointSequence {
+    let frames = seq.hands.first().map_or(0, |(_, p)| p.len());
+    let mut obs: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
+    for (side, gt) in &seq.truth() {
+        for (f, joints) in gt.iter().enumerate() {
+            obs[f].push(HandObservation { handedness: *side, score: 1.0, joints: *joints });
+        }
+    }
+    JointSequence { fps: seq.fps, frames: obs }
+}
+
 /// The fit's own floor under a [`Scene`]: LPF on the exact, complete joints (no noise, no dropout, score
 /// 1). What is left is the window basis's truncation and the ridge, which no method that outputs the
 /// same N harmonics removes: it bounds how far below LPF a learned refiner can go on nearly clean input.
@@ -512,13 +525,7 @@ pub fn basis_floor_in(seeds: impl Iterator<Item = u64>, frames: usize, scene: &S
     for seed in seeds {
         let seq = make_sequence_in(seed, frames, scene, 0.3);
         let truth = seq.truth();
-        let mut obs: Vec<Vec<HandObservation>> = vec![Vec::new(); frames];
-        for (side, gt) in &truth {
-            for (f, joints) in gt.iter().enumerate() {
-                obs[f].push(HandObservation { handedness: *side, score: 1.0, joints: *joints });
-            }
-        }
-        let flow = HandFlow::fit_lpf(&JointSequence { fps: seq.fps, frames: obs }, opts)?;
+        let flow = HandFlow::fit_lpf(&exact_observations(&seq), opts)?;
         for (side, gt) in &truth {
             out.add(&flow_predictions(&flow, *side, frames), gt);
         }

@@ -408,6 +408,10 @@ pub enum Cmd {
         /// 1 is the product's fit.
         #[arg(long, default_value_t = 1.0, requires = "ood")]
         refine_gain: f32,
+        /// Instead of the tables: per `--ood` row, the network's correction on the input and on
+        /// the exact joints of the same sequences (a probe for a noise-following refine gain).
+        #[arg(long, requires = "ood")]
+        gain_probe: bool,
     },
     /// Convert the WebXR generic hand (right.glb) into the template asset.
     ConvertTemplate {

@@ -257,6 +257,56 @@ pub fn ood_table(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, fr
     Ok(s)
 }
 
+/// `fhf eval --ood --gain-probe`: per row of [`ood_scenarios`] (those whose name contains `rows`),
+/// how large the joint flow network's correction is (the learned fit against the same fit with
+/// `refine_gain` 0: the LPF fit at the learned stride, the same translation) on the noisy input
+/// and on the exact joints of the same sequences, RMS per joint in mm over the frames both cover.
+/// The correction on exact joints is the network's own error where there is no noise to remove;
+/// `1 − exact² / noisy²` is the share of the correction a gain that discounts that error would
+/// keep (a probe for a noise-following `FitOptions::refine_gain`, README "Learned joint flow").
+pub fn gain_probe(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, frames: usize, opts: &FitOptions, rows: &str) -> AnyResult<String> {
+    use fourier_hand_flow::dataset::{exact_observations, flow_predictions};
+    let lpf_opts = FitOptions { refine_gain: 0.0, ..opts.clone() };
+    // Σ‖learned − LPF‖² over the joints of the frames both cover, and those joints' count (none
+    // where the input has no fit: a sequence the noise drops whole, as the suite's tables skip it)
+    let correction = |obs: &JointSequence, seq: &Sequence, n: usize| -> (f64, usize) {
+        let mut acc = (0.0, 0);
+        let (Ok(a), Ok(b)) = (fourier_hand_flow::HandFlow::fit(obs, opts, Some(net)), fourier_hand_flow::HandFlow::fit(obs, &lpf_opts, Some(net))) else {
+            return acc;
+        };
+        for (side, _) in seq.truth() {
+            for (p, q) in flow_predictions(&a, side, n).iter().zip(flow_predictions(&b, side, n)) {
+                if let (Some(p), Some(q)) = (p, q) {
+                    acc.0 += p.iter().zip(&q).map(|(x, y)| f64::from((*x - *y).length_squared())).sum::<f64>();
+                    acc.1 += p.len();
+                }
+            }
+        }
+        acc
+    };
+    let mut s = String::new();
+    writeln!(s, "| scenario | correction on the input (mm, RMS per joint) | on the exact joints (mm) | 1 − exact² / input² |")?;
+    writeln!(s, "|---|---:|---:|---:|")?;
+    for (name, sc) in ood_rows(rows) {
+        let n = at_fps(frames, sc.scene.fps);
+        let (mut noisy, mut exact) = ((0.0, 0), (0.0, 0));
+        for seed in TEST_SEED_BASE..TEST_SEED_BASE + sequences {
+            let seq = make_sequence_in(seed, n, &sc.scene, 0.3);
+            let obs = observe_variant(&seq, noise, &sc.variant, seed, sc.extra_dropout);
+            for (acc, o) in [(&mut noisy, &obs), (&mut exact, &exact_observations(&seq))] {
+                let (sq, count) = correction(o, &seq, n);
+                acc.0 += sq;
+                acc.1 += count;
+            }
+        }
+        let rms = |(sq, count): (f64, usize)| 1000.0 * (sq / count.max(1) as f64).sqrt();
+        let (d, f) = (rms(noisy), rms(exact));
+        writeln!(s, "| {name} | {d:.2} | {f:.2} | {:.2} |", 1.0 - (f * f) / (d * d).max(1e-12))?;
+        eprintln!("[gain probe] {name}: correction {d:.2} mm on the input, {f:.2} mm on the exact joints");
+    }
+    Ok(s)
+}
+
 /// The out-of-distribution row left out of the mesh table: at 1.6–2.5 m the joints are ~25 cm off,
 /// the skinned meshes span most of a metre, and the 2 mm voxel grid of the IoU over them took over
 /// 8 minutes for one row of 20 sequences (the other rows: about a minute each).

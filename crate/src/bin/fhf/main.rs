@@ -254,6 +254,7 @@ fn run(cli: Cli) -> AnyResult<()> {
             stride,
             rows,
             refine_gain,
+            gain_probe,
         } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
@@ -263,6 +264,10 @@ fn run(cli: Cli) -> AnyResult<()> {
                     return Err(format!("--refine-gain must be in [0, 1], got {refine_gain}").into());
                 }
                 let opts = fourier_hand_flow::FitOptions { refine_gain, ..stride.options() };
+                if gain_probe {
+                    print!("{}", learn::gain_probe(&noise, &net, sequences, frames, &opts, rows)?);
+                    return Ok(());
+                }
                 print!("{}", learn::ood_table(&noise, &net, sequences, frames, &opts, rows)?);
                 if shape_flow.as_os_str() != "none" {
                     let shaper = learn::shape_flow_net(&shape_flow)?;
