@@ -135,7 +135,9 @@ impl Default for FitOptions {
 }
 
 impl FitOptions {
-    pub(crate) fn validate(&self) -> Result<()> {
+    /// Checks every option a fit reads (the fits call it first; a caller that drops failed fits,
+    /// as the evaluation tables do, calls it to reject bad options once instead).
+    pub fn validate(&self) -> Result<()> {
         if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
             return Err(Error::Argument(format!("harmonics must be 1..={MAX_HARMONICS}, got {}", self.harmonics)));
         }

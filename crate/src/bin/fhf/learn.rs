@@ -274,7 +274,7 @@ pub fn gain_probe(noise: &NoiseModel, net: &dyn WindowRefiner, sequences: u64, f
         let (Ok(a), Ok(b)) = (fourier_hand_flow::HandFlow::fit(obs, opts, Some(net)), fourier_hand_flow::HandFlow::fit(obs, &lpf_opts, Some(net))) else {
             return acc;
         };
-        for (side, _) in seq.truth() {
+        for &(side, _) in &seq.hands {
             for (p, q) in flow_predictions(&a, side, n).iter().zip(flow_predictions(&b, side, n)) {
                 if let (Some(p), Some(q)) = (p, q) {
                     acc.0 += p.iter().zip(&q).map(|(x, y)| f64::from((*x - *y).length_squared())).sum::<f64>();

@@ -260,10 +260,9 @@ fn run(cli: Cli) -> AnyResult<()> {
             let net = learn::joint_flow_net(&joint_flow)?;
             if ood {
                 let rows = rows.as_deref().unwrap_or("");
-                if !(0.0..=1.0).contains(&refine_gain) {
-                    return Err(format!("--refine-gain must be in [0, 1], got {refine_gain}").into());
-                }
+                // the tables drop a sequence whose fit fails: bad options are rejected here, once
                 let opts = fourier_hand_flow::FitOptions { refine_gain, ..stride.options() };
+                opts.validate()?;
                 if gain_probe {
                     print!("{}", learn::gain_probe(&noise, &net, sequences, frames, &opts, rows)?);
                     return Ok(());
