@@ -8,15 +8,35 @@ fn fhf(args: &[&str]) -> (i32, String, String) {
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fhf-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// One test's scratch directory: removed when the test passes, kept for a look when it fails (a
+/// shared directory per process left ~14 MB behind on every run).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("fhf-cli-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+
+    fn file(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 #[test]
 fn synth_fit_sample_round_trip() {
-    let (joints, flow) = (tmp("j.json"), tmp("f.json"));
+    let scratch = Scratch::new("synth_fit_sample_round_trip");
+    let (joints, flow) = (scratch.file("j.json"), scratch.file("f.json"));
     let (code, _, err) = fhf(&["synth", "--seconds", "3", "--two-hands", "--out", joints.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", flow.to_str().unwrap()]);
@@ -26,7 +46,7 @@ fn synth_fit_sample_round_trip() {
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&flow).unwrap()).unwrap();
     assert_eq!(doc["method"], "lpf", "fhf fit defaults to --method lpf");
     // --method raw: the frames themselves (one constant window per observation)
-    let raw = tmp("raw.json");
+    let raw = scratch.file("raw.json");
     let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", raw.to_str().unwrap(), "--method", "raw"]);
     assert_eq!(code, 0, "{err}");
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&raw).unwrap()).unwrap();
@@ -54,7 +74,8 @@ fn synth_fit_sample_round_trip() {
 
 #[test]
 fn a_learned_fit_chooses_its_stride_and_takes_auto_or_3() {
-    let (joints, flow) = (tmp("jl.json"), tmp("fl.json"));
+    let scratch = Scratch::new("a_learned_fit_chooses_its_stride_and_takes_auto_or_3");
+    let (joints, flow) = (scratch.file("jl.json"), scratch.file("fl.json"));
     let (code, _, err) = fhf(&["synth", "--seconds", "4", "--out", joints.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let stride_of = |extra: &[&str]| {
@@ -78,6 +99,7 @@ fn a_learned_fit_chooses_its_stride_and_takes_auto_or_3() {
 
 #[test]
 fn bad_input_is_a_clear_error_and_nonzero_exit() {
+    let scratch = Scratch::new("bad_input_is_a_clear_error_and_nonzero_exit");
     let hand = |n: usize| {
         let j: Vec<String> = (0..n).map(|k| format!("[{},0.1,0.5]", k as f64 * 0.01)).collect();
         format!("{{\"handedness\":\"right\",\"joints\":[{}]}}", j.join(","))
@@ -90,9 +112,9 @@ fn bad_input_is_a_clear_error_and_nonzero_exit() {
         (&*format!("{{\"fps\":30,\"frames\":[{{\"hands\":[{}]}}]}}", hand(21)), "too few frames: 1"),
     ];
     for (i, (doc, want)) in cases.iter().enumerate() {
-        let p = tmp(&format!("bad{i}.json"));
+        let p = scratch.file(&format!("bad{i}.json"));
         std::fs::write(&p, doc).unwrap();
-        let (code, _, err) = fhf(&["fit", "--joints", p.to_str().unwrap(), "--out", tmp("o.json").to_str().unwrap()]);
+        let (code, _, err) = fhf(&["fit", "--joints", p.to_str().unwrap(), "--out", scratch.file("o.json").to_str().unwrap()]);
         assert_eq!(code, 1, "case {i}");
         assert!(err.starts_with("error: ") && err.contains(want), "case {i}: {err}");
         assert!(!err.contains("panicked"), "{err}");
@@ -104,7 +126,8 @@ fn bad_input_is_a_clear_error_and_nonzero_exit() {
 
 #[test]
 fn synth_fit_export_glb() {
-    let (joints, flow, glb) = (tmp("ej.json"), tmp("ef.json"), tmp("e.glb"));
+    let scratch = Scratch::new("synth_fit_export_glb");
+    let (joints, flow, glb) = (scratch.file("ej.json"), scratch.file("ef.json"), scratch.file("e.glb"));
     let (code, _, err) = fhf(&["synth", "--seconds", "4", "--fps", "60", "--two-hands", "--out", joints.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--method", "lpf", "--out", flow.to_str().unwrap()]);
@@ -142,9 +165,10 @@ fn synth_fit_export_glb() {
 
 #[test]
 fn outputs_are_atomic_and_never_an_input() {
+    let scratch = Scratch::new("outputs_are_atomic_and_never_an_input");
     // an interrupted write leaves the old file or the whole new one: kill `fhf synth` the moment
     // its output changes (a plain write truncates first and would be caught half-written)
-    let out = tmp("atomic.json");
+    let out = scratch.file("atomic.json");
     let big = ["synth", "--seconds", "60", "--fps", "120", "--two-hands", "--out", out.to_str().unwrap()];
     let mut caught = 0;
     for attempt in 0..4 {
@@ -173,7 +197,7 @@ fn outputs_are_atomic_and_never_an_input() {
     }
     assert!(caught > 0, "the output never changed");
     // an output that is an input, or two outputs that are one file: refused before anything runs
-    let joints = tmp("in.json");
+    let joints = scratch.file("in.json");
     let (code, _, err) = fhf(&["synth", "--seconds", "2", "--out", joints.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let before = std::fs::read(&joints).unwrap();
@@ -188,7 +212,8 @@ fn outputs_are_atomic_and_never_an_input() {
     }
     assert_eq!(std::fs::read(&joints).unwrap(), before, "the input is intact");
     // absurd numbers are errors, not overflow panics
-    let (code, _, err) = fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", tmp("o2.json").to_str().unwrap(), "--stride", "18446744073709551615"]);
+    let (code, _, err) =
+        fhf(&["fit", "--joints", joints.to_str().unwrap(), "--out", scratch.file("o2.json").to_str().unwrap(), "--stride", "18446744073709551615"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("not usable") && !err.contains("panicked"), "{err}");
 }
@@ -208,8 +233,9 @@ fn root() -> PathBuf {
 #[cfg(feature = "tract")]
 #[test]
 fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
+    let scratch = Scratch::new("track_video_reads_rotated_videos_and_refuses_truncated_ones");
     let photo = root().join("tests/data/photos/nocurl.jpg");
-    let (up, stored, rotated) = (tmp("up.mp4"), tmp("stored.mp4"), tmp("rotated.mp4"));
+    let (up, stored, rotated) = (scratch.file("up.mp4"), scratch.file("stored.mp4"), scratch.file("rotated.mp4"));
     ffmpeg(&["-loop", "1", "-i", photo.to_str().unwrap(), "-t", "1", "-r", "10", "-vf", "scale=320:-2", "-pix_fmt", "yuv420p", up.to_str().unwrap()]);
     // a portrait phone video: pixels stored turned a quarter, a display rotation that turns them back
     ffmpeg(&[
@@ -229,7 +255,7 @@ fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
     ]);
     ffmpeg(&["-i", stored.to_str().unwrap(), "-c", "copy", "-metadata:s:v:0", "rotate=90", rotated.to_str().unwrap()]);
     let track = |v: &PathBuf, name: &str| {
-        let out = tmp(name);
+        let out = scratch.file(name);
         let (code, _, err) = fhf(&["track", "--video", v.to_str().unwrap(), "--out", out.to_str().unwrap()]);
         assert_eq!(code, 0, "{err}");
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
@@ -249,12 +275,12 @@ fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
         assert!(d < 0.01, "frame {f}: the rotated video's wrist is {d} m off the upright one's");
     }
     // a truncated file: ffmpeg decodes part and stops on an error; that is an error, not a short clip
-    let whole = tmp("whole.mp4");
+    let whole = scratch.file("whole.mp4");
     ffmpeg(&["-f", "lavfi", "-i", "testsrc2=size=320x240:rate=30", "-t", "3", "-pix_fmt", "yuv420p", "-movflags", "+faststart", whole.to_str().unwrap()]);
     let bytes = std::fs::read(&whole).unwrap();
-    let cut = tmp("cut.mp4");
+    let cut = scratch.file("cut.mp4");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    let (code, _, err) = fhf(&["track", "--video", cut.to_str().unwrap(), "--out", tmp("cut.json").to_str().unwrap()]);
+    let (code, _, err) = fhf(&["track", "--video", cut.to_str().unwrap(), "--out", scratch.file("cut.json").to_str().unwrap()]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("could not be decoded to the end"), "{err}");
 }
@@ -262,7 +288,8 @@ fn track_video_reads_rotated_videos_and_refuses_truncated_ones() {
 #[cfg(feature = "tract")]
 #[test]
 fn track_frames_in_natural_order_keeping_unreadable_frames_as_empty() {
-    let dir = tmp("frames");
+    let scratch = Scratch::new("track_frames_in_natural_order_keeping_unreadable_frames_as_empty");
+    let dir = scratch.file("frames");
     std::fs::create_dir_all(&dir).unwrap();
     let photo = root().join("tests/data/photos/nocurl.jpg");
     // frame2 has the hand; frame1 and frame10 are blank; frame3 is not an image
@@ -271,7 +298,7 @@ fn track_frames_in_natural_order_keeping_unreadable_frames_as_empty() {
         ffmpeg(&["-f", "lavfi", "-i", "color=c=gray:s=320x240", "-frames:v", "1", dir.join(n).to_str().unwrap()]);
     }
     std::fs::write(dir.join("frame3.png"), b"not a png").unwrap();
-    let out = tmp("frames.json");
+    let out = scratch.file("frames.json");
     let (code, _, err) = fhf(&["track", "--frames", dir.to_str().unwrap(), "--out", out.to_str().unwrap(), "--fps", "5"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("cannot decode") && err.contains("frame3.png"), "{err}");
