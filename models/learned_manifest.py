@@ -19,9 +19,13 @@ WHAT = {
     "shape_flow": "shape flow network (per-vertex query encoder + temporal conv to 39 Fourier coefficients of a displacement flow added to the pose flow)",
 }
 DATA = {
-    "joint_flow": "fhf dataset --wide (dataset::Scenario::wide: 15-60 fps, 0.5-2x motion, hand scale 0.75-1.25, 0.2-1.5 m, "
-                  "white or AR(1) rho 0.3-0.8 noise, bias x0.5-2, noise level x0.1-2): data/train = 1500 sequences, seeds 0..1499; data/val = 60 "
-                  "sequences, seeds 900000..900059; noise model models/joint_flow/noise_model.json",
+    "joint_flow": "fine-tuned (train.py --init, 25 min) from the 64-wide network of sha256 "
+                  "b702140422e66c2da038adc0e9d419aa147a549d81d18cff0680c1e09cdcac37 (shipped 2026-12-24/25, trained 40 min on "
+                  "fhf dataset --wide, noise level x0.1-2, data/train and data/val) on fhf dataset --wide --min-level 0.02 "
+                  "(dataset::Scenario::wide_levels: 15-60 fps, 0.5-2x motion, hand scale 0.75-1.25, 0.2-1.5 m, white or AR(1) rho "
+                  "0.3-0.8 noise, bias x0.5-2, noise level x0.02-2; the same sequences as data/train, only the noise levels differ): "
+                  "data/train_lo = 1500 sequences, seeds 0..1499; data/val_lo = 60 sequences, seeds 900000..900059; noise model "
+                  "models/joint_flow/noise_model.json",
     "shape_flow": "fhf shape-dataset --wide (the joint flow's wide distribution) with the frozen joint flow network "
                   "of sha256 910ba330c0b7a77e87f8fd24f1596b5a55d5aa4368b9c14848b132ca597ee141 (64 wide, shipped since "
                   "2026-12-24; exported joint-major since 2026-12-25, the same network: models/joint_flow/relayout.py): data/shape_train = 2000 sequences, seeds 500000..501999; "

@@ -122,6 +122,16 @@ fn bad_input_is_a_clear_error_and_nonzero_exit() {
     let (code, _, err) = fhf(&["sample", "--flow", "/nonexistent.json", "--t", "0"]);
     assert_eq!(code, 1);
     assert!(err.contains("cannot read"), "{err}");
+    // a data set's noise levels: refused before anything is written
+    let noise = root().join("models/joint_flow/noise_model.json");
+    let out = scratch.file("windows");
+    for (args, want) in [(&["--min-level", "0.02"][..], "--min-level needs --wide"), (&["--wide", "--min-level", "0"][..], "--min-level must be in (0, 2]")] {
+        let mut a = vec!["dataset", "--out", out.to_str().unwrap(), "--sequences", "1", "--noise", noise.to_str().unwrap()];
+        a.extend_from_slice(args);
+        let (code, _, err) = fhf(&a);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains(want) && !out.exists(), "{args:?}: {err}");
+    }
 }
 
 #[test]

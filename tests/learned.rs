@@ -62,26 +62,27 @@ fn shipped_joint_flow_is_not_worse_than_lpf_out_of_distribution() {
         ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 1.0, 1.0),
         // 10 fps, below the trained rates: the third network lost it (1.05×)
         ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 1.0, 1.0),
-        // nearly clean joints, where LPF is nearly exact: the shipped network is level with LPF here
-        // (1.016× on the 60 sequences of `fhf eval --ood`, 1.018× on these 8; the 128-wide network
-        // before it 0.99× and 1.004×), not below it; the bound
-        // catches an error floor coming back (the third network 1.20×, one trained without window
-        // weights 1.73×)
-        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.03, 1.001),
+        // nearly clean joints, where LPF is nearly exact: the shipped network (fine-tuned down to
+        // noise ×0.02, 2026-12-25) is 0.984× LPF on the 60 sequences of `fhf eval --ood` and 1.000×
+        // on these 8 (the 64-wide network it was tuned from 1.016× and 1.018×, the 128-wide one
+        // 0.99× and 1.004×); the bound catches an error floor coming back (the third network 1.20×,
+        // one trained without window weights 1.73×)
+        ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.01, 1.001),
     ];
     // the global translation is the automatic-stride LPF fit's (HandFlow::fit_full), which is at
     // or below stride 3's: not worse than LPF at stride 3 in absolute error (the last bound of each
     // row), but for a tie of 0.1 % on nearly clean joints, where the articulation is level with
-    // LPF's: the 64-wide network 74.63 against 74.61 mm on the 60 sequences of `fhf eval --ood`,
-    // 1.0005× on these 8 (the 128-wide one before it 74.62)
+    // LPF's: the shipped network 74.63 against 74.61 mm on the 60 sequences of `fhf eval --ood`,
+    // 1.0008× on these 8 (the 64-wide one it was tuned from 1.0005×, the 128-wide one 74.62 mm)
     learned_against_lpf("LPF (stride 3)", &FitOptions::default(), &rows);
 }
 
 /// Both with the stride chosen per input (`--stride auto`, the default of `fhf fit` and the
 /// package's `fit()`): LPF from its residuals, the learned fit the stride nearest its trained
 /// 0.1 s sample spacing up to LPF's choice (`window_choice::learned_stride`; README, "Window
-/// length per input"). On 60 sequences the shipped (64-wide) learned fit is 0.58–0.83× root-relative
-/// on 19 rows and 0.955× on nearly clean joints (the 128-wide network before it 0.62–0.88×, 0.93×); its absolute error is that LPF fit's (its translation is
+/// length per input"). On 60 sequences the shipped learned fit is 0.58–0.83× root-relative on 19
+/// rows and 0.927× on nearly clean joints (the 64-wide network it was fine-tuned from 0.955× there,
+/// the 128-wide one 0.93×); its absolute error is that LPF fit's (its translation is
 /// taken from it), ≤ 1.00× on every row. The root-relative bounds are those results with a
 /// margin for 8 sequences: a regression guard (the learned fit at stride 3 against this LPF was
 /// 1.04× on nearly clean joints and 0.91× at 60 fps).
@@ -94,9 +95,9 @@ fn shipped_joint_flow_against_lpf_with_the_automatic_stride() {
         ("noise ×3 (held out)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }, 0.95, 1.005),
         ("60 fps", Scenario { scene: Scene { fps: 60.0, ..base.scene }, ..base }, 0.85, 1.005),
         ("10 fps", Scenario { scene: Scene { fps: 10.0, ..base.scene }, ..base }, 0.95, 1.005),
-        // LPF's shortest window is nearly exact here: the learned fit is 0.955× it on 60 sequences,
-        // 0.952× on these 8 (deterministic seeds; the 128-wide network 0.93×, 0.986×): the bound is
-        // "not above LPF"
+        // LPF's shortest window is nearly exact here: the learned fit is 0.927× it on 60 sequences,
+        // 0.935× on these 8 (deterministic seeds; before the fine-tune 0.955× and 0.952×, the
+        // 128-wide network 0.93× and 0.986×): the bound is "not above LPF"
         ("nearly clean ×0.05", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }, 1.0, 1.005),
     ];
     learned_against_lpf("LPF (auto stride)", &FitOptions { auto_stride: true, ..FitOptions::default() }, &rows);

@@ -112,8 +112,10 @@ pub struct FitOptions {
     /// The share of the joint flow network's correction a refined window keeps: its
     /// coefficients are the window's LPF fit plus this times (network output − LPF fit) (1: the
     /// network's output). An experiment's knob, not a tuned default (`fhf eval --refine-gain`):
-    /// on nearly clean joints (noise ×0.05, below the trained range) 0.5 is better than 1, on
-    /// every noisier row of the out-of-distribution suite worse (README, "Learned joint flow").
+    /// with the network trained down to noise ×0.1, 0.5 was better than 1 on nearly clean joints
+    /// (×0.05) and worse on every noisier row of the out-of-distribution suite; the network
+    /// fine-tuned down to ×0.02 (shipped since 2026-12-25) is 0.93× LPF there at 1 (README,
+    /// "Learned joint flow").
     pub refine_gain: f32,
 }
 

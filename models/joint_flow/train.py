@@ -278,6 +278,8 @@ def main(argv=None) -> int:
     ap.add_argument("--amp", choices=("auto", "bf16", "off"), default="auto",
                     help="bfloat16 autocast for training steps (auto: on where the CPU has AVX512-BF16/AMX, "
                          "2x faster there and many times slower where emulated; validation and export stay float32)")
+    ap.add_argument("--init", help="start from the weights of this exported joint_flow.onnx (a fine-tune; its widths "
+                                   "must be --hidden and --mlp) instead of a fresh network")
     ap.add_argument("--smoke", action="store_true", help="a few steps on a few windows, then export")
     a = ap.parse_args(argv)
     a.amp = amp.resolve(a.amp)
@@ -302,8 +304,17 @@ def main(argv=None) -> int:
     n_train, n_val = count(train), count(val)
     print(f"[joint_flow] train {n_train} windows ({a.data}), val {n_val} windows ({a.val or 'split'})", flush=True)
 
-    model = JointFlowNet(harmonics=a.harmonics, hidden=a.hidden, mlp=a.mlp, convs_per_block=a.convs_per_block, global_context=bool(a.global_context),
-                         residual_input=bool(a.residual_input))
+    config = dict(harmonics=a.harmonics, hidden=a.hidden, mlp=a.mlp, convs_per_block=a.convs_per_block, global_context=bool(a.global_context),
+                  residual_input=bool(a.residual_input))
+    if a.init:
+        from onnx_weights import load_shipped, onnx_widths
+        widths = onnx_widths(a.init)
+        if widths != {"hidden": a.hidden, "mlp": a.mlp}:
+            raise SystemExit(f"--init {a.init} is {widths}, this run --hidden {a.hidden} --mlp {a.mlp}")
+        model = load_shipped(a.init, **config)
+        print(f"[joint_flow] weights from {a.init}", flush=True)
+    else:
+        model = JointFlowNet(**config)
     params = parameter_count(model)
     print(f"[joint_flow] {params} parameters ({params * 4 / 1e6:.2f} MB float32)", flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr, weight_decay=a.weight_decay)
@@ -313,6 +324,9 @@ def main(argv=None) -> int:
 
     base = evaluate(model, val, a)
     print(f"[joint_flow] init-only val MPJPE: rel {base['init_rel']:.2f} mm, abs {base['init_abs']:.2f} mm", flush=True)
+    if a.init:
+        print(f"[joint_flow] --init network before training: val loss {base['loss']:.3f}, rel {base['net_rel']:.2f} mm, "
+              f"abs {base['net_abs']:.2f} mm", flush=True)
     history = []
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
     step = 0

@@ -430,6 +430,9 @@ pub struct Scenario {
     pub extra_dropout: f32,
 }
 
+/// The noise levels (every per-frame error's scale, [`NoiseVariant::level`]) of [`Scenario::wide`].
+pub const WIDE_NOISE_LEVELS: (f32, f32) = (0.1, 2.0);
+
 impl Scenario {
     /// A draw from the wide training distribution (`fhf dataset --wide`). The ranges, and why:
     /// * frame rate 15–60 fps (uniform): webcams and phone cameras run anywhere in it;
@@ -439,10 +442,14 @@ impl Scenario {
     ///   Ψ's errors scaled by depth ([`NoiseVariant::at_depth`]);
     /// * noise: white (a third of the sequences) or AR(1) with ρ 0.3–0.8 per frame (Ψ's errors while
     ///   tracking are correlated in time), the sequence bias ×0.5–2 (depth bias and scale error);
-    /// * noise level ×0.1–2 on every per-frame error (log-uniform, [`NoiseVariant::level`]): the fitted
+    /// * noise level ×0.1–2 on every per-frame error (log-uniform, [`NoiseVariant::level`]; the
+    ///   lower end is [`Scenario::wide_levels`]' argument, [`WIDE_NOISE_LEVELS`] here): the fitted
     ///   model is Ψ on small rendered hands (27 mm per joint); Ψ on a large sharp hand jitters a few
     ///   millimetres, and a network trained at one level adds its own error floor (~10 mm) to clean
-    ///   input (measured on the stream scenario: learned 9.9 mm against LPF 4.0 on noise-free joints);
+    ///   input (measured on the stream scenario: learned 9.9 mm against LPF 4.0 on noise-free joints).
+    ///   The shipped joint flow was fine-tuned on ×0.02–2 (`fhf dataset --wide --min-level 0.02`,
+    ///   0.5 mm of jitter per joint at the bottom): trained down to ×0.1 it treated less noise as
+    ///   that much and over-corrected nearly clean joints (README, "Learned joint flow");
     /// * extra dropout as `fhf dataset` (0, ½, 1 × `--dropout` by seed);
     /// * field of view: the noise model's 60°, not drawn. A camera of field of view f sees a hand at
     ///   depth z with the pixels the 60° camera has at [`effective_depth`]`(z, f)`, and that is all
@@ -450,10 +457,18 @@ impl Scenario {
     ///   removed by the network's centring): the depths 0.2–1.5 m at 60° are a 90° camera's
     ///   0.12–0.87 m and a 45° camera's 0.28–2.1 m. The out-of-distribution suite measures 45° and 90°.
     ///
-    /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9, a ×3 bias, noise levels ×0.05
-    /// and ×3, outlier fingers held for runs of frames ([`NoiseVariant::outlier_run`]) and adjacent
-    /// fingers traded ([`NoiseVariant::finger_swap`]).
+    /// Held out of it for the out-of-distribution suite: AR(1) ρ = 0.9, a ×3 bias, noise levels ×0.01
+    /// and ×3 (and ×0.05, below this default range but inside the shipped joint flow's ×0.02–2),
+    /// outlier fingers held for runs of frames ([`NoiseVariant::outlier_run`]) and adjacent fingers
+    /// traded ([`NoiseVariant::finger_swap`]).
     pub fn wide(rng: &mut fastrand::Rng, extra_dropout: f32) -> Self {
+        Self::wide_levels(rng, extra_dropout, WIDE_NOISE_LEVELS.0)
+    }
+
+    /// [`Scenario::wide`] with the noise level drawn log-uniform from `min_level` to
+    /// [`WIDE_NOISE_LEVELS`]' upper end (`fhf dataset --wide --min-level`). Every other draw is
+    /// the same for the same `rng`, so two data sets from the same seeds differ only in their noise.
+    pub fn wide_levels(rng: &mut fastrand::Rng, extra_dropout: f32, min_level: f32) -> Self {
         let log_uniform = |rng: &mut fastrand::Rng, a: f32, b: f32| a * (b / a).powf(rng.f32());
         let fps = f64::from(15.0 + 45.0 * rng.f32());
         let speed = log_uniform(rng, 0.5, 2.0);
@@ -461,7 +476,7 @@ impl Scenario {
         let depth = log_uniform(rng, 0.2, 1.5);
         let ar1 = if rng.f32() < 1.0 / 3.0 { 0.0 } else { 0.3 + 0.5 * rng.f32() };
         let bias_scale = 0.5 + 1.5 * rng.f32();
-        let level = log_uniform(rng, 0.1, 2.0);
+        let level = log_uniform(rng, min_level, WIDE_NOISE_LEVELS.1);
         Scenario {
             // one hand scale and depth per sequence (a narrow range around the draw)
             scene: Scene { fps, depth: (0.95 * depth, 1.05 * depth), scale: (scale, scale + 1e-3), speed, hfov_deg: DEFAULT_HFOV_DEG },

@@ -120,6 +120,24 @@ pub struct WindowsArgs {
     /// narrow one the shipped networks were first trained on (30 fps, 0.35–0.6 m, white noise).
     #[arg(long)]
     pub wide: bool,
+    /// With --wide: the lowest noise level drawn (log-uniform up to 2; `dataset::Scenario::wide_levels`).
+    #[arg(long, default_value_t = fourier_hand_flow::dataset::WIDE_NOISE_LEVELS.0)]
+    pub min_level: f32,
+}
+
+impl WindowsArgs {
+    /// The lowest noise level of a wide data set, `None` for the narrow one; an error for a
+    /// --min-level outside (0, 2] or given without --wide.
+    pub fn wide_min_level(&self) -> Result<Option<f32>, String> {
+        let (default, top) = fourier_hand_flow::dataset::WIDE_NOISE_LEVELS;
+        if !(self.min_level > 0.0 && self.min_level <= top) {
+            return Err(format!("--min-level must be in (0, {top}], got {}", self.min_level));
+        }
+        if !self.wide && self.min_level != default {
+            return Err("--min-level needs --wide".into());
+        }
+        Ok(self.wide.then_some(self.min_level))
+    }
 }
 
 #[derive(Subcommand)]

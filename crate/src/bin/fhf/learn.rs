@@ -54,11 +54,12 @@ pub fn psi_noise(t: &mut HandTracker, sequences: u64, frames: usize, save: Optio
 }
 
 /// Training sequence `s` and its Ψ-like observations: the narrow distribution (30 fps, the
-/// fitted noise) or, `wide`, a draw of `Scenario::wide`. Extra dropout 0, ½ or 1 × `dropout`.
-fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> (Sequence, JointSequence) {
+/// fitted noise) or, `wide` = Some(lowest noise level), a draw of `Scenario::wide_levels`. Extra
+/// dropout 0, ½ or 1 × `dropout`.
+fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: Option<f32>) -> (Sequence, JointSequence) {
     let rate = dropout * (s % 3) as f32 / 2.0;
-    if wide {
-        let sc = Scenario::wide(&mut fastrand::Rng::with_seed(s ^ 0x00_D157), rate);
+    if let Some(min_level) = wide {
+        let sc = Scenario::wide_levels(&mut fastrand::Rng::with_seed(s ^ 0x00_D157), rate, min_level);
         let seq = make_sequence_in(s, frames, &sc.scene, 0.3);
         let obs = observe_variant(&seq, noise, &sc.variant, s, rate);
         (seq, obs)
@@ -69,8 +70,17 @@ fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wi
     }
 }
 
+/// A data set's noise levels for its `meta.json`: `[lowest, highest]` of a wide one, 1 (the fitted
+/// level) for the narrow one.
+fn wide_levels_json(wide: Option<f32>) -> serde_json::Value {
+    match wide {
+        Some(min) => serde_json::json!([min, fourier_hand_flow::dataset::WIDE_NOISE_LEVELS.1]),
+        None => serde_json::json!(1.0),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
-pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: bool) -> AnyResult<usize> {
+pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise: &NoiseModel, dropout: f32, wide: Option<f32>) -> AnyResult<usize> {
     if seed_base.checked_add(sequences).is_none_or(|end| end > TEST_SEED_BASE) {
         return Err(format!("training seeds must stay below {TEST_SEED_BASE} (the test set)").into());
     }
@@ -85,8 +95,8 @@ pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise:
     let n = w.finish()?;
     let meta = serde_json::json!({
         "count": n, "T": opts.window, "J": 21, "harmonics": opts.harmonics, "stride": opts.stride,
-        "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) },
-        "dropout": dropout, "wide": wide, "noise_model": noise.source, "made_by": "fhf dataset",
+        "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide.is_some() { serde_json::json!("15-60") } else { serde_json::json!(30) },
+        "dropout": dropout, "wide": wide.is_some(), "noise_levels": wide_levels_json(wide), "noise_model": noise.source, "made_by": "fhf dataset",
     });
     crate::files::write(&out.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     Ok(n)
@@ -111,7 +121,7 @@ pub fn shape_dataset(
     noise: &NoiseModel,
     net: &dyn WindowRefiner,
     dropout: f32,
-    wide: bool,
+    wide: Option<f32>,
 ) -> AnyResult<usize> {
     use fourier_hand_flow::dataset::shape::{ShapeWindowWriter, QUERIES_PER_WINDOW};
     if seed_base.checked_add(sequences).is_none_or(|end| end > TEST_SEED_BASE) {
@@ -131,7 +141,8 @@ pub fn shape_dataset(
     let meta = serde_json::json!({
         "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::shape_flow::QUERY_FEATURES,
         "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
-        "frames": frames, "fps": if wide { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide,
+        "frames": frames, "fps": if wide.is_some() { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide.is_some(),
+        "noise_levels": wide_levels_json(wide),
         "noise_model": noise.source, "made_by": "fhf shape-dataset",
         "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
     });
@@ -197,8 +208,14 @@ pub fn ood_scenarios() -> Vec<(&'static str, Scenario)> {
             "finger swaps: neighbours traded for ~5 frames, from 5 % of frames (held out)",
             Scenario { variant: NoiseVariant { finger_swap: 0.05, ..NoiseVariant::FITTED }, ..base },
         ),
-        // noise levels outside the trained ×0.1–2 (every per-frame error scaled)
-        ("nearly clean: noise ×0.05 (below the trained 0.1)", Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base }),
+        // noise levels at and outside the ends of the trained ones (every per-frame error scaled):
+        // the joint flow since 2026-12-25 ×0.02–2 (`fhf dataset --wide --min-level 0.02`), the
+        // shape flow ×0.1–2
+        (
+            "nearly clean: noise ×0.05 (joint flow trained down to 0.02, shape flow to 0.1)",
+            Scenario { variant: NoiseVariant { level: 0.05, ..NoiseVariant::FITTED }, ..base },
+        ),
+        ("clean: noise ×0.01 (below every trained level)", Scenario { variant: NoiseVariant { level: 0.01, ..NoiseVariant::FITTED }, ..base }),
         ("noisy: noise ×3 (above the trained 2)", Scenario { variant: NoiseVariant { level: 3.0, ..NoiseVariant::FITTED }, ..base }),
         // the edges of the wide ranges
         ("15 fps", scene(&|s| s.fps = 15.0)),

@@ -228,14 +228,14 @@ fn run(cli: Cli) -> AnyResult<()> {
         #[cfg(feature = "tract")]
         Cmd::Dataset { windows: w } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
-            let n = learn::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout, w.wide)?;
+            let n = learn::dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, w.dropout, w.wide_min_level()?)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "tract")]
         Cmd::ShapeDataset { windows: w, joint_flow } => {
             let noise: fourier_hand_flow::dataset::noise::NoiseModel = serde_json::from_str(&read(&w.noise)?)?;
             let net = learn::joint_flow_net(&joint_flow)?;
-            let n = learn::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout, w.wide)?;
+            let n = learn::shape_dataset(&w.out, w.seed_base, w.sequences, w.frames, &noise, &net, w.dropout, w.wide_min_level()?)?;
             eprintln!("{n} windows from {} sequences → {}", w.sequences, w.out.display());
         }
         #[cfg(feature = "tract")]

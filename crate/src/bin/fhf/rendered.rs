@@ -55,14 +55,22 @@ fn observe(tracker: &mut HandTracker, seed: u64, frames: usize, scene: &Scene, c
 }
 
 /// The scenes of `fhf eval --ood` whose rows move the sequences, not the noise model's draw (with Ψ
-/// itself the noise is Ψ's): those whose name contains `rows`, each with its index in the suite.
-pub fn scene_rows(rows: &str) -> Vec<(usize, &'static str, Scene)> {
+/// itself the noise is Ψ's): those whose name contains `rows`.
+pub fn scene_rows(rows: &str) -> Vec<(&'static str, Scene)> {
     crate::learn::ood_scenarios()
         .into_iter()
-        .enumerate()
-        .filter(|(_, (name, sc))| sc.variant == NoiseVariant::FITTED && sc.extra_dropout == 0.0 && name.contains(rows))
-        .map(|(i, (n, sc))| (i, n, sc.scene))
+        .filter(|(name, sc)| sc.variant == NoiseVariant::FITTED && sc.extra_dropout == 0.0 && name.contains(rows))
+        .map(|(n, sc)| (n, sc.scene))
         .collect()
+}
+
+/// The cache folder of a scene's observations: named for everything that makes them (the scene's
+/// parameters, the sequence count and length), so a row moved in the suite or a scene changed
+/// never reads another scene's Ψ runs back (the folders were named for the row's index until
+/// 2026-12-25, and a row added in the middle of the suite read its neighbours' observations).
+fn cache_folder(scene: &Scene, sequences: u64, frames: usize) -> String {
+    let Scene { fps, depth, scale, speed, hfov_deg } = scene;
+    format!("fps{fps}_z{}-{}_s{}-{}_v{speed}_fov{hfov_deg}_{sequences}x{frames}", depth.0, depth.1, scale.0, scale.1)
 }
 
 /// The table: per scene of [`scene_rows`], raw Ψ, LPF and the learned flow fitted with `opts` on
@@ -91,10 +99,10 @@ pub fn psi_rendered(
         "| scene | method | MPJPE rel. on Ψ's frames (mm) | MPJPE abs. on Ψ's frames (mm) | rel. / LPF | abs. / LPF | MPJPE rel. / abs. on every frame covered (mm) | coverage | accel. error (mm/frame²) |"
     )?;
     writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
-    for (index, name, scene) in &scenes {
+    for (name, scene) in &scenes {
         let n = crate::learn::at_fps(frames, scene.fps);
-        // each scene's observations in a folder of their own (its index in the suite, and its size)
-        let dir = cache.map(|d| d.join(format!("scene{index}_{sequences}x{n}")));
+        // each scene's observations in a folder of their own
+        let dir = cache.map(|d| d.join(cache_folder(scene, sequences, n)));
         if let Some(d) = &dir {
             std::fs::create_dir_all(d)?;
         }
