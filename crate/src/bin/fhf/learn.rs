@@ -70,13 +70,16 @@ fn training_sequence(s: u64, frames: usize, noise: &NoiseModel, dropout: f32, wi
     }
 }
 
-/// A data set's noise levels for its `meta.json`: `[lowest, highest]` of a wide one, 1 (the fitted
-/// level) for the narrow one.
-fn wide_levels_json(wide: Option<f32>) -> serde_json::Value {
-    match wide {
+/// The keys of a data set's `meta.json` that say which distribution its sequences come from, added
+/// to `meta` (an object): `fps`, `wide`, and `noise_levels` (`[lowest, highest]` of a wide one, 1,
+/// the fitted level, for the narrow one). One place for `fhf dataset` and `fhf shape-dataset`.
+fn add_distribution_meta(meta: &mut serde_json::Value, wide: Option<f32>) {
+    meta["fps"] = if wide.is_some() { serde_json::json!("15-60") } else { serde_json::json!(30) };
+    meta["wide"] = serde_json::json!(wide.is_some());
+    meta["noise_levels"] = match wide {
         Some(min) => serde_json::json!([min, fourier_hand_flow::dataset::WIDE_NOISE_LEVELS.1]),
         None => serde_json::json!(1.0),
-    }
+    };
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -93,11 +96,12 @@ pub fn dataset(out: &Path, seed_base: u64, sequences: u64, frames: usize, noise:
     }
     eprintln!();
     let n = w.finish()?;
-    let meta = serde_json::json!({
+    let mut meta = serde_json::json!({
         "count": n, "T": opts.window, "J": 21, "harmonics": opts.harmonics, "stride": opts.stride,
-        "seed_base": seed_base, "sequences": sequences, "frames": frames, "fps": if wide.is_some() { serde_json::json!("15-60") } else { serde_json::json!(30) },
-        "dropout": dropout, "wide": wide.is_some(), "noise_levels": wide_levels_json(wide), "noise_model": noise.source, "made_by": "fhf dataset",
+        "seed_base": seed_base, "sequences": sequences, "frames": frames,
+        "dropout": dropout, "noise_model": noise.source, "made_by": "fhf dataset",
     });
+    add_distribution_meta(&mut meta, wide);
     crate::files::write(&out.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     Ok(n)
 }
@@ -138,14 +142,14 @@ pub fn shape_dataset(
     }
     eprintln!();
     let n = w.finish()?;
-    let meta = serde_json::json!({
+    let mut meta = serde_json::json!({
         "count": n, "T": opts.window, "S": QUERIES_PER_WINDOW, "J": 21, "Q": fourier_hand_flow::shape_flow::QUERY_FEATURES,
         "harmonics": opts.harmonics, "stride": opts.stride, "seed_base": seed_base, "sequences": sequences,
-        "frames": frames, "fps": if wide.is_some() { serde_json::json!("15-60") } else { serde_json::json!(30) }, "dropout": dropout, "wide": wide.is_some(),
-        "noise_levels": wide_levels_json(wide),
+        "frames": frames, "dropout": dropout,
         "noise_model": noise.source, "made_by": "fhf shape-dataset",
         "vertices": fourier_hand_flow::HandTemplate::builtin_ref(fourier_hand_flow::Handedness::Right).vertex_count(),
     });
+    add_distribution_meta(&mut meta, wide);
     crate::files::write(&out.join(fourier_hand_flow::dataset::META_FILE), (serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
     Ok(n)
 }
